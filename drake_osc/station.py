@@ -1,0 +1,380 @@
+"""The simulated robot ("truth station") and the controllers' nominal plant.
+
+The station is a Diagram that holds what the robot really is: a discrete
+MultibodyPlant of the PUMA 560 with the F/T sensor, the tool (and a payload), with
+per-link parametric perturbations, joint friction with stiction, torque
+saturation, quantized encoders, the wrist F/T sensor and, optionally, a hard
+surface. Controllers get only `q_measured` and `F_S`; the `cheat.*` ports carry the
+truth, for metrics and plots only.
+
+Timing (one control period T = 1 ms, plant step h = T/N):
+  Controllers update at t_k = kT and their outputs are their state. At t_k all
+  discrete updates read the same pre-update context, so the plant step that
+  starts at t_k still sees the command computed at t_(k-1): a command computed
+  from the samples at t_k acts during [t_(k+1), t_(k+2)), one full control period
+  of computation delay, as on the thesis' hardware. For N > 1 the station holds
+  the command in a CommandLatch sampled at t_(k+1) − h, which keeps that same
+  one-period delay for every plant step. tests/test_station.py checks it.
+
+.. pydrake_system::
+    name: station
+    input_ports:
+    - actuation
+    output_ports:
+    - q_measured
+    - F_S
+    - cheat.state
+    - cheat.friction_torque
+    - cheat.f_contact_W
+    - cheat.actuation_applied
+    - contact_results
+    - query_object
+"""
+
+import dataclasses as dc
+from typing import Optional
+
+import numpy as np
+from pydrake.geometry import (AddContactMaterial, Box, ProximityProperties,
+                              SceneGraph)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction,
+                                     MultibodyPlant, MultibodyPlantConfig)
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Saturation
+
+from drake_osc import puma560 as P
+from drake_osc.friction import FrictionParameters, JointFriction, friction_preset
+from drake_osc.models import add_robot, puma560_sdf
+from drake_osc.timing import CommandLatch
+from drake_osc.sensors import (Encoders, ForceTorqueSensor, ToolContactForce,
+                               static_tool_wrench)
+
+# A non-singular starting pose with the tool pointing down (see
+# tests/test_station.py): elbow bent, wrist pitched.
+DEFAULT_INITIAL_Q = [0.0, 0.6, -2.4, 0.0, -0.8, 0.0]
+
+
+def _check_length(name, values, n=P.NUM_JOINTS):
+    if len(values) != n:
+        raise ValueError(f"{name} = {list(values)}: expected {n} values, "
+                         f"got {len(values)}")
+
+
+def _check_positive(name, value):
+    if not value > 0.0:
+        raise ValueError(f"{name} = {value}: must be > 0")
+
+
+@dc.dataclass
+class FrictionConfig:
+    """Joint friction of the truth plant, model (2.5).
+
+    preset: "thesis" (the thesis' identified Table 5.2, τ_dec = 1), "corke"
+      (Corke & Armstrong-Hélouvry motor values reflected to the joints) or "none".
+    parameters: explicit coefficients; replace the preset when given.
+    bristle_frequency_hz: stiffness of the stick–slip proxy (see JointFriction).
+    """
+    preset: str = "thesis"
+    parameters: Optional[FrictionParameters] = None
+    bristle_frequency_hz: float = 50.0
+
+    def resolve(self) -> FrictionParameters:
+        params = (self.parameters if self.parameters is not None
+                  else friction_preset(self.preset))
+        params.validate()
+        return params
+
+
+@dc.dataclass
+class EncoderConfig:
+    """Joint encoders: counts per degree of joint motion, white noise in counts."""
+    counts_per_degree: list[float] = dc.field(
+        default_factory=lambda: P.ENCODER_COUNTS_PER_DEGREE.tolist())
+    noise_std_counts: float = 0.0
+    seed: int = 0
+
+
+@dc.dataclass
+class ForceSensorConfig:
+    """The JR3-like wrist sensor.
+
+    tare: subtract the tool's (and payload's) static weight at the initial pose.
+    noise_std_force_N, noise_std_torque_Nm: white noise per plant step.
+    cutoff_hz: first-order low-pass (0 = none).
+    """
+    tare: bool = True
+    noise_std_force_N: float = 0.0
+    noise_std_torque_Nm: float = 0.0
+    cutoff_hz: float = 0.0
+    seed: int = 1
+
+
+@dc.dataclass
+class SurfaceConfig:
+    """A flat hard surface (a 1 m × 1 m slab) under the tool.
+
+    height_m: height of the top face's centre in W; center_xy_m: its x, y.
+    roll_deg, pitch_deg: tilt of the face about W's x and y axes.
+    stiffness_N_per_m: point-contact stiffness (steel on steel is 1e6–1e7).
+    dissipation_s_per_m: Hunt–Crossley dissipation.
+    friction_coefficient: Coulomb friction between tool tip and surface.
+    """
+    enabled: bool = False
+    height_m: float = 0.0
+    center_xy_m: list[float] = dc.field(default_factory=lambda: [0.45, -0.15])
+    roll_deg: float = 0.0
+    pitch_deg: float = 0.0
+    stiffness_N_per_m: float = 1.0e6
+    dissipation_s_per_m: float = 5.0
+    friction_coefficient: float = 0.2
+
+
+@dc.dataclass
+class PayloadConfig:
+    """A payload welded to the tool: mass (0 = none; the thesis used 1.5 kg) and
+    its centre in the tool frame."""
+    mass_kg: float = 0.0
+    p_TC_m: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.06])
+
+
+@dc.dataclass
+class UncertaintyConfig:
+    """Parametric uncertainty of the truth plant against the nominal model.
+
+    Per-link scale factors on mass, COM position and rotational inertia; if
+    random_relative > 0 each factor is further multiplied by a draw uniform in
+    [1 − random_relative, 1 + random_relative] from `seed`.
+    """
+    mass_scale: list[float] = dc.field(default_factory=lambda: [1.0] * 6)
+    com_scale: list[float] = dc.field(default_factory=lambda: [1.0] * 6)
+    inertia_scale: list[float] = dc.field(default_factory=lambda: [1.0] * 6)
+    random_relative: float = 0.0
+    seed: int = 0
+
+    def scales(self):
+        """(mass, com, inertia) scale vectors, random draws included."""
+        scales = [np.asarray(s, dtype=float) for s in
+                  (self.mass_scale, self.com_scale, self.inertia_scale)]
+        if self.random_relative > 0.0:
+            rng = np.random.default_rng(self.seed)
+            scales = [s * rng.uniform(1.0 - self.random_relative,
+                                      1.0 + self.random_relative, s.size)
+                      for s in scales]
+        return tuple(scales)
+
+    def is_nominal(self):
+        return all(np.all(s == 1.0) for s in self.scales())
+
+
+@dc.dataclass
+class StationConfig:
+    """The simulated robot. SI units; see each nested config."""
+    plant_time_step_s: float = 1e-3
+    control_period_s: float = 1e-3
+    initial_q_rad: list[float] = dc.field(
+        default_factory=lambda: list(DEFAULT_INITIAL_Q))
+    torque_limit_Nm: list[float] = dc.field(
+        default_factory=lambda: P.PEAK_JOINT_TORQUE.tolist())
+    discrete_contact_approximation: str = "similar"
+    friction: FrictionConfig = dc.field(default_factory=FrictionConfig)
+    encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
+    force_sensor: ForceSensorConfig = dc.field(default_factory=ForceSensorConfig)
+    surface: SurfaceConfig = dc.field(default_factory=SurfaceConfig)
+    payload: PayloadConfig = dc.field(default_factory=PayloadConfig)
+    uncertainty: UncertaintyConfig = dc.field(default_factory=UncertaintyConfig)
+
+    def steps_per_control_period(self):
+        return int(round(self.control_period_s / self.plant_time_step_s))
+
+    def validate(self):
+        _check_positive("station.plant_time_step_s", self.plant_time_step_s)
+        _check_positive("station.control_period_s", self.control_period_s)
+        n = self.steps_per_control_period()
+        if n < 1 or abs(n * self.plant_time_step_s - self.control_period_s) > 1e-12:
+            raise ValueError(
+                f"station.plant_time_step_s = {self.plant_time_step_s}: must be "
+                f"the control period {self.control_period_s} s or an integer "
+                "divisor of it")
+        _check_length("station.initial_q_rad", self.initial_q_rad)
+        q0 = np.asarray(self.initial_q_rad)
+        if np.any(q0 < P.JOINT_LOWER_LIMIT) or np.any(q0 > P.JOINT_UPPER_LIMIT):
+            raise ValueError(
+                f"station.initial_q_rad = {list(self.initial_q_rad)}: outside the "
+                f"joint limits [{np.round(P.JOINT_LOWER_LIMIT, 3).tolist()}, "
+                f"{np.round(P.JOINT_UPPER_LIMIT, 3).tolist()}]")
+        _check_length("station.torque_limit_Nm", self.torque_limit_Nm)
+        if any(not t > 0 for t in self.torque_limit_Nm):
+            raise ValueError(f"station.torque_limit_Nm = {self.torque_limit_Nm}: "
+                             "each limit must be > 0")
+        allowed = ("sap", "tamsi", "similar", "lagged")
+        if self.discrete_contact_approximation not in allowed:
+            raise ValueError(
+                "station.discrete_contact_approximation = "
+                f"{self.discrete_contact_approximation!r}: allowed {allowed}")
+        self.friction.resolve()
+        _check_length("station.encoders.counts_per_degree",
+                      self.encoders.counts_per_degree)
+        for name in ("mass_scale", "com_scale", "inertia_scale"):
+            values = getattr(self.uncertainty, name)
+            _check_length(f"station.uncertainty.{name}", values)
+            if any(not v > 0 for v in values):
+                raise ValueError(f"station.uncertainty.{name} = {values}: "
+                                 "each factor must be > 0")
+        if not 0.0 <= self.uncertainty.random_relative < 1.0:
+            raise ValueError("station.uncertainty.random_relative = "
+                             f"{self.uncertainty.random_relative}: allowed [0, 1)")
+        if self.payload.mass_kg < 0:
+            raise ValueError(f"station.payload.mass_kg = {self.payload.mass_kg}: "
+                             "must be >= 0")
+        _check_length("station.payload.p_TC_m", self.payload.p_TC_m, 3)
+        if self.surface.enabled:
+            _check_positive("station.surface.stiffness_N_per_m",
+                            self.surface.stiffness_N_per_m)
+            _check_length("station.surface.center_xy_m",
+                          self.surface.center_xy_m, 2)
+
+
+def make_control_plant():
+    """The controllers' nominal model: PUMA + sensor + tool, continuous, no
+    payload, no friction, no perturbation. Returns (plant, RobotHandles)."""
+    plant = MultibodyPlant(0.0)
+    handles = add_robot(plant)
+    plant.Finalize()
+    return plant, handles
+
+
+def _add_surface(plant, config: SurfaceConfig):
+    thickness = 0.05
+    X_WS = RigidTransform(
+        RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])),
+        [config.center_xy_m[0], config.center_xy_m[1], config.height_m])
+    X_WB = X_WS.multiply(RigidTransform([0.0, 0.0, -thickness / 2]))
+    box = Box(1.0, 1.0, thickness)
+    props = ProximityProperties()
+    AddContactMaterial(
+        dissipation=config.dissipation_s_per_m,
+        point_stiffness=config.stiffness_N_per_m,
+        friction=CoulombFriction(config.friction_coefficient,
+                                 config.friction_coefficient),
+        properties=props)
+    plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box, "surface",
+                                    props)
+    plant.RegisterVisualGeometry(plant.world_body(), X_WB, box, "surface",
+                                 [0.45, 0.45, 0.5, 1.0])
+    return X_WS
+
+
+class Station:
+    """The built station: `diagram` plus the handles tests and metrics need."""
+
+    def __init__(self, diagram, plant, handles, friction, encoders, ft_sensor,
+                 friction_parameters, X_W_surface):
+        self.diagram = diagram
+        self.plant = plant
+        self.handles = handles
+        self.friction = friction
+        self.encoders = encoders
+        self.ft_sensor = ft_sensor
+        self.friction_parameters = friction_parameters
+        self.X_W_surface = X_W_surface
+
+
+def make_station(config: StationConfig, *, builder=None) -> Station:
+    """Builds the truth station as a Diagram (added to `builder` if given)."""
+    config.validate()
+    h = config.plant_time_step_s
+    station_builder = DiagramBuilder()
+    plant_config = MultibodyPlantConfig(
+        time_step=h, contact_model="point",
+        discrete_contact_approximation=config.discrete_contact_approximation)
+    plant, scene_graph = AddMultibodyPlant(plant_config, station_builder)
+    plant.set_name("truth_plant")
+    mass_scale, com_scale, inertia_scale = config.uncertainty.scales()
+    sdf_text = (None if config.uncertainty.is_nominal() else
+                puma560_sdf(mass_scale, com_scale, inertia_scale))
+    handles = add_robot(plant, puma_sdf_text=sdf_text,
+                        payload_mass=config.payload.mass_kg,
+                        payload_p_TC=config.payload.p_TC_m)
+    X_W_surface = (_add_surface(plant, config.surface)
+                   if config.surface.enabled else None)
+    plant.Finalize()
+    q0 = np.asarray(config.initial_q_rad, dtype=float)
+    plant.SetDefaultPositions(q0)
+
+    # Actuation: (hold) → saturation → plant.
+    limit = np.asarray(config.torque_limit_Nm, dtype=float)
+    saturation = station_builder.AddNamedSystem(
+        "torque_saturation", Saturation(-limit, limit))
+    station_builder.Connect(saturation.get_output_port(),
+                            plant.get_actuation_input_port())
+    n_sub = config.steps_per_control_period()
+    if n_sub > 1:
+        T = config.control_period_s
+        hold = station_builder.AddNamedSystem(
+            "command_hold", CommandLatch(6, period=T, offset=T - h))
+        station_builder.Connect(hold.get_output_port_y(),
+                                saturation.get_input_port())
+        station_builder.ExportInput(hold.get_input_port_u(), "actuation")
+    else:
+        station_builder.ExportInput(saturation.get_input_port(), "actuation")
+
+    friction_parameters = config.friction.resolve()
+    reflected = np.array([
+        plant.get_joint_actuator(index).default_reflected_inertia()
+        for index in plant.GetJointActuatorIndices()])
+    friction = station_builder.AddNamedSystem(
+        "joint_friction", JointFriction(
+            friction_parameters, time_step=h, reflected_inertia=reflected,
+            bristle_frequency_hz=config.friction.bristle_frequency_hz))
+    station_builder.Connect(plant.get_state_output_port(),
+                            friction.get_input_port_state())
+    station_builder.Connect(friction.get_output_port_generalized_force(),
+                            plant.get_applied_generalized_force_input_port())
+
+    encoders = station_builder.AddNamedSystem(
+        "encoders", Encoders(config.encoders.counts_per_degree,
+                             noise_std_counts=config.encoders.noise_std_counts,
+                             seed=config.encoders.seed,
+                             noise_period=config.control_period_s))
+    station_builder.Connect(plant.get_state_output_port(),
+                            encoders.get_input_port_state())
+
+    tare = None
+    if config.force_sensor.tare:
+        context = plant.CreateDefaultContext()
+        tare = static_tool_wrench(plant, context, handles)
+    ft = config.force_sensor
+    ft_sensor = station_builder.AddNamedSystem(
+        "ft_sensor", ForceTorqueSensor(
+            weld_joint_index=handles.ft_weld_joint.index(), time_step=h,
+            tare_wrench=tare, noise_std_force=ft.noise_std_force_N,
+            noise_std_torque=ft.noise_std_torque_Nm, cutoff_hz=ft.cutoff_hz,
+            seed=ft.seed))
+    station_builder.Connect(plant.get_reaction_forces_output_port(),
+                            ft_sensor.get_input_port_reaction_forces())
+    contact_force = station_builder.AddNamedSystem(
+        "tool_contact_force", ToolContactForce(handles.tool_body.index()))
+    station_builder.Connect(plant.get_contact_results_output_port(),
+                            contact_force.get_input_port_contact_results())
+
+    station_builder.ExportOutput(encoders.get_output_port_q_measured(),
+                                 "q_measured")
+    station_builder.ExportOutput(ft_sensor.get_output_port_F_S(), "F_S")
+    station_builder.ExportOutput(plant.get_state_output_port(), "cheat.state")
+    station_builder.ExportOutput(friction.get_output_port_friction_torque(),
+                                 "cheat.friction_torque")
+    station_builder.ExportOutput(contact_force.get_output_port_f_contact_W(),
+                                 "cheat.f_contact_W")
+    station_builder.ExportOutput(saturation.get_output_port(),
+                                 "cheat.actuation_applied")
+    station_builder.ExportOutput(plant.get_contact_results_output_port(),
+                                 "contact_results")
+    station_builder.ExportOutput(scene_graph.get_query_output_port(),
+                                 "query_object")
+    diagram = station_builder.Build()
+    diagram.set_name("station")
+    if builder is not None:
+        builder.AddSystem(diagram)
+    return Station(diagram, plant, handles, friction, encoders, ft_sensor,
+                   friction_parameters, X_W_surface)
