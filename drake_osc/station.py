@@ -50,9 +50,11 @@ from drake_osc.timing import CommandLatch
 from drake_osc.sensors import (Encoders, ForceTorqueSensor, ToolContactForce,
                                static_tool_wrench)
 
-# A non-singular starting pose with the tool pointing down (see
-# tests/test_station.py): elbow bent, wrist pitched.
-DEFAULT_INITIAL_Q = [0.0, 0.6, -2.4, 0.0, -0.8, 0.0]
+# The starting pose: RTB's nominal qn with q5 negated, [0, 45, -180, 0, -45, 0] deg.
+# The tool points straight down (tool z = -world z), the tip is at
+# (0.596, -0.150, 0.507) m, cond(J) = 7.9, every joint >= 45 deg inside its limits,
+# and cond(J) stays below 10 along the 50 mm circle (tests/test_opspace.py).
+DEFAULT_INITIAL_Q = [0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0]
 
 
 def _check_length(name, values, n=P.NUM_JOINTS):
@@ -122,7 +124,7 @@ class SurfaceConfig:
     """
     enabled: bool = False
     height_m: float = 0.0
-    center_xy_m: list[float] = dc.field(default_factory=lambda: [0.45, -0.15])
+    center_xy_m: list[float] = dc.field(default_factory=lambda: [0.596, -0.150])
     roll_deg: float = 0.0
     pitch_deg: float = 0.0
     stiffness_N_per_m: float = 1.0e6
@@ -298,12 +300,17 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
                         payload_p_TC=config.payload.p_TC_m)
     X_W_surface = (_add_surface(plant, config.surface)
                    if config.surface.enabled else None)
+    # Drake's discrete solver clamps actuation at the actuators' effort limits
+    # (from the SDF); make them the configured limits, so the Saturation below
+    # (whose output is the cheat.actuation_applied port) is the one that acts.
+    limit = np.asarray(config.torque_limit_Nm, dtype=float)
+    for index, effort in zip(plant.GetJointActuatorIndices(), limit):
+        plant.get_mutable_joint_actuator(index).set_effort_limit(effort)
     plant.Finalize()
     q0 = np.asarray(config.initial_q_rad, dtype=float)
     plant.SetDefaultPositions(q0)
 
     # Actuation: (hold) → saturation → plant.
-    limit = np.asarray(config.torque_limit_Nm, dtype=float)
     saturation = station_builder.AddNamedSystem(
         "torque_saturation", Saturation(-limit, limit))
     station_builder.Connect(saturation.get_output_port(),

@@ -214,3 +214,21 @@ def test_bad_station_values_name_the_field():
     config.friction.preset = "sticky"
     with pytest.raises(ValueError, match="sticky"):
         make_station(config)
+
+
+def test_torque_limit_is_what_the_plant_applies():
+    """Drake clamps at the actuators' effort limits: they follow the config."""
+    config = _frictionless(torque_limit_Nm=[500.0] * 6)
+    station = make_station(config)
+    for index in station.plant.GetJointActuatorIndices():
+        assert station.plant.get_joint_actuator(index).effort_limit() == 500.0
+    u = _gravity_torque(station, Q0) + np.array([300.0, 0, 0, 0, 0, 0])
+    _, root_context = _simulate_with_constant_actuation(station, u, 0.01)
+    station_context = station.diagram.GetMyContextFromRoot(root_context)
+    applied = station.diagram.GetOutputPort("cheat.actuation_applied").Eval(
+        station_context)
+    np.testing.assert_allclose(applied, np.clip(u, -500, 500))
+    # 300 N m on joint 1 over 10 ms: v = ∫ τ/M dt, far beyond a 97 N m clamp.
+    speed = station.diagram.GetOutputPort("cheat.state").Eval(station_context)[6]
+    M11 = station.plant.CalcMassMatrix(station.plant.CreateDefaultContext())[0, 0]
+    assert speed == pytest.approx(300.0 * 0.01 / M11, rel=0.05)

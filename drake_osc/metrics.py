@@ -1,0 +1,78 @@
+"""What a run reports: tracking errors, velocity-estimate errors, friction, force.
+
+All functions take the logged signals (a dict name -> (times, data[n, N])) and
+return plain numbers; units are in the key names (mm, deg, N, rad/s).
+
+Tracking errors follow the thesis: e = x_d − x (3.1), position part (3.55),
+orientation part (3.58). `max_abs_position_error_mm` uses the TRUE pose (from
+the truth plant's joint angles); `..._encoder_...` uses the encoder angles, the
+only pose the thesis' hardware could measure.
+"""
+
+import numpy as np
+
+from drake_osc.opspace import orientation_error
+
+
+def window_mask(times, window, duration):
+    """Samples with t0 <= t <= t1 (t1 < 0: the end of the run)."""
+    t0, t1 = window
+    t1 = duration if t1 < 0 else t1
+    return (times >= t0 - 1e-9) & (times <= t1 + 1e-9)
+
+
+def tracking_errors(plant, frame_E, trajectory, times, q_samples):
+    """e(t) = [p_d − p; e_ori] (6 × N) for joint samples q (6 × N)."""
+    context = plant.CreateDefaultContext()
+    errors = np.empty((6, times.size))
+    for k, t in enumerate(times):
+        plant.SetPositions(context, q_samples[:, k])
+        X_WE = frame_E.CalcPoseInWorld(context)
+        p_d, R_d, _, _ = trajectory.pose_and_derivatives(t)
+        errors[:3, k] = p_d - X_WE.translation()
+        errors[3:, k] = orientation_error(X_WE.rotation().matrix(), R_d)
+    return errors
+
+
+def max_abs_errors(errors, mask):
+    """Per-axis max |e| in mm and degrees over the masked samples."""
+    if not np.any(mask):
+        return None, None
+    window = np.abs(errors[:, mask])
+    return (window[:3].max(axis=1) * 1e3).tolist(), \
+        np.rad2deg(window[3:].max(axis=1)).tolist()
+
+
+def rms(values, mask, axis=1):
+    """Root mean square over the masked samples, per row."""
+    return np.sqrt(np.mean(values[:, mask] ** 2, axis=axis)).tolist()
+
+
+def contact_force_figures(times, f_contact_z, desired_z, *, settle_band=1.0):
+    """Contact force summary along z (N): impact peak, settling, mean/min/max.
+
+    impact: the first sample with |f_z| > 0.5 N; settle time: the first time
+    after which |f_z − f_d| stays within `settle_band`; mean/min/max over the
+    samples after settling (or after impact when it never settles).
+    """
+    in_contact = np.flatnonzero(np.abs(f_contact_z) > 0.5)
+    if in_contact.size == 0:
+        return {"contact": False}
+    k_impact = in_contact[0]
+    outside = np.flatnonzero(np.abs(f_contact_z - desired_z) > settle_band)
+    k_settle = outside[-1] + 1 if outside.size else k_impact
+    settled = k_settle < times.size - 1
+    k_from = k_settle if settled else k_impact
+    after = f_contact_z[k_from:]
+    impact_window = f_contact_z[k_impact:k_settle + 1]
+    return {
+        "contact": True,
+        "impact_time_s": float(times[k_impact]),
+        "force_impact_peak_N": float(impact_window[np.argmax(np.abs(
+            impact_window))]),
+        "settle_time_s": float(times[k_settle] - times[k_impact]) if settled
+        else None,
+        "force_mean_N": float(np.mean(after)),
+        "force_min_N": float(np.min(after)),
+        "force_max_N": float(np.max(after)),
+    }

@@ -1,0 +1,309 @@
+"""Operational-space quantities of a non-redundant arm, over a control plant.
+
+Math only (no LeafSystems): the controllers, the observers and the tests call
+these functions at each 1 ms tick. Equation numbers are those of Xia (2007).
+
+Conventions
+-----------
+* Operational point E: a frame of the control plant (the tool tip).
+* Operational coordinates x = [p_WE (3); phi (3)], the thesis' e = [e_x e_y e_z
+  e_phix e_phiy e_phiz] (3.52): LINEAR FIRST. phi has no global coordinates (the
+  orientation is the rotation matrix R_WE); only its differentials and the
+  orientation error (3.58) are used.
+* Operational velocities xdot = [v_WE; w_WE] and forces F = [f_E; tau_E], linear
+  first, all expressed in the world frame W; F is applied at E.
+* J (6x6) is the basic Jacobian, rows [Jv; Jw], from Drake's
+  CalcJacobianSpatialVelocity (whose rows are [w; v]: we reorder), with respect to
+  the generalized velocities v = qdot (revolute joints).
+* A(q) = CalcMassMatrix (including the reflected rotor inertia), g(q) =
+  -CalcGravityGeneralizedForces (the torque that holds the arm, the thesis' g),
+  C(q, qdot) qdot = CalcBiasTerm (Drake's Coriolis/centrifugal term; the thesis'
+  B(q, qdot) qdot).
+* (2.3): Lambda = J^-T A J^-1, p = J^-T g, Gamma = J^T F and
+  Psi(x, xdot) xdot = J^-T [C qdot - A J^-1 Jdot qdot], qdot = J^-1 xdot (B.6).
+* SI units throughout: m, rad, s, N, N m.
+"""
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+NUM_OPERATIONAL_COORDINATES = 6
+
+
+class SingularConfigurationError(ValueError):
+    """J(q) is singular or too badly conditioned for J^-1 (2.3) to be used."""
+
+
+def _skew(w):
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _as_vector(value, size, name):
+    vector = np.asarray(value, dtype=float)
+    if vector.shape != (size,):
+        raise ValueError(
+            f"{name} must have shape ({size},), got shape {vector.shape}")
+    if not np.all(np.isfinite(vector)):
+        raise ValueError(f"{name} must be finite, got {vector}")
+    return vector
+
+
+def _as_rotation(value, name):
+    matrix = value.matrix() if hasattr(value, "matrix") else value
+    matrix = np.asarray(matrix, dtype=float)
+    if matrix.shape != (3, 3):
+        raise ValueError(f"{name} must be a 3x3 rotation matrix, got shape "
+                         f"{matrix.shape}")
+    return matrix
+
+
+def orientation_error(R_WE, R_WEd):
+    """e_ori = 1/2 (n x n_d + o x o_d + a x a_d) (3.56)-(3.61), in W [rad].
+
+    n, o, a are the columns of R_WE (current) and n_d, o_d, a_d those of R_WEd
+    (desired); s1 n_d = n x n_d is the skew-matrix form of (3.58). The thesis'
+    (3.59)-(3.61) repeat the factor 1/2 that (3.58) already has; we take it ONCE,
+    because then e_ori = sin(theta) u exactly, where R_WEd R_WE^T is the rotation
+    by theta about the unit axis u (in W): for small errors e_ori = theta u, in
+    rad, the unit the thesis reports it in. Applying 1/2 twice would give
+    theta u / 2. Sign as e = x_d - x (3.1): e_ori points from the current toward
+    the desired orientation. e_ori(R, R_d) = -e_ori(R_d, R) exactly.
+    Accepts numpy 3x3 arrays or pydrake RotationMatrix.
+    """
+    R = _as_rotation(R_WE, "R_WE")
+    R_d = _as_rotation(R_WEd, "R_WEd")
+    return 0.5 * np.cross(R.T, R_d.T).sum(axis=0)
+
+
+def pose_error(p_WE, R_WE, p_WEd, R_WEd):
+    """e = x_d - x = [p_WEd - p_WE; e_ori(R_WE, R_WEd)] (3.1), (3.55), (3.58)."""
+    p = _as_vector(p_WE, 3, "p_WE")
+    p_d = _as_vector(p_WEd, 3, "p_WEd")
+    return np.concatenate([p_d - p, orientation_error(R_WE, R_WEd)])
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class OperationalSpaceState:
+    """The operational-space model at one configuration q, computed once (2.3).
+
+    Returned by OperationalSpaceModel.evaluate(q); every system of the same tick
+    can share it. The arrays are read-only. The velocity-dependent terms are
+    methods, so they cost nothing unless called.
+
+    Fields: q [rad]; p_WE [m]; R_WE (3x3); J, J_inv (6x6, rows [linear; angular]);
+    A (6x6) [kg m^2]; g (6) [N m]; Lambda = J^-T A J^-1 (6x6); p = J^-T g (6);
+    condition_number: the 2-norm condition number of J (mixed units m, rad).
+    """
+
+    model: "OperationalSpaceModel" = dataclasses.field(repr=False)
+    q: np.ndarray
+    p_WE: np.ndarray
+    R_WE: np.ndarray
+    J: np.ndarray
+    J_inv: np.ndarray
+    A: np.ndarray
+    g: np.ndarray
+    Lambda: np.ndarray
+    p: np.ndarray
+    condition_number: float
+    _token: int = dataclasses.field(repr=False, default=-1)
+
+    def to_joint_velocity(self, xdot):
+        """qdot = J^-1 xdot (3.45), (3.46)."""
+        return self.J_inv @ _as_vector(xdot, 6, "xdot")
+
+    def to_joint_torque(self, F):
+        """Gamma = J^T F (2.3)."""
+        return self.J.T @ _as_vector(F, 6, "F")
+
+    def jacobian_dot_times_qdot(self, qdot):
+        """Jdot(q, qdot) qdot as [linear; angular] [m/s^2, rad/s^2], qdot in rad/s.
+
+        The velocity-product part of xddot = J qddot + Jdot qdot (Drake's
+        CalcBiasSpatialAcceleration of E in W, reordered).
+        """
+        _, Jdot_qdot = self.model._velocity_products(
+            self, _as_vector(qdot, 6, "qdot"))
+        return Jdot_qdot
+
+    def bias(self, xdot):
+        """Psi(x, xdot) xdot = J^-T [C(q, qdot) qdot - A J^-1 Jdot qdot] (2.3), (B.6).
+
+        qdot = J^-1 xdot. [N, N m]. Quadratic in xdot.
+        """
+        C_qdot, Jdot_qdot = self.model._velocity_products(
+            self, self.to_joint_velocity(xdot))
+        return self.J_inv.T @ (C_qdot - self.A @ (self.J_inv @ Jdot_qdot))
+
+    def psi_times(self, a, b):
+        """Psi(x, a) b := [bias(a + b) - bias(a - b)] / 4, symmetric in a, b (A.3).
+
+        The polarization of the quadratic form bias(), i.e. the unique symmetric
+        bilinear form with psi_times(a, a) = bias(a) (returned exactly, with one
+        bias() call, when a == b); otherwise two bias() calls. Used for
+        Psi(x, xhat_dot)(xd_dot + k_s e) in (3.11).
+
+        How exact: the C(q, .) part is the Christoffel form, which is symmetric
+        (Property 2), so it is reproduced exactly. In Jdot(q, a) b the linear rows
+        are symmetric in a, b (J_v is the gradient of p_WE(q)), but the angular
+        rows are not: J_w is the gradient of no orientation coordinates, and for a
+        serial chain Jdot_w(q, a) b - Jdot_w(q, b) a = w_a x w_b, the cross product
+        of the angular parts of a and b. Polarization drops half of it, so
+        psi_times(a, b) = psi_times_direct(a, b) + Lambda [0; (w_a x w_b) / 2]:
+        this is exactly the symmetry the thesis assumes in (A.3). Size (PUMA 560,
+        tests/test_opspace.py): for 0.5 rad/s angular parts the dropped force is
+        as large as Psi(x, a) b itself; at the circle task's speeds it is about
+        2e-3 (N, N m), under 0.3 % of Psi(x, a) b and 3e-5 of |p|.
+        """
+        a = _as_vector(a, 6, "a")
+        b = _as_vector(b, 6, "b")
+        if np.array_equal(a, b):
+            return self.bias(a)
+        return 0.25 * (self.bias(a + b) - self.bias(a - b))
+
+    def psi_times_direct(self, a, b):
+        """Psi(x, a) b = J^-T [C(q, a_q) b_q - A J^-1 Jdot(q, a_q) b_q] of (2.3).
+
+        a_q = J^-1 a, b_q = J^-1 b, C the Christoffel form. Computed as
+        psi_times(a, b) - Lambda [0; (w_a x w_b) / 2] (see psi_times); NOT
+        symmetric in a, b, so it does not satisfy (A.3). Equals bias(a) when a == b.
+        """
+        a = _as_vector(a, 6, "a")
+        b = _as_vector(b, 6, "b")
+        dropped = np.concatenate([np.zeros(3), 0.5 * np.cross(a[3:], b[3:])])
+        return self.psi_times(a, b) - self.Lambda @ dropped
+
+
+class OperationalSpaceModel:
+    """x(q), J, J^-1, Lambda, p, Psi of (2.3) at the operational frame E.
+
+    Built once over a finalized control plant (the nominal model, no payload, no
+    friction) that has exactly 6 generalized velocities; owns its plant contexts,
+    created once. evaluate(q) sets the positions and computes each dynamics
+    quantity once for that q.
+
+    max_condition_number: evaluate(q) raises SingularConfigurationError when the
+    2-norm condition number of J(q) exceeds it (J mixes m and rad: for the PUMA
+    560 away from singularities it is about 5-20).
+    """
+
+    def __init__(self, plant, frame_E, max_condition_number=1e4):
+        if not plant.is_finalized():
+            raise ValueError("plant must be finalized: call plant.Finalize() "
+                             "before OperationalSpaceModel(plant, frame_E)")
+        if (plant.num_velocities() != NUM_OPERATIONAL_COORDINATES
+                or plant.num_positions() != NUM_OPERATIONAL_COORDINATES):
+            raise ValueError(
+                "OperationalSpaceModel needs a non-redundant arm with 6 positions "
+                f"and 6 velocities; the plant has {plant.num_positions()} and "
+                f"{plant.num_velocities()} (use a control plant holding only the "
+                "arm, with the tool welded)")
+        if frame_E.GetParentPlant() is not plant:
+            raise ValueError(f"frame_E ({frame_E.scoped_name()}) does not belong "
+                             "to this plant")
+        max_condition_number = float(max_condition_number)
+        if not (np.isfinite(max_condition_number) and max_condition_number > 1.0):
+            raise ValueError("max_condition_number must be finite and > 1, got "
+                             f"{max_condition_number}")
+        self.plant = plant
+        self.frame_E = frame_E
+        self.max_condition_number = max_condition_number
+        self._frame_W = plant.world_frame()
+        self._context = plant.CreateDefaultContext()
+        # Forward kinematics of other configurations (q_hat), without disturbing
+        # the positions of the dynamics context.
+        self._kinematics_context = plant.CreateDefaultContext()
+        self._positions_token = -1
+        self._next_token = 0
+        self._zero3 = np.zeros(3)
+
+    def calc_pose(self, q):
+        """(p_WE [m], R_WE 3x3) = forward kinematics x(q); no singularity check."""
+        q = _as_vector(q, 6, "q")
+        self.plant.SetPositions(self._kinematics_context, q)
+        X_WE = self.frame_E.CalcPoseInWorld(self._kinematics_context)
+        return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
+
+    def evaluate(self, q):
+        """x(q), J, J^-1, A, g, Lambda = J^-T A J^-1, p = J^-T g (2.3), at q [rad].
+
+        Raises SingularConfigurationError if cond(J) > max_condition_number.
+        """
+        q = _as_vector(q, 6, "q").copy()
+        plant, context = self.plant, self._context
+        plant.SetPositions(context, q)
+        token = self._next_token
+        self._next_token += 1
+        self._positions_token = token
+        X_WE = self.frame_E.CalcPoseInWorld(context)
+        J_spatial = plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+            self._frame_W, self._frame_W)
+        J = np.vstack([J_spatial[3:], J_spatial[:3]])
+        singular_values = np.linalg.svd(J, compute_uv=False)
+        condition_number = (singular_values[0] / singular_values[-1]
+                            if singular_values[-1] > 0.0 else np.inf)
+        if not condition_number <= self.max_condition_number:
+            raise SingularConfigurationError(
+                "J(q) is (near) singular at q = ["
+                + ", ".join(f"{value:.4f}" for value in q)
+                + f"] rad: condition number of J is {condition_number:.4g}, above "
+                f"the allowed maximum max_condition_number = "
+                f"{self.max_condition_number:.4g}. Keep the task away from the "
+                "wrist (q5 = 0), elbow and shoulder singularities, or raise "
+                "max_condition_number.")
+        J_inv = np.linalg.inv(J)
+        A = plant.CalcMassMatrix(context)
+        g = -plant.CalcGravityGeneralizedForces(context)
+        Lambda = J_inv.T @ A @ J_inv
+        Lambda = 0.5 * (Lambda + Lambda.T)
+        p = J_inv.T @ g
+        arrays = dict(q=q, p_WE=X_WE.translation().copy(),
+                      R_WE=X_WE.rotation().matrix().copy(), J=J, J_inv=J_inv, A=A,
+                      g=g, Lambda=Lambda, p=p)
+        for array in arrays.values():
+            array.setflags(write=False)
+        return OperationalSpaceState(model=self, condition_number=condition_number,
+                                     _token=token, **arrays)
+
+    def _velocity_products(self, state, qdot):
+        """(C(q, qdot) qdot, Jdot qdot as [linear; angular]) at state.q."""
+        plant, context = self.plant, self._context
+        if self._positions_token != state._token:
+            if state.model is not self:
+                raise ValueError("state was evaluated by another "
+                                 "OperationalSpaceModel")
+            plant.SetPositions(context, state.q)
+            self._positions_token = state._token
+        plant.SetVelocities(context, qdot)
+        C_qdot = plant.CalcBiasTerm(context)
+        bias_E = plant.CalcBiasSpatialAcceleration(
+            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+            self._frame_W, self._frame_W)
+        Jdot_qdot = np.concatenate([bias_E.translational(), bias_E.rotational()])
+        return C_qdot, Jdot_qdot
+
+
+def estimation_error(state, q_hat):
+    """x_tilde = x(q) - x_hat(q_hat) = [p(q) - p(q_hat); e_ori(R(q_hat), R(q))].
+
+    The exact form behind (3.49): the thesis writes x_tilde = x - x_hat (3.5) but,
+    for lack of orientation coordinates, implements its first-order form
+    x_tilde = J(q)(q - q_hat) (3.48)-(3.50) (see estimation_error_linearized).
+    Here the position part is the difference of forward kinematics and the
+    orientation part the orientation error (3.58) from R_WE(q_hat) to R_WE(q),
+    i.e. the rotation that takes the estimate to the measurement (sign of
+    x - x_hat). The two forms agree to first order in q - q_hat; the orientation
+    part is sin(theta) u of the rotation R(q) R(q_hat)^T. Uses the model's second
+    context, so `state` stays valid. [m; rad]
+    """
+    p_WEhat, R_WEhat = state.model.calc_pose(q_hat)
+    return np.concatenate([state.p_WE - p_WEhat,
+                           orientation_error(R_WEhat, state.R_WE)])
+
+
+def estimation_error_linearized(state, q_hat):
+    """x_tilde = J(q)(q - q_hat) (3.49), the thesis' implemented form. [m; rad]"""
+    return state.J @ (state.q - _as_vector(q_hat, 6, "q_hat"))

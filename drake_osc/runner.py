@@ -1,0 +1,191 @@
+"""Runs a scenario: simulate with progress, detect divergence, write the results.
+
+`run(scenario, name=..., out_dir=...)` simulates the closed loop, then writes
+`out_dir/metrics.json` (status, timing, tracking errors, velocity-estimate and
+friction figures) and `out_dir/log.npz` (every logged signal `NAME` with its
+sample times `NAME.t`). A run that diverges is a result: status "unstable", its
+log kept up to the divergence.
+
+Divergence: a non-finite state, a joint speed above MAX_JOINT_SPEED, a tool more
+than MAX_POSITION_ERROR from its desired position, or a controller that raises
+(e.g. at a singular configuration), each checked every CHECK_PERIOD of sim time.
+"""
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_osc import metrics as M
+from drake_osc.scenario import build_closed_loop
+
+MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
+MAX_POSITION_ERROR = 0.2  # m
+CHECK_PERIOD = 0.05  # s
+
+
+class RunResult:
+    def __init__(self, metrics, logs, loop):
+        self.metrics = metrics
+        self.logs = logs
+        self.loop = loop
+
+
+def _divergence(loop, context):
+    station = loop.parts.station
+    plant = station.plant
+    plant_context = plant.GetMyContextFromRoot(context)
+    x = plant.GetPositionsAndVelocities(plant_context)
+    if not np.all(np.isfinite(x)):
+        return "non-finite state"
+    v = x[plant.num_positions():]
+    if np.max(np.abs(v)) > MAX_JOINT_SPEED:
+        return (f"joint speed {np.max(np.abs(v)):.1f} rad/s exceeds "
+                f"{MAX_JOINT_SPEED} rad/s")
+    p = station.handles.tool_tip_frame.CalcPoseInWorld(plant_context).translation()
+    p_d = loop.parts.trajectory.pose_and_derivatives(context.get_time())[0]
+    error = np.linalg.norm(p - p_d)
+    if error > MAX_POSITION_ERROR:
+        return f"tool {error:.3f} m from its desired position"
+    return None
+
+
+def _collect_logs(loop, context):
+    logs = {}
+    for name, logger in loop.loggers.items():
+        log = logger.FindLog(context)
+        logs[name] = (np.array(log.sample_times()), np.array(log.data()))
+    return logs
+
+
+def simulate(loop, duration, *, progress=None):
+    """Advances the closed loop to `duration`; returns (status, message, t_end,
+    wall_time, context)."""
+    simulator = Simulator(loop.diagram)
+    context = simulator.get_mutable_context()
+    simulator.Initialize()
+    status, message = "ok", ""
+    wall_start = time.perf_counter()
+    next_report = 0.0
+    t = 0.0
+    while t < duration - 1e-12:
+        t = min(t + CHECK_PERIOD, duration)
+        try:
+            simulator.AdvanceTo(t)
+        except (RuntimeError, ValueError) as e:
+            status, message = "unstable", f"{type(e).__name__}: {e}"
+            break
+        reason = _divergence(loop, context)
+        if reason is not None:
+            status, message = "unstable", f"at t = {t:.3f} s: {reason}"
+            break
+        if progress is not None and t >= next_report:
+            progress(t, duration)
+            next_report += max(duration / 10.0, CHECK_PERIOD)
+    return status, message, context.get_time(), time.perf_counter() - wall_start, \
+        context
+
+
+def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
+    scenario = loop.parts.scenario
+    parts = loop.parts
+    result = {
+        "scenario": name,
+        "description": scenario.description,
+        "status": status,
+        "message": message,
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time,
+        "realtime_factor": sim_time / wall_time if wall_time > 0 else None,
+        "plant_time_step_s": scenario.station.plant_time_step_s,
+        "control_period_s": scenario.station.control_period_s,
+    }
+    times, x = logs["cheat.state"]
+    n = parts.control_plant.num_positions()
+    if times.size == 0:
+        return result
+    mask = M.window_mask(times, scenario.metrics.error_window_s, sim_time)
+    result["error_window_s"] = [
+        float(times[mask][0]) if np.any(mask) else None,
+        float(times[mask][-1]) if np.any(mask) else None]
+    errors = M.tracking_errors(parts.control_plant, parts.handles.tool_tip_frame,
+                               parts.trajectory, times, x[:n])
+    pos, ori = M.max_abs_errors(errors, mask)
+    result["max_abs_position_error_mm"] = pos
+    result["max_abs_orientation_error_deg"] = ori
+    t_enc, q_enc = logs["q_measured"]
+    errors_enc = M.tracking_errors(parts.control_plant,
+                                   parts.handles.tool_tip_frame, parts.trajectory,
+                                   t_enc, q_enc)
+    pos, ori = M.max_abs_errors(errors_enc, M.window_mask(
+        t_enc, scenario.metrics.error_window_s, sim_time))
+    result["max_abs_position_error_encoder_mm"] = pos
+    result["max_abs_orientation_error_encoder_deg"] = ori
+    if "velocity_estimate" in loop.systems:
+        key = loop.systems["velocity_estimate"]
+        t_v, qd_hat = logs[key]
+        qd_true = x[n:, :qd_hat.shape[1]]
+        mask_v = M.window_mask(t_v, scenario.metrics.error_window_s, sim_time)
+        if np.any(mask_v):
+            result["velocity_rms_error"] = M.rms(qd_hat - qd_true, mask_v)
+    params = parts.station.friction_parameters
+    result["friction_theta_true"] = {
+        "viscous_Nms_per_rad": list(params.viscous),
+        "coulomb_Nm": list(params.coulomb),
+        "static_Nm": list(params.static),
+        "decay_s2_per_rad2": params.decay,
+    }
+    t_f, tau_f = logs["cheat.friction_torque"]
+    if np.any(mask):
+        result["friction_torque_rms_Nm"] = M.rms(tau_f, mask)
+    t_u, u = logs["cheat.actuation_applied"]
+    result["max_abs_torque_Nm"] = np.max(np.abs(u), axis=1).tolist()
+    if scenario.station.surface.enabled:
+        t_c, f_c = logs["cheat.f_contact_W"]
+        desired = getattr(scenario.controller, "desired_force_N", [0, 0, 0])
+        result.update(M.contact_force_figures(t_c, f_c[2], desired[2]))
+    return result
+
+
+def _json_ready(value):
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def write_outputs(out_dir, metrics, logs):
+    os.makedirs(out_dir, exist_ok=True)
+    with open(os.path.join(out_dir, "metrics.json"), "w") as f:
+        json.dump(_json_ready(metrics), f, indent=2)
+        f.write("\n")
+    arrays = {}
+    for name, (times, data) in logs.items():
+        arrays[name] = data
+        arrays[name + ".t"] = times
+    np.savez_compressed(os.path.join(out_dir, "log.npz"), **arrays)
+
+
+def print_progress(t, duration):
+    print(f"  t = {t:6.2f} / {duration:.2f} s", file=sys.stderr, flush=True)
+
+
+def run(scenario, *, name, out_dir=None, progress=None):
+    """Builds, simulates, measures; writes metrics.json and log.npz if out_dir."""
+    loop = build_closed_loop(scenario)
+    status, message, sim_time, wall_time, context = simulate(
+        loop, scenario.duration_s, progress=progress)
+    logs = _collect_logs(loop, context)
+    metrics = compute_metrics(loop, logs, name=name, sim_time=sim_time,
+                              wall_time=wall_time, status=status, message=message)
+    if out_dir is not None:
+        write_outputs(out_dir, metrics, logs)
+    return RunResult(metrics, logs, loop)

@@ -1,0 +1,260 @@
+"""Scenarios: strict YAML into dataclasses, and the closed loop they describe.
+
+A scenario (diagrams/NAME.yaml) names the simulated robot (StationConfig), the
+task trajectory, one controller and how to measure the run. Loading is strict:
+`pydrake.common.yaml.yaml_load_typed` rejects unknown or mistyped keys, then
+`Scenario.validate()` checks values and lengths; both raise with a message that
+names the field. `build_closed_loop(scenario)` wires station, controller and
+loggers in one DiagramBuilder and returns the diagram with its handles.
+
+The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc. Each
+controller type registers the function that adds it to a builder in
+CONTROLLER_BUILDERS.
+"""
+
+import dataclasses as dc
+import glob
+import os
+import typing
+
+import numpy as np
+import yaml
+from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from drake_osc.observer_loop import ObserverController
+from drake_osc.opspace import OperationalSpaceModel
+from drake_osc.reference import ReferenceIdeal, add_reference_ideal
+from drake_osc.sensors import quantize
+from drake_osc.station import StationConfig, make_control_plant, make_station
+from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+
+DIAGRAMS_DIR = os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "diagrams")
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be loaded or built; the message names the cause."""
+
+
+@dc.dataclass
+class MetricsConfig:
+    """error_window_s: [t0, t1] over which max tracking errors are taken (t1 < 0
+    means the end of the run); the thesis' tables are steady-state maxima."""
+    error_window_s: list[float] = dc.field(default_factory=lambda: [5.0, -1.0])
+
+
+ControllerConfig = typing.Union[ReferenceIdeal, ObserverController]
+
+# Controller config type -> function(builder, loop_parts, config) -> dict of
+# named systems; filled below and by the controller modules.
+CONTROLLER_BUILDERS = {}
+
+
+@dc.dataclass
+class Scenario:
+    """One experiment: the simulated robot, the task, the controller."""
+    description: str = ""
+    duration_s: float = 10.0
+    station: StationConfig = dc.field(default_factory=StationConfig)
+    trajectory: CircleTrajectoryConfig = dc.field(
+        default_factory=CircleTrajectoryConfig)
+    controller: ControllerConfig = dc.field(default_factory=ReferenceIdeal)
+    metrics: MetricsConfig = dc.field(default_factory=MetricsConfig)
+    log_period_s: float = 1e-3
+
+    def validate(self):
+        if not self.duration_s > 0:
+            raise ScenarioError(f"duration_s = {self.duration_s}: must be > 0")
+        if not self.log_period_s > 0:
+            raise ScenarioError(f"log_period_s = {self.log_period_s}: must be > 0")
+        window = self.metrics.error_window_s
+        if len(window) != 2 or (window[1] >= 0 and window[1] <= window[0]):
+            raise ScenarioError(
+                f"metrics.error_window_s = {window}: expected [t0, t1] with "
+                "t1 > t0 (or t1 < 0 for the end of the run)")
+        try:
+            self.station.validate()
+            self.trajectory.validate()
+            self.controller.validate()
+        except ScenarioError:
+            raise
+        except ValueError as e:
+            raise ScenarioError(str(e)) from e
+
+
+def scenario_names():
+    """The scenarios in diagrams/, sorted."""
+    return sorted(os.path.splitext(os.path.basename(p))[0]
+                  for p in glob.glob(os.path.join(DIAGRAMS_DIR, "*.yaml")))
+
+
+def scenario_path(name_or_file):
+    """diagrams/NAME.yaml for a scenario name, or the given .yaml file."""
+    if name_or_file.endswith((".yaml", ".yml")):
+        if not os.path.isfile(name_or_file):
+            raise ScenarioError(f"scenario file not found: {name_or_file}")
+        return name_or_file
+    path = os.path.join(DIAGRAMS_DIR, name_or_file + ".yaml")
+    if not os.path.isfile(path):
+        raise ScenarioError(
+            f"unknown scenario {name_or_file!r}; known: "
+            f"{', '.join(scenario_names())}")
+    return path
+
+
+def _apply_override(data, key, value_text):
+    """Sets data[a][b]... = YAML(value_text) for key 'a.b...'; only existing keys
+    of the file or of the schema may be set (checked by the typed load)."""
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        child = node.get(part)
+        if child is None:
+            child = {}
+            node[part] = child
+        if not isinstance(child, dict):
+            raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
+        node = child
+    node[parts[-1]] = yaml_load_data(f"value: {value_text}")["value"]
+
+
+class _TaggedMapping(dict):
+    """A mapping that yaml_load_data read with a type tag (its "_tag" key)."""
+
+
+def _restore_tags(node):
+    if isinstance(node, dict):
+        items = {k: _restore_tags(v) for k, v in node.items() if k != "_tag"}
+        if "_tag" in node:
+            tagged = _TaggedMapping(items)
+            tagged.tag = node["_tag"]
+            return tagged
+        return items
+    if isinstance(node, list):
+        return [_restore_tags(v) for v in node]
+    return node
+
+
+class _TagDumper(yaml.SafeDumper):
+    pass
+
+
+_TagDumper.add_representer(
+    _TaggedMapping,
+    lambda dumper, data: dumper.represent_mapping(data.tag, dict(data)))
+
+
+def _dump_with_tags(data):
+    """YAML text of data from yaml_load_data, its "_tag" keys as tags again."""
+    return yaml.dump(_restore_tags(data), Dumper=_TagDumper)
+
+
+def load_scenario(name_or_file, overrides=()):
+    """Loads and validates a scenario; `overrides` are 'key.path=value' strings.
+
+    Errors name the file, or the first --set item that makes the load fail.
+    """
+    path = scenario_path(name_or_file)
+    try:
+        data = yaml_load_file(path, private=True)
+    except RuntimeError as e:
+        raise ScenarioError(f"{path}: {_first_line(e)}") from e
+    scenario = _load_typed(data, where=path)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(f"--set {item!r}: expected key=value")
+        key, value = item.split("=", 1)
+        _apply_override(data, key.strip(), value.strip())
+        scenario = _load_typed(data, where=f"--set {item}")
+    scenario.validate()
+    return scenario
+
+
+def _load_typed(data, *, where):
+    try:
+        return yaml_load_typed(schema=Scenario, data=_dump_with_tags(data))
+    except (RuntimeError, TypeError, ValueError) as e:
+        raise ScenarioError(f"{where}: {_first_line(e)}") from e
+
+
+def _first_line(error):
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
+
+
+class LoopParts:
+    """What a controller builder needs: station, nominal model, trajectory."""
+
+    def __init__(self, scenario, station, control_plant, handles, model,
+                 trajectory, q0_measured):
+        self.scenario = scenario
+        self.station = station
+        self.control_plant = control_plant
+        self.handles = handles
+        self.model = model
+        self.trajectory = trajectory
+        self.q0_measured = q0_measured
+
+
+class ClosedLoop:
+    """The built closed loop: the diagram, its parts, and its loggers by name."""
+
+    def __init__(self, diagram, parts, systems, loggers):
+        self.diagram = diagram
+        self.parts = parts
+        self.systems = systems
+        self.loggers = loggers
+
+
+def build_closed_loop(scenario: Scenario) -> ClosedLoop:
+    """Station + controller + loggers, in one named Diagram."""
+    scenario.validate()
+    builder = DiagramBuilder()
+    station = make_station(scenario.station)
+    builder.AddNamedSystem("station", station.diagram)
+    control_plant, handles = make_control_plant()
+    model = OperationalSpaceModel(control_plant, handles.tool_tip_frame)
+    # The task starts where the encoders say the tool is, as on the hardware.
+    q0_measured = quantize(np.asarray(scenario.station.initial_q_rad),
+                           station.encoders.counts_per_radian())
+    start = model.evaluate(q0_measured)
+    trajectory = CircleTrajectory(scenario.trajectory, start.p_WE, start.R_WE)
+    parts = LoopParts(scenario, station, control_plant, handles, model,
+                      trajectory, q0_measured)
+    add_controller = CONTROLLER_BUILDERS[type(scenario.controller)]
+    systems = add_controller(builder, parts, scenario.controller)
+
+    loggers = {}
+    period = scenario.log_period_s
+    station_system = station.diagram
+    for port_name in ("q_measured", "F_S", "cheat.state", "cheat.friction_torque",
+                      "cheat.f_contact_W", "cheat.actuation_applied"):
+        logger = LogVectorOutput(station_system.GetOutputPort(port_name), builder,
+                                 period)
+        logger.set_name(f"log[{port_name}]")
+        loggers[port_name] = logger
+    for system_name, port_names in systems.get("logged_outputs", {}).items():
+        system = systems[system_name]
+        for port_name in port_names:
+            key = f"{system_name}.{port_name}"
+            logger = LogVectorOutput(system.GetOutputPort(port_name), builder,
+                                     period)
+            logger.set_name(f"log[{key}]")
+            loggers[key] = logger
+    diagram = builder.Build()
+    diagram.set_name(f"closed_loop")
+    return ClosedLoop(diagram, parts, systems, loggers)
+
+
+def _add_reference_ideal(builder, parts, config):
+    systems = add_reference_ideal(
+        builder, parts.station.diagram, parts.control_plant, parts.model,
+        parts.trajectory, config, q0=parts.q0_measured,
+        duration=parts.scenario.duration_s,
+        control_period=parts.scenario.station.control_period_s)
+    return systems
+
+
+CONTROLLER_BUILDERS[ReferenceIdeal] = _add_reference_ideal
