@@ -205,10 +205,14 @@ def elastoplastic_friction_step(q, qdot, proxy, *, viscous, coulomb, static, dec
     qdot = np.asarray(qdot, dtype=float)
     level = stribeck_level(qdot, coulomb, static, decay)
     tau_bristle = stiffness * (q - proxy) + damping * qdot
-    tau_dry = np.clip(tau_bristle, -level, level)
+    tau_dry = np.minimum(np.maximum(tau_bristle, -level), level)
     tau_f = viscous * qdot + tau_dry
-    proxy_next = q - (tau_dry - damping * qdot) / stiffness
-    return tau_f, proxy_next
+    return tau_f, proxy_after_step(q, qdot, tau_dry, stiffness, damping)
+
+
+def proxy_after_step(q, qdot, tau_dry, stiffness, damping):
+    """p_next = q - (tau_dry - D qd) / K: the proxy that carries tau_dry."""
+    return q - (tau_dry - damping * qdot) / stiffness
 
 
 class JointFriction(LeafSystem):
@@ -413,8 +417,14 @@ class JointFriction(LeafSystem):
         output.SetFromVector(-self._friction_torque_port.Eval(context))
 
     def _Update(self, context, discrete_state):
-        _, proxy_next = self._Step(context)
-        discrete_state.set_value(self._proxy_index, proxy_next)
+        # Reuse the (cached) friction torque of this step instead of recomputing.
+        x = self._state_port.Eval(context)
+        n = self._n
+        q, qdot = x[:n], x[n:]
+        tau_dry = (self._friction_torque_port.Eval(context)
+                   - self._model["viscous"] * qdot)
+        discrete_state.set_value(self._proxy_index, proxy_after_step(
+            q, qdot, tau_dry, self._model["stiffness"], self._model["damping"]))
 
     def _Initialize(self, context, discrete_state):
         x = self._state_port.Eval(context)

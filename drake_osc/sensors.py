@@ -162,7 +162,7 @@ class ForceTorqueSensor(LeafSystem):
 
     def _reading(self, context):
         F_C = self._reaction_port.Eval(context)[self._joint]
-        wrench = -np.r_[F_C.translational(), F_C.rotational()] - self._tare
+        wrench = -np.concatenate([F_C.translational(), F_C.rotational()]) - self._tare
         if np.any(self._noise_std > 0):
             tick = int(np.floor(context.get_time() / self._time_step + 1e-9))
             wrench = wrench + self._noise_std * _tick_rng(
