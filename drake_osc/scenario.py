@@ -158,7 +158,7 @@ def load_scenario(name_or_file, overrides=()):
     """
     path = scenario_path(name_or_file)
     try:
-        data = yaml_load_file(path, private=True)
+        data = yaml_load_file(path)
     except RuntimeError as e:
         raise ScenarioError(f"{path}: {_first_line(e)}") from e
     scenario = _load_typed(data, where=path)

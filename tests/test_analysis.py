@@ -1,0 +1,35 @@
+"""Signal analysis used by the experiments, on signals with known answers."""
+
+import numpy as np
+import pytest
+
+from drake_osc.analysis import high_frequency_rms, lag_s, rms_error
+
+DT = 1e-3
+T = np.arange(0, 10, DT)
+
+
+def test_rms_error_of_a_constant_offset():
+    truth = np.sin(T)
+    assert rms_error(truth + 0.3, truth) == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.004, 0.0125])
+def test_lag_of_a_delayed_sinusoid(delay):
+    truth = np.sin(2 * np.pi * 0.5 * T)
+    delayed = np.sin(2 * np.pi * 0.5 * (T - delay))
+    assert lag_s(delayed, truth, DT)[0] == pytest.approx(delay, abs=2e-4)
+
+
+def test_lead_is_negative():
+    truth = np.sin(2 * np.pi * 0.5 * T)
+    leading = np.sin(2 * np.pi * 0.5 * (T + 0.006))
+    assert lag_s(leading, truth, DT)[0] == pytest.approx(-0.006, abs=2e-4)
+
+
+def test_high_frequency_rms_separates_the_bands():
+    slow = 2.0 * np.sin(2 * np.pi * 1.0 * T)
+    fast = 0.1 * np.sin(2 * np.pi * 120.0 * T)
+    rms = high_frequency_rms(slow + fast, DT, 50.0)[0]
+    assert rms == pytest.approx(0.1 / np.sqrt(2), rel=1e-6)
+    assert high_frequency_rms(slow, DT, 50.0)[0] < 1e-10
