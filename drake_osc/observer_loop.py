@@ -8,6 +8,11 @@
 """
 
 import dataclasses as dc
+import math
+
+from drake_osc.controllers import ObserverBasedController
+from drake_osc.observers import BackwardDifferenceVelocity, VelocityObserver
+from drake_osc.opspace_dynamics import OperationalSpaceDynamics
 
 # (3.62): the observer-controller's gains [1/s]; (4.34): k_i; (3.63)/(4.35): the
 # backward-difference controller's gains.
@@ -35,6 +40,9 @@ class ObserverController:
     integrator: "rk4" (Remark 8) or "euler" over each 1 ms tick.
     estimation_error: "linearized" x̃ = J(q)(q − q̂) (3.49), the thesis' choice,
       or "exact" x(q) − x̂(q̂) by forward kinematics.
+    initial_q_hat_offset_rad: q̂(0) − q_measured(0) [rad] per joint (zeros: the
+      observer starts at the measurement; non-zero to test convergence from a
+      wrong initial estimate). Observer only.
     """
     velocity_source: str = "observer"
     k_nd: list[float] = dc.field(default_factory=lambda: list(OC_K_ND))
@@ -44,6 +52,8 @@ class ObserverController:
     integrator: str = "rk4"
     estimation_error: str = "linearized"
     filter_cutoff_hz: float = 100.0
+    initial_q_hat_offset_rad: list[float] = dc.field(
+        default_factory=lambda: [0.0] * 6)
 
     def validate(self):
         for name in ("k_nd", "k_s", "k", "k_i"):
@@ -63,3 +73,76 @@ class ObserverController:
         if not 0 < self.filter_cutoff_hz < 500:
             raise ValueError(f"controller.filter_cutoff_hz = {self.filter_cutoff_hz}"
                              ": allowed (0, 500) Hz (below Nyquist at 1 kHz)")
+        offset = self.initial_q_hat_offset_rad
+        if len(offset) != 6 or any(not math.isfinite(v) for v in offset):
+            raise ValueError(
+                f"controller.initial_q_hat_offset_rad = {list(offset)}: expected "
+                f"6 finite joint offsets [rad], got {len(offset)} values")
+
+
+def add_observer_controller(builder, parts, config: ObserverController):
+    """Adds the ch. 3 / ch. 4 observer-controller loop to `builder`.
+
+    Adds and names "opspace" (OperationalSpaceDynamics), the velocity source
+    ("observer", a VelocityObserver, or "backward_difference", a
+    BackwardDifferenceVelocity) and "controller" (ObserverBasedController), and
+    connects them to parts.station.diagram's "q_measured" and "actuation" ports
+    (the station must already be in `builder`). parts: a scenario.LoopParts.
+
+    Returns the named systems plus
+      "logged_outputs": {system name: [output port names to log]},
+      "velocity_estimate": "<system>.<port>" of the logged JOINT velocity
+        estimate (observer.qdot_hat or backward_difference.qdot_filtered).
+    """
+    config.validate()
+    station = parts.station.diagram
+    time_step = parts.scenario.station.control_period_s
+    q_measured = station.GetOutputPort("q_measured")
+
+    opspace = builder.AddNamedSystem("opspace",
+                                     OperationalSpaceDynamics(parts.model))
+    builder.Connect(q_measured, opspace.get_input_port_q_measured())
+    controller = builder.AddNamedSystem("controller", ObserverBasedController(
+        time_step=time_step, k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i,
+        trajectory=parts.trajectory))
+    builder.Connect(opspace.get_output_port_opspace(),
+                    controller.get_input_port_opspace())
+    builder.Connect(controller.get_output_port_actuation(),
+                    station.GetInputPort("actuation"))
+
+    if config.velocity_source == "observer":
+        source_name = "observer"
+        source = builder.AddNamedSystem(source_name, VelocityObserver(
+            time_step=time_step, k=config.k, k_i=config.k_i,
+            estimation_error=config.estimation_error,
+            integrator=config.integrator,
+            initial_q_hat_offset=config.initial_q_hat_offset_rad))
+        builder.Connect(controller.get_output_port_F_command(),
+                        source.get_input_port_F_command())
+        source_logs = ["xdot_hat", "qdot_hat", "x_tilde"]
+        velocity_estimate = f"{source_name}.qdot_hat"
+    else:
+        source_name = "backward_difference"
+        source = builder.AddNamedSystem(source_name, BackwardDifferenceVelocity(
+            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
+        source_logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
+                       "x_tilde"]
+        velocity_estimate = f"{source_name}.qdot_filtered"
+    builder.Connect(q_measured, source.get_input_port_q_measured())
+    builder.Connect(opspace.get_output_port_opspace(),
+                    source.get_input_port_opspace())
+    builder.Connect(source.get_output_port_xdot_hat(),
+                    controller.get_input_port_xdot_hat())
+    builder.Connect(source.get_output_port_x_tilde(),
+                    controller.get_input_port_x_tilde())
+
+    return {
+        "opspace": opspace,
+        source_name: source,
+        "controller": controller,
+        "logged_outputs": {
+            source_name: source_logs,
+            "controller": ["F_command", "tracking_error"],
+        },
+        "velocity_estimate": velocity_estimate,
+    }

@@ -23,7 +23,7 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.observer_loop import ObserverController
+from drake_osc.observer_loop import ObserverController, add_observer_controller
 from drake_osc.opspace import OperationalSpaceModel
 from drake_osc.reference import ReferenceIdeal, add_reference_ideal
 from drake_osc.sensors import quantize
@@ -258,3 +258,4 @@ def _add_reference_ideal(builder, parts, config):
 
 
 CONTROLLER_BUILDERS[ReferenceIdeal] = _add_reference_ideal
+CONTROLLER_BUILDERS[ObserverController] = add_observer_controller

@@ -289,7 +289,10 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     station_builder = DiagramBuilder()
     plant_config = MultibodyPlantConfig(
         time_step=h, contact_model="point",
-        discrete_contact_approximation=config.discrete_contact_approximation)
+        discrete_contact_approximation=config.discrete_contact_approximation,
+        # The plant steps in a discrete update, so a controller updating at t_k
+        # reads q(t_k), the state before that step (tests/test_controllers.py).
+        use_sampled_output_ports=False)
     plant, scene_graph = AddMultibodyPlant(plant_config, station_builder)
     plant.set_name("truth_plant")
     mass_scale, com_scale, inertia_scale = config.uncertainty.scales()

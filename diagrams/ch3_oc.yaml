@@ -1,0 +1,29 @@
+# Ch. 3 observer-controller (OC), parametric uncertainty; Table 3.1.
+# Thesis: (3.3)-(3.4), (3.8)-(3.11), gains (3.62), RK4 (Remark 8). Trajectory (4.33)/(3.51): 50 mm circle in X, Y, Z at
+# f = 0.1 Hz (sin(0.2 pi t)); ch. 3 gives no f, but its BD row of Table 3.1
+# is identical to Table 4.1's, so both chapters ran the same trajectory.
+# Parametric uncertainty: every link's mass, COM and inertia of the truth
+# plant scaled by a seeded uniform factor in [0.9, 1.1] (the controller
+# keeps the nominal model).
+description: >-
+  Ch. 3 observer-controller (OC), parametric uncertainty; Table 3.1.
+duration_s: 30.0
+station:
+  friction:
+    preset: thesis
+  uncertainty:
+    random_relative: 0.1
+    seed: 2007
+trajectory:
+  amplitude_m: 0.05
+  frequency_hz: 0.1
+  axes: xyz
+controller: !ObserverController
+  velocity_source: observer
+  k_nd: [220, 220, 220, 66, 66, 66]
+  k: [200, 200, 200, 60, 60, 60]
+  k_s: [180, 180, 180, 54, 54, 54]
+  k_i: [0, 0, 0, 0, 0, 0]
+  integrator: rk4
+metrics:
+  error_window_s: [10.0, -1.0]

@@ -1,0 +1,665 @@
+"""Adaptive friction identification: the laws (5.53), (6.5) and (7.43).
+
+Math in functions, one per law, each returning theta_hat after one tick; wiring
+in the LeafSystem FrictionAdapter. Equation numbers are those of Xia (2007);
+SI units (rad, s, N m). theta = [tau_vis; tau_cou; tau_sti] (5.14), 3n = 18
+entries, joint 1 first in each block; tau_dec (`decay`) is known (Sec. 5.2.2).
+
+    observed (ch. 5)  theta+ = theta - K_ad W_j^T(qhd_-) D_q                (5.53)
+                      D_q = q - q_- - qhd_- dt
+    filtered (ch. 6)  theta+ = theta + dt K_ad W_j^T(qd_f) J^-1 r      (6.5), Euler
+                      r = (xd_d - J qd_f) + K_f e                      (6.3), (6.4)
+    desired  (ch. 7)  theta+ = theta - K_ad W_j^T(qhd_-, qd_d-) D_q            (7.43)
+
+(`_-`: the previous tick; qhd: the observer's joint velocity, qd_f: the filtered
+backward difference, qd_d = J^-1 xd_d: the desired joint velocity.)
+tau_f_hat = W_j theta_hat (5.19)/(6.7)/(7.11), f_hat = J^-T tau_f_hat (5.20).
+
+The sign of (5.15)/(5.53) (checked; the printed sign is the convergent one)
+-------------------------------------------------------------------------
+With friction on the left of the dynamics, A qdd + B qd + g + tau_f = Gamma
+(2.4), f = J^-T tau_f (2.7)-(2.8), and the observer (5.2) subtracting f_hat,
+the observer error obeys (5.35):
+    Lambda xtdd + (Psi + Psi_hat + k Lambda) xtd + k_i xt = -(f - f_hat).
+With theta_tilde = theta - theta_hat, f - f_hat ~ J^-T W_j theta_tilde (W_j
+taken at qhd for both, as the thesis does implicitly), and V_0 of (5.29), the
+cross terms of V_0' are  -xtd^T J^-T W_j theta_tilde - theta_tilde^T K_ad^-1
+theta_hat' = -theta_tilde^T (W_j^T qt + K_ad^-1 theta_hat'), qt = J^-1 xtd =
+qd - qhd (5.16). They cancel for theta_hat' = -K_ad W_j^T qt: exactly (5.15).
+(5.52)-(5.53) integrate it over one tick (int qd dt = q - q_-), same sign.
+Physically: friction underestimated -> the arm is slower than the observer's
+model -> qt has the sign opposite to the motion -> W_j^T qt < 0 -> theta_hat
+grows. tests/test_friction_adaptation.py checks it on a 1-DoF plant (the
+printed sign converges, the flipped one runs away).
+
+Note that D_q = (q - qh) - (q_- - qh_-) for an Euler observer (qh = qh_- +
+qhd_- dt): the law integrates the observer's *position* error. Hence it needs
+the observer (with f_hat in (5.2)) to mean anything: with "the true qd
+delayed" in place of qhd, D_q = qdd dt^2 / 2 carries no friction information.
+And with the integral term k_i xt of (4.2)/(5.2) a constant friction mismatch
+is absorbed in a steady xt = -mismatch / k_i, so qt -> 0 while the sign is
+constant: the Coulomb/static columns learn at the velocity reversals (about
+2 K_ad / k_i of the mismatch per half cycle, per unit of W_j^T J^-T k_i^-1 J^-1
+W_j in 6-D), and the viscous column barely learns at all.
+
+Choices where the thesis is silent or ambiguous
+-----------------------------------------------
+* ch. 6, stiction column (Remark 11: "we do not include stiction term"): theta
+  keeps 18 entries (same ports, metrics and logs for every law) and the third
+  block is FROZEN at its initial value (zeros by default, i.e. no stiction
+  compensation). Table 6.3 nevertheless lists identified tau_sti values; we
+  follow the remark, not the table.
+* ch. 7, which velocity goes where (7.9)-(7.11), (7.43): the viscous column
+  diag(qd_d) uses the desired joint velocity qd_d = J^-1(q) xd_d(t) (the
+  thesis' "qhd_d"), the sgn and Stribeck columns the observed qhd; D_q is the
+  one of (5.53), with the observed qhd (the printed "qd(t - dt)" in (7.43) and
+  "dq/dt - qd" in (7.42) can only be the observed velocity: qd is not
+  measured). All regressor velocities are those of the previous tick.
+* Standstill freeze (Remark 13, ch. 7: "temporarily stop friction adaptation
+  ... when a robot is close to a standstill"): per joint j, the three
+  parameters of joint j are not adapted while |v_j| < freeze_speed, v being
+  the velocity of the law's viscous column: qhd_- (observed), qd_f
+  (filtered), qd_d- (desired; noise-free, so the freeze itself does not
+  chatter with encoder noise). 0 disables it. Applied to every law (the thesis
+  states it for ch. 7 only). The friction *estimate* is not frozen.
+* Nonnegativity (NOT in the thesis): optionally theta_hat+ = max(theta_hat+, 0)
+  after each tick. With a diagonal K_ad this is the projection onto the
+  nonnegative orthant in the K_ad^-1 metric of V_0, so it never increases
+  theta_tilde^T K_ad^-1 theta_tilde when the true theta >= 0.
+"""
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from drake_osc.friction import DEFAULT_DECAY
+from drake_osc.opspace import pose_error
+from drake_osc.opspace_dynamics import opspace_value
+
+NUM_JOINTS = 6
+NUM_PARAMETERS = 3 * NUM_JOINTS
+LAWS = ("observed", "filtered", "desired")
+
+# Sec. 5.5: "All the diagonal terms of the 18x18 friction adaptation gains K_ad
+# were selected to be 500"; Sec. 7.5: "... to be 100". Chapter 6 gives no K_ad
+# (Sec. 6.4 gives k = 50 and K_f (6.19) only): FILTERED_K_AD is this project's
+# ASSUMPTION (see thesis_adaptation_config).
+THESIS_K_AD = {"observed": 500.0, "desired": 100.0}
+FILTERED_K_AD = 100.0
+# (6.19): K_f = diag{32, 37, 43, 53, 77, 50} [1/s].
+THESIS_K_F = (32.0, 37.0, 43.0, 53.0, 77.0, 50.0)
+DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
+
+
+# ---------------------------------------------------------------------------
+# Regressor, estimate, gains.
+# ---------------------------------------------------------------------------
+
+def _columns(qdot_viscous, qdot_sign, decay):
+    """The diagonals of the three blocks of W_j (5.13)/(7.10), each (n,)."""
+    s = np.sign(qdot_sign)
+    return qdot_viscous, s, s * np.exp(-decay * qdot_sign * qdot_sign)
+
+
+def mixed_friction_regressor(qdot_viscous, qdot_sign, decay):
+    """W_j(qhd, qd_d) of (7.10), n x 3n:
+    [diag(qd_viscous), diag(sgn qd_sign), diag(sgn(qd_sign) exp(-tau_dec qd_sign^2))].
+
+    With qdot_viscous = qdot_sign = qd it is W_j(qd) of (5.13)
+    (friction.friction_regressor).
+    """
+    c1, c2, c3 = _columns(np.asarray(qdot_viscous, dtype=float),
+                          np.asarray(qdot_sign, dtype=float),
+                          np.asarray(decay, dtype=float))
+    return np.hstack([np.diag(c1), np.diag(c2), np.diag(c3)])
+
+
+def _regressor_transpose_times(qdot_viscous, qdot_sign, decay, v):
+    """W_j^T v without forming W_j (its blocks are diagonal)."""
+    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay)
+    return np.concatenate([c1 * v, c2 * v, c3 * v])
+
+
+def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None):
+    """tau_f_hat = W_j(qd) theta_hat (5.19), (6.7) [N m].
+
+    qdot_viscous: the velocity of the viscous column if it differs from qdot,
+    i.e. (7.11) tau_f_hat = W_j(qhd, qd_d) theta_hat with qdot = qhd and
+    qdot_viscous = qd_d. theta_hat: 3n; qdot: n.
+    """
+    qdot = np.asarray(qdot, dtype=float)
+    theta = np.asarray(theta_hat, dtype=float).reshape(3, -1)
+    c1, c2, c3 = _columns(qdot if qdot_viscous is None
+                          else np.asarray(qdot_viscous, dtype=float),
+                          qdot, np.asarray(decay, dtype=float))
+    return c1 * theta[0] + c2 * theta[1] + c3 * theta[2]
+
+
+def operational_friction(J_inv, tau_f_hat):
+    """f_hat = J^-T tau_f_hat (5.20), (6.8), (7.12) [N, N m]."""
+    return np.asarray(J_inv).T @ np.asarray(tau_f_hat, dtype=float)
+
+
+def filtered_tracking_error(xdot_desired, xdot_filtered, tracking_error, K_f):
+    """r = e_dot + K_f e, e_dot = xd_d - xhd (6.3)-(6.4); K_f: 6-vector (diagonal)."""
+    return (np.asarray(xdot_desired, dtype=float)
+            - np.asarray(xdot_filtered, dtype=float)
+            + np.asarray(K_f, dtype=float) * np.asarray(tracking_error, dtype=float))
+
+
+def adaptation_gain_vector(K_ad, n=NUM_JOINTS):
+    """The diagonal of K_ad (3n) from 1 value (all), 3 (per block [viscous,
+    Coulomb, static]) or 3n values."""
+    gains = np.asarray(K_ad, dtype=float).reshape(-1)
+    if gains.size == 1:
+        return np.full(3 * n, gains[0])
+    if gains.size == 3:
+        return np.repeat(gains, n)
+    if gains.size == 3 * n:
+        return gains.copy()
+    raise ValueError(f"K_ad has {gains.size} values; allowed: 1 (all), 3 (per "
+                     f"block [viscous, Coulomb, static]) or {3 * n}")
+
+
+def standstill_mask(speed, freeze_speed):
+    """True for the joints that adapt: |v_j| >= freeze_speed (Remark 13).
+
+    freeze_speed = 0 disables the freeze (every joint adapts)."""
+    return np.abs(np.asarray(speed, dtype=float)) >= freeze_speed
+
+
+def _finish(theta_hat, increment, speed, freeze_speed, nonnegative):
+    theta_hat = np.asarray(theta_hat, dtype=float)
+    if freeze_speed > 0.0:
+        increment = increment * np.tile(standstill_mask(speed, freeze_speed), 3)
+    theta_next = theta_hat + increment
+    if nonnegative:
+        np.maximum(theta_next, 0.0, out=theta_next)
+    return theta_next
+
+
+# ---------------------------------------------------------------------------
+# The three laws, one tick each.
+# ---------------------------------------------------------------------------
+
+def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
+                             K_ad, decay, time_step,
+                             freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True):
+    """theta_hat(t) by (5.53), chapter 5, from theta_hat(t - dt):
+
+        D_q = q(t) - q(t - dt) - qhd(t - dt) dt
+        theta_hat(t) = theta_hat(t - dt) - K_ad W_j^T(qhd(t - dt)) D_q
+
+    q, q_previous: encoder readings q(t), q(t - dt) [rad]; qdot_hat_previous:
+    the observer's joint velocity qhd(t - dt) = J^-1 xhd (5.17) [rad/s].
+    K_ad: scalar or 3n diagonal; decay: tau_dec [s^2/rad^2]; time_step: dt [s].
+    Freeze (joint j not adapted while |qhd_j(t - dt)| < freeze_speed) and
+    clipping at 0 (nonnegative) as in the module doc. The sign is (5.15)'s,
+    derived there.
+    """
+    qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
+    D_q = (np.asarray(q, dtype=float) - np.asarray(q_previous, dtype=float)
+           - qdot_prev * time_step)
+    increment = -K_ad * _regressor_transpose_times(qdot_prev, qdot_prev, decay,
+                                                   D_q)
+    return _finish(theta_hat, increment, qdot_prev, freeze_speed, nonnegative)
+
+
+def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
+                            qdot_desired_previous, *, K_ad, decay, time_step,
+                            freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True):
+    """theta_hat(t) by (7.43), chapter 7, from theta_hat(t - dt):
+
+        D_q = q(t) - q(t - dt) - qhd(t - dt) dt                  (as (5.53))
+        theta_hat(t) = theta_hat(t - dt) - K_ad W_j^T(qhd(t - dt), qd_d(t - dt)) D_q
+        W_j(qhd, qd_d) = [diag(qd_d), diag(sgn qhd), diag(sgn(qhd) e^(-tau_dec qhd^2))]
+
+    qdot_desired_previous: qd_d(t - dt) = J^-1(q) xd_d [rad/s], the desired
+    joint velocity (the viscous column); qdot_hat_previous: the observer's
+    qhd(t - dt) (the sign columns and D_q). Joint j is frozen while
+    |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments as
+    observed_adaptation_step.
+    """
+    qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
+    qdot_d_prev = np.asarray(qdot_desired_previous, dtype=float)
+    D_q = (np.asarray(q, dtype=float) - np.asarray(q_previous, dtype=float)
+           - qdot_prev * time_step)
+    increment = -K_ad * _regressor_transpose_times(qdot_d_prev, qdot_prev, decay,
+                                                   D_q)
+    return _finish(theta_hat, increment, qdot_d_prev, freeze_speed, nonnegative)
+
+
+def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
+                             xdot_desired, tracking_error, J_inv, *, K_ad, K_f,
+                             decay, time_step, freeze_speed=DEFAULT_FREEZE_SPEED,
+                             nonnegative=True):
+    """theta_hat after one explicit Euler step of (6.5), chapter 6:
+
+        r = (xd_d - xhd) + K_f e,   xhd = J qd_f                 (6.3), (6.4)
+        theta_hat+ = theta_hat + dt K_ad W_j^T(qd_f) J^-1 r      (6.5)
+
+    with the stiction block (entries 2n..3n-1) frozen (Remark 11). All inputs at
+    the current tick: qdot_filtered qd_f [rad/s] (backward difference +
+    low-pass), xdot_filtered xhd = J qd_f, xdot_desired xd_d, tracking_error
+    e = x_d - x (6.1) [m; rad], J_inv = J^-1(q); K_f: 6-vector (diagonal) [1/s].
+    Joint j is frozen while |qd_f,j| < freeze_speed. Other arguments as
+    observed_adaptation_step. Sign: (6.15) with theta_tilde = theta - theta_hat.
+    """
+    qdot_f = np.asarray(qdot_filtered, dtype=float)
+    r = filtered_tracking_error(xdot_desired, xdot_filtered, tracking_error, K_f)
+    increment = (time_step * K_ad) * _regressor_transpose_times(
+        qdot_f, qdot_f, decay, np.asarray(J_inv) @ r)
+    increment[2 * qdot_f.size:] = 0.0  # Remark 11: no stiction column.
+    return _finish(theta_hat, increment, qdot_f, freeze_speed, nonnegative)
+
+
+# ---------------------------------------------------------------------------
+# Configuration.
+# ---------------------------------------------------------------------------
+
+def _is_real(value):
+    return (isinstance(value, (int, float, np.integer, np.floating))
+            and not isinstance(value, bool) and math.isfinite(value))
+
+
+def _real_list(owner, name, value, sizes, allowed, condition):
+    sizes_text = " or ".join(str(s) for s in sizes)
+    try:
+        values = list(value)
+    except TypeError:
+        values = None
+    if values is None or len(values) not in sizes:
+        count = "not a list" if values is None else f"{len(values)} values"
+        raise ValueError(f"{owner}.{name} = {value!r} is {count}; allowed: a list "
+                         f"of {sizes_text} values, each {allowed}")
+    for i, x in enumerate(values):
+        if not (_is_real(x) and condition(float(x))):
+            raise ValueError(f"{owner}.{name}[{i}] = {x!r}; allowed: {allowed} "
+                             f"({name} = {list(values)!r})")
+
+
+@dataclasses.dataclass
+class FrictionAdaptationConfig:
+    """Parameters of FrictionAdapter. Defaults: the thesis' chapter 5 (5.53)."""
+
+    law: str = "observed"
+    """"observed" (5.53), "filtered" (6.5) or "desired" (7.43)."""
+
+    K_ad: list[float] = dataclasses.field(default_factory=lambda: [500.0])
+    """Diagonal of the 3n x 3n adaptation gain: 1 value (all 18 parameters, the
+    thesis' form), 3 (per block [viscous, Coulomb, static]) or 18, each >= 0
+    (0 freezes that parameter; the thesis requires > 0). Units: a gain on
+    D_q [rad] per tick, i.e. theta' = -K_ad W_j^T qt, qt [rad/s]: the viscous
+    entries in (N m s/rad)/(rad s^-1 . rad s^-1 . s), the others in
+    (N m)/(rad s^-1 . s). Thesis: [500] (Sec. 5.5), [100] (Sec. 7.5); ch. 6
+    gives none (FILTERED_K_AD = 100 is an assumption)."""
+
+    decay: float = DEFAULT_DECAY
+    """tau_dec of (2.5) [s^2/rad^2], > 0, known (Sec. 5.2.2); 1 in Secs. 5.5,
+    6.4.2, 7.5."""
+
+    K_f: list[float] = dataclasses.field(default_factory=lambda: list(THESIS_K_F))
+    """Law "filtered" only: K_f of (6.4) [1/s], 6 values > 0 [x y z phix phiy
+    phiz]; default (6.19). Must equal the ch. 6 controller's K_f (6.9)."""
+
+    theta_hat_initial: list[float] = dataclasses.field(
+        default_factory=lambda: [0.0] * NUM_PARAMETERS)
+    """theta_hat(0) = [tau_vis; tau_cou; tau_sti], 18 values [N m s/rad, N m,
+    N m] (>= 0 when nonnegative); zeros as in the thesis."""
+
+    freeze_speed_rad_s: float = DEFAULT_FREEZE_SPEED
+    """Remark 13: joint j is not adapted while the law's viscous-column speed
+    |v_j| is below this [rad/s], >= 0; 0 disables the freeze."""
+
+    nonnegative: bool = True
+    """Clip theta_hat at 0 after each tick (not in the thesis)."""
+
+    enabled: bool = True
+    """False: theta_hat stays theta_hat_initial (the "no compensation" twin with
+    the same wiring: with zero theta_hat_initial, f_hat = 0)."""
+
+    def validate(self):
+        """Raises ValueError naming the field, the value and what is allowed."""
+        owner = "FrictionAdaptationConfig"
+        if self.law not in LAWS:
+            raise ValueError(f"{owner}.law = {self.law!r} is not allowed; use one "
+                             f"of {', '.join(repr(law) for law in LAWS)}")
+        _real_list(owner, "K_ad", self.K_ad, (1, 3, NUM_PARAMETERS),
+                   "finite and >= 0", lambda x: x >= 0.0)
+        if not (_is_real(self.decay) and self.decay > 0.0):
+            raise ValueError(f"{owner}.decay = {self.decay!r}; allowed: one finite "
+                             "number > 0 [s^2/rad^2] (tau_dec of (2.5))")
+        _real_list(owner, "K_f", self.K_f, (NUM_JOINTS,), "finite and > 0 [1/s]",
+                   lambda x: x > 0.0)
+        for name in ("nonnegative", "enabled"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{owner}.{name} = {getattr(self, name)!r}; "
+                                 "allowed: true or false")
+        if self.nonnegative:
+            _real_list(owner, "theta_hat_initial", self.theta_hat_initial,
+                       (NUM_PARAMETERS,), "finite and >= 0 (nonnegative is true)",
+                       lambda x: x >= 0.0)
+        else:
+            _real_list(owner, "theta_hat_initial", self.theta_hat_initial,
+                       (NUM_PARAMETERS,), "finite", lambda x: True)
+        if not (_is_real(self.freeze_speed_rad_s)
+                and self.freeze_speed_rad_s >= 0.0):
+            raise ValueError(f"{owner}.freeze_speed_rad_s = "
+                             f"{self.freeze_speed_rad_s!r}; allowed: a finite "
+                             "number >= 0 [rad/s] (0 disables the freeze)")
+
+
+def thesis_adaptation_config(law):
+    """The thesis' settings of `law`: K_ad = 500 (Sec. 5.5) / 100 (Sec. 7.5),
+    tau_dec = 1, theta_hat(0) = 0; "filtered": K_f of (6.19) and the ASSUMED
+    K_ad = FILTERED_K_AD (ch. 6 states none). Freeze and clipping at their
+    defaults (the thesis uses neither in its experiments)."""
+    if law not in LAWS:
+        raise ValueError(f"law = {law!r} is not allowed; use one of "
+                         f"{', '.join(repr(x) for x in LAWS)}")
+    K_ad = FILTERED_K_AD if law == "filtered" else THESIS_K_AD[law]
+    return FrictionAdaptationConfig(law=law, K_ad=[K_ad])
+
+
+# ---------------------------------------------------------------------------
+# The system.
+# ---------------------------------------------------------------------------
+
+class FrictionAdapter(LeafSystem):
+    """Adaptive friction identification and its estimate, one law per instance.
+
+        observed  theta+ = theta - K_ad W_j^T(qhd_-) D_q, D_q = q - q_- - qhd_- dt
+                                                                        (5.53)
+        filtered  theta+ = theta + dt K_ad W_j^T(qd_f) J^-1 r,
+                  r = xd_d - J qd_f + K_f e, stiction block frozen  (6.4), (6.5)
+        desired   theta+ = theta - K_ad W_j^T(qhd_-, J^-1 xd_d-) D_q       (7.43)
+        tau_f_hat = W_j theta_hat            (5.19), (6.7), (7.11): W_j(qhd),
+                                              W_j(qd_f), W_j(qhd, J^-1 xd_d)
+        f_hat = J^-T tau_f_hat                              (5.20), (6.8), (7.12)
+
+    (`_-`: the previous tick.) The math is observed_adaptation_step,
+    filtered_adaptation_step, desired_adaptation_step, friction_estimate and
+    operational_friction; the sign derivation, the standstill freeze (Remark
+    13), the clipping at 0 and the choices for ch. 6/7 are in the module doc.
+
+    .. pydrake_system::
+        name: FrictionAdapter
+        input_ports:
+        - q_measured (observed, desired)
+        - opspace
+        - qdot_hat (observed, desired)
+        - qdot_filtered (filtered)
+        output_ports:
+        - theta_hat
+        - tau_f_hat
+        - f_hat
+
+    Only the inputs of config.law are declared. q_measured: the encoders [rad];
+    opspace: the OperationalSpaceState at q_measured (J, J^-1, x(q)); qdot_hat:
+    the VelocityObserver's joint velocity; qdot_filtered: the
+    BackwardDifferenceVelocity's qdot_filtered (xhd = J qd_f is formed here).
+    x_d(t) comes from `trajectory.pose_and_derivatives(t)` (the controller's
+    trajectory object, evaluated at the tick time; laws desired and filtered
+    only): xd_d, and e = x_d - x(q) with the controller's pose_error, so no
+    extra desired-state port and no one-tick-old e.
+
+    Outputs: theta_hat (3n = 18, state); tau_f_hat (6) and f_hat (6), computed
+    from theta_hat and the CURRENT velocity input (and, for desired, opspace and
+    the time; f_hat also opspace): direct feedthrough of qdot_hat /
+    qdot_filtered, never of anything downstream. No algebraic loop: the
+    observer's and the backward difference's outputs do not depend on f_hat
+    (the observer reads it in its update only), the controller's outputs are
+    its state.
+
+    Timing: updates every `time_step` (1 ms), offset 0. The update at t_k forms
+    theta_hat(t_k) from q_k, q_(k-1), qhd_(k-1) (5.53)/(7.43), or from the
+    samples at t_k (6.5); as state it appears at t_k+, so f_hat at t_k uses
+    W_j(qhd_k) theta_hat(t_(k-1)): one sample of lag on theta_hat only.
+    State: theta_hat (18) and, for observed/desired, q_previous (6),
+    qdot_hat_previous (6), for desired also qdot_desired_previous (6). An
+    initialization event (a discrete update, after the observer's
+    unrestricted-update initialization) sets theta_hat = theta_hat_initial and
+    the previous sample to the t = 0 values; without a Simulator use the
+    Set* methods.
+    """
+
+    def __init__(self, config: FrictionAdaptationConfig, *, time_step,
+                 trajectory=None):
+        super().__init__()
+        owner = "FrictionAdapter"
+        if not isinstance(config, FrictionAdaptationConfig):
+            raise ValueError(f"{owner}: config = {config!r}; allowed: a "
+                             "FrictionAdaptationConfig")
+        config.validate()
+        if not (_is_real(time_step) and time_step > 0.0):
+            raise ValueError(f"{owner}: time_step = {time_step!r} must be a finite "
+                             "number > 0 [s] (the control period, 1 ms)")
+        law = config.law
+        if law in ("desired", "filtered") and not callable(
+                getattr(trajectory, "pose_and_derivatives", None)):
+            raise ValueError(
+                f"{owner}: law {law!r} needs trajectory, an object with "
+                "pose_and_derivatives(t) -> (p_WEd, R_WEd, xdot_d, xddot_d) (the "
+                f"controller's, e.g. a CircleTrajectory); got {trajectory!r}")
+        self._config = copy.deepcopy(config)
+        self._law = law
+        self._time_step = float(time_step)
+        self._trajectory = trajectory if law != "observed" else None
+        self._K_ad = adaptation_gain_vector(config.K_ad)
+        self._K_f = np.asarray(config.K_f, dtype=float)
+        self._decay = float(config.decay)
+        self._freeze = float(config.freeze_speed_rad_s)
+        self._nonnegative = config.nonnegative
+        self._enabled = config.enabled
+        self._theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
+
+        # Inputs: only those of the law.
+        uses_observer = law in ("observed", "desired")
+        self._q_port = (self.DeclareVectorInputPort("q_measured", NUM_JOINTS)
+                        if uses_observer else None)
+        self._opspace_port = self.DeclareAbstractInputPort(
+            "opspace", opspace_value())
+        self._qdot_hat_port = (self.DeclareVectorInputPort("qdot_hat", NUM_JOINTS)
+                               if uses_observer else None)
+        self._qdot_filtered_port = (
+            None if uses_observer
+            else self.DeclareVectorInputPort("qdot_filtered", NUM_JOINTS))
+        self._velocity_port = (self._qdot_hat_port if uses_observer
+                               else self._qdot_filtered_port)
+
+        # State.
+        self._theta_index = self.DeclareDiscreteState(self._theta_initial)
+        self._q_previous_index = self._qdot_hat_previous_index = None
+        self._qdot_desired_previous_index = None
+        if uses_observer:
+            self._q_previous_index = self.DeclareDiscreteState(NUM_JOINTS)
+            self._qdot_hat_previous_index = self.DeclareDiscreteState(NUM_JOINTS)
+        if law == "desired":
+            self._qdot_desired_previous_index = self.DeclareDiscreteState(
+                NUM_JOINTS)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
+
+        # Outputs.
+        self._theta_port = self.DeclareStateOutputPort("theta_hat",
+                                                       self._theta_index)
+        opspace_ticket = self.input_port_ticket(self._opspace_port.get_index())
+        tau_prerequisites = {self.xd_ticket(), self.input_port_ticket(
+            self._velocity_port.get_index())}
+        if law == "desired":
+            tau_prerequisites |= {opspace_ticket, self.time_ticket()}
+        self._tau_port = self.DeclareVectorOutputPort(
+            "tau_f_hat", NUM_JOINTS, self._CalcTauFHat,
+            prerequisites_of_calc=tau_prerequisites)
+        self._f_hat_port = self.DeclareVectorOutputPort(
+            "f_hat", NUM_JOINTS, self._CalcFHat,
+            prerequisites_of_calc=tau_prerequisites | {opspace_ticket})
+
+    # Accessors.
+    def law(self):
+        return self._law
+
+    def config(self):
+        """A copy of the (validated) configuration."""
+        return copy.deepcopy(self._config)
+
+    def time_step(self):
+        return self._time_step
+
+    def adaptation_gains(self):
+        """The diagonal of K_ad (18)."""
+        return self._K_ad.copy()
+
+    def get_input_port_q_measured(self):
+        """Laws observed and desired (None for filtered)."""
+        return self._q_port
+
+    def get_input_port_opspace(self):
+        return self._opspace_port
+
+    def get_input_port_qdot_hat(self):
+        """Laws observed and desired (None for filtered)."""
+        return self._qdot_hat_port
+
+    def get_input_port_qdot_filtered(self):
+        """Law filtered (None for observed and desired)."""
+        return self._qdot_filtered_port
+
+    def get_output_port_theta_hat(self):
+        return self._theta_port
+
+    def get_output_port_tau_f_hat(self):
+        return self._tau_port
+
+    def get_output_port_f_hat(self):
+        return self._f_hat_port
+
+    def theta_hat_state_index(self):
+        return self._theta_index
+
+    def q_previous_state_index(self):
+        """q(t - dt) [rad] (observed, desired; None for filtered)."""
+        return self._q_previous_index
+
+    def qdot_hat_previous_state_index(self):
+        """qhd(t - dt) [rad/s] (observed, desired; None for filtered)."""
+        return self._qdot_hat_previous_index
+
+    def qdot_desired_previous_state_index(self):
+        """qd_d(t - dt) = J^-1 xd_d [rad/s] (desired only, else None)."""
+        return self._qdot_desired_previous_index
+
+    # State setters (for contexts that no Simulator initializes).
+    def SetThetaHat(self, context, theta_hat):
+        theta = np.asarray(theta_hat, dtype=float)
+        if theta.shape != (NUM_PARAMETERS,):
+            raise ValueError(f"theta_hat has shape {theta.shape}; allowed: "
+                             f"({NUM_PARAMETERS},)")
+        context.SetDiscreteState(self._theta_index, theta)
+
+    def SetPreviousSample(self, context, *, q, qdot_hat, qdot_desired=None):
+        """q(t - dt), qhd(t - dt) and (law desired) qd_d(t - dt)."""
+        if self._q_previous_index is None:
+            raise ValueError("law 'filtered' keeps no previous sample")
+        if (qdot_desired is None) != (self._law != "desired"):
+            raise ValueError("qdot_desired is required for law 'desired' and "
+                             "allowed for it only")
+        context.SetDiscreteState(self._q_previous_index, q)
+        context.SetDiscreteState(self._qdot_hat_previous_index, qdot_hat)
+        if qdot_desired is not None:
+            context.SetDiscreteState(self._qdot_desired_previous_index,
+                                     qdot_desired)
+
+    # Callbacks.
+    def _opspace(self, context):
+        state = self._opspace_port.Eval(context)
+        if state is None:
+            raise ValueError("FrictionAdapter: the `opspace` input must be an "
+                             "OperationalSpaceState (connect "
+                             "OperationalSpaceDynamics)")
+        return state
+
+    def _measurement(self, context):
+        state = self._opspace(context)
+        q = self._q_port.Eval(context)
+        if not np.array_equal(state.q, q):
+            raise ValueError(
+                "FrictionAdapter: the `opspace` input must be the "
+                "OperationalSpaceState of the `q_measured` input (connect "
+                "OperationalSpaceDynamics to the same q_measured)")
+        return state, q
+
+    def _desired_joint_velocity(self, context, state):
+        reference = self._trajectory.pose_and_derivatives(context.get_time())
+        return state.J_inv @ np.asarray(reference[2], dtype=float)
+
+    def _CalcTauFHat(self, context, output: BasicVector):
+        theta = context.get_discrete_state(self._theta_index).value()
+        qdot = self._velocity_port.Eval(context)
+        qdot_viscous = None
+        if self._law == "desired":
+            qdot_viscous = self._desired_joint_velocity(context,
+                                                        self._opspace(context))
+        output.SetFromVector(friction_estimate(theta, qdot, self._decay,
+                                               qdot_viscous=qdot_viscous))
+
+    def _CalcFHat(self, context, output: BasicVector):
+        output.SetFromVector(operational_friction(
+            self._opspace(context).J_inv, self._tau_port.Eval(context)))
+
+    def _Initialize(self, context, discrete_state):
+        discrete_state.set_value(self._theta_index, self._theta_initial)
+        if self._law == "filtered":
+            return
+        state, q = self._measurement(context)
+        discrete_state.set_value(self._q_previous_index, q)
+        discrete_state.set_value(self._qdot_hat_previous_index,
+                                 self._qdot_hat_port.Eval(context))
+        if self._law == "desired":
+            discrete_state.set_value(self._qdot_desired_previous_index,
+                                     self._desired_joint_velocity(context, state))
+
+    def _Update(self, context, discrete_state):
+        theta = context.get_discrete_state(self._theta_index).value()
+        law = self._law
+        options = dict(K_ad=self._K_ad, decay=self._decay,
+                       time_step=self._time_step, freeze_speed=self._freeze,
+                       nonnegative=self._nonnegative)
+        if law == "filtered":
+            if self._enabled:
+                state = self._opspace(context)
+                reference = self._trajectory.pose_and_derivatives(
+                    context.get_time())
+                qdot_f = self._qdot_filtered_port.Eval(context)
+                e = pose_error(state.p_WE, state.R_WE, reference[0], reference[1])
+                theta = filtered_adaptation_step(
+                    theta, qdot_f, state.J @ qdot_f, reference[2], e, state.J_inv,
+                    K_f=self._K_f, **options)
+            discrete_state.set_value(self._theta_index, theta)
+            return
+
+        state, q = self._measurement(context)
+        qdot_hat = self._qdot_hat_port.Eval(context)
+        xd = context.get_discrete_state()
+        q_previous = xd.get_vector(self._q_previous_index).value()
+        qdot_hat_previous = xd.get_vector(self._qdot_hat_previous_index).value()
+        if law == "observed":
+            if self._enabled:
+                theta = observed_adaptation_step(theta, q, q_previous,
+                                                 qdot_hat_previous, **options)
+        else:
+            qdot_desired_previous = xd.get_vector(
+                self._qdot_desired_previous_index).value()
+            if self._enabled:
+                theta = desired_adaptation_step(
+                    theta, q, q_previous, qdot_hat_previous,
+                    qdot_desired_previous, **options)
+            discrete_state.set_value(self._qdot_desired_previous_index,
+                                     self._desired_joint_velocity(context, state))
+        discrete_state.set_value(self._theta_index, theta)
+        discrete_state.set_value(self._q_previous_index, q)
+        discrete_state.set_value(self._qdot_hat_previous_index, qdot_hat)

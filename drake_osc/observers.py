@@ -1,0 +1,496 @@
+"""Velocity sources of the observer-controllers: the model-based velocity observer
+of chapters 3–5 and 7–9, and the backward difference + Butterworth low-pass (3.64)
+it is compared with.
+
+Math in functions (observer_derivatives, observer_step,
+butterworth2_coefficients, ...), wiring in the two LeafSystems. Equation numbers
+are those of Xia (2007); SI units (m, rad, s, N, N m).
+"""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_osc.opspace import estimation_error, estimation_error_linearized
+from drake_osc.opspace_dynamics import opspace_value
+
+INTEGRATORS = ("rk4", "euler")
+ESTIMATION_ERRORS = ("linearized", "exact")
+
+
+def _gain_vector(name, value, *, owner, allow_zero=True):
+    vector = np.asarray(value, dtype=float)
+    if vector.shape != (6,):
+        raise ValueError(
+            f"{owner}: {name} = {np.asarray(value).tolist()} must be 6 diagonal "
+            f"gains [x y z φx φy φz], got {vector.size} values")
+    ok = np.isfinite(vector) & ((vector >= 0.0) if allow_zero else (vector > 0.0))
+    if not np.all(ok):
+        raise ValueError(f"{owner}: {name} = {vector.tolist()}: each gain must be "
+                         f"finite and {'>= 0' if allow_zero else '> 0'}")
+    vector = vector.copy()
+    vector.setflags(write=False)
+    return vector
+
+
+def _time_step(value, owner):
+    if not (isinstance(value, (int, float)) and math.isfinite(value)
+            and value > 0.0):
+        raise ValueError(f"{owner}: time_step = {value!r} must be a finite number "
+                         "> 0 [s] (the control period, 1 ms on the thesis' robot)")
+    return float(value)
+
+
+def _choice(name, value, allowed, owner):
+    if value not in allowed:
+        raise ValueError(f"{owner}: {name} = {value!r} is not allowed; use one of "
+                         f"{', '.join(repr(a) for a in allowed)}")
+    return value
+
+
+def _measurement(q_port, opspace_port, context, owner):
+    """(OperationalSpaceState, q) of this tick; they must be the same sample."""
+    state = opspace_port.Eval(context)
+    q = q_port.Eval(context)
+    if state is None or not np.array_equal(state.q, q):
+        raise ValueError(
+            f"{owner}: the `opspace` input must be the OperationalSpaceState of "
+            "the `q_measured` input (connect OperationalSpaceDynamics to the same "
+            "q_measured)")
+    return state, q
+
+
+# ---------------------------------------------------------------------------
+# The velocity observer (3.3)-(3.4), (4.1)-(4.2), (5.1)-(5.2), in joint form.
+# ---------------------------------------------------------------------------
+
+def inverse_operational_inertia(state):
+    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ."""
+    return state.J @ np.linalg.solve(state.A, state.J.T)
+
+
+def observer_estimation_error(state, q_hat, kind="linearized"):
+    """x̃ = J(q)(q − q̂) (3.49) for "linearized", x(q) − x̂(q̂) for "exact". [m; rad]"""
+    if kind == "linearized":
+        return estimation_error_linearized(state, q_hat)
+    return estimation_error(state, q_hat)
+
+
+def observer_derivatives(state, y, x_tilde, F, f_hat, k, k_i, Lambda_inv):
+    """(q̂̇, ẏ) of the observer at y, with the innovation x̃ and the measurement
+    (`state`) held.
+
+        x̂̇ = y + k x̃ (3.3),   q̂̇ = J⁻¹(q) x̂̇ (3.45)
+        ẏ = Λ⁻¹[F − Ψ(x, x̂̇)x̂̇ − p + k_i x̃ − f̂] (3.4)/(4.2)/(5.2)
+
+    k, k_i: 6-vectors (diagonal gains); Lambda_inv = inverse_operational_inertia.
+    """
+    xdot_hat = y + k * x_tilde
+    y_dot = Lambda_inv @ (F - state.bias(xdot_hat) - state.p + k_i * x_tilde
+                          - f_hat)
+    return state.J_inv @ xdot_hat, y_dot
+
+
+def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
+                  integrator="rk4", kind="linearized", x_tilde=None):
+    """(q̂, y) at t_k + T from (q̂, y) at t_k: one tick of the observer.
+
+    The measurement enters through x̃_k = x̃(q_k, q̂_k) (observer_estimation_error)
+    and J, J⁻¹, Λ, p, the q of Ψ, all taken at t_k and held over the tick with
+    the inputs F, f̂ (the hardware's sample-and-hold). "euler":
+    q̂ + T q̂̇, y + T ẏ. "rk4" (Remarks 8, 10): the classical 4th-order
+    Runge–Kutta step of observer_derivatives in y (q̂ accumulates the stages'
+    q̂̇), with the innovation x̃_k held.
+
+    Why x̃ and not q is held inside the RK4 step: with q held, x̃ = J(q_k − q̂(τ))
+    would shrink during the step as q̂ moves on towards a measurement that in
+    reality keeps moving too, and the feedback k x̃ would bias the estimate:
+    in steady motion x̂̇ ≈ ẋ / (1 − kT/2), about +10 % at k = 200 /s, T = 1 ms
+    (seen in the closed loop). Holding the innovation keeps the steady state unbiased
+    (q̂ advances by q̇T per tick). Both readings give the same Euler step.
+    x_tilde: x̃_k if already computed (the system's x_tilde output), else it is
+    computed here from `kind`.
+    """
+    Lambda_inv = inverse_operational_inertia(state)
+    if x_tilde is None:
+        x_tilde = observer_estimation_error(state, q_hat, kind)
+
+    def f(y_):
+        return observer_derivatives(state, y_, x_tilde, F, f_hat, k, k_i,
+                                    Lambda_inv)
+
+    T = time_step
+    dq1, dy1 = f(y)
+    if integrator == "euler":
+        return q_hat + T * dq1, y + T * dy1
+    dq2, dy2 = f(y + 0.5 * T * dy1)
+    dq3, dy3 = f(y + 0.5 * T * dy2)
+    dq4, dy4 = f(y + T * dy3)
+    return (q_hat + T / 6.0 * (dq1 + 2.0 * dq2 + 2.0 * dq3 + dq4),
+            y + T / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))
+
+
+class VelocityObserver(LeafSystem):
+    """The model-based operational-space velocity observer.
+
+        x̂̇ = y + k x̃,  y(0) = −k x̃(0)                        (3.3)/(4.1)/(5.1)
+        ẏ = Λ⁻¹[F − Ψ(x, x̂̇)x̂̇ − p(x) + k_i x̃ − f̂]          (3.4)/(4.2)/(5.2)
+
+    implemented, as in the thesis' experiments (Sec. 3.4), in joint form through
+    the estimated joint positions q̂:
+
+        q̂̇ = J⁻¹(q)[y + k x̃]                                   (3.45)
+        x̃ = J(q)(q − q̂)   ("linearized", (3.49), the thesis' choice)
+        x̃ = x(q) − x̂(q̂)   ("exact": forward kinematics; the orientation part is
+                            the error (3.58) from R(q̂) to R(q))
+
+    k, k_i: diagonal gains as 6-vectors [x y z φx φy φz]; k_i = 0 is chapter 3
+    (3.4), k_i ≠ 0 chapter 4 (4.2). F is the controller's force command, f̂ the
+    operational-space friction estimate J⁻ᵀτ̂_f of (5.20) (zero when the port is
+    not connected). State: (q̂, y). Initial state (an initialization event,
+    reading the inputs): q̂(0) = q_measured(0) + initial_q_hat_offset,
+    y(0) = −k x̃(0), so x̂̇(0) = 0, a robot starting from rest. Over each tick the
+    ODE is integrated by "rk4" (Remarks 8, 10) or "euler" with the measurement
+    (x̃_k, and J, Λ, p at q_k) and F, f̂ held at their t_k values (observer_step
+    explains why the innovation x̃, not q, is what RK4 holds).
+
+    .. pydrake_system::
+        name: VelocityObserver
+        input_ports:
+        - q_measured
+        - opspace
+        - F_command
+        - f_hat (optional)
+        output_ports:
+        - xdot_hat
+        - qdot_hat
+        - x_tilde
+        - q_hat
+
+    Outputs: x_tilde = x̃(q_k, q̂_k), xdot_hat = y_k + k x̃_k, qdot_hat =
+    J⁻¹(q_k) x̂̇_k, q_hat = q̂_k.
+
+    Timing (updates every `time_step`, 1 ms). Unlike DESIGN.md's "every output
+    is state", the outputs are computed from the state (q̂_k, y_k) AND the current
+    measurement q_k (x̃_k needs q_k): the controller at t_k uses the estimate at
+    t_k with no artificial extra sample of lag, as on the thesis' hardware, where
+    observer and controller run in the same tick. The outputs depend only on the
+    state, `q_measured` and `opspace` (declared prerequisites), NOT on `F_command`
+    or `f_hat`: there is no algebraic loop, because the controller's outputs are
+    its state. The update at t_k integrates (q̂, y) from t_k to t_k + T with
+    F_command as latched at t_k, i.e. the force the station applies during
+    [t_k, t_k+1) (the command computed at t_k−1: the station delays commands by
+    one period), so the observer integrates the force that really acts. This
+    assumes what station.py documents: q_measured at t_k is the state BEFORE the
+    plant's step at t_k (a MultibodyPlant without sampled output ports;
+    observer_loop.add_observer_controller warns otherwise).
+
+    The initial state is set by an unrestricted-update initialization event:
+    Drake runs those before the discrete-update initialization events, so the
+    controller's own initialization (ObserverBasedController) already sees
+    x̂̇(0) = 0 and x̃(0).
+    """
+
+    def __init__(self, *, time_step, k, k_i=None, estimation_error="linearized",
+                 integrator="rk4", initial_q_hat_offset=None):
+        super().__init__()
+        owner = "VelocityObserver"
+        self._time_step = _time_step(time_step, owner)
+        self._k = _gain_vector("k", k, owner=owner)
+        self._k_i = _gain_vector("k_i", np.zeros(6) if k_i is None else k_i,
+                                 owner=owner)
+        self._kind = _choice("estimation_error", estimation_error,
+                             ESTIMATION_ERRORS, owner)
+        self._integrator = _choice("integrator", integrator, INTEGRATORS, owner)
+        offset = np.zeros(6) if initial_q_hat_offset is None else np.asarray(
+            initial_q_hat_offset, dtype=float)
+        if offset.shape != (6,) or not np.all(np.isfinite(offset)):
+            raise ValueError(f"{owner}: initial_q_hat_offset = "
+                             f"{np.asarray(initial_q_hat_offset).tolist()} must be "
+                             "6 finite joint offsets [rad]")
+        self._offset = offset
+        self._zero6 = np.zeros(6)
+
+        self._q_port = self.DeclareVectorInputPort("q_measured", 6)
+        self._opspace_port = self.DeclareAbstractInputPort(
+            "opspace", opspace_value())
+        self._F_port = self.DeclareVectorInputPort("F_command", 6)
+        self._f_hat_port = self.DeclareVectorInputPort("f_hat", 6)
+
+        self._q_hat_index = self.DeclareDiscreteState(6)
+        self._y_index = self.DeclareDiscreteState(6)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
+
+        measurement_and_state = {
+            self.xd_ticket(),
+            self.input_port_ticket(self._q_port.get_index()),
+            self.input_port_ticket(self._opspace_port.get_index())}
+        self._xdot_hat_port = self.DeclareVectorOutputPort(
+            "xdot_hat", 6, self._CalcXdotHat,
+            prerequisites_of_calc=measurement_and_state)
+        self._qdot_hat_port = self.DeclareVectorOutputPort(
+            "qdot_hat", 6, self._CalcQdotHat,
+            prerequisites_of_calc=measurement_and_state)
+        self._x_tilde_port = self.DeclareVectorOutputPort(
+            "x_tilde", 6, self._CalcXTilde,
+            prerequisites_of_calc=measurement_and_state)
+        self._q_hat_port = self.DeclareStateOutputPort("q_hat", self._q_hat_index)
+
+    # Accessors.
+    def time_step(self):
+        return self._time_step
+
+    def get_input_port_q_measured(self):
+        return self._q_port
+
+    def get_input_port_opspace(self):
+        return self._opspace_port
+
+    def get_input_port_F_command(self):
+        return self._F_port
+
+    def get_input_port_f_hat(self):
+        return self._f_hat_port
+
+    def get_output_port_xdot_hat(self):
+        return self._xdot_hat_port
+
+    def get_output_port_qdot_hat(self):
+        return self._qdot_hat_port
+
+    def get_output_port_x_tilde(self):
+        return self._x_tilde_port
+
+    def get_output_port_q_hat(self):
+        return self._q_hat_port
+
+    def q_hat_state_index(self):
+        """Discrete-state group index of q̂ (rad)."""
+        return self._q_hat_index
+
+    def y_state_index(self):
+        """Discrete-state group index of y (m/s, rad/s)."""
+        return self._y_index
+
+    # Callbacks.
+    def _measurement(self, context):
+        return _measurement(self._q_port, self._opspace_port, context,
+                            "VelocityObserver")
+
+    def _CalcXTilde(self, context, output):
+        state, _ = self._measurement(context)
+        q_hat = context.get_discrete_state(self._q_hat_index).value()
+        output.SetFromVector(observer_estimation_error(state, q_hat, self._kind))
+
+    def _CalcXdotHat(self, context, output):
+        y = context.get_discrete_state(self._y_index).value()
+        output.SetFromVector(y + self._k * self._x_tilde_port.Eval(context))
+
+    def _CalcQdotHat(self, context, output):
+        state, _ = self._measurement(context)
+        output.SetFromVector(state.J_inv @ self._xdot_hat_port.Eval(context))
+
+    def _Initialize(self, context, state):
+        opspace, q = self._measurement(context)
+        q_hat = q + self._offset
+        x_tilde = observer_estimation_error(opspace, q_hat, self._kind)
+        discrete = state.get_mutable_discrete_state()
+        discrete.set_value(self._q_hat_index, q_hat)
+        discrete.set_value(self._y_index, -self._k * x_tilde)
+
+    def _Update(self, context, discrete_state):
+        opspace, _ = self._measurement(context)
+        F = self._F_port.Eval(context)
+        f_hat = (self._f_hat_port.Eval(context)
+                 if self._f_hat_port.HasValue(context) else self._zero6)
+        q_hat, y = observer_step(
+            opspace, context.get_discrete_state(self._q_hat_index).value(),
+            context.get_discrete_state(self._y_index).value(), F, f_hat,
+            self._k, self._k_i, self._time_step, integrator=self._integrator,
+            kind=self._kind, x_tilde=self._x_tilde_port.Eval(context))
+        discrete_state.set_value(self._q_hat_index, q_hat)
+        discrete_state.set_value(self._y_index, y)
+
+
+# ---------------------------------------------------------------------------
+# Backward difference (3.64) + second-order Butterworth low-pass.
+# ---------------------------------------------------------------------------
+
+def butterworth2_coefficients(cutoff_hz, sample_period):
+    """(b, a) of the 2nd-order Butterworth low-pass, bilinear transform with
+    prewarping, H(z) = (b0 + b1 z⁻¹ + b2 z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²).
+
+    Analog prototype H(s) = ω_a² / (s² + √2 ω_a s + ω_a²) with the cutoff
+    prewarped, ω_a = (2/T) tan(ω_c T/2), ω_c = 2π f_c; s = (2/T)(1 − z⁻¹)/(1 + z⁻¹).
+    With K = tan(π f_c T), D = 1 + √2 K + K²:
+
+        b0 = b2 = K²/D,  b1 = 2K²/D,  a1 = 2(K² − 1)/D,  a2 = (1 − √2 K + K²)/D.
+
+    Then H(1) = 1 (DC gain), |H(e^{jω_c T})| = 1/√2 exactly at the cutoff, and
+    H(e^{jωT}) equals the analog prototype at Ω = (2/T) tan(ωT/2). Returns two
+    numpy arrays b = [b0, b1, b2], a = [1, a1, a2].
+    """
+    cutoff_hz = float(cutoff_hz)
+    sample_period = float(sample_period)
+    if not (math.isfinite(sample_period) and sample_period > 0.0):
+        raise ValueError(f"sample_period = {sample_period}: must be > 0 [s]")
+    nyquist = 0.5 / sample_period
+    if not (math.isfinite(cutoff_hz) and 0.0 < cutoff_hz < nyquist):
+        raise ValueError(f"cutoff_hz = {cutoff_hz}: must be in (0, {nyquist:g}) Hz, "
+                         "below the Nyquist frequency 1/(2T)")
+    K = math.tan(math.pi * cutoff_hz * sample_period)
+    root2 = math.sqrt(2.0)
+    D = 1.0 + root2 * K + K * K
+    b0 = K * K / D
+    b = np.array([b0, 2.0 * b0, b0])
+    a = np.array([1.0, 2.0 * (K * K - 1.0) / D, (1.0 - root2 * K + K * K) / D])
+    return b, a
+
+
+class BackwardDifferenceVelocity(LeafSystem):
+    """Joint velocity by backward difference (3.64) and a Butterworth low-pass.
+
+        q̇_bd(kT) = [q(kT) − q((k−1)T)] / T                            (3.64)
+        q̇_f = H(z) q̇_bd per joint, H the 2nd-order Butterworth low-pass at
+              cutoff_hz (100 Hz in the thesis), butterworth2_coefficients
+        x̂̇ = J(q) q̇_f,    x̃ ≡ 0
+
+    The thesis' "backwards difference controller" is its observer-controller
+    with x̂̇ replaced by this filtered velocity (Sec. 3.5.2, 4.3.1). It leaves x̃
+    undefined for it; with no position estimate there is no estimation error,
+    so x̃ ≡ 0: the robust term −k_i x̃ of (4.4) vanishes and the controller runs
+    (3.8)/(4.4) with x̂̇ = J q̇_f. The filter is the transposed direct form II,
+    per joint: q̇_f = b0 u + s1, s1⁺ = b1 u − a1 q̇_f + s2, s2⁺ = b2 u − a2 q̇_f
+    (u = q̇_bd). State: the previous measurement q((k−1)T) and the delay line
+    (s1, s2). Initial state (an initialization event): at rest at
+    q_measured(0), i.e. q((−1)T) = q(0) and s1 = s2 = 0. Equivalent to Drake's
+    DiscreteDerivative followed by a discrete LinearSystem; one LeafSystem here
+    so that it is a drop-in replacement of the VelocityObserver's ports.
+
+    .. pydrake_system::
+        name: BackwardDifferenceVelocity
+        input_ports:
+        - q_measured
+        - opspace
+        output_ports:
+        - qdot_filtered
+        - qdot_backward_difference
+        - xdot_hat
+        - x_tilde
+
+    Timing (updates every `time_step`, 1 ms): like the observer's, the outputs
+    are computed from the state and the CURRENT measurement q_k (direct
+    feedthrough of q_measured, and of opspace for xdot_hat), so the controller
+    at t_k gets the velocity of t_k with no extra sample of lag; the update
+    stores q_k and advances the delay line. The estimate still lags: the
+    difference (3.64) is the mean velocity over [t_k−1, t_k] (T/2 behind the
+    velocity at t_k), and the filter adds its group delay, at low frequencies
+    (√2/ω_c)·πf_cT/tan(πf_cT) = 2.18 ms for 100 Hz at 1 kHz.
+    """
+
+    def __init__(self, *, time_step, cutoff_hz=100.0):
+        super().__init__()
+        owner = "BackwardDifferenceVelocity"
+        self._time_step = _time_step(time_step, owner)
+        try:
+            self._b, self._a = butterworth2_coefficients(cutoff_hz,
+                                                         self._time_step)
+        except ValueError as e:
+            raise ValueError(f"{owner}: {e}") from e
+        self._cutoff_hz = float(cutoff_hz)
+
+        self._q_port = self.DeclareVectorInputPort("q_measured", 6)
+        self._opspace_port = self.DeclareAbstractInputPort(
+            "opspace", opspace_value())
+        self._q_previous_index = self.DeclareDiscreteState(6)
+        self._filter_index = self.DeclareDiscreteState(12)  # [s1; s2]
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
+
+        q_ticket = self.input_port_ticket(self._q_port.get_index())
+        self._qdot_filtered_port = self.DeclareVectorOutputPort(
+            "qdot_filtered", 6, self._CalcFiltered,
+            prerequisites_of_calc={self.xd_ticket(), q_ticket})
+        self._qdot_bd_port = self.DeclareVectorOutputPort(
+            "qdot_backward_difference", 6, self._CalcBackwardDifference,
+            prerequisites_of_calc={self.xd_ticket(), q_ticket})
+        self._xdot_hat_port = self.DeclareVectorOutputPort(
+            "xdot_hat", 6, self._CalcXdotHat,
+            prerequisites_of_calc={
+                self.xd_ticket(), q_ticket,
+                self.input_port_ticket(self._opspace_port.get_index())})
+        self._x_tilde_port = self.DeclareVectorOutputPort(
+            "x_tilde", 6, self._CalcXTilde,
+            prerequisites_of_calc={self.nothing_ticket()})
+
+    def time_step(self):
+        return self._time_step
+
+    def cutoff_hz(self):
+        return self._cutoff_hz
+
+    def filter_coefficients(self):
+        """(b, a) of butterworth2_coefficients(cutoff_hz, time_step)."""
+        return self._b.copy(), self._a.copy()
+
+    def get_input_port_q_measured(self):
+        return self._q_port
+
+    def get_input_port_opspace(self):
+        return self._opspace_port
+
+    def get_output_port_qdot_filtered(self):
+        return self._qdot_filtered_port
+
+    def get_output_port_qdot_backward_difference(self):
+        return self._qdot_bd_port
+
+    def get_output_port_xdot_hat(self):
+        return self._xdot_hat_port
+
+    def get_output_port_x_tilde(self):
+        return self._x_tilde_port
+
+    def q_previous_state_index(self):
+        return self._q_previous_index
+
+    def filter_state_index(self):
+        """Discrete-state group [s1 (6); s2 (6)] of the filter's delay line."""
+        return self._filter_index
+
+    def _CalcBackwardDifference(self, context, output):
+        q = self._q_port.Eval(context)
+        q_previous = context.get_discrete_state(self._q_previous_index).value()
+        output.SetFromVector((q - q_previous) / self._time_step)
+
+    def _CalcFiltered(self, context, output):
+        u = self._qdot_bd_port.Eval(context)
+        s1 = context.get_discrete_state(self._filter_index).value()[:6]
+        output.SetFromVector(self._b[0] * u + s1)
+
+    def _CalcXdotHat(self, context, output):
+        state, _ = _measurement(self._q_port, self._opspace_port, context,
+                                "BackwardDifferenceVelocity")
+        output.SetFromVector(state.J @ self._qdot_filtered_port.Eval(context))
+
+    def _CalcXTilde(self, context, output):
+        output.SetFromVector(np.zeros(6))
+
+    def _Initialize(self, context, state):
+        discrete = state.get_mutable_discrete_state()
+        discrete.set_value(self._q_previous_index, self._q_port.Eval(context))
+        discrete.set_value(self._filter_index, np.zeros(12))
+
+    def _Update(self, context, discrete_state):
+        b, a = self._b, self._a
+        u = self._qdot_bd_port.Eval(context)
+        y = self._qdot_filtered_port.Eval(context)
+        s2 = context.get_discrete_state(self._filter_index).value()[6:]
+        discrete_state.set_value(self._filter_index, np.concatenate(
+            [b[1] * u - a[1] * y + s2, b[2] * u - a[2] * y]))
+        discrete_state.set_value(self._q_previous_index,
+                                 self._q_port.Eval(context))
