@@ -6,7 +6,8 @@ SI units (m, rad, s, N, N m).
 """
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.opspace import pose_error
 from drake_osc.opspace_dynamics import opspace_value
@@ -81,15 +82,26 @@ class ObserverBasedController(LeafSystem):
         - actuation
         - tracking_error
 
-    Outputs: F_command = F (the force the observer must be told), actuation = Γ,
-    tracking_error = e at the sample the command was computed from.
+    Outputs: F_command = F of the current tick (the force the observer
+    integrates with), actuation = Γ and tracking_error = e, latched.
 
-    Timing: updates every `time_step` (1 ms); the outputs are state, so the
-    command computed from the samples at t_k appears at t_k+ and the station
-    applies it during [t_(k+1), t_(k+2)), one period of computation delay, as on
-    the hardware. An initialization event (a discrete update, which Drake runs
-    after the velocity sources' unrestricted-update initialization) computes the
-    law at t = 0, so the first plant step does not start from zero torque.
+    Timing: updates every `time_step` (1 ms). `actuation` and `tracking_error`
+    are state: the torque computed from the samples at t_k appears at t_k+ and
+    the station applies it after its command delay (one period by default).
+    `F_command` is NOT latched: it is the law evaluated at the current tick
+    (direct feedthrough of opspace, xdot_hat, x_tilde, f_hat and the time), so
+    the observer's update at t_k integrates (3.4) with the F of the same tick,
+    as the thesis' sequential loop (observe, control, integrate) does. With a
+    latched F the observer–controller pair would close an internal loop with a
+    one-sample delay, x̂̇⁺ = x̂̇ − T(k_s + k_nd)Λ⁻¹ x̂̇⁻, which is unstable
+    whenever T(k_s + k_nd)/λ_min(Λ) > 1: for the thesis' wrist gains (3.62),
+    120 N m s/rad over 0.11 kg m², it is 1.1 (tests/test_controllers.py). There
+    is no algebraic loop: the observer's outputs do not depend on F_command.
+    The law is computed once per tick in a cache entry that both the output
+    and the update read. An initialization event (a discrete update, which
+    Drake runs after the velocity sources' unrestricted-update initialization)
+    latches the law at t = 0, so the first plant step does not start from zero
+    torque.
     """
 
     def __init__(self, *, time_step, k_s, k_nd, trajectory, k_i=None):
@@ -116,13 +128,20 @@ class ObserverBasedController(LeafSystem):
         self._x_tilde_port = self.DeclareVectorInputPort("x_tilde", 6)
         self._f_hat_port = self.DeclareVectorInputPort("f_hat", 6)
 
-        self._F_index = self.DeclareDiscreteState(6)
+        self._law = self.DeclareCacheEntry(
+            "observer-based control law (F, Γ, e)",
+            ValueProducer(allocate=lambda: AbstractValue.Make((None, None, None)),
+                          calc=self._CalcLaw),
+            {self.time_ticket(), self._opspace_port.ticket(),
+             self._xdot_hat_port.ticket(), self._x_tilde_port.ticket(),
+             self._f_hat_port.ticket()})
         self._actuation_index = self.DeclareDiscreteState(6)
         self._error_index = self.DeclareDiscreteState(6)
         self.DeclareInitializationDiscreteUpdateEvent(self._Update)
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._time_step, offset_sec=0.0, update=self._Update)
-        self._F_port = self.DeclareStateOutputPort("F_command", self._F_index)
+        self._F_port = self.DeclareVectorOutputPort(
+            "F_command", 6, self._CalcF, {self._law.ticket()})
         self._actuation_port = self.DeclareStateOutputPort(
             "actuation", self._actuation_index)
         self._error_port = self.DeclareStateOutputPort(
@@ -156,7 +175,7 @@ class ObserverBasedController(LeafSystem):
     def get_output_port_tracking_error(self):
         return self._error_port
 
-    def _Update(self, context, discrete_state):
+    def _CalcLaw(self, context, value):
         state = self._opspace_port.Eval(context)
         if state is None:
             raise ValueError("ObserverBasedController: the `opspace` input must be "
@@ -164,10 +183,15 @@ class ObserverBasedController(LeafSystem):
                              "OperationalSpaceDynamics)")
         f_hat = (self._f_hat_port.Eval(context)
                  if self._f_hat_port.HasValue(context) else self._zero6)
-        F, Gamma, e = observer_based_control_law(
+        value.set_value(observer_based_control_law(
             state, self._trajectory.pose_and_derivatives(context.get_time()),
             self._xdot_hat_port.Eval(context), self._x_tilde_port.Eval(context),
-            f_hat, self._k_s, self._k_nd, self._k_i)
-        discrete_state.set_value(self._F_index, F)
+            f_hat, self._k_s, self._k_nd, self._k_i))
+
+    def _CalcF(self, context, output):
+        output.SetFromVector(self._law.Eval(context)[0])
+
+    def _Update(self, context, discrete_state):
+        _, Gamma, e = self._law.Eval(context)
         discrete_state.set_value(self._actuation_index, Gamma)
         discrete_state.set_value(self._error_index, e)

@@ -61,7 +61,18 @@ Choices where the thesis is silent or ambiguous
   the velocity of the law's viscous column: qhd_- (observed), qd_f
   (filtered), qd_d- (desired; noise-free, so the freeze itself does not
   chatter with encoder noise). 0 disables it. Applied to every law (the thesis
-  states it for ch. 7 only). The friction *estimate* is not frozen.
+  states it for ch. 7 only). The friction *estimate* is not frozen. Size it
+  to the velocity it watches: on a 1-DoF plant with 1e-4 rad counts (tests),
+  the desired law's freeze stops the standstill drift exactly at any
+  threshold, while the observed law's qhd is noisy at rest (~ k x one count,
+  0.01 rad/s at k = 108 /s): 1e-3 rad/s reduces the drift five-fold, 2e-2
+  stops it, and thresholds inside the noise band (3e-3 to 1e-2) make it WORSE
+  (freezing only the ticks where the noise is small rectifies it).
+* Encoder noise biases the observed law's viscous column: the noise n of qhd
+  appears both in W_j (diag(qhd)) and in D_q (-qhd dt), so E[delta tau_vis] =
+  +K_ad var(n) dt per tick (tests: +1 N m s/rad on a 2 N m s/rad joint with
+  1e-4 rad counts). The desired law (qd_d in that column) has no such bias;
+  that is the motivation of ch. 7.
 * Nonnegativity (NOT in the thesis): optionally theta_hat+ = max(theta_hat+, 0)
   after each tick. With a diagonal K_ad this is the projection onto the
   nonnegative orthant in the K_ad^-1 metric of V_0, so it never increases
@@ -291,11 +302,12 @@ class FrictionAdaptationConfig:
     K_ad: list[float] = dataclasses.field(default_factory=lambda: [500.0])
     """Diagonal of the 3n x 3n adaptation gain: 1 value (all 18 parameters, the
     thesis' form), 3 (per block [viscous, Coulomb, static]) or 18, each >= 0
-    (0 freezes that parameter; the thesis requires > 0). Units: a gain on
-    D_q [rad] per tick, i.e. theta' = -K_ad W_j^T qt, qt [rad/s]: the viscous
-    entries in (N m s/rad)/(rad s^-1 . rad s^-1 . s), the others in
-    (N m)/(rad s^-1 . s). Thesis: [500] (Sec. 5.5), [100] (Sec. 7.5); ch. 6
-    gives none (FILTERED_K_AD = 100 is an assumption)."""
+    (0 freezes that parameter; the thesis requires > 0). In every law
+    theta' = -/+ K_ad W_j^T v with v a joint velocity error [rad/s] (qt, or
+    J^-1 r), so K_ad is in (N m s/rad)/(rad^2/s^2) . 1/s for the viscous
+    entries and (N m)/(rad/s) . 1/s for the others. Thesis: [500] (Sec. 5.5),
+    [100] (Sec. 7.5); ch. 6 gives none (FILTERED_K_AD = 100 is an
+    assumption)."""
 
     decay: float = DEFAULT_DECAY
     """tau_dec of (2.5) [s^2/rad^2], > 0, known (Sec. 5.2.2); 1 in Secs. 5.5,

@@ -3,7 +3,7 @@
     q_measured ─► OperationalSpaceDynamics ─► opspace ─┬─► VelocityObserver ──┐ x̂̇, x̃
                                                         │  (or BackwardDifference)
                                                         └─► ObserverController ◄┘
-                                                               │ F (latched) ─► observer
+                                                               │ F (this tick) ─► observer
                                                                └ Γ = JᵀF ─► station actuation
 """
 

@@ -177,14 +177,16 @@ class VelocityObserver(LeafSystem):
     t_k with no artificial extra sample of lag, as on the thesis' hardware, where
     observer and controller run in the same tick. The outputs depend only on the
     state, `q_measured` and `opspace` (declared prerequisites), NOT on `F_command`
-    or `f_hat`: there is no algebraic loop, because the controller's outputs are
-    its state. The update at t_k integrates (q̂, y) from t_k to t_k + T with
-    F_command as latched at t_k, i.e. the force the station applies during
-    [t_k, t_k+1) (the command computed at t_k−1: the station delays commands by
-    one period), so the observer integrates the force that really acts. This
-    assumes what station.py documents: q_measured at t_k is the state BEFORE the
-    plant's step at t_k (a MultibodyPlant without sampled output ports;
-    observer_loop.add_observer_controller warns otherwise).
+    or `f_hat`: there is no algebraic loop. The update at t_k integrates (q̂, y)
+    from t_k to t_k + T with the controller's F_command of the SAME tick (the
+    controller computes it from this tick's x̂̇ as a feedthrough output), as the
+    thesis' sequential loop does: observe, compute F, integrate (3.4) with it.
+    The station applies the matching torque one command delay later; that
+    mismatch is the hardware's too (its computation delay), and feeding the
+    observer the previous tick's F instead would put a one-sample delay inside
+    the observer–controller loop that the thesis' wrist gains do not survive
+    (ObserverBasedController docstring). This assumes what station.py
+    documents: q_measured at t_k is the state BEFORE the plant's step at t_k.
 
     The initial state is set by an unrestricted-update initialization event:
     Drake runs those before the discrete-update initialization events, so the

@@ -174,6 +174,7 @@ class StationConfig:
     """The simulated robot. SI units; see each nested config."""
     plant_time_step_s: float = 1e-3
     control_period_s: float = 1e-3
+    command_delay_s: float = 1e-3
     initial_q_rad: list[float] = dc.field(
         default_factory=lambda: list(DEFAULT_INITIAL_Q))
     torque_limit_Nm: list[float] = dc.field(
@@ -189,6 +190,9 @@ class StationConfig:
     def steps_per_control_period(self):
         return int(round(self.control_period_s / self.plant_time_step_s))
 
+    def delay_steps(self):
+        return int(round(self.command_delay_s / self.plant_time_step_s))
+
     def validate(self):
         _check_positive("station.plant_time_step_s", self.plant_time_step_s)
         _check_positive("station.control_period_s", self.control_period_s)
@@ -198,6 +202,13 @@ class StationConfig:
                 f"station.plant_time_step_s = {self.plant_time_step_s}: must be "
                 f"the control period {self.control_period_s} s or an integer "
                 "divisor of it")
+        m = self.delay_steps()
+        if (not 1 <= m <= n
+                or abs(m * self.plant_time_step_s - self.command_delay_s) > 1e-12):
+            raise ValueError(
+                f"station.command_delay_s = {self.command_delay_s}: must be a "
+                f"multiple of the plant step {self.plant_time_step_s} s between "
+                f"one plant step and the control period {self.control_period_s} s")
         _check_length("station.initial_q_rad", self.initial_q_rad)
         q0 = np.asarray(self.initial_q_rad)
         if np.any(q0 < P.JOINT_LOWER_LIMIT) or np.any(q0 > P.JOINT_UPPER_LIMIT):
@@ -318,11 +329,11 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
         "torque_saturation", Saturation(-limit, limit))
     station_builder.Connect(saturation.get_output_port(),
                             plant.get_actuation_input_port())
-    n_sub = config.steps_per_control_period()
-    if n_sub > 1:
-        T = config.control_period_s
+    delay_steps = config.delay_steps()
+    if delay_steps > 1:
         hold = station_builder.AddNamedSystem(
-            "command_hold", CommandLatch(6, period=T, offset=T - h))
+            "command_hold", CommandLatch(6, period=config.control_period_s,
+                                         offset=(delay_steps - 1) * h))
         station_builder.Connect(hold.get_output_port_y(),
                                 saturation.get_input_port())
         station_builder.ExportInput(hold.get_input_port_u(), "actuation")

@@ -33,10 +33,8 @@ Q = Q0 + np.array([0.02, -0.03, 0.04, 0.05, -0.06, 0.07])
 K_S = np.array(OC_K_S)
 K_ND = np.array(OC_K_ND)
 K_I = np.array(ROC_K_I)
-# (3.62) with the wrist's k_nd lowered from 66 to 30: with the station's full
-# period of computation delay the thesis' wrist damping (k_s + k_nd)/Λ is beyond
-# the delay margin (see test_thesis_gains_are_unstable_with_one_period_delay).
-TEST_K_ND = [220.0, 220.0, 220.0, 30.0, 30.0, 30.0]
+# The closed-loop tests run the thesis gains.
+TEST_K_ND = list(OC_K_ND)  # the thesis' (3.62)
 # (3.63) with the wrist's k_nd lowered from 12 to 6, for the same reason (the
 # Butterworth adds ~2.2 ms of lag).
 TEST_BD_K_ND = [20.0, 20.0, 20.0, 6.0, 6.0, 6.0]
@@ -69,7 +67,7 @@ def _controller(trajectory, k_i=None):
 
 # --- (a) topology -------------------------------------------------------------
 
-def test_controller_ports_and_no_feedthrough(trajectory):
+def test_controller_ports_and_feedthrough(trajectory):
     controller = _controller(trajectory)
     assert _port_names(controller, "input") == [
         "opspace", "xdot_hat", "x_tilde", "f_hat"]
@@ -79,7 +77,12 @@ def test_controller_ports_and_no_feedthrough(trajectory):
         assert controller.GetInputPort(name).size() == 6
     for i in range(controller.num_output_ports()):
         assert controller.get_output_port(i).size() == 6
-    assert not controller.HasAnyDirectFeedthrough()
+    # F_command is this tick's law (the observer integrates with it); the
+    # torque and the error are latched state.
+    for i in range(controller.num_input_ports()):
+        assert controller.HasDirectFeedthrough(i, 0)
+        assert not controller.HasDirectFeedthrough(i, 1)
+        assert not controller.HasDirectFeedthrough(i, 2)
 
 
 @pytest.mark.parametrize("gain", ["k_s", "k_nd", "k_i"])
@@ -132,7 +135,8 @@ def test_controller_update_is_the_written_out_law(model, trajectory, with_f_hat)
     Gamma = state.J.T @ F
 
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    values = [update.get_vector(i).CopyToVector() for i in range(3)]
+    values = [controller.get_output_port_F_command().Eval(context)] + [
+        update.get_vector(i).CopyToVector() for i in range(2)]
     np.testing.assert_allclose(values[0], F, rtol=1e-11, atol=1e-9)
     np.testing.assert_allclose(values[1], Gamma, rtol=1e-11, atol=1e-9)
     np.testing.assert_allclose(values[2], e, rtol=1e-12, atol=1e-15)
@@ -160,11 +164,12 @@ def test_zero_error_and_zero_velocity_give_gravity_compensation(model):
     plant_context = plant.CreateDefaultContext()
     plant.SetPositions(plant_context, Q)
     g = -plant.CalcGravityGeneralizedForces(plant_context)
-    np.testing.assert_allclose(update.get_vector(1).CopyToVector(), g,
+    np.testing.assert_allclose(update.get_vector(0).CopyToVector(), g,
                                rtol=1e-10, atol=1e-10)  # Γ = g(q)
-    np.testing.assert_allclose(update.get_vector(0).CopyToVector(), state.p,
-                               rtol=1e-10, atol=1e-10)  # F = p(x)
-    np.testing.assert_allclose(update.get_vector(2).CopyToVector(), np.zeros(6),
+    np.testing.assert_allclose(
+        controller.get_output_port_F_command().Eval(context), state.p,
+        rtol=1e-10, atol=1e-10)  # F = p(x)
+    np.testing.assert_allclose(update.get_vector(1).CopyToVector(), np.zeros(6),
                                atol=1e-15)
 
 
@@ -196,11 +201,15 @@ def test_backward_difference_x_tilde_is_zero_so_k_i_has_no_effect(model,
     np.testing.assert_array_equal(bd.get_output_port_x_tilde().Eval(bd_context),
                                   np.zeros(6))
     assert np.linalg.norm(bd.get_output_port_xdot_hat().Eval(bd_context)) > 1e-3
-    updates = [c.EvalUniquePeriodicDiscreteUpdate(c.GetMyContextFromRoot(context))
-               for c in (with_k_i, without_k_i)]
-    for i in range(3):
+    contexts = [c.GetMyContextFromRoot(context) for c in (with_k_i, without_k_i)]
+    updates = [c.EvalUniquePeriodicDiscreteUpdate(ctx)
+               for c, ctx in zip((with_k_i, without_k_i), contexts)]
+    for i in range(2):
         np.testing.assert_array_equal(updates[0].get_vector(i).CopyToVector(),
                                       updates[1].get_vector(i).CopyToVector())
+    np.testing.assert_array_equal(
+        with_k_i.get_output_port_F_command().Eval(contexts[0]),
+        without_k_i.get_output_port_F_command().Eval(contexts[1]))
 
 
 # --- observer_loop --------------------------------------------------------------
@@ -421,9 +430,11 @@ def test_theorem1_tracking_error_converges(oc_run):
     # Exponential convergence (at a rate ~ k_s) while the circle speeds up.
     early = (t >= 0.2) & (t < 0.3)
     assert np.max(np.linalg.norm(e[:3, early], axis=0)) < 0.05 * e_pos0
+    # What remains is the one-period command delay's lag on the moving circle
+    # (~1 µm), not an offset: 0.3 % of the initial error.
     late = t >= 1.5
-    assert np.max(np.linalg.norm(e[:3, late], axis=0)) < 1e-3 * e_pos0
-    assert np.max(np.linalg.norm(e[3:, late], axis=0)) < 1e-3 * e_ori0
+    assert np.max(np.linalg.norm(e[:3, late], axis=0)) < 3e-3 * e_pos0
+    assert np.max(np.linalg.norm(e[3:, late], axis=0)) < 3e-3 * e_ori0
 
 
 def test_observer_velocity_is_the_true_velocity(oc_run):
@@ -485,20 +496,22 @@ def test_ch4_observer_converges_from_a_wrong_initial_estimate(roc_run):
     assert np.max(np.abs(e[:3, late])) < 0.05e-3  # m
 
 
-def test_thesis_gains_are_unstable_with_one_period_delay():
-    """The exact (3.62) gains: the wrist's damping rate (k_s + k_nd)/Λ, with Λ's
-    smallest eigenvalue 0.11 kg m² at the start pose, is ~1100 /s, too high for
-    a command that acts one full period after its sample (linearized spectral
-    radius 1.10 per tick; < 1 up to ~0.85 T of delay, or with k_nd,wrist ≤ 40).
-    A result about the simulated timing, kept as a test so that a change of
-    the station's delay shows up here."""
+def test_thesis_gains_are_stable_with_one_period_command_delay():
+    """The exact (3.62) gains with the station's default one-period delay.
+
+    The observer integrates with the F of the same tick (ObserverBasedController
+    docstring). With the latched F of the previous tick the observer–controller
+    pair closes an internal loop x̂̇⁺ = x̂̇ − g T x̂̇⁻ with g = (k_s + k_nd)/λ ≈
+    T⁻¹ at the wrist (λ the smallest eigenvalue of Λ's rotational block), on
+    the edge of stability by itself; with the plant in the loop that design
+    diverged within 0.2 s for these gains (measured while it was in place)."""
+    plant, handles = make_control_plant()
+    state = OperationalSpaceModel(plant, handles.tool_tip_frame).evaluate(Q0)
+    g = (OC_K_S[3] + OC_K_ND[3]) / np.min(np.linalg.eigvalsh(state.Lambda[3:, 3:]))
+    assert g * T == pytest.approx(1.0, abs=0.1)
     logs, _, _ = _run_loop(ObserverController(), duration=0.4)  # (3.62)
-    t, e = logs["t"], logs["controller.tracking_error"]
-    grown = np.max(np.abs(e[3:, t >= 0.15])) if np.any(t >= 0.15) else np.inf
-    assert logs["diverged"] or grown > 1e-3  # rad: a growing wrist oscillation
-    stable, _, _ = _run_loop(ObserverController(k_nd=TEST_K_ND), duration=0.4)
-    assert not stable["diverged"]
-    assert np.max(np.abs(stable["controller.tracking_error"][3:])) < 1e-5
+    assert not logs["diverged"]
+    assert np.max(np.abs(logs["controller.tracking_error"][3:])) < 1e-5
 
 
 def test_backward_difference_loop_tracks():
