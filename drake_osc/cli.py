@@ -2,6 +2,7 @@
 
     drake-osc list
     drake-osc run NAME|FILE.yaml [--duration S] [--out DIR] [--set key=value ...]
+    drake-osc experiment NAME [--quick] [--out DIR]
 
 Bad input (unknown scenario, missing file, unknown or mistyped key, bad value)
 prints one line on stderr and exits with code 2. A run that diverges is a result:
@@ -34,7 +35,28 @@ def _parser():
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario field, e.g. "
                           "station.payload.mass_kg=1.5 (repeatable)")
+    experiment = commands.add_parser(
+        "experiment", help="reproduce one of the thesis' experiments")
+    experiment.add_argument("name", help="experiment name (see `experiment --help`)")
+    experiment.add_argument("--quick", action="store_true",
+                            help="short runs (smoke test; not for comparison)")
+    experiment.add_argument("--out", default=None,
+                            help="output directory (default: out/experiments/NAME)")
     return parser
+
+
+def _experiment(args):
+    from drake_osc.experiments import EXPERIMENTS
+    from drake_osc.scenario import ScenarioError
+
+    if args.name not in EXPERIMENTS:
+        raise ScenarioError(f"unknown experiment {args.name!r}; known: "
+                            f"{', '.join(EXPERIMENTS)}")
+    out_dir = args.out or os.path.join("out", "experiments", args.name)
+    EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=lambda text: print(
+        f"drake-osc: {text}", file=sys.stderr, flush=True))
+    print(os.path.join(out_dir, "results.md"))
+    return 0
 
 
 def _scenario_label(name_or_file):
@@ -78,7 +100,7 @@ def main(argv=None):
     from drake_osc.scenario import ScenarioError
 
     try:
-        return _run(args)
+        return _experiment(args) if args.command == "experiment" else _run(args)
     except ScenarioError as e:
         print(f"drake-osc: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT

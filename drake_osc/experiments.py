@@ -160,6 +160,179 @@ def _write_report(out_dir, lines, summary):
         f.write("\n")
 
 
+def _joint_table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|---" * len(header) + "|"]
+    for label, values, digits in rows:
+        lines.append(f"| {label} | {_fmt(values, digits)} |")
+    return lines
+
+
+def _window(times, start):
+    return times >= start - 1e-9
+
+
+VELOCITY_FREQUENCIES_HZ = (0.1, 0.5, 1.0)
+NOISE_BAND_HZ = 20.0  # above the circle's harmonics: "ripple"
+
+
+def velocity_quality(out_dir, *, quick=False, progress=None):
+    """Figs. 3.5–3.8 and 4.3–4.8: observed vs backward-difference velocities.
+
+    The observer-controller (ch. 3, RK4; ch. 4, Euler) tracks the circle at
+    f = 0.1, 0.5, 1.0 Hz while a BackwardDifferenceVelocity computes the
+    filtered velocity from the same encoder samples, outside the loop, as the
+    thesis did. Per joint, against the TRUE velocity (what the thesis could not
+    measure): RMS error, lag, and the RMS of the error above 20 Hz (ripple);
+    in operational space, the pseudo-velocity error (3.65) ė = ẋ_d − x̂̇.
+    Claims: the observed velocity is smoother (less ripple) than the filtered
+    one, and has no delay (Remarks 5, 6).
+    """
+    duration, start = (8.0, 5.0) if quick else (25.0, 10.0)
+    specs = [RunSpec(f"{chapter}_f{f:g}", scenario, [
+                 f"duration_s={duration}", f"metrics.error_window_s=[{start}, -1]",
+                 f"trajectory.frequency_hz={f}",
+                 "controller.monitor_backward_difference=true"])
+             for chapter, scenario in (("ch3", "ch3_oc"), ("ch4", "ch4_roc"))
+             for f in VELOCITY_FREQUENCIES_HZ]
+    results = run_specs(specs, out_dir, quick=quick, progress=progress)
+    lines = [f"# Quality of the velocity estimates{' (quick runs)' if quick else ''}",
+             "", "Figs. 3.5–3.8, 4.3–4.8. Errors against the simulation's true "
+             f"joint velocity over t ≥ {start} s; ripple = RMS of the error above "
+             f"{NOISE_BAND_HZ:g} Hz; lag > 0 means the estimate is late. The "
+             "filtered velocity is computed beside the loop from the same "
+             "encoder samples (it does not drive the robot here).", ""]
+    summary = {"quick": quick, "runs": {}}
+    all_smoother, all_no_lag = True, True
+    for spec in specs:
+        result = results[spec.label]
+        logs = result.logs
+        t, x = logs["cheat.state"]
+        qd_true = x[6:]
+        dt = t[1] - t[0]
+        mask = _window(t, start)
+        if result.metrics["status"] != "ok" or np.sum(mask) < 100:
+            lines += [f"## {spec.label}: {result.metrics['status']} "
+                      f"({result.metrics['message']})", ""]
+            summary["runs"][spec.label] = {"status": result.metrics["status"]}
+            all_smoother = all_no_lag = False
+            continue
+        observed = logs["observer.qdot_hat"][1][:, mask]
+        filtered = logs["bd_monitor.qdot_filtered"][1][:, mask]
+        truth = qd_true[:, mask]
+        figures = {}
+        for name, estimate in (("observed", observed), ("filtered", filtered)):
+            figures[name] = {
+                "rms_error_rad_s": analysis.rms_error(estimate, truth).tolist(),
+                "ripple_rad_s": analysis.high_frequency_rms(
+                    estimate - truth, dt, NOISE_BAND_HZ).tolist(),
+                "lag_ms": (1e3 * analysis.lag_s(estimate, truth, dt)).tolist(),
+            }
+        xd_dot = np.array([result.loop.parts.trajectory.pose_and_derivatives(tk)[2]
+                           for tk in t[mask]]).T
+        for name, key in (("observed", "observer.xdot_hat"),
+                          ("filtered", "bd_monitor.xdot_hat")):
+            pseudo = xd_dot - logs[key][1][:, mask]  # (3.65)
+            figures[name]["pseudo_velocity_error_rms"] = \
+                analysis.rms_error(pseudo, 0.0).tolist()
+            figures[name]["pseudo_velocity_ripple"] = analysis.high_frequency_rms(
+                pseudo, dt, NOISE_BAND_HZ).tolist()
+        smoother = bool(np.all(np.array(figures["observed"]["ripple_rad_s"])
+                               < np.array(figures["filtered"]["ripple_rad_s"])))
+        no_lag = bool(np.all(np.abs(figures["observed"]["lag_ms"]) < 0.5)
+                      and np.all(np.array(figures["filtered"]["lag_ms"]) > 1.0))
+        all_smoother &= smoother
+        all_no_lag &= no_lag
+        summary["runs"][spec.label] = dict(figures, smoother=smoother,
+                                           no_lag=no_lag)
+        header = ["joint velocity", "J1", "J2", "J3", "J4", "J5", "J6"]
+        rows = []
+        for name in ("observed", "filtered"):
+            f = figures[name]
+            rows += [(f"{name}: RMS error [mrad/s]",
+                      1e3 * np.array(f["rms_error_rad_s"]), 2),
+                     (f"{name}: ripple > {NOISE_BAND_HZ:g} Hz [mrad/s]",
+                      1e3 * np.array(f["ripple_rad_s"]), 2),
+                     (f"{name}: lag [ms]", f["lag_ms"], 2)]
+        lines += [f"## {spec.label} ({spec.scenario}, f = "
+                  f"{spec.overrides[2].split('=')[1]} Hz)", ""]
+        lines += _joint_table(header, rows)
+        lines += ["", "| pseudo-velocity error (3.65) | v_x | v_y | v_z | ω_x | "
+                  "ω_y | ω_z |", "|---|---|---|---|---|---|---|"]
+        for name in ("observed", "filtered"):
+            f = figures[name]
+            lines.append(f"| {name}: RMS [mm/s, mrad/s] | "
+                         f"{_fmt(1e3 * np.array(f['pseudo_velocity_error_rms']))} |")
+            lines.append(f"| {name}: ripple [mm/s, mrad/s] | "
+                         f"{_fmt(1e3 * np.array(f['pseudo_velocity_ripple']))} |")
+        lines += ["", f"Observed smoother than filtered on every joint: "
+                  f"**{'yes' if smoother else 'no'}**; observed without lag and "
+                  f"filtered lagging (> 1 ms): **{'yes' if no_lag else 'no'}**.", ""]
+    lines += [f"Claim 'observed velocity less noisy than filtered' (Remark 5): "
+              f"**{'confirmed' if all_smoother else 'not confirmed'}** in all runs.",
+              f"Claim 'no delay in the observed velocity' (Remark 6): "
+              f"**{'confirmed' if all_no_lag else 'not confirmed'}** in all runs."]
+    summary["smoother_confirmed"] = all_smoother
+    summary["no_lag_confirmed"] = all_no_lag
+    _write_report(out_dir, lines, summary)
+    return summary
+
+
+VIBRATION_BAND_HZ = 50.0
+
+
+def gain_vibration(out_dir, *, quick=False, progress=None):
+    """The gain claim of §3.5.2: BD with the observer's gains (3.62) vibrates.
+
+    Runs OC with (3.62), BD with (3.63) and BD with (3.62); vibration is the RMS
+    of the applied joint torque above 50 Hz after the start-up transient
+    (N m, per joint). Claim confirmed when BD at (3.62) has at least 3× OC's
+    vibration on the majority of joints (or diverges) while OC's is small.
+    """
+    duration, start = (6.0, 3.0) if quick else (20.0, 10.0)
+    base = [f"duration_s={duration}", f"metrics.error_window_s=[{start}, -1]"]
+    from drake_osc.observer_loop import OC_K_ND, OC_K_S
+
+    def gains(k_nd, k_s):
+        return [f"controller.k_nd={list(k_nd)}", f"controller.k_s={list(k_s)}"]
+
+    specs = [RunSpec("OC_3.62", "ch3_oc", base),
+             RunSpec("BD_3.63", "ch3_bd", base),
+             RunSpec("BD_3.62", "ch3_bd", base + gains(OC_K_ND, OC_K_S))]
+    results = run_specs(specs, out_dir, quick=quick, progress=progress)
+    lines = [f"# Gains and vibration (§3.5.2){' (quick runs)' if quick else ''}",
+             "", f"Torque vibration: RMS of the applied joint torque above "
+             f"{VIBRATION_BAND_HZ:g} Hz over t ≥ {start} s [N m].", "",
+             "| run | status | J1 | J2 | J3 | J4 | J5 | J6 | max e_x,y,z [mm] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    vibration = {}
+    for spec in specs:
+        result = results[spec.label]
+        t, u = result.logs["cheat.actuation_applied"]
+        mask = _window(t, start)
+        status = result.metrics["status"]
+        if status == "ok" and np.sum(mask) > 100:
+            vibration[spec.label] = analysis.high_frequency_rms(
+                u[:, mask], t[1] - t[0], VIBRATION_BAND_HZ)
+            errors = result.metrics["max_abs_position_error_mm"]
+        else:
+            vibration[spec.label] = np.full(6, np.inf)
+            errors = [np.nan] * 3
+        lines.append(f"| {spec.label} | {status} | {_fmt(vibration[spec.label], 3)}"
+                     f" | {_fmt(errors, 3)} |")
+    ratio = vibration["BD_3.62"] / np.maximum(vibration["OC_3.62"], 1e-12)
+    confirmed = bool(np.sum(ratio >= 3.0) >= 4)
+    lines += ["", f"BD(3.62) / OC(3.62) vibration per joint: "
+              f"{', '.join('diverged' if not np.isfinite(r) else f'{r:.1f}' for r in ratio)}"
+              f" → claim **{'confirmed' if confirmed else 'not confirmed'}**."]
+    summary = {"quick": quick, "vibration_Nm": {k: v.tolist() for k, v in
+                                                vibration.items()},
+               "ratio_bd_to_oc": ratio.tolist(), "confirmed": confirmed}
+    _write_report(out_dir, lines, summary)
+    return summary
+
+
 EXPERIMENTS = {
     "tracking_tables": tracking_tables,
+    "velocity_quality": velocity_quality,
+    "gain_vibration": gain_vibration,
 }

@@ -33,14 +33,16 @@ grows. tests/test_friction_adaptation.py checks it on a 1-DoF plant (the
 printed sign converges, the flipped one runs away).
 
 Note that D_q = (q - qh) - (q_- - qh_-) for an Euler observer (qh = qh_- +
-qhd_- dt): the law integrates the observer's *position* error. Hence it needs
-the observer (with f_hat in (5.2)) to mean anything: with "the true qd
-delayed" in place of qhd, D_q = qdd dt^2 / 2 carries no friction information.
-And with the integral term k_i xt of (4.2)/(5.2) a constant friction mismatch
-is absorbed in a steady xt = -mismatch / k_i, so qt -> 0 while the sign is
-constant: the Coulomb/static columns learn at the velocity reversals (about
-2 K_ad / k_i of the mismatch per half cycle, per unit of W_j^T J^-T k_i^-1 J^-1
-W_j in 6-D), and the viscous column barely learns at all.
+qhd_- dt): the law integrates the change of the observer's *position* error.
+It therefore needs the observer (with f_hat in (5.2)) to mean anything: with
+"the true qd delayed" in place of qhd, D_q = qdd dt^2 / 2 carries no friction
+information. On the 1-DoF plant of the tests (gains of (5.55), k_i = 2000,
+K_ad = 500, |qd| up to 1.6 rad/s) theta_hat reaches the true theta within
+~7 % for tau_vis, tau_cou and ~14 % for tau_sti in 40 s. At the thesis'
+speeds (|qd| < 0.2 rad/s) exp(-tau_dec qd^2) > 0.96, so the Coulomb and
+Stribeck columns are nearly collinear and only their sum is identifiable;
+with equal gains and zero start both get nearly equal estimates (compare
+Tables 6.3 and 7.2, where tau_cou ~ tau_sti).
 
 Choices where the thesis is silent or ambiguous
 -----------------------------------------------
@@ -64,10 +66,11 @@ Choices where the thesis is silent or ambiguous
   states it for ch. 7 only). The friction *estimate* is not frozen. Size it
   to the velocity it watches: on a 1-DoF plant with 1e-4 rad counts (tests),
   the desired law's freeze stops the standstill drift exactly at any
-  threshold, while the observed law's qhd is noisy at rest (~ k x one count,
-  0.01 rad/s at k = 108 /s): 1e-3 rad/s reduces the drift five-fold, 2e-2
-  stops it, and thresholds inside the noise band (3e-3 to 1e-2) make it WORSE
-  (freezing only the ticks where the noise is small rectifies it).
+  threshold > 0 (qd_d = 0 exactly), while the observed law's qhd is noisy at
+  rest (~ k x one count, 0.01 rad/s at k = 108 /s): 1e-3 rad/s reduces the
+  drift five-fold, 2e-2 stops it, and thresholds inside the noise band (3e-3
+  to 1e-2) make it WORSE (freezing only the ticks where the noise is small
+  rectifies it).
 * Encoder noise biases the observed law's viscous column: the noise n of qhd
   appears both in W_j (diag(qhd)) and in D_q (-qhd dt), so E[delta tau_vis] =
   +K_ad var(n) dt per tick (tests: +1 N m s/rad on a 2 N m s/rad joint with
@@ -185,7 +188,8 @@ def standstill_mask(speed, freeze_speed):
 def _finish(theta_hat, increment, speed, freeze_speed, nonnegative):
     theta_hat = np.asarray(theta_hat, dtype=float)
     if freeze_speed > 0.0:
-        increment = increment * np.tile(standstill_mask(speed, freeze_speed), 3)
+        increment = (increment.reshape(3, -1)
+                     * standstill_mask(speed, freeze_speed)).reshape(-1)
     theta_next = theta_hat + increment
     if nonnegative:
         np.maximum(theta_next, 0.0, out=theta_next)
@@ -416,7 +420,10 @@ class FrictionAdapter(LeafSystem):
     x_d(t) comes from `trajectory.pose_and_derivatives(t)` (the controller's
     trajectory object, evaluated at the tick time; laws desired and filtered
     only): xd_d, and e = x_d - x(q) with the controller's pose_error, so no
-    extra desired-state port and no one-tick-old e.
+    extra desired-state port and no one-tick-old e. Ch. 5/7 wiring: q_measured
+    and opspace as the observer's, qdot_hat <- VelocityObserver.qdot_hat,
+    f_hat -> VelocityObserver.f_hat and ObserverBasedController.f_hat (tested
+    in tests/test_friction_adaptation.py).
 
     Outputs: theta_hat (3n = 18, state); tau_f_hat (6) and f_hat (6), computed
     from theta_hat and the CURRENT velocity input (and, for desired, opspace and

@@ -40,6 +40,9 @@ class ObserverController:
     integrator: "rk4" (Remark 8) or "euler" over each 1 ms tick.
     estimation_error: "linearized" x̃ = J(q)(q − q̂) (3.49), the thesis' choice,
       or "exact" x(q) − x̂(q̂) by forward kinematics.
+    monitor_backward_difference: also compute (and log, as "bd_monitor") the
+      backward-difference + Butterworth velocity from the same encoder samples,
+      outside the loop, as the thesis did for Figs. 3.5–3.8 and 4.3–4.8.
     initial_q_hat_offset_rad: q̂(0) − q_measured(0) [rad] per joint (zeros: the
       observer starts at the measurement; non-zero to test convergence from a
       wrong initial estimate). Observer only.
@@ -52,6 +55,7 @@ class ObserverController:
     integrator: str = "rk4"
     estimation_error: str = "linearized"
     filter_cutoff_hz: float = 100.0
+    monitor_backward_difference: bool = False
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
 
@@ -136,7 +140,7 @@ def add_observer_controller(builder, parts, config: ObserverController):
     builder.Connect(source.get_output_port_x_tilde(),
                     controller.get_input_port_x_tilde())
 
-    return {
+    systems = {
         "opspace": opspace,
         source_name: source,
         "controller": controller,
@@ -146,3 +150,13 @@ def add_observer_controller(builder, parts, config: ObserverController):
         },
         "velocity_estimate": velocity_estimate,
     }
+    if config.monitor_backward_difference and source_name != "backward_difference":
+        monitor = builder.AddNamedSystem("bd_monitor", BackwardDifferenceVelocity(
+            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
+        builder.Connect(q_measured, monitor.get_input_port_q_measured())
+        builder.Connect(opspace.get_output_port_opspace(),
+                        monitor.get_input_port_opspace())
+        systems["bd_monitor"] = monitor
+        systems["logged_outputs"]["bd_monitor"] = [
+            "xdot_hat", "qdot_filtered", "qdot_backward_difference"]
+    return systems

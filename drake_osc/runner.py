@@ -107,7 +107,15 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     n = parts.control_plant.num_positions()
     if times.size == 0:
         return result
-    mask = M.window_mask(times, scenario.metrics.error_window_s, sim_time)
+    window = list(scenario.metrics.error_window_s)
+    if window[0] >= sim_time:
+        # The run ended before the configured window (e.g. a shortened
+        # --duration): measure over its second half, and say so.
+        result["error_window_note"] = (
+            f"configured window {window} starts after the run's end; "
+            "using the second half of the run")
+        window = [sim_time / 2, -1.0]
+    mask = M.window_mask(times, window, sim_time)
     result["error_window_s"] = [
         float(times[mask][0]) if np.any(mask) else None,
         float(times[mask][-1]) if np.any(mask) else None]
@@ -120,15 +128,15 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     errors_enc = M.tracking_errors(parts.control_plant,
                                    parts.handles.tool_tip_frame, parts.trajectory,
                                    t_enc, q_enc)
-    pos, ori = M.max_abs_errors(errors_enc, M.window_mask(
-        t_enc, scenario.metrics.error_window_s, sim_time))
+    pos, ori = M.max_abs_errors(errors_enc, M.window_mask(t_enc, window,
+                                                          sim_time))
     result["max_abs_position_error_encoder_mm"] = pos
     result["max_abs_orientation_error_encoder_deg"] = ori
     if "velocity_estimate" in loop.systems:
         key = loop.systems["velocity_estimate"]
         t_v, qd_hat = logs[key]
         qd_true = x[n:, :qd_hat.shape[1]]
-        mask_v = M.window_mask(t_v, scenario.metrics.error_window_s, sim_time)
+        mask_v = M.window_mask(t_v, window, sim_time)
         if np.any(mask_v):
             result["velocity_rms_error"] = M.rms(qd_hat - qd_true, mask_v)
     params = parts.station.friction_parameters

@@ -177,10 +177,14 @@ class _StepCommand(LeafSystem):
         discrete_state.set_value(self._u[int(after)])
 
 
-@pytest.mark.parametrize("substeps", [1, 2])
-def test_command_computed_at_tk_acts_from_tk_plus_one_period(substeps):
+@pytest.mark.parametrize("substeps,delay_steps", [(1, 1), (2, 2), (2, 1), (4, 3)])
+def test_command_computed_at_tk_acts_after_the_command_delay(substeps,
+                                                             delay_steps):
+    """Default: one control period; configurable in plant steps."""
     T = 1e-3
-    config = _frictionless(plant_time_step_s=T / substeps, control_period_s=T)
+    h = T / substeps
+    config = _frictionless(plant_time_step_s=h, control_period_s=T,
+                           command_delay_s=delay_steps * h)
     station = make_station(config)
     hold = _gravity_torque(station, Q0)
     kick = hold + np.array([5.0, 0, 0, 0, 0, 0])  # joint 1: no gravity load
@@ -199,13 +203,17 @@ def test_command_computed_at_tk_acts_from_tk_plus_one_period(substeps):
         simulator.AdvanceTo(t)
         return state_port.Eval(station.diagram.GetMyContextFromRoot(context))[6]
 
-    assert abs(joint1_speed_at(t_step + T)) < 1e-9
-    assert joint1_speed_at(t_step + T + config.plant_time_step_s) > 1e-4
+    delay = delay_steps * h
+    assert abs(joint1_speed_at(t_step + delay)) < 1e-9
+    assert joint1_speed_at(t_step + delay + h) > 1e-4
 
 
 def test_bad_station_values_name_the_field():
     config = StationConfig(plant_time_step_s=0.0003)
     with pytest.raises(ValueError, match="plant_time_step_s"):
+        make_station(config)
+    config = StationConfig(command_delay_s=2e-3)
+    with pytest.raises(ValueError, match="command_delay_s"):
         make_station(config)
     config = StationConfig(torque_limit_Nm=[1.0] * 5)
     with pytest.raises(ValueError, match="torque_limit_Nm.*expected 6"):
