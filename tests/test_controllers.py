@@ -41,16 +41,7 @@ TEST_BD_K_ND = [20.0, 20.0, 20.0, 6.0, 6.0, 6.0]
 FINE_COUNTS_PER_DEGREE = 1e5
 
 
-@pytest.fixture(scope="module")
-def model():
-    plant, handles = make_control_plant()
-    return OperationalSpaceModel(plant, handles.tool_tip_frame)
-
-
-@pytest.fixture(scope="module")
-def trajectory(model):
-    start = model.evaluate(Q0)
-    return CircleTrajectory(CircleTrajectoryConfig(), start.p_WE, start.R_WE)
+# `model` and `trajectory` fixtures: tests/conftest.py
 
 
 def _port_names(system, kind):

@@ -31,10 +31,9 @@ from drake_osc.friction_adaptation import (
     thesis_adaptation_config,
 )
 from drake_osc.observers import VelocityObserver
-from drake_osc.opspace import OperationalSpaceModel, pose_error
+from drake_osc.opspace import pose_error
 from drake_osc.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.station import DEFAULT_INITIAL_Q
 
 DT = 1e-3
 DECAY = 1.0
@@ -66,16 +65,7 @@ def written_out_regressor(qdot_viscous, qdot_sign):
     return W
 
 
-@pytest.fixture(scope="module")
-def model():
-    plant, handles = make_control_plant()
-    return OperationalSpaceModel(plant, handles.tool_tip_frame)
-
-
-@pytest.fixture(scope="module")
-def trajectory(model):
-    start = model.evaluate(Q0)
-    return CircleTrajectory(CircleTrajectoryConfig(), start.p_WE, start.R_WE)
+# `model` and `trajectory` fixtures: tests/conftest.py
 
 
 # --- the laws, one tick, against the formulas ---------------------------------

@@ -43,10 +43,7 @@ class CountingModel(OperationalSpaceModel):
         return super().evaluate(q)
 
 
-@pytest.fixture(scope="module")
-def model():
-    plant, handles = make_control_plant()
-    return OperationalSpaceModel(plant, handles.tool_tip_frame)
+# `model` fixture: tests/conftest.py
 
 
 def _port_names(system, kind):
