@@ -2,8 +2,9 @@
 
 Pure numpy over logged samples (uniform sample period dt):
   * rms_error(estimate, truth): root mean square of the difference, per row;
-  * lag_s(estimate, truth, dt): the delay that best aligns the estimate with the
-    truth (peak of the cross-correlation, refined by a parabola), per row;
+  * lag_at_frequency_s(estimate, truth, dt, f0): the delay of the estimate's
+    component at f0 (the task frequency) behind the truth's, from their phases;
+    robust to a bias or to noise at other frequencies;
   * high_frequency_rms(signal, dt, cutoff_hz): RMS of the part of a signal above
     a frequency (FFT, mean removed), per row; the vibration measure.
 """
@@ -17,32 +18,22 @@ def rms_error(estimate, truth):
                            axis=-1))
 
 
-def lag_s(estimate, truth, dt, max_lag_s=0.05):
-    """Per row, the τ in [−max_lag, max_lag] maximizing Σ estimate(t) truth(t − τ).
+def _component(signal, dt, frequency):
+    """Complex amplitude of `signal` (rows, mean removed) at `frequency`."""
+    signal = signal - signal.mean(axis=1, keepdims=True)
+    t = np.arange(signal.shape[1]) * dt
+    return 2.0 * signal @ np.exp(-2j * np.pi * frequency * t) / signal.shape[1]
 
-    Positive τ: the estimate lags the truth. Sub-sample resolution by fitting a
-    parabola through the correlation peak and its neighbours.
-    """
-    estimate = np.atleast_2d(estimate)
-    truth = np.atleast_2d(truth)
-    max_lag = int(round(max_lag_s / dt))
-    lags = np.arange(-max_lag, max_lag + 1)
-    result = []
-    for e, x in zip(estimate, truth):
-        e = e - e.mean()
-        x = x - x.mean()
-        n = e.size
-        corr = np.array([np.dot(e[max(0, k):n + min(0, k)],
-                                x[max(0, -k):n - max(0, k)]) for k in lags])
-        i = int(np.argmax(corr))
-        shift = 0.0
-        if 0 < i < lags.size - 1:
-            c0, c1, c2 = corr[i - 1], corr[i], corr[i + 1]
-            denominator = c0 - 2 * c1 + c2
-            if denominator != 0:
-                shift = 0.5 * (c0 - c2) / denominator
-        result.append((lags[i] + shift) * dt)
-    return np.array(result)
+
+def lag_at_frequency_s(estimate, truth, dt, frequency, *, min_amplitude=0.0):
+    """Per row, τ = −∠(E(f0)/X(f0)) / (2π f0): how late the estimate's f0
+    component is (positive: late). Use a window of whole periods of f0. Rows
+    whose true amplitude at f0 is below `min_amplitude` give NaN (no motion at
+    f0, no meaningful lag)."""
+    E = _component(np.atleast_2d(estimate), dt, frequency)
+    X = _component(np.atleast_2d(truth), dt, frequency)
+    lag = -np.angle(E / X) / (2 * np.pi * frequency)
+    return np.where(np.abs(X) >= min_amplitude, lag, np.nan)
 
 
 def high_frequency_rms(signal, dt, cutoff_hz):

@@ -173,6 +173,7 @@ def _window(times, start):
 
 VELOCITY_FREQUENCIES_HZ = (0.1, 0.5, 1.0)
 NOISE_BAND_HZ = 20.0  # above the circle's harmonics: "ripple"
+MIN_LAG_AMPLITUDE = 0.005  # rad/s at f0; a joint that hardly moves has no lag
 
 
 def velocity_quality(out_dir, *, quick=False, progress=None):
@@ -184,6 +185,8 @@ def velocity_quality(out_dir, *, quick=False, progress=None):
     thesis did. Per joint, against the TRUE velocity (what the thesis could not
     measure): RMS error, lag, and the RMS of the error above 20 Hz (ripple);
     in operational space, the pseudo-velocity error (3.65) ė = ẋ_d − x̂̇.
+    The lag is that of the component at the task frequency (from its phase,
+    over whole periods), "–" for a joint moving less than 5 mrad/s at f0.
     Claims: the observed velocity is smoother (less ripple) than the filtered
     one, and has no delay (Remarks 5, 6).
     """
@@ -219,13 +222,19 @@ def velocity_quality(out_dir, *, quick=False, progress=None):
         observed = logs["observer.qdot_hat"][1][:, mask]
         filtered = logs["bd_monitor.qdot_filtered"][1][:, mask]
         truth = qd_true[:, mask]
+        frequency = float(spec.overrides[2].split("=")[1])
+        periods = int((t[mask][-1] - t[mask][0]) * frequency)
+        whole = mask & (t < t[mask][0] + periods / frequency)  # whole periods
         figures = {}
         for name, estimate in (("observed", observed), ("filtered", filtered)):
+            lag = analysis.lag_at_frequency_s(
+                estimate[:, whole[mask]], truth[:, whole[mask]], dt, frequency,
+                min_amplitude=MIN_LAG_AMPLITUDE)
             figures[name] = {
                 "rms_error_rad_s": analysis.rms_error(estimate, truth).tolist(),
                 "ripple_rad_s": analysis.high_frequency_rms(
                     estimate - truth, dt, NOISE_BAND_HZ).tolist(),
-                "lag_ms": (1e3 * analysis.lag_s(estimate, truth, dt)).tolist(),
+                "lag_ms": (1e3 * lag).tolist(),
             }
         xd_dot = np.array([result.loop.parts.trajectory.pose_and_derivatives(tk)[2]
                            for tk in t[mask]]).T
@@ -238,8 +247,12 @@ def velocity_quality(out_dir, *, quick=False, progress=None):
                 pseudo, dt, NOISE_BAND_HZ).tolist()
         smoother = bool(np.all(np.array(figures["observed"]["ripple_rad_s"])
                                < np.array(figures["filtered"]["ripple_rad_s"])))
-        no_lag = bool(np.all(np.abs(figures["observed"]["lag_ms"]) < 0.5)
-                      and np.all(np.array(figures["filtered"]["lag_ms"]) > 1.0))
+        observed_lag = np.array(figures["observed"]["lag_ms"])
+        filtered_lag = np.array(figures["filtered"]["lag_ms"])
+        moving = np.isfinite(observed_lag) & np.isfinite(filtered_lag)
+        no_lag = bool(np.any(moving)
+                      and np.all(np.abs(observed_lag[moving]) < 0.5)
+                      and np.all(filtered_lag[moving] > 1.0))
         all_smoother &= smoother
         all_no_lag &= no_lag
         summary["runs"][spec.label] = dict(figures, smoother=smoother,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_osc.analysis import high_frequency_rms, lag_s, rms_error
+from drake_osc.analysis import high_frequency_rms, lag_at_frequency_s, rms_error
 
 DT = 1e-3
 T = np.arange(0, 10, DT)
@@ -18,13 +18,11 @@ def test_rms_error_of_a_constant_offset():
 def test_lag_of_a_delayed_sinusoid(delay):
     truth = np.sin(2 * np.pi * 0.5 * T)
     delayed = np.sin(2 * np.pi * 0.5 * (T - delay))
-    assert lag_s(delayed, truth, DT)[0] == pytest.approx(delay, abs=2e-4)
-
-
-def test_lead_is_negative():
-    truth = np.sin(2 * np.pi * 0.5 * T)
-    leading = np.sin(2 * np.pi * 0.5 * (T + 0.006))
-    assert lag_s(leading, truth, DT)[0] == pytest.approx(-0.006, abs=2e-4)
+    assert lag_at_frequency_s(delayed, truth, DT, 0.5)[0] == pytest.approx(
+        delay, abs=1e-6)
+    leading = np.sin(2 * np.pi * 0.5 * (T + delay))
+    assert lag_at_frequency_s(leading, truth, DT, 0.5)[0] == pytest.approx(
+        -delay, abs=1e-6)
 
 
 def test_high_frequency_rms_separates_the_bands():
@@ -33,3 +31,16 @@ def test_high_frequency_rms_separates_the_bands():
     rms = high_frequency_rms(slow + fast, DT, 50.0)[0]
     assert rms == pytest.approx(0.1 / np.sqrt(2), rel=1e-6)
     assert high_frequency_rms(slow, DT, 50.0)[0] < 1e-10
+
+
+def test_lag_at_frequency_ignores_a_bias_and_noise():
+    t = np.arange(0, 20, DT)  # two periods of 0.1 Hz
+    truth = np.sin(2 * np.pi * 0.1 * t)
+    rng = np.random.default_rng(0)
+    estimate = (np.sin(2 * np.pi * 0.1 * (t - 0.003)) + 0.3
+                + 0.01 * rng.standard_normal(t.size))
+    assert lag_at_frequency_s(estimate, truth, DT, 0.1)[0] == pytest.approx(
+        0.003, abs=5e-4)
+    still = np.zeros_like(t)
+    assert np.isnan(lag_at_frequency_s(still + 1e-3 * estimate, still + 1e-4 * truth,
+                                       DT, 0.1, min_amplitude=0.01)[0])
