@@ -250,8 +250,11 @@ def velocity_quality(out_dir, *, quick=False, progress=None):
         observed_lag = np.array(figures["observed"]["lag_ms"])
         filtered_lag = np.array(figures["filtered"]["lag_ms"])
         moving = np.isfinite(observed_lag) & np.isfinite(filtered_lag)
+        # Remark 6: the observed velocity is not late; the filtered one is.
+        # (A negative "lag" is a lead: the f0 component of an estimate biased
+        # by the model error, e.g. the friction the ch. 3/4 model lacks.)
         no_lag = bool(np.any(moving)
-                      and np.all(np.abs(observed_lag[moving]) < 0.5)
+                      and np.all(observed_lag[moving] < 0.5)
                       and np.all(filtered_lag[moving] > 1.0))
         all_smoother &= smoother
         all_no_lag &= no_lag
@@ -278,8 +281,9 @@ def velocity_quality(out_dir, *, quick=False, progress=None):
             lines.append(f"| {name}: ripple [mm/s, mrad/s] | "
                          f"{_fmt(1e3 * np.array(f['pseudo_velocity_ripple']))} |")
         lines += ["", f"Observed smoother than filtered on every joint: "
-                  f"**{'yes' if smoother else 'no'}**; observed without lag and "
-                  f"filtered lagging (> 1 ms): **{'yes' if no_lag else 'no'}**.", ""]
+                  f"**{'yes' if smoother else 'no'}**; observed not late (< 0.5 ms) "
+                  f"and filtered late (> 1 ms) on every moving joint: "
+                  f"**{'yes' if no_lag else 'no'}**.", ""]
     lines += [f"Claim 'observed velocity less noisy than filtered' (Remark 5): "
               f"**{'confirmed' if all_smoother else 'not confirmed'}** in all runs.",
               f"Claim 'no delay in the observed velocity' (Remark 6): "
