@@ -48,31 +48,44 @@ def rms(values, mask, axis=1):
     return np.sqrt(np.mean(values[:, mask] ** 2, axis=axis)).tolist()
 
 
+IMPACT_WINDOW_S = 0.1  # the impact: the first 100 ms of contact
+SETTLE_HOLD_S = 0.5  # "settled": within the band for this long
+
+
 def contact_force_figures(times, f_contact_z, desired_z, *, settle_band=1.0):
     """Contact force summary along z (N): impact peak, settling, mean/min/max.
 
-    impact: the first sample with |f_z| > 0.5 N; settle time: the first time
-    after which |f_z − f_d| stays within `settle_band`; mean/min/max over the
-    samples after settling (or after impact when it never settles).
+    impact: the first sample with |f_z| > 0.5 N; impact peak: the force of
+    largest magnitude in the IMPACT_WINDOW_S after it; settle time: from the
+    impact to the first time the force stays within `settle_band` of f_d for
+    SETTLE_HOLD_S (None if it never does); mean/min/max: over the samples from
+    1 s after the impact (the thesis' "maintained around" figures).
     """
     in_contact = np.flatnonzero(np.abs(f_contact_z) > 0.5)
     if in_contact.size == 0:
         return {"contact": False}
     k_impact = in_contact[0]
-    outside = np.flatnonzero(np.abs(f_contact_z - desired_z) > settle_band)
-    k_settle = outside[-1] + 1 if outside.size else k_impact
-    settled = k_settle < times.size - 1
-    k_from = k_settle if settled else k_impact
-    after = f_contact_z[k_from:]
-    impact_window = f_contact_z[k_impact:k_settle + 1]
-    return {
-        "contact": True,
-        "impact_time_s": float(times[k_impact]),
-        "force_impact_peak_N": float(impact_window[np.argmax(np.abs(
-            impact_window))]),
-        "settle_time_s": float(times[k_settle] - times[k_impact]) if settled
-        else None,
-        "force_mean_N": float(np.mean(after)),
-        "force_min_N": float(np.min(after)),
-        "force_max_N": float(np.max(after)),
-    }
+    t_impact = times[k_impact]
+    impact = (times >= t_impact) & (times <= t_impact + IMPACT_WINDOW_S)
+    peak = f_contact_z[impact][np.argmax(np.abs(f_contact_z[impact]))]
+    inside = np.abs(f_contact_z - desired_z) <= settle_band
+    dt = times[1] - times[0] if times.size > 1 else 1.0
+    hold = max(int(round(SETTLE_HOLD_S / dt)), 1)
+    settle_time = None
+    run = 0
+    for k in range(k_impact, times.size):
+        run = run + 1 if inside[k] else 0
+        if run >= hold:
+            settle_time = float(times[k - hold + 1] - t_impact)
+            break
+    after = f_contact_z[times >= t_impact + 1.0]
+    figures = {"contact": True, "impact_time_s": float(t_impact),
+               "force_impact_peak_N": float(peak), "settle_time_s": settle_time,
+               "fraction_within_1N_after_impact": float(np.mean(
+                   inside[k_impact:]))}
+    if after.size:
+        figures.update(force_mean_N=float(np.mean(after)),
+                       force_min_N=float(np.min(after)),
+                       force_max_N=float(np.max(after)),
+                       force_std_N=float(np.std(after)))
+    return figures

@@ -23,6 +23,8 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_osc.contact_loop import (ForceMotionController,
+                                    add_force_motion_controller)
 from drake_osc.observer_loop import ObserverController, add_observer_controller
 from drake_osc.opspace import OperationalSpaceModel
 from drake_osc.reference import ReferenceIdeal, add_reference_ideal
@@ -45,7 +47,8 @@ class MetricsConfig:
     error_window_s: list[float] = dc.field(default_factory=lambda: [5.0, -1.0])
 
 
-ControllerConfig = typing.Union[ReferenceIdeal, ObserverController]
+ControllerConfig = typing.Union[ReferenceIdeal, ObserverController,
+                                 ForceMotionController]
 
 # Controller config type -> function(builder, loop_parts, config) -> dict of
 # named systems; filled below and by the controller modules.
@@ -259,3 +262,4 @@ def _add_reference_ideal(builder, parts, config):
 
 CONTROLLER_BUILDERS[ReferenceIdeal] = _add_reference_ideal
 CONTROLLER_BUILDERS[ObserverController] = add_observer_controller
+CONTROLLER_BUILDERS[ForceMotionController] = add_force_motion_controller

@@ -1,0 +1,44 @@
+# Ch. 8 parallel force/motion control, filtered (backward-difference) velocity, damping on impact; Fig. 8.4-8.5, Table 8.2.
+# Thesis: (8.1)-(8.15), task of Sec. 8.4: force control along Z with
+# f_d = -10 N (the tool presses with 10 N), sigma_F = diag(1, 1, 0.1),
+# sigma_M = I (8.43)-(8.44), the XY circle (8.42): 50 mm, 0.2 Hz
+# (sin(0.4 pi t)), constant orientation; gains (8.52) (x_tilde = 0 for the backward difference, so k_i has no effect).
+# Task set-up the thesis does not give (drake_osc choices, see
+# drake_osc/contact_loop.py and impact.py): the tool tip starts 5 mm above a
+# hard surface (point contact 1e6 N/m, Coulomb friction 0.2: the station
+# defaults) and approaches it in free motion, its reference descending along -Z
+# at 10 mm/s, until the F/T force exceeds 5 N; then damping control
+# (8.46)-(8.47), then force/motion control through the sigmoid (8.49)-(8.51).
+# Velocity: backward difference + 100 Hz low-pass (Sec. 8.4.2).
+# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
+# contact mode (omega h = 0.35) enough to change the force loop's behaviour.
+description: >-
+  Ch. 8 parallel force/motion control, filtered (backward-difference) velocity, damping on impact; Fig. 8.4-8.5, Table 8.2.
+duration_s: 15.0
+station:
+  plant_time_step_s: 0.00025
+  friction:
+    preset: thesis
+  surface:
+    enabled: true
+    # Tool-tip height at DEFAULT_INITIAL_Q from the model (0.5074757323 m) minus
+    # the 5 mm gap (tests/test_force_motion.py recomputes it).
+    height_m: 0.5024757323
+    center_xy_m: [0.596, -0.150]
+    stiffness_N_per_m: 1.0e6
+trajectory:
+  amplitude_m: 0.05
+  frequency_hz: 0.2
+  axes: xy
+metrics:
+  error_window_s: [7.5, -1.0]
+controller: !ForceMotionController
+  velocity_source: backward_difference
+  filter_cutoff_hz: 100.0
+  k_nd: [20, 20, 20, 12, 12, 12]
+  k_s: [90, 90, 90, 30, 30, 30]
+  k_i: [100, 100, 100, 120, 120, 120]
+  desired_force_N: [0.0, 0.0, -10.0]
+  sigma_F: [1.0, 1.0, 0.1]
+  sigma_M: [1.0, 1.0, 1.0]
+  damping_enabled: true

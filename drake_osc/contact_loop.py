@@ -1,0 +1,247 @@
+"""The chapter 8 closed loop: parallel force/motion control with an impact switch.
+
+    q_measured ─► OperationalSpaceDynamics ─► opspace ─┬─► VelocityObserver ──┐ x̂̇, x̃
+                                                        │  (or BackwardDifference)
+    F_S ─────────► ImpactDampingSwitch ── mode, blend ──┤                     │
+        └──────────────────────────────────────────────►└─► ParallelForceMotion ◄┘
+                                                             │ F_observer (this tick) ─► observer
+                                                             └ Γ = Jᵀf ─► station actuation
+"""
+
+import dataclasses as dc
+import math
+
+from drake_osc.force_motion import (
+    GRAVITY_COMPENSATIONS,
+    OBSERVER_FORCES,
+    SENSOR_FEEDFORWARDS,
+    ForceMotionParameters,
+    ParallelForceMotionController,
+    sensor_pose_in_tool_frame,
+)
+from drake_osc.impact import ImpactDampingSwitch, ImpactSwitchConfig
+from drake_osc.observer_loop import ESTIMATION_ERRORS, INTEGRATORS, VELOCITY_SOURCES
+from drake_osc.observers import BackwardDifferenceVelocity, VelocityObserver
+from drake_osc.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.task_specification import check_sigmas
+
+# (8.45): the observer-controller's gains [1/s]; (8.52): the backward-difference
+# ("filtered velocity") controller's.
+CH8_OC_K_ND = [120.0, 120.0, 120.0, 35.0, 35.0, 35.0]
+CH8_OC_K = [108.0, 108.0, 108.0, 32.0, 32.0, 32.0]
+CH8_OC_K_S = [97.0, 97.0, 97.0, 30.0, 30.0, 30.0]
+CH8_OC_K_I = [2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0]
+CH8_BD_K_ND = [20.0, 20.0, 20.0, 12.0, 12.0, 12.0]
+CH8_BD_K_S = [90.0, 90.0, 90.0, 30.0, 30.0, 30.0]
+CH8_BD_K_I = [100.0, 100.0, 100.0, 120.0, 120.0, 120.0]
+
+
+def _check_vector(name, values, size, *, nonnegative=True):
+    if len(values) != size:
+        raise ValueError(f"controller.{name} = {list(values)}: expected {size} "
+                         f"values, got {len(values)}")
+    for v in values:
+        if not (isinstance(v, (int, float)) and math.isfinite(v)
+                and (v >= 0 or not nonnegative)):
+            raise ValueError(f"controller.{name} = {list(values)}: each value "
+                             f"must be finite{' and >= 0' if nonnegative else ''}")
+
+
+def _check_scalar(name, value, *, positive=False):
+    if not (isinstance(value, (int, float)) and math.isfinite(value)
+            and (value > 0 if positive else value >= 0)):
+        raise ValueError(f"controller.{name} = {value!r}: must be a finite "
+                         f"number {'> 0' if positive else '>= 0'}")
+
+
+@dc.dataclass
+class ForceMotionController:
+    """The ch. 8 loop (YAML `!ForceMotionController`). Diagonal gains are
+    6-vectors [x y z φx φy φz]; force-law vectors are in the tool frame T.
+
+    velocity_source: "observer" (8.10)–(8.11) or "backward_difference" (3.64) +
+      a 2nd-order Butterworth at filter_cutoff_hz (the thesis' filtered-velocity
+      controller; its x̃ ≡ 0, so k_i has no effect there).
+    k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
+    integrator, estimation_error: the observer's, as in ObserverController.
+    desired_force_N: f_d in W [N], the force the tool exerts on the surface
+      (pressing down: z < 0); the desired moment is zero.
+    sigma_F, sigma_M: Σ_F, Σ_M (8.43)–(8.44), σ in [0, 1], 1 = motion control.
+    force_k_p [1/kg], force_k_i [1/(kg s)]: K_pf, K_if of (8.4).
+    force_integral_limit_Ns: anti-windup clamp on each component of ∫e_force.
+    damping_enabled: damping control (8.46)–(8.47) on impact (False: the
+      thesis' "no damping control" run, Fig. 8.3).
+    damping_gain_per_s: K_d of (8.47) [1/s]. 100 /s: Λ̂ K_d ≈ 1.4 kN s/m along
+      the PUMA's Z at the start pose, a damping ratio ≈ 0.2 of the tool's
+      ~56 Hz contact mode on a 1e6 N/m surface, while K_d T = 0.1 keeps the
+      sampled damping loop far from its stability limit.
+    approach_speed_m_per_s, approach_max_travel_m: the approach before contact
+      (mode 0, free motion: the ch. 4 law on every axis): the reference descends
+      along f_d at this speed, at most this far. 10 mm/s: a guarded move whose
+      impact momentum (≈ 8 kg × 10 mm/s) a 1e6 N/m surface turns into a
+      ~20 N peak.
+    force_k_p, force_k_i defaults: 0.05 /kg and 2 /(kg s): with Λ̂_zz ≈ 14 kg
+      and σ_FZ = 0.1 the proportional term adds 0.9·14·0.05 ≈ 0.6 to the
+      contact's own force feedback (so it does not dominate the ~56 Hz contact
+      mode), and the integral gives the force loop a time constant of
+      (1.9 + 0.6)/(0.9·14·2) ≈ 0.1 s.
+    gravity_compensation: "full" (p̂ once, outside Ω) or "selected" (the
+      literal Ω f*_motion of (8.2)).
+    sensor_feedforward: "plus_f_sensor" (8.3), "minus_f_sensor" (2.20), "none".
+    observer_force: "motion": the observer integrates f*_motion (8.11);
+      "total": the total command minus the measured contact wrench.
+    impact: the switch's thresholds, settling rule and sigmoid (8.51).
+    """
+    velocity_source: str = "observer"
+    k_nd: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_ND))
+    k_s: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_S))
+    k: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K))
+    k_i: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_I))
+    integrator: str = "rk4"
+    estimation_error: str = "linearized"
+    filter_cutoff_hz: float = 100.0
+    desired_force_N: list[float] = dc.field(
+        default_factory=lambda: [0.0, 0.0, -10.0])
+    sigma_F: list[float] = dc.field(default_factory=lambda: [1.0, 1.0, 0.1])
+    sigma_M: list[float] = dc.field(default_factory=lambda: [1.0, 1.0, 1.0])
+    force_k_p: list[float] = dc.field(
+        default_factory=lambda: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0])
+    force_k_i: list[float] = dc.field(
+        default_factory=lambda: [2.0, 2.0, 2.0, 0.0, 0.0, 0.0])
+    force_integral_limit_Ns: float = 2.0
+    damping_enabled: bool = True
+    damping_gain_per_s: float = 100.0
+    approach_speed_m_per_s: float = 0.01
+    approach_max_travel_m: float = 0.05
+    gravity_compensation: str = "full"
+    sensor_feedforward: str = "plus_f_sensor"
+    observer_force: str = "motion"
+    impact: ImpactSwitchConfig = dc.field(default_factory=ImpactSwitchConfig)
+
+    def validate(self):
+        for name in ("k_nd", "k_s", "k", "k_i", "force_k_p", "force_k_i"):
+            _check_vector(name, getattr(self, name), 6)
+        _check_vector("desired_force_N", self.desired_force_N, 3,
+                      nonnegative=False)
+        try:
+            check_sigmas(self.sigma_F, self.sigma_M)
+        except ValueError as e:
+            raise ValueError(f"controller.{e}") from e
+        for name, allowed in (("velocity_source", VELOCITY_SOURCES),
+                              ("integrator", INTEGRATORS),
+                              ("estimation_error", ESTIMATION_ERRORS),
+                              ("gravity_compensation", GRAVITY_COMPENSATIONS),
+                              ("sensor_feedforward", SENSOR_FEEDFORWARDS),
+                              ("observer_force", OBSERVER_FORCES)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"controller.{name} = {getattr(self, name)!r}: "
+                                 f"allowed {allowed}")
+        if not (isinstance(self.filter_cutoff_hz, (int, float))
+                and 0 < self.filter_cutoff_hz < 500):
+            raise ValueError(f"controller.filter_cutoff_hz = "
+                             f"{self.filter_cutoff_hz}: allowed (0, 500) Hz "
+                             "(below Nyquist at 1 kHz)")
+        for name in ("force_integral_limit_Ns", "damping_gain_per_s",
+                     "approach_speed_m_per_s", "approach_max_travel_m"):
+            _check_scalar(name, getattr(self, name))
+        if not isinstance(self.damping_enabled, bool):
+            raise ValueError(f"controller.damping_enabled = "
+                             f"{self.damping_enabled!r}: must be true or false")
+        self.impact.validate(prefix="controller.impact")
+
+    def law_parameters(self):
+        """The ForceMotionParameters of this configuration."""
+        return ForceMotionParameters.make(
+            k_s=self.k_s, k_nd=self.k_nd, k_i=self.k_i, sigma_F=self.sigma_F,
+            sigma_M=self.sigma_M, desired_force_W=self.desired_force_N,
+            force_k_p=self.force_k_p, force_k_i=self.force_k_i,
+            force_integral_limit_Ns=self.force_integral_limit_Ns,
+            damping_gain_per_s=self.damping_gain_per_s,
+            approach_speed_m_per_s=self.approach_speed_m_per_s,
+            approach_max_travel_m=self.approach_max_travel_m,
+            gravity_compensation=self.gravity_compensation,
+            sensor_feedforward=self.sensor_feedforward,
+            observer_force=self.observer_force, owner="controller")
+
+
+def add_force_motion_controller(builder, parts, config: ForceMotionController):
+    """Adds the ch. 8 parallel force/motion loop to `builder`.
+
+    Adds and names "opspace" (OperationalSpaceDynamics), the velocity source
+    ("observer", a VelocityObserver, or "backward_difference"), "impact_switch"
+    (ImpactDampingSwitch) and "controller" (ParallelForceMotionController), and
+    connects them to parts.station.diagram's "q_measured", "F_S" and
+    "actuation" ports (the station must already be in `builder`). The
+    observer integrates the controller's F_observer. parts: a
+    scenario.LoopParts.
+
+    Returns the named systems plus
+      "logged_outputs": {system name: [output port names to log]},
+      "velocity_estimate": "<system>.<port>" of the logged JOINT velocity
+        estimate.
+    """
+    config.validate()
+    station = parts.station.diagram
+    time_step = parts.scenario.station.control_period_s
+    q_measured = station.GetOutputPort("q_measured")
+    F_S = station.GetOutputPort("F_S")
+
+    opspace = builder.AddNamedSystem("opspace",
+                                     OperationalSpaceDynamics(parts.model))
+    builder.Connect(q_measured, opspace.get_input_port_q_measured())
+    switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
+        time_step=time_step, config=config.impact,
+        damping_enabled=config.damping_enabled))
+    builder.Connect(F_S, switch.get_input_port_F_S())
+    controller = builder.AddNamedSystem(
+        "controller", ParallelForceMotionController(
+            time_step=time_step, parameters=config.law_parameters(),
+            trajectory=parts.trajectory,
+            X_TS=sensor_pose_in_tool_frame(parts.handles)))
+    builder.Connect(opspace.get_output_port_opspace(),
+                    controller.get_input_port_opspace())
+    builder.Connect(F_S, controller.get_input_port_F_S())
+    builder.Connect(switch.get_output_port_mode(),
+                    controller.get_input_port_mode())
+    builder.Connect(switch.get_output_port_blend(),
+                    controller.get_input_port_blend())
+    builder.Connect(controller.get_output_port_actuation(),
+                    station.GetInputPort("actuation"))
+
+    if config.velocity_source == "observer":
+        source_name = "observer"
+        source = builder.AddNamedSystem(source_name, VelocityObserver(
+            time_step=time_step, k=config.k, k_i=config.k_i,
+            estimation_error=config.estimation_error,
+            integrator=config.integrator))
+        builder.Connect(controller.get_output_port_F_observer(),
+                        source.get_input_port_F_command())
+        source_logs = ["xdot_hat", "qdot_hat", "x_tilde"]
+        velocity_estimate = f"{source_name}.qdot_hat"
+    else:
+        source_name = "backward_difference"
+        source = builder.AddNamedSystem(source_name, BackwardDifferenceVelocity(
+            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
+        source_logs = ["xdot_hat", "qdot_filtered"]
+        velocity_estimate = f"{source_name}.qdot_filtered"
+    builder.Connect(q_measured, source.get_input_port_q_measured())
+    builder.Connect(opspace.get_output_port_opspace(),
+                    source.get_input_port_opspace())
+    builder.Connect(source.get_output_port_xdot_hat(),
+                    controller.get_input_port_xdot_hat())
+    builder.Connect(source.get_output_port_x_tilde(),
+                    controller.get_input_port_x_tilde())
+
+    return {
+        "opspace": opspace,
+        source_name: source,
+        "impact_switch": switch,
+        "controller": controller,
+        "logged_outputs": {
+            source_name: source_logs,
+            "impact_switch": ["mode", "blend"],
+            "controller": ["F_command", "F_observer", "tracking_error",
+                           "force_error", "f_contact"],
+        },
+        "velocity_estimate": velocity_estimate,
+    }

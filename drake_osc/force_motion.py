@@ -1,0 +1,547 @@
+"""The parallel force/motion controller of chapter 8 (observed velocity, damping
+control on impact, sigmoid return).
+
+Math in functions (parallel_force_motion_law, force_integral_step,
+approach_offset_step, sensor_wrench_at_tool), wiring in the LeafSystem
+ParallelForceMotionController. The motion part is the chapter 4 robust
+observer-controller law, controllers.observer_based_control_law, reused as is.
+Equation numbers are those of Xia (2007). SI units (m, rad, s, N, N m).
+
+Sign convention (drake_osc.sensors, thesis (2.16)): f_sensor is the wrench the
+environment exerts on the tool (the tared F/T reading F_S), f_contact = −f_sensor
+the wrench the robot exerts on the environment. Pressing down on the table gives
+f_contact_z < 0: the task's f_d = [0, 0, −10] N presses with 10 N.
+"""
+
+import dataclasses as dc
+import math
+from typing import NamedTuple
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from drake_osc.controllers import observer_based_control_law
+from drake_osc.impact import APPROACH, DAMPING, FORCE_MOTION, MODE_NAMES
+from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.task_specification import (
+    check_sigmas,
+    force_selection,
+    motion_selection,
+    rotate_wrench,
+    shift_wrench,
+)
+from drake_osc.trajectories import OperationalReference
+
+GRAVITY_COMPENSATIONS = ("full", "selected")
+SENSOR_FEEDFORWARDS = ("plus_f_sensor", "minus_f_sensor", "none")
+OBSERVER_FORCES = ("motion", "total")
+_SENSOR_SIGN = {"plus_f_sensor": 1.0, "minus_f_sensor": -1.0, "none": 0.0}
+
+
+def _vector(owner, name, value, size, *, nonnegative=True):
+    vector = np.asarray(value, dtype=float)
+    if vector.shape != (size,):
+        raise ValueError(f"{owner}: {name} = {np.asarray(value).tolist()} must "
+                         f"have {size} values, got {vector.size}")
+    ok = np.isfinite(vector) & ((vector >= 0.0) if nonnegative else True)
+    if not np.all(ok):
+        raise ValueError(f"{owner}: {name} = {vector.tolist()}: each value must "
+                         f"be finite{' and >= 0' if nonnegative else ''}")
+    vector = vector.copy()
+    vector.setflags(write=False)
+    return vector
+
+
+@dc.dataclass(frozen=True, eq=False)
+class ForceMotionParameters:
+    """The constants of the parallel force/motion law (6-vectors are diagonal
+    gains [x y z φx φy φz]; force-law vectors are in the tool frame T).
+
+    k_s, k_nd, k_i: the observer-controller's gains (8.12)–(8.15) [1/s].
+    sigma_F, sigma_M: σ of Σ_F, Σ_M (8.7)–(8.8), in [0, 1] (1 = motion control).
+    desired_force_W: f_d [N], the force the robot exerts on the environment, in
+      W (the desired moment is zero).
+    force_k_p, force_k_i: K_pf [1/kg], K_if [1/(kg s)] of (8.4): f*_force is an
+      acceleration, Λ̂ turns it into a force.
+    force_integral_limit_Ns: anti-windup bound on each component of ∫e_force dt.
+    damping_gain_per_s: K_d of (8.47) [1/s].
+    approach_speed_m_per_s, approach_max_travel_m: the approach (mode 0): the
+      motion reference descends along f_d's direction at this speed, at most
+      this far.
+    gravity_compensation: "full": p̂ is compensated once, outside Ω; "selected":
+      the literal Ω f*_motion of (8.2), which also scales p̂ (inside f*_motion)
+      by σ.
+    sensor_feedforward: "plus_f_sensor": +Ω̄ f_sensor, the literal (8.3);
+      "minus_f_sensor": −Ω̄ f_sensor = +Ω̄ f_contact, Khatib's (2.14)/(2.20);
+      "none".
+    observer_force: "motion": the observer is driven by f*_motion, (8.11);
+      "total": by the total command minus the measured contact wrench, f −
+      f_contact = f + f_sensor (the force that really accelerates the model).
+    """
+    k_s: np.ndarray
+    k_nd: np.ndarray
+    k_i: np.ndarray
+    sigma_F: np.ndarray
+    sigma_M: np.ndarray
+    desired_force_W: np.ndarray
+    force_k_p: np.ndarray
+    force_k_i: np.ndarray
+    force_integral_limit_Ns: float
+    damping_gain_per_s: float
+    approach_speed_m_per_s: float
+    approach_max_travel_m: float
+    gravity_compensation: str = "full"
+    sensor_feedforward: str = "plus_f_sensor"
+    observer_force: str = "motion"
+
+    @classmethod
+    def make(cls, *, k_s, k_nd, k_i=None, sigma_F=(1.0, 1.0, 0.1),
+             sigma_M=(1.0, 1.0, 1.0), desired_force_W=(0.0, 0.0, -10.0),
+             force_k_p=None, force_k_i=None, force_integral_limit_Ns=2.0,
+             damping_gain_per_s=100.0, approach_speed_m_per_s=0.01,
+             approach_max_travel_m=0.05, gravity_compensation="full",
+             sensor_feedforward="plus_f_sensor", observer_force="motion",
+             owner="ParallelForceMotionController"):
+        """Validated parameters; ValueError naming the field otherwise."""
+        try:
+            sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
+        except ValueError as e:
+            raise ValueError(f"{owner}: {e}") from e
+        for name, value in (("force_integral_limit_Ns", force_integral_limit_Ns),
+                            ("damping_gain_per_s", damping_gain_per_s),
+                            ("approach_speed_m_per_s", approach_speed_m_per_s),
+                            ("approach_max_travel_m", approach_max_travel_m)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value)
+                    and value >= 0):
+                raise ValueError(f"{owner}: {name} = {value!r}: must be a "
+                                 "finite number >= 0")
+        for name, value, allowed in (
+                ("gravity_compensation", gravity_compensation,
+                 GRAVITY_COMPENSATIONS),
+                ("sensor_feedforward", sensor_feedforward, SENSOR_FEEDFORWARDS),
+                ("observer_force", observer_force, OBSERVER_FORCES)):
+            if value not in allowed:
+                raise ValueError(f"{owner}: {name} = {value!r}: allowed "
+                                 f"{allowed}")
+        zeros = np.zeros(6)
+        return cls(
+            k_s=_vector(owner, "k_s", k_s, 6), k_nd=_vector(owner, "k_nd", k_nd, 6),
+            k_i=_vector(owner, "k_i", zeros if k_i is None else k_i, 6),
+            sigma_F=sigma_F, sigma_M=sigma_M,
+            desired_force_W=_vector(owner, "desired_force_W", desired_force_W, 3,
+                                    nonnegative=False),
+            force_k_p=_vector(owner, "force_k_p",
+                              zeros if force_k_p is None else force_k_p, 6),
+            force_k_i=_vector(owner, "force_k_i",
+                              zeros if force_k_i is None else force_k_i, 6),
+            force_integral_limit_Ns=float(force_integral_limit_Ns),
+            damping_gain_per_s=float(damping_gain_per_s),
+            approach_speed_m_per_s=float(approach_speed_m_per_s),
+            approach_max_travel_m=float(approach_max_travel_m),
+            gravity_compensation=gravity_compensation,
+            sensor_feedforward=sensor_feedforward, observer_force=observer_force)
+
+    def force_axes(self):
+        """1 on the axes of T with a force-control share (σ < 1), else 0."""
+        return np.concatenate([self.sigma_F < 1.0, self.sigma_M < 1.0]).astype(
+            float)
+
+    def approach_direction_W(self):
+        """n = f_d / |f_d|: the approach moves the tool toward the surface it is
+        to press on (zero if f_d = 0)."""
+        norm = np.linalg.norm(self.desired_force_W)
+        return self.desired_force_W / norm if norm > 0 else np.zeros(3)
+
+
+class ForceMotionCommand(NamedTuple):
+    """One tick of parallel_force_motion_law; wrenches [force; moment]."""
+    F: np.ndarray               # f = f_motion + f_force (W, at E) [N, N m]
+    Gamma: np.ndarray           # Γ = Jᵀ f [N m]
+    e: np.ndarray               # x_d − x against the reference used [m, rad]
+    F_motion_star: np.ndarray   # f*_motion (8.12) (W)
+    F_observer: np.ndarray      # what the observer integrates (8.11) with (W)
+    e_force_T: np.ndarray       # f_d − f_contact in T (8.5)
+    f_contact_W: np.ndarray     # −f_sensor, at E, in W
+    f_sensor_T: np.ndarray      # the environment's wrench on the tool, at E, in T
+
+
+def sensor_wrench_at_tool(F_S, R_WT, X_TS):
+    """(f_sensor_T, f_sensor_W): the F/T reading F_S (in S, moment about S's
+    origin) as the wrench at the operational point E = origin of T, in T and W.
+
+        f_T = R_TS f_S,  τ_T = R_TS τ_S − p_SE × f_T,  p_SE = −p_TS (in T)
+    """
+    F_S = np.asarray(F_S, dtype=float)
+    wrench_T = shift_wrench(rotate_wrench(X_TS.rotation().matrix(), F_S),
+                            -X_TS.translation())
+    return wrench_T, rotate_wrench(R_WT, wrench_T)
+
+
+def _approach_velocity(params, mode, approach_offset):
+    moving = (mode == APPROACH and params.approach_speed_m_per_s > 0
+              and approach_offset < params.approach_max_travel_m)
+    return params.approach_speed_m_per_s if moving else 0.0
+
+
+def approach_reference(reference, params, mode, approach_offset):
+    """x_d shifted along n by the approach offset d: p_d + d n, ẋ_d + ḋ n with
+    ḋ = approach speed while approaching (mode 0, d below its maximum), else 0."""
+    n = params.approach_direction_W()
+    speed = _approach_velocity(params, mode, approach_offset)
+    p, R, xdot, xddot = reference
+    xdot = np.array(xdot, dtype=float)
+    xdot[:3] += speed * n
+    return OperationalReference(np.asarray(p) + approach_offset * n, R, xdot,
+                                np.asarray(xddot, dtype=float))
+
+
+def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
+                              mode, blend, force_integral_T, approach_offset,
+                              params, X_TS):
+    """The chapter 8 command at one tick, a ForceMotionCommand.
+
+    T is the operational frame E (R_WT = state.R_WE); Ω, Ω̄ of (8.6), (8.9).
+    x_d is `reference` moved by the approach offset (approach_reference).
+
+        f*_motion = (k_s + k_nd)η_p + w_e − k_i x̃                     (8.12)
+        f_motion  = Ω f*_motion                  ("selected": (8.2) literally)
+                  = Ω (f*_motion − p̂) + p̂       ("full": p̂ once, see below)
+        f_sensor  = F_S at E, in T;  f_contact = −f_sensor             (2.16)
+        e_force   = f_d − f_contact  (in T)                            (8.5)
+      mode 2, force/motion control:
+        f*_force  = f_sigmoid (K_pf e_force + K_if ∫e_force dt)  (8.4), (8.49)
+        f_force   = Λ̂ Ω̄ f*_force ± Ω̄ f_sensor               (8.3)/(8.48)
+      mode 1, damping control (8.46)–(8.47), along the force-controlled axes:
+        f_force   = Λ̂ Ω̄ f*_damp,   f*_damp = −K_d x̂̇_T
+        f = f_motion + f_force,   Γ = Jᵀ f                             (8.1)
+      mode 0, approach (free motion): the chapter 4 law on every axis, toward
+        x_d moving at ḋ along n:  f = f*_motion,  Γ = Jᵀ f
+
+    The observer's force: f*_motion ("motion", (8.11)) or f − f_contact
+    ("total"). f_sigmoid = `blend` (the ImpactDampingSwitch's output).
+
+    Why "full" is the default: f*_motion contains p̂ (8.15), so (8.2) read
+    literally compensates only σ_FZ = 10 % of the arm's weight along the tool's
+    Z (p̂_z = 62 N at the start pose) and leaves 55 N to the force integral;
+    the thesis says the gravity terms "only need to be compensated once", and
+    its damping law (8.46) adds p̂ in full. With "selected" the uncompensated
+    weight presses the tool onto the surface during damping control, so the
+    contact force never falls below the switch's settle force (seen in the
+    simulation: the mode stays in damping).
+    """
+    if mode not in MODE_NAMES:
+        raise ValueError(f"parallel_force_motion_law: mode = {mode!r}: allowed "
+                         f"{sorted(MODE_NAMES)}")
+    R_WT = state.R_WE
+    R_TW = R_WT.T
+    ref = approach_reference(reference, params, mode, approach_offset)
+    F_m, _, e = observer_based_control_law(
+        state, ref, xdot_hat, x_tilde, f_hat, params.k_s, params.k_nd,
+        params.k_i)
+    Omega = motion_selection(params.sigma_F, params.sigma_M, R_WT)
+    Omega_bar = force_selection(params.sigma_F, params.sigma_M, R_WT)
+    if params.gravity_compensation == "selected":
+        f_motion = Omega @ F_m
+    else:
+        f_motion = Omega @ (F_m - state.p) + state.p
+
+    f_sensor_T, f_sensor_W = sensor_wrench_at_tool(F_S, R_WT, X_TS)
+    f_contact_T = -f_sensor_T
+    f_d_T = np.concatenate([R_TW @ params.desired_force_W, np.zeros(3)])
+    e_force_T = f_d_T - f_contact_T
+
+    if mode == APPROACH:
+        F = F_m
+    elif mode == DAMPING:
+        f_star = -params.damping_gain_per_s * rotate_wrench(R_TW, xdot_hat)
+        F = f_motion + state.Lambda @ (Omega_bar @ f_star)
+    else:
+        f_star = blend * (params.force_k_p * e_force_T
+                          + params.force_k_i * force_integral_T)
+        F = (f_motion + state.Lambda @ (Omega_bar @ f_star)
+             + _SENSOR_SIGN[params.sensor_feedforward] * (Omega_bar @ f_sensor_T))
+    F_observer = F_m if params.observer_force == "motion" else F + f_sensor_W
+    return ForceMotionCommand(
+        F=F, Gamma=state.J.T @ F, e=e, F_motion_star=F_m, F_observer=F_observer,
+        e_force_T=e_force_T, f_contact_W=-f_sensor_W, f_sensor_T=f_sensor_T)
+
+
+def force_integral_step(integral_T, e_force_T, mode, params, time_step):
+    """∫e_force dt at t_k + T (8.4), with anti-windup.
+
+    Integrates only in force/motion control (mode 2) and only on the axes with a
+    force-control share (σ < 1); elsewhere it is reset to zero, so every return
+    from damping starts the PI from zero, as the sigmoid (8.49) does. Each
+    component is clamped to ±force_integral_limit_Ns (the integral term's force
+    is Λ̂ Ω̄ K_if ∫e, e.g. 14 kg · 0.9 · 2 /(kg s) · 2 N s = 50 N along the
+    PUMA's Z at the start pose).
+    """
+    if mode != FORCE_MOTION:
+        return np.zeros(6)
+    limit = params.force_integral_limit_Ns
+    return np.clip(integral_T + time_step * params.force_axes() * e_force_T,
+                   -limit, limit)
+
+
+def approach_offset_step(offset, mode, params, time_step):
+    """d at t_k + T: d + T ḋ while approaching, capped at approach_max_travel_m;
+    held from the first contact on."""
+    if mode != APPROACH:
+        return offset
+    return min(offset + time_step * params.approach_speed_m_per_s,
+               params.approach_max_travel_m)
+
+
+def sensor_pose_in_tool_frame(handles):
+    """X_TS: the pose of the F/T measuring frame S (the tool body's frame) in the
+    tool frame T = the operational frame E (the tool tip) of the control plant."""
+    tip = handles.tool_tip_frame
+    if tip.body().index() != handles.tool_body.index():
+        raise ValueError("the tool tip frame must be attached to the tool body")
+    return tip.GetFixedPoseInBodyFrame().inverse()
+
+
+class ParallelForceMotionController(LeafSystem):
+    """Parallel force/motion control with observed velocity (Sec. 8.2, 8.4).
+
+    The thesis' command (8.1)–(8.3), (8.12), for the task of Sec. 8.4 (force
+    control along Z, σ of (8.43)–(8.44)):
+
+        Γ = Jᵀ [Ω f*_motion + Λ̂(x) Ω̄ f*_force + Ω̄ f_sensor]
+        Ω  = blockdiag(R_WT Σ_F R_TW, R_WT Σ_M R_TW),  Ω̄ = blockdiag(R_WT Σ̄_F,
+             R_WT Σ̄_M),  Σ_F = diag(1, 1, 0.1), Σ_M = I: Σ̄_F = diag(0, 0, 0.9)
+        f*_motion = (k_s + k_nd)η_p + w_e − k_i x̃                     (8.12)
+        f*_force = K_pf e_force + K_if ∫e_force dt,  e_force = f_d − f_contact
+        f_contact = −f_sensor = −(F_S at the tool tip),  f_d = [0, 0, −10] N
+
+    With the tool pointing down (R_WT = diag(−1, 1, −1)) Ω = diag(1, 1, 0.1, 1,
+    1, 1) in W, and Ω̄ maps the tool-frame Z (world −Z) force law to world Z
+    with weight 0.9. Impact handling (ImpactDampingSwitch's `mode`): 0 approach
+    (free motion: the chapter 4 law on every axis, toward a reference that
+    descends along f_d at approach_speed_m_per_s), 1 damping control
+    (8.46)–(8.47) along the force-controlled axes, motion control on the
+    others, 2 force/motion control with f*_force multiplied by the switch's
+    sigmoid `blend` (8.49). Sign convention: the module docstring's (f_contact =
+    −f_sensor, pressing down is f_contact_z < 0). parallel_force_motion_law writes out every mode and the two
+    places where the thesis is ambiguous (gravity_compensation,
+    sensor_feedforward: (8.3)'s +Ω̄ f_sensor against (2.20)'s −f_sensor).
+    With σ = 1 on every axis (Ω = I, Ω̄ = 0) it is the chapter 4 law
+    observer_based_control_law exactly.
+
+    .. pydrake_system::
+        name: ParallelForceMotionController
+        input_ports:
+        - opspace
+        - xdot_hat
+        - x_tilde
+        - F_S
+        - mode
+        - blend
+        - f_hat (optional)
+        output_ports:
+        - F_command
+        - F_observer
+        - actuation
+        - tracking_error
+        - force_error
+        - f_contact
+
+    Outputs: F_command = f and F_observer (f*_motion or f − f_contact, per
+    observer_force) of the current tick; actuation = Γ, tracking_error = e
+    (against the approach-shifted reference), force_error = f_d − f_contact and
+    f_contact (both in W, at E), latched.
+
+    State: Γ, e, the force error and contact wrench (latched outputs), ∫e_force
+    (in T, force_integral_step: integrates in mode 2 only, clamped, reset in
+    modes 0 and 1) and the approach offset d (approach_offset_step).
+
+    Timing: as ObserverBasedController. Updates every `time_step` (1 ms); the
+    law is evaluated once per tick in a cache entry (inputs, time, state);
+    `F_command` and `F_observer` are its direct feedthrough (the observer's
+    update at t_k integrates with the F of the same tick), `actuation` is
+    latched state that the station applies after its command delay. No
+    algebraic loop: the observer's outputs do not depend on F_observer, and the
+    switch's `mode` and `blend` are state (so a mode decided from the F/T sample
+    at t_k is used from t_k + T on). An initialization event latches the law at
+    t = 0 without advancing ∫e_force or d.
+    """
+
+    def __init__(self, *, time_step, parameters, trajectory, X_TS):
+        super().__init__()
+        owner = "ParallelForceMotionController"
+        if not (isinstance(time_step, (int, float)) and math.isfinite(time_step)
+                and time_step > 0):
+            raise ValueError(f"{owner}: time_step = {time_step!r} must be a "
+                             "finite number > 0 [s]")
+        if not isinstance(parameters, ForceMotionParameters):
+            raise ValueError(f"{owner}: parameters must be ForceMotionParameters "
+                             "(ForceMotionParameters.make(...)), got "
+                             f"{type(parameters).__name__}")
+        if not callable(getattr(trajectory, "pose_and_derivatives", None)):
+            raise ValueError(
+                f"{owner}: trajectory must have a method pose_and_derivatives(t) "
+                "-> (p_WEd, R_WEd, xdot_d, xddot_d), e.g. a CircleTrajectory; "
+                f"got {type(trajectory).__name__}")
+        if not isinstance(X_TS, RigidTransform):
+            raise ValueError(f"{owner}: X_TS must be a RigidTransform (the F/T "
+                             "frame in the tool frame: "
+                             "sensor_pose_in_tool_frame(handles))")
+        self._time_step = float(time_step)
+        self._params = parameters
+        self._trajectory = trajectory
+        self._X_TS = RigidTransform(X_TS)
+        self._zero6 = np.zeros(6)
+
+        self._opspace_port = self.DeclareAbstractInputPort(
+            "opspace", opspace_value())
+        self._xdot_hat_port = self.DeclareVectorInputPort("xdot_hat", 6)
+        self._x_tilde_port = self.DeclareVectorInputPort("x_tilde", 6)
+        self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
+        self._mode_port = self.DeclareVectorInputPort("mode", 1)
+        self._blend_port = self.DeclareVectorInputPort("blend", 1)
+        self._f_hat_port = self.DeclareVectorInputPort("f_hat", 6)
+
+        self._actuation_index = self.DeclareDiscreteState(6)
+        self._error_index = self.DeclareDiscreteState(6)
+        self._force_error_index = self.DeclareDiscreteState(6)
+        self._f_contact_index = self.DeclareDiscreteState(6)
+        self._integral_index = self.DeclareDiscreteState(6)
+        self._offset_index = self.DeclareDiscreteState(1)
+
+        self._law = self.DeclareCacheEntry(
+            "parallel force/motion law",
+            ValueProducer(allocate=lambda: AbstractValue.Make(None),
+                          calc=self._CalcLaw),
+            {self.time_ticket(), self.xd_ticket(),
+             self._opspace_port.ticket(), self._xdot_hat_port.ticket(),
+             self._x_tilde_port.ticket(), self._F_S_port.ticket(),
+             self._mode_port.ticket(), self._blend_port.ticket(),
+             self._f_hat_port.ticket()})
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
+        self._F_port = self.DeclareVectorOutputPort(
+            "F_command", 6, self._CalcF, {self._law.ticket()})
+        self._F_observer_port = self.DeclareVectorOutputPort(
+            "F_observer", 6, self._CalcFObserver, {self._law.ticket()})
+        self._actuation_port = self.DeclareStateOutputPort(
+            "actuation", self._actuation_index)
+        self._error_port = self.DeclareStateOutputPort(
+            "tracking_error", self._error_index)
+        self._force_error_port = self.DeclareStateOutputPort(
+            "force_error", self._force_error_index)
+        self._f_contact_port = self.DeclareStateOutputPort(
+            "f_contact", self._f_contact_index)
+
+    # Accessors.
+    def time_step(self):
+        return self._time_step
+
+    def parameters(self):
+        return self._params
+
+    def get_input_port_opspace(self):
+        return self._opspace_port
+
+    def get_input_port_xdot_hat(self):
+        return self._xdot_hat_port
+
+    def get_input_port_x_tilde(self):
+        return self._x_tilde_port
+
+    def get_input_port_F_S(self):
+        return self._F_S_port
+
+    def get_input_port_mode(self):
+        return self._mode_port
+
+    def get_input_port_blend(self):
+        return self._blend_port
+
+    def get_input_port_f_hat(self):
+        return self._f_hat_port
+
+    def get_output_port_F_command(self):
+        return self._F_port
+
+    def get_output_port_F_observer(self):
+        return self._F_observer_port
+
+    def get_output_port_actuation(self):
+        return self._actuation_port
+
+    def get_output_port_tracking_error(self):
+        return self._error_port
+
+    def get_output_port_force_error(self):
+        return self._force_error_port
+
+    def get_output_port_f_contact(self):
+        return self._f_contact_port
+
+    def force_integral_state_index(self):
+        """Discrete-state group of ∫e_force dt, in T [N s]."""
+        return self._integral_index
+
+    def approach_offset_state_index(self):
+        """Discrete-state group of the approach offset d [m]."""
+        return self._offset_index
+
+    # Callbacks.
+    def _mode(self, context):
+        value = float(self._mode_port.Eval(context)[0])
+        mode = round(value)
+        if mode not in MODE_NAMES or abs(value - mode) > 1e-9:
+            raise ValueError(f"ParallelForceMotionController: mode = {value}: "
+                             f"allowed {sorted(MODE_NAMES)} (connect "
+                             "ImpactDampingSwitch.mode)")
+        return mode
+
+    def _CalcLaw(self, context, value):
+        state = self._opspace_port.Eval(context)
+        if state is None:
+            raise ValueError("ParallelForceMotionController: the `opspace` input "
+                             "must be an OperationalSpaceState (connect "
+                             "OperationalSpaceDynamics)")
+        f_hat = (self._f_hat_port.Eval(context)
+                 if self._f_hat_port.HasValue(context) else self._zero6)
+        value.set_value(parallel_force_motion_law(
+            state, self._trajectory.pose_and_derivatives(context.get_time()),
+            self._xdot_hat_port.Eval(context), self._x_tilde_port.Eval(context),
+            f_hat, self._F_S_port.Eval(context), self._mode(context),
+            float(self._blend_port.Eval(context)[0]),
+            context.get_discrete_state(self._integral_index).get_value(),
+            float(context.get_discrete_state(self._offset_index).get_value()[0]),
+            self._params, self._X_TS))
+
+    def _CalcF(self, context, output):
+        output.SetFromVector(self._law.Eval(context).F)
+
+    def _CalcFObserver(self, context, output):
+        output.SetFromVector(self._law.Eval(context).F_observer)
+
+    def _latch(self, command, discrete_state):
+        discrete_state.set_value(self._actuation_index, command.Gamma)
+        discrete_state.set_value(self._error_index, command.e)
+        discrete_state.set_value(self._force_error_index,
+                                 -command.f_contact_W
+                                 + np.r_[self._params.desired_force_W,
+                                         np.zeros(3)])
+        discrete_state.set_value(self._f_contact_index, command.f_contact_W)
+
+    def _Initialize(self, context, discrete_state):
+        self._latch(self._law.Eval(context), discrete_state)
+
+    def _Update(self, context, discrete_state):
+        command = self._law.Eval(context)
+        self._latch(command, discrete_state)
+        mode = self._mode(context)
+        discrete_state.set_value(self._integral_index, force_integral_step(
+            context.get_discrete_state(self._integral_index).get_value(),
+            command.e_force_T, mode, self._params, self._time_step))
+        offset = float(context.get_discrete_state(
+            self._offset_index).get_value()[0])
+        discrete_state.set_value(self._offset_index, [approach_offset_step(
+            offset, mode, self._params, self._time_step)])

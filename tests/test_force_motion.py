@@ -1,0 +1,475 @@
+"""The parallel force/motion controller of ch. 8 (drake_osc.force_motion), its
+loop (drake_osc.contact_loop) and the contact scenarios. Layers (a)-(d) of
+STYLE.md §8.
+
+The closed-loop runs here use a frictionless surface (μ = 0) and the 1 ms plant
+step, so that what they check is the force/motion law and the impact switch in
+a few seconds; the scenarios' sliding friction and 0.25 ms step are run by
+`drake-osc run ch8_*` (see the scenario files).
+"""
+
+import dataclasses as dc
+import typing
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_load_file
+
+from drake_osc import runner
+from drake_osc import scenario as S
+from drake_osc.contact_loop import (
+    CH8_OC_K_I,
+    CH8_OC_K_ND,
+    CH8_OC_K_S,
+    ForceMotionController,
+    add_force_motion_controller,
+)
+from drake_osc.controllers import observer_based_control_law
+from drake_osc.force_motion import (
+    ForceMotionParameters,
+    ParallelForceMotionController,
+    force_integral_step,
+    parallel_force_motion_law,
+    sensor_pose_in_tool_frame,
+    sensor_wrench_at_tool,
+)
+from drake_osc.impact import APPROACH, DAMPING, FORCE_MOTION
+from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+
+T = 1e-3
+Q0 = np.array(DEFAULT_INITIAL_Q)
+Q = Q0 + np.array([0.02, -0.03, 0.04, 0.05, -0.06, 0.07])  # tool tilted
+GAP = 0.005
+K_S, K_ND, K_I = (np.array(CH8_OC_K_S), np.array(CH8_OC_K_ND),
+                  np.array(CH8_OC_K_I))
+XDOT_HAT = np.array([0.03, -0.02, 0.01, 0.05, -0.04, 0.02])
+X_TILDE = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0]) * 1e-4
+F_HAT = np.array([0.4, -0.2, 0.3, 0.02, 0.01, -0.03])
+F_S = np.array([1.5, -0.7, -9.0, 0.05, -0.08, 0.02])
+INTEGRAL = np.array([0.0, 0.0, -0.3, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def handles():
+    return make_control_plant()[1]
+
+
+@pytest.fixture(scope="module")
+def X_TS(handles):
+    return sensor_pose_in_tool_frame(handles)
+
+
+@pytest.fixture(scope="module")
+def tip_z():
+    plant, handles = make_control_plant()
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, Q0)
+    return handles.tool_tip_frame.CalcPoseInWorld(context).translation()[2]
+
+
+@pytest.fixture(scope="module")
+def registered():
+    """ForceMotionController in scenario.py's controller union and builders
+    (a no-op once scenario.py registers it)."""
+    patch = pytest.MonkeyPatch()
+    if ForceMotionController not in S.CONTROLLER_BUILDERS:
+        patch.setitem(S.CONTROLLER_BUILDERS, ForceMotionController,
+                      add_force_motion_controller)
+    field = {f.name: f for f in dc.fields(S.Scenario)}["controller"]
+    if ForceMotionController not in typing.get_args(field.type):
+        patch.setattr(field, "type", typing.Union[  # noqa: UP007 (a tuple)
+            typing.get_args(field.type) + (ForceMotionController,)])
+    yield
+    patch.undo()
+
+
+def _params(**overrides):
+    values = {"k_s": K_S, "k_nd": K_ND, "k_i": K_I,
+              "force_k_p": [0.05] * 3 + [0] * 3, "force_k_i": [2.0] * 3 + [0] * 3}
+    values.update(overrides)
+    return ForceMotionParameters.make(**values)
+
+
+def _controller(trajectory, X_TS, **overrides):
+    return ParallelForceMotionController(time_step=T, parameters=_params(
+        **overrides), trajectory=trajectory, X_TS=X_TS)
+
+
+def _context(controller, state, *, mode, blend=0.7, t=2.3, integral=INTEGRAL,
+             offset=0.0, f_hat=True):
+    context = controller.CreateDefaultContext()
+    context.SetTime(t)
+    controller.get_input_port_opspace().FixValue(context, state)
+    controller.get_input_port_xdot_hat().FixValue(context, XDOT_HAT)
+    controller.get_input_port_x_tilde().FixValue(context, X_TILDE)
+    controller.get_input_port_F_S().FixValue(context, F_S)
+    controller.get_input_port_mode().FixValue(context, [float(mode)])
+    controller.get_input_port_blend().FixValue(context, [blend])
+    if f_hat:
+        controller.get_input_port_f_hat().FixValue(context, F_HAT)
+    context.SetDiscreteState(controller.force_integral_state_index(), integral)
+    context.SetDiscreteState(controller.approach_offset_state_index(), [offset])
+    return context
+
+
+# --- (a) topology -----------------------------------------------------------
+
+def test_ports_and_feedthrough(trajectory, X_TS):
+    controller = _controller(trajectory, X_TS)
+    inputs = [controller.get_input_port(i).get_name()
+              for i in range(controller.num_input_ports())]
+    outputs = [controller.get_output_port(i).get_name()
+               for i in range(controller.num_output_ports())]
+    assert inputs == ["opspace", "xdot_hat", "x_tilde", "F_S", "mode", "blend",
+                      "f_hat"]
+    assert outputs == ["F_command", "F_observer", "actuation", "tracking_error",
+                       "force_error", "f_contact"]
+    index = {name: i for i, name in enumerate(outputs)}
+    for i, name in enumerate(inputs):
+        # F_command and F_observer are this tick's law (the observer integrates
+        # with it); everything else is latched state.
+        for latched in ("actuation", "tracking_error", "force_error",
+                        "f_contact"):
+            assert not controller.HasDirectFeedthrough(i, index[latched])
+        if name != "opspace":  # abstract: Drake cannot tell, assumes yes
+            assert controller.HasDirectFeedthrough(i, index["F_command"])
+
+
+def test_the_loop_builds_without_algebraic_loop(registered):
+    loop = S.build_closed_loop(_contact_scenario(0.01))
+    systems = loop.systems
+    for name in ("opspace", "observer", "impact_switch", "controller"):
+        assert systems[name].get_name() == name
+    observer = systems["observer"]
+    assert not observer.HasDirectFeedthrough(
+        observer.get_input_port_F_command().get_index(),
+        observer.get_output_port_xdot_hat().get_index())
+    assert not systems["impact_switch"].HasAnyDirectFeedthrough()
+    assert set(systems["logged_outputs"]["controller"]) >= {
+        "F_command", "tracking_error", "force_error"}
+    assert systems["logged_outputs"]["impact_switch"] == ["mode", "blend"]
+    loop.diagram.CreateDefaultContext()  # evaluates no cycle
+
+
+# --- (b) one update against the written-out law ------------------------------
+
+def test_with_every_axis_in_motion_control_it_is_the_chapter_4_law(
+        model, trajectory, X_TS):
+    state = model.evaluate(Q)
+    ref = trajectory.pose_and_derivatives(2.3)
+    F_m, Gamma_m, e_m = observer_based_control_law(
+        state, ref, XDOT_HAT, X_TILDE, F_HAT, K_S, K_ND, K_I)
+    for compensation in ("full", "selected"):
+        controller = _controller(trajectory, X_TS, sigma_F=[1, 1, 1],
+                                 sigma_M=[1, 1, 1],
+                                 gravity_compensation=compensation)
+        for mode in (DAMPING, FORCE_MOTION):
+            context = _context(controller, state, mode=mode)
+            np.testing.assert_allclose(
+                controller.get_output_port_F_command().Eval(context), F_m,
+                rtol=1e-12, atol=1e-10)
+            update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+            np.testing.assert_allclose(update.get_vector(0).CopyToVector(),
+                                       Gamma_m, rtol=1e-12, atol=1e-10)
+            np.testing.assert_array_equal(update.get_vector(1).CopyToVector(),
+                                          e_m)
+            np.testing.assert_array_equal(
+                controller.get_output_port_F_observer().Eval(context), F_m)
+
+
+def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS):
+    """Mode 2: f = Ω(f*_motion − p) + p + Λ Ω̄ f_sigmoid(K_pf e + K_if ∫e)
+    + Ω̄ f_sensor, with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T."""
+    state = model.evaluate(Q)
+    blend = 0.7
+    controller = _controller(trajectory, X_TS)
+    context = _context(controller, state, mode=FORCE_MOTION, blend=blend)
+
+    R = state.R_WE                                   # R_WT: T is the tool tip
+    F_m, _, _ = observer_based_control_law(
+        state, trajectory.pose_and_derivatives(2.3), XDOT_HAT, X_TILDE, F_HAT,
+        K_S, K_ND, K_I)                              # (8.12)
+    Omega = np.zeros((6, 6))
+    Omega[:3, :3] = R @ np.diag([1, 1, 0.1]) @ R.T   # (8.6)
+    Omega[3:, 3:] = np.eye(3)
+    Omega_bar = np.zeros((6, 6))
+    Omega_bar[:3, :3] = R @ np.diag([0, 0, 0.9])     # (8.9)
+    # The reading at the tip, in T: R_TS = I, S is 0.12 m behind the tip.
+    f_T = F_S[:3]
+    tau_T = F_S[3:] - np.cross([0, 0, 0.12], f_T)
+    f_sensor_T = np.r_[f_T, tau_T]
+    e_force = np.r_[R.T @ [0, 0, -10.0], 0, 0, 0] + f_sensor_T   # (8.5)
+    K_pf = np.array([0.05] * 3 + [0] * 3)
+    K_if = np.array([2.0] * 3 + [0] * 3)
+    f_star = blend * (K_pf * e_force + K_if * INTEGRAL)           # (8.49)
+    F = (Omega @ (F_m - state.p) + state.p
+         + state.Lambda @ Omega_bar @ f_star + Omega_bar @ f_sensor_T)  # (8.1)
+
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
+        context), F, rtol=1e-12, atol=1e-10)
+    np.testing.assert_array_equal(controller.get_output_port_F_observer().Eval(
+        context), F_m)                               # (8.11): f*_motion
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    # State groups: Γ, e, force error, f_contact, ∫e_force, approach offset.
+    np.testing.assert_allclose(update.get_vector(0).CopyToVector(),
+                               state.J.T @ F, rtol=1e-12, atol=1e-9)
+    f_contact_W = -np.r_[R @ f_T, R @ tau_T]
+    np.testing.assert_allclose(update.get_vector(3).CopyToVector(), f_contact_W,
+                               atol=1e-14)
+    np.testing.assert_allclose(update.get_vector(2).CopyToVector(),
+                               np.r_[0, 0, -10.0, 0, 0, 0] - f_contact_W,
+                               atol=1e-14)
+    # ∫e integrates on the force axes only (σ < 1: the tool's z), offset held.
+    np.testing.assert_allclose(
+        update.get_vector(controller.force_integral_state_index()).CopyToVector(),
+        INTEGRAL + T * np.r_[0, 0, e_force[2], 0, 0, 0], atol=1e-15)
+    assert update.get_vector(controller.approach_offset_state_index())[0] == 0.0
+
+    # "total": the observer integrates f − f_contact.
+    total = _controller(trajectory, X_TS, observer_force="total")
+    context = _context(total, state, mode=FORCE_MOTION, blend=blend)
+    np.testing.assert_allclose(total.get_output_port_F_observer().Eval(context),
+                               F - f_contact_W, rtol=1e-12, atol=1e-10)
+
+
+def test_damping_and_approach_modes(model, trajectory, X_TS):
+    state = model.evaluate(Q)
+    R = state.R_WE
+    controller = _controller(trajectory, X_TS, damping_gain_per_s=80.0,
+                             approach_speed_m_per_s=0.01)
+    F_m, _, _ = observer_based_control_law(
+        state, trajectory.pose_and_derivatives(2.3), XDOT_HAT, X_TILDE, F_HAT,
+        K_S, K_ND, K_I)
+    Omega = np.kron(np.eye(2), R) @ np.diag([1, 1, 0.1, 1, 1, 1]) @ np.kron(
+        np.eye(2), R.T)
+    Omega_bar = np.kron(np.eye(2), R) @ np.diag([0, 0, 0.9, 0, 0, 0])
+    # Mode 1 (8.46)-(8.47) along the force axes: f*_damp = −K_d x̂̇ (in T).
+    context = _context(controller, state, mode=DAMPING)
+    f_damp_T = -80.0 * np.kron(np.eye(2), R.T) @ XDOT_HAT
+    F = Omega @ (F_m - state.p) + state.p + state.Lambda @ Omega_bar @ f_damp_T
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
+        context), F, rtol=1e-12, atol=1e-10)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    np.testing.assert_array_equal(
+        update.get_vector(controller.force_integral_state_index()).CopyToVector(),
+        np.zeros(6))                                 # reset outside mode 2
+    # Mode 0: the ch. 4 law toward x_d moved by d along n = f_d/|f_d| = −Z.
+    d = 0.002
+    context = _context(controller, state, mode=APPROACH, offset=d)
+    p_d, R_d, xd_dot, xd_ddot = trajectory.pose_and_derivatives(2.3)
+    xd_dot = xd_dot + np.r_[0, 0, -0.01, 0, 0, 0]
+    F_0, _, _ = observer_based_control_law(
+        state, (p_d + [0, 0, -d], R_d, xd_dot, xd_ddot), XDOT_HAT, X_TILDE,
+        F_HAT, K_S, K_ND, K_I)
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
+        context), F_0, rtol=1e-12, atol=1e-10)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    assert update.get_vector(controller.approach_offset_state_index())[0] == (
+        pytest.approx(d + 0.01 * T, abs=1e-15))
+
+
+def test_zero_error_at_rest_holds_gravity_and_selected_scales_it(model, X_TS):
+    """At rest on the trajectory, out of contact, blend 0: "full" commands p;
+    the literal Ω f*_motion of (8.2) commands Ω p (σ_FZ = 0.1 of the weight)."""
+    state = model.evaluate(Q0)
+    at_rest = CircleTrajectory(CircleTrajectoryConfig(axes="xy"), state.p_WE,
+                               state.R_WE)
+    for compensation, expected in (("full", state.p),
+                                   ("selected",
+                                    np.diag([1, 1, 0.1, 1, 1, 1]) @ state.p)):
+        controller = _controller(at_rest, X_TS, gravity_compensation=compensation,
+                                 sensor_feedforward="none")
+        context = _context(controller, state, mode=FORCE_MOTION, blend=0.0, t=0.0,
+                           f_hat=False)
+        for port, value in ((controller.get_input_port_xdot_hat(), np.zeros(6)),
+                            (controller.get_input_port_x_tilde(), np.zeros(6)),
+                            (controller.get_input_port_F_S(), np.zeros(6))):
+            port.FixValue(context, value)
+        np.testing.assert_allclose(
+            controller.get_output_port_F_command().Eval(context), expected,
+            atol=1e-10)
+
+
+def test_sensor_reading_becomes_the_contact_force_at_the_tip(X_TS):
+    """The surface pushes the tip up with 10 N and drags it with 2 N along W x;
+    the tool points down (R_WS = R_WT = diag(−1, 1, −1)). The sensor reads that
+    wrench in S with its moment about S, 0.12 m behind the tip; at the tip the
+    moment vanishes and f_contact = −f_sensor: −10 N along Z, as sensors.py's
+    convention says."""
+    R_WT = np.diag([-1.0, 1.0, -1.0])
+    f_env_W = np.array([2.0, 0.0, 10.0])
+    f_S = R_WT.T @ f_env_W
+    tau_S = np.cross([0, 0, 0.12], f_S)              # tip at (0, 0, 0.12) in S
+    _, f_sensor_W = sensor_wrench_at_tool(np.r_[f_S, tau_S], R_WT, X_TS)
+    np.testing.assert_allclose(f_sensor_W, np.r_[f_env_W, 0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(X_TS.translation(), [0, 0, -0.12], atol=1e-15)
+    assert X_TS.rotation().IsExactlyIdentity()
+
+
+def test_integral_anti_windup_and_reset():
+    params = _params(force_integral_limit_Ns=0.5)
+    e = np.array([3.0, -2.0, -400.0, 1.0, 1.0, 1.0])
+    integral = np.zeros(6)
+    for _ in range(10):
+        integral = force_integral_step(integral, e, FORCE_MOTION, params, T)
+    np.testing.assert_allclose(integral, [0, 0, -0.5, 0, 0, 0])
+    np.testing.assert_array_equal(
+        force_integral_step(integral, e, DAMPING, params, T), np.zeros(6))
+
+
+def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
+    state = model.evaluate(Q)
+    with pytest.raises(ValueError, match="mode = 3"):
+        parallel_force_motion_law(
+            state, trajectory.pose_and_derivatives(0.0), XDOT_HAT, X_TILDE,
+            F_HAT, F_S, 3, 0.0, INTEGRAL, 0.0, _params(), X_TS)
+    controller = _controller(trajectory, X_TS)
+    context = _context(controller, state, mode=FORCE_MOTION)
+    controller.get_input_port_mode().FixValue(context, [1.5])
+    with pytest.raises(ValueError, match="mode = 1.5"):
+        controller.get_output_port_F_command().Eval(context)
+    for field, value in (("sigma_F", [1, 1, 2]), ("k_s", [1.0] * 5),
+                         ("sensor_feedforward", "plus"),
+                         ("observer_force", "both"),
+                         ("damping_gain_per_s", -1.0)):
+        with pytest.raises(ValueError, match=field):
+            _params(**{field: value})
+    with pytest.raises(ValueError, match="X_TS"):
+        ParallelForceMotionController(time_step=T, parameters=_params(),
+                                      trajectory=trajectory, X_TS=np.eye(4))
+
+
+# --- configuration and scenarios ----------------------------------------------
+
+@pytest.mark.parametrize("field, value", [
+    ("k_nd", [1.0] * 5), ("desired_force_N", [0.0, -10.0]),
+    ("sigma_F", [1, 1, -0.1]), ("observer_force", "sensor"),
+    ("velocity_source", "encoder"), ("gravity_compensation", "none"),
+    ("force_integral_limit_Ns", -1.0)])
+def test_config_errors_name_the_field(field, value):
+    ForceMotionController().validate()
+    config = ForceMotionController(**{field: value})
+    with pytest.raises(ValueError, match=rf"controller\.{field}"):
+        config.validate()
+    config = ForceMotionController()
+    config.impact.settle_time_s = -1.0
+    with pytest.raises(ValueError, match=r"controller\.impact\.settle_time_s"):
+        config.validate()
+
+
+@pytest.mark.parametrize("name, source, damping", [
+    ("ch8_oc_damping", "observer", True),
+    ("ch8_oc_no_damping", "observer", False),
+    ("ch8_bd_damping", "backward_difference", True)])
+def test_contact_scenarios(registered, tip_z, name, source, damping):
+    scenario = S.load_scenario(name)
+    surface = scenario.station.surface
+    assert surface.enabled
+    assert surface.height_m == pytest.approx(tip_z - GAP, abs=1e-9)
+    assert surface.stiffness_N_per_m == 1e6
+    controller = scenario.controller
+    assert isinstance(controller, ForceMotionController)
+    assert controller.desired_force_N == [0.0, 0.0, -10.0]
+    assert controller.sigma_F == [1.0, 1.0, 0.1]
+    assert controller.velocity_source == source
+    assert controller.damping_enabled is damping
+    assert scenario.trajectory.axes == "xy"
+    assert scenario.trajectory.frequency_hz == 0.2
+    raw = yaml_load_file(S.scenario_path(name))
+    assert raw["controller"]["_tag"] == "!ForceMotionController"
+
+
+# --- (d) closed loop ------------------------------------------------------------
+
+def _contact_scenario(duration, **controller):
+    scenario = S.Scenario(duration_s=duration)
+    surface = scenario.station.surface
+    surface.enabled = True
+    plant, handles = make_control_plant()
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, Q0)
+    surface.height_m = (handles.tool_tip_frame.CalcPoseInWorld(context)
+                        .translation()[2] - GAP)
+    surface.friction_coefficient = 0.0
+    scenario.trajectory = CircleTrajectoryConfig(axes="xy", frequency_hz=0.2)
+    scenario.controller = ForceMotionController(**controller)
+    scenario.metrics.error_window_s = [duration / 2, -1.0]
+    return scenario
+
+
+def _run(duration, **controller):
+    result = runner.run(_contact_scenario(duration, **controller), name="test")
+    assert result.metrics["status"] == "ok", result.metrics["message"]
+    return result
+
+
+def _contact_figures(result):
+    t, f = result.logs["cheat.f_contact_W"]
+    _, mode = result.logs["impact_switch.mode"]
+    k_impact = np.flatnonzero(np.abs(f[2]) > 0.5)[0]
+    settled = t >= t[k_impact] + 1.0
+    errors = result.logs["controller.tracking_error"][1]
+    return {"t": t, "f_z": f[2], "mode": mode[0], "t_impact": t[k_impact],
+            "settled": settled,
+            "e_xy_mm": np.abs(errors[:2, k_impact:]).max(axis=1) * 1e3}
+
+
+def _transitions(mode):
+    changes = np.flatnonzero(np.diff(mode)) + 1
+    return [int(mode[0])] + [int(mode[k]) for k in changes]
+
+
+@pytest.fixture(scope="module")
+def damping_run(registered):
+    return _run(4.0)
+
+
+@pytest.fixture(scope="module")
+def no_damping_run(registered):
+    return _run(4.0, damping_enabled=False)
+
+
+def test_contact_force_settles_to_the_desired_force(damping_run):
+    fig = _contact_figures(damping_run)
+    # 5 mm at 10 mm/s, plus the approach servo's lag.
+    assert 0.5 < fig["t_impact"] < 0.7
+    assert _transitions(fig["mode"]) == [APPROACH, DAMPING, FORCE_MOTION]
+    f_settled = fig["f_z"][fig["settled"]]
+    assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
+    # Joint stick-slip (at ~2.3 s, a joint reversing) pushes it to −18 N once.
+    assert np.all(np.abs(f_settled + 10.0) < 10.0)
+    assert np.all(f_settled < -0.5)           # never loses contact
+    assert np.all(fig["e_xy_mm"] < 5.0)       # the circle is tracked meanwhile
+    metrics = damping_run.metrics
+    assert metrics["contact"] and metrics["force_impact_peak_N"] < -5.0
+
+
+def test_without_damping_the_simulated_impact_is_still_stable(no_damping_run,
+                                                              damping_run):
+    """Fig. 8.3 reports instability without damping control. In this
+    simulation (rigid arm, 1e6 N/m point contact, tool inertia in the F/T
+    reading, 10 mm/s approach) the loop without damping settles as well:
+    the mode goes straight from approach to force/motion control, and the force
+    after settling is as close to f_d as with damping."""
+    fig = _contact_figures(no_damping_run)
+    assert _transitions(fig["mode"]) == [APPROACH, FORCE_MOTION]
+    f_settled = fig["f_z"][fig["settled"]]
+    assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
+    assert np.all(f_settled < -0.5)
+    damped = _contact_figures(damping_run)
+    assert abs(np.min(fig["f_z"]) - np.min(damped["f_z"])) < 10.0
+
+
+def test_observer_driven_by_the_total_force_also_settles(registered):
+    fig = _contact_figures(_run(4.0, observer_force="total"))
+    f_settled = fig["f_z"][fig["settled"]]
+    assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
+    assert np.all(fig["e_xy_mm"] < 5.0)
+
+
+def test_the_same_scenario_gives_the_same_run(registered):
+    first, second = _run(0.7), _run(0.7)
+    for key in ("cheat.state", "controller.F_command", "impact_switch.mode"):
+        np.testing.assert_array_equal(first.logs[key][1], second.logs[key][1])
+    assert np.any(first.logs["impact_switch.mode"][1] > 0)  # past the impact

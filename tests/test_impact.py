@@ -1,0 +1,146 @@
+"""The impact switch (8.46)–(8.51): its mode sequence on scripted F/T signals."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_osc.impact import (
+    APPROACH,
+    DAMPING,
+    FORCE_MOTION,
+    ImpactDampingSwitch,
+    ImpactSwitchConfig,
+    impact_switch_step,
+    sigmoid_weight,
+)
+
+T = 1e-3
+
+
+def _wrench(force_N):
+    """An F/T reading whose force has magnitude force_N (direction arbitrary)."""
+    return np.array([0.6, 0.0, -0.8, 0.01, 0.02, 0.0]) * np.r_[[force_N] * 3,
+                                                               [1.0] * 3]
+
+
+def _run(switch, forces):
+    """(mode, blend) after each tick, driving the switch's F_S with `forces`
+    [N], one per tick, through its own discrete update."""
+    context = switch.CreateDefaultContext()
+    modes, blends = [], []
+    for force in forces:
+        switch.get_input_port_F_S().FixValue(context, _wrench(force))
+        context.SetTime(context.get_time() + T)
+        update = switch.EvalUniquePeriodicDiscreteUpdate(context)
+        context.SetDiscreteState(update)
+        modes.append(switch.get_output_port_mode().Eval(context)[0])
+        blends.append(switch.get_output_port_blend().Eval(context)[0])
+    return np.array(modes), np.array(blends)
+
+
+def test_ports_and_no_direct_feedthrough():
+    switch = ImpactDampingSwitch(time_step=T)
+    assert [switch.get_input_port(i).get_name()
+            for i in range(switch.num_input_ports())] == ["F_S"]
+    assert [switch.get_output_port(i).get_name()
+            for i in range(switch.num_output_ports())] == ["mode", "blend"]
+    assert switch.get_input_port_F_S().size() == 6
+    assert not switch.HasAnyDirectFeedthrough()
+    context = switch.CreateDefaultContext()
+    assert switch.get_output_port_mode().Eval(context)[0] == APPROACH
+    assert switch.get_output_port_blend().Eval(context)[0] == 0.0
+
+
+def test_sigmoid_is_8_51():
+    K, a = 1.3, 20.0
+    for t in (0.01, 0.055, 0.147, 0.5):
+        expected = K * (1 - math.exp(-a * t)) / (1 + math.exp(-a * t))
+        assert sigmoid_weight(t, K, a) == pytest.approx(expected, rel=1e-14)
+    assert sigmoid_weight(0.0, K, a) == 0.0
+    assert sigmoid_weight(-1.0, K, a) == 0.0
+    assert sigmoid_weight(10.0, K, a) == pytest.approx(K)
+
+
+def test_mode_sequence_on_a_scripted_impact():
+    """approach → impact → bounces → quiet → force/motion (sigmoid) → re-impact."""
+    config = ImpactSwitchConfig()  # 5 N, 15 N for 30 ms, 40 N, K = 1, a = 20
+    forces = ([0.0] * 50               # ticks 0-49: approach, no contact
+              + [2.0, 4.9]             # 50-51: touching, below the threshold
+              + [60.0, 35.0]           # 52-53: the impact
+              + [0.0, 25.0] * 10       # 54-73: bounces above 15 N
+              + [8.0] * 29             # 74-102: quiet for 29 ms
+              + [16.0]                 # 103: one more bounce resets the count
+              + [10.0] * 100           # 104-203: quiet: back to force control
+              + [45.0]                 # 204: a new impact
+              + [0.0] * 40)            # 205-244: quiet (out of contact)
+    modes, blends = _run(ImpactDampingSwitch(time_step=T, config=config), forces)
+    expected = np.full(len(forces), APPROACH)
+    expected[52:] = DAMPING               # 60 N > 5 N at tick 52
+    expected[133:] = FORCE_MOTION         # ticks 104..133: 30 quiet samples
+    expected[204:] = DAMPING              # 45 N > 40 N
+    expected[234:] = FORCE_MOTION         # ticks 205..234
+    np.testing.assert_array_equal(modes, expected)
+    # The pure function gives the same sequence.
+    state = (APPROACH, 0.0, 0.0)
+    for k, force in enumerate(forces):
+        mode, time_in_mode, quiet, blend = impact_switch_step(
+            *state, force, config, damping_enabled=True, time_step=T)
+        assert mode == modes[k] and blend == pytest.approx(blends[k], abs=1e-15)
+        state = (mode, time_in_mode, quiet)
+    # The blend is 0 outside force/motion control and the sigmoid of the time
+    # since the return inside it: 0 on the tick it is entered.
+    assert np.all(blends[expected != FORCE_MOTION] == 0.0)
+    for k in range(133, 204):
+        assert blends[k] == pytest.approx(sigmoid_weight((k - 133) * T, 1.0, 20.0),
+                                          rel=1e-9, abs=1e-15)
+    assert blends[133] == 0.0 and blends[203] > 0.6  # tanh(0.7) after 70 ms
+
+
+def test_without_damping_contact_goes_straight_to_force_motion():
+    forces = [0.0] * 10 + [60.0] + [100.0, 0.0] * 20 + [10.0] * 50
+    modes, blends = _run(
+        ImpactDampingSwitch(time_step=T, damping_enabled=False), forces)
+    expected = np.full(len(forces), FORCE_MOTION)
+    expected[:10] = APPROACH
+    np.testing.assert_array_equal(modes, expected)
+    assert blends[10] == 0.0 and blends[-1] == pytest.approx(
+        sigmoid_weight((len(forces) - 11) * T, 1.0, 20.0))
+
+
+def test_modes_are_state_not_attributes():
+    """Two contexts of one switch keep separate modes."""
+    switch = ImpactDampingSwitch(time_step=T)
+    c1, c2 = switch.CreateDefaultContext(), switch.CreateDefaultContext()
+    switch.get_input_port_F_S().FixValue(c1, _wrench(50.0))
+    c1.SetDiscreteState(switch.EvalUniquePeriodicDiscreteUpdate(c1))
+    assert switch.get_output_port_mode().Eval(c1)[0] == DAMPING
+    assert switch.get_output_port_mode().Eval(c2)[0] == APPROACH
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("contact_threshold_N", -1.0, "contact_threshold_N"),
+    ("settle_time_s", -0.01, "settle_time_s"),
+    ("sigmoid_rate_per_s", 0.0, "sigmoid_rate_per_s"),
+    ("reimpact_threshold_N", 10.0, "reimpact_threshold_N.*settle_force_N"),
+])
+def test_bad_config_is_named(field, value, match):
+    config = ImpactSwitchConfig()
+    setattr(config, field, value)
+    with pytest.raises(ValueError, match=match):
+        config.validate()
+    with pytest.raises(ValueError, match=match):
+        ImpactDampingSwitch(time_step=T, config=config)
+
+
+def test_reimpact_can_be_disabled_and_bad_initial_mode_is_named():
+    config = ImpactSwitchConfig(reimpact_threshold_N=math.inf)
+    modes, _ = _run(ImpactDampingSwitch(time_step=T, config=config,
+                                        initial_mode=FORCE_MOTION),
+                    [500.0] * 5)
+    assert np.all(modes == FORCE_MOTION)
+    with pytest.raises(ValueError, match="initial_mode"):
+        ImpactDampingSwitch(time_step=T, damping_enabled=False,
+                            initial_mode=DAMPING)
+    with pytest.raises(ValueError, match="time_step"):
+        ImpactDampingSwitch(time_step=0.0)
