@@ -341,7 +341,7 @@ def gain_vibration(out_dir, *, quick=False, progress=None):
             vibration[spec.label] = np.full(6, np.inf)
             errors = [np.nan] * 3
         lines.append(f"| {spec.label} | {status} | {_fmt(vibration[spec.label], 3)}"
-                     f" | {_fmt(errors, 3)} |")
+                     f" | {_csv(errors, 3)} |")
     ratio = vibration["BD_3.62"] / np.maximum(vibration["OC_3.62"], 1e-12)
     confirmed = bool(np.sum(ratio >= 3.0) >= 4)
     lines += ["", f"BD(3.62) / OC(3.62) vibration per joint: "

@@ -89,6 +89,79 @@ def simulate(loop, duration, *, progress=None):
         context
 
 
+THETA_HAT_SMOOTHNESS_MEASURE = (
+    "excess total variation per second: (sum_k |theta_hat(t_k+1) - theta_hat(t_k)|"
+    " - |theta_hat(t1) - theta_hat(t0)|) / (t1 - t0) per parameter over the "
+    "window, from the log (sampled at log_period_s); 0 for a monotone "
+    "theta_hat(t) whatever its rate; lower is smoother")
+
+
+def theta_hat_variation(times, theta, mask):
+    """(total variation per second, excess total variation per second) of each
+    row of theta (n x N) over times[mask]; None, None for < 2 samples.
+
+    excess = total variation - |net change|: the back-and-forth motion of the
+    estimate (THETA_HAT_SMOOTHNESS_MEASURE)."""
+    t, values = times[mask], theta[:, mask]
+    if t.size < 2 or t[-1] <= t[0]:
+        return None, None
+    span = t[-1] - t[0]
+    total = np.sum(np.abs(np.diff(values, axis=1)), axis=1)
+    net = np.abs(values[:, -1] - values[:, 0])
+    return total / span, (total - net) / span
+
+
+def _theta_blocks(theta):
+    """theta = [tau_vis; tau_cou; tau_sti] (5.14) as the keys of
+    friction_theta_true."""
+    theta = np.asarray(theta, dtype=float)
+    n = theta.size // 3
+    return {"viscous_Nms_per_rad": theta[:n].tolist(),
+            "coulomb_Nm": theta[n:2 * n].tolist(),
+            "static_Nm": theta[2 * n:].tolist()}
+
+
+def friction_estimate_figures(loop, logs, window, sim_time):
+    """The friction adapter's figures, for loops that name their logged
+    estimates ("friction_parameter_estimate", "friction_torque_estimate"):
+
+    friction_theta_hat: the final theta_hat (keys as friction_theta_true);
+    friction_estimate_rms_error_Nm: per joint RMS of tau_f_hat - tau_f (the
+      truth plant's friction torque) over the error window;
+    theta_hat_smoothness: THETA_HAT_SMOOTHNESS_MEASURE over the error window
+      (and the plain total variation per second), per parameter.
+    """
+    systems = loop.systems
+    t_theta, theta = logs[systems["friction_parameter_estimate"]]
+    figures = {}
+    if t_theta.size == 0:
+        return figures
+    theta_hat = _theta_blocks(theta[:, -1])
+    adapter = systems.get("friction_adapter")
+    if adapter is not None:
+        theta_hat["decay_s2_per_rad2"] = adapter.config().decay
+    theta_hat["time_s"] = float(t_theta[-1])
+    figures["friction_theta_hat"] = theta_hat
+    t_est, tau_hat = logs[systems["friction_torque_estimate"]]
+    t_true, tau_true = logs["cheat.friction_torque"]
+    k = min(t_est.size, t_true.size)
+    if k and np.allclose(t_est[:k], t_true[:k]):  # same log period
+        mask = M.window_mask(t_est[:k], window, sim_time)
+        if np.any(mask):
+            figures["friction_estimate_rms_error_Nm"] = M.rms(
+                tau_hat[:, :k] - tau_true[:, :k], mask)
+    mask = M.window_mask(t_theta, window, sim_time)
+    total, excess = theta_hat_variation(t_theta, theta, mask)
+    if total is not None:
+        figures["theta_hat_smoothness"] = {
+            "measure": THETA_HAT_SMOOTHNESS_MEASURE,
+            "window_s": [float(t_theta[mask][0]), float(t_theta[mask][-1])],
+            "excess_variation_per_s": _theta_blocks(excess),
+            "total_variation_per_s": _theta_blocks(total),
+        }
+    return figures
+
+
 def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     scenario = loop.parts.scenario
     parts = loop.parts
@@ -149,6 +222,8 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     t_f, tau_f = logs["cheat.friction_torque"]
     if np.any(mask):
         result["friction_torque_rms_Nm"] = M.rms(tau_f, mask)
+    if "friction_parameter_estimate" in loop.systems:
+        result.update(friction_estimate_figures(loop, logs, window, sim_time))
     t_u, u = logs["cheat.actuation_applied"]
     result["max_abs_torque_Nm"] = np.max(np.abs(u), axis=1).tolist()
     if scenario.station.surface.enabled:
