@@ -23,6 +23,10 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_osc.adaptive_loop import (AdaptiveObserverController,
+                                     FilteredAdaptiveController,
+                                     add_adaptive_observer_controller,
+                                     add_filtered_adaptive_controller)
 from drake_osc.contact_loop import (ForceMotionController,
                                     add_force_motion_controller)
 from drake_osc.observer_loop import ObserverController, add_observer_controller
@@ -48,7 +52,9 @@ class MetricsConfig:
 
 
 ControllerConfig = typing.Union[ReferenceIdeal, ObserverController,
-                                 ForceMotionController]
+                                 ForceMotionController,
+                                 AdaptiveObserverController,
+                                 FilteredAdaptiveController]
 
 # Controller config type -> function(builder, loop_parts, config) -> dict of
 # named systems; filled below and by the controller modules.
@@ -263,3 +269,5 @@ def _add_reference_ideal(builder, parts, config):
 CONTROLLER_BUILDERS[ReferenceIdeal] = _add_reference_ideal
 CONTROLLER_BUILDERS[ObserverController] = add_observer_controller
 CONTROLLER_BUILDERS[ForceMotionController] = add_force_motion_controller
+CONTROLLER_BUILDERS[AdaptiveObserverController] = add_adaptive_observer_controller
+CONTROLLER_BUILDERS[FilteredAdaptiveController] = add_filtered_adaptive_controller
