@@ -57,7 +57,7 @@ THETA_HAT_LOG = "friction_adapter.theta_hat"
 TAU_F_HAT_LOG = "friction_adapter.tau_f_hat"
 
 
-def _check_friction(config, allowed_laws, tag):
+def check_friction_config(config, allowed_laws, tag):
     if not isinstance(config, FrictionAdaptationConfig):
         raise ValueError(f"controller.friction = {config!r}; allowed: a "
                          "FrictionAdaptationConfig mapping (law, K_ad, ...)")
@@ -113,7 +113,7 @@ class AdaptiveObserverController:
     def validate(self):
         """Raises ValueError naming the field (controller.<field>)."""
         self.observer_controller().validate()
-        _check_friction(self.friction, OBSERVER_LAWS, "AdaptiveObserverController")
+        check_friction_config(self.friction, OBSERVER_LAWS, "AdaptiveObserverController")
 
 
 def thesis_adaptive_observer_controller(law, *, enabled=True):
@@ -168,7 +168,7 @@ class FilteredAdaptiveController:
                 and 0 < cutoff < 500):
             raise ValueError(f"controller.filter_cutoff_hz = {cutoff!r}: allowed "
                              "(0, 500) Hz (below Nyquist at 1 kHz)")
-        _check_friction(self.friction, ("filtered",), "FilteredAdaptiveController")
+        check_friction_config(self.friction, ("filtered",), "FilteredAdaptiveController")
         if [float(v) for v in self.friction.K_f] != [float(v) for v in values]:
             raise ValueError(
                 f"controller.friction.K_f = {list(self.friction.K_f)} differs from "
@@ -224,9 +224,18 @@ def add_adaptive_observer_controller(builder, parts,
     """
     config.validate()
     systems = add_observer_controller(builder, parts, config.observer_controller())
+    return attach_observer_friction_adapter(builder, parts, systems,
+                                            config.friction)
+
+
+def attach_observer_friction_adapter(builder, parts, systems, friction):
+    """Adds "friction_adapter" (law "observed" or "desired") to a loop with an
+    "observer" and a "controller" that both take `f_hat`: q_measured, opspace
+    and observer.qdot_hat feed the adapter, its f_hat feeds the observer
+    (5.2)/(7.2)/(9.2) and the controller (5.24)/(7.16). Returns `systems` with
+    the adapter and its logged outputs added."""
     observer, controller = systems["observer"], systems["controller"]
-    adapter = _add_friction_adapter(builder, parts, config.friction,
-                                    systems["opspace"])
+    adapter = _add_friction_adapter(builder, parts, friction, systems["opspace"])
     builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
                     adapter.get_input_port_q_measured())
     builder.Connect(observer.get_output_port_qdot_hat(),

@@ -10,7 +10,9 @@
 
 import dataclasses as dc
 import math
+import typing
 
+from drake_osc.friction_adaptation import FrictionAdaptationConfig
 from drake_osc.force_motion import (
     GRAVITY_COMPENSATIONS,
     OBSERVER_FORCES,
@@ -91,6 +93,8 @@ class ForceMotionController:
     observer_force: "motion": the observer integrates f*_motion (8.11);
       "total": the total command minus the measured contact wrench.
     impact: the switch's thresholds, settling rule and sigmoid (8.51).
+    friction: ch. 9 — the ch. 5 friction adaptation (5.53) feeding f̂ into the
+      observer (9.2) and the motion law (none: ch. 8).
     """
     velocity_source: str = "observer"
     k_nd: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_ND))
@@ -116,6 +120,7 @@ class ForceMotionController:
     gravity_compensation: str = "full"
     sensor_feedforward: str = "plus_f_sensor"
     observer_force: str = "motion"
+    friction: typing.Optional[FrictionAdaptationConfig] = None
     impact: ImpactSwitchConfig = dc.field(default_factory=ImpactSwitchConfig)
 
     def validate(self):
@@ -148,6 +153,16 @@ class ForceMotionController:
             raise ValueError(f"controller.damping_enabled = "
                              f"{self.damping_enabled!r}: must be true or false")
         self.impact.validate(prefix="controller.impact")
+        if self.friction is not None:
+            from drake_osc.adaptive_loop import check_friction_config
+
+            if self.velocity_source != "observer":
+                raise ValueError(
+                    "controller.friction: ch. 9 adapts with the observed velocity;"
+                    " needs velocity_source 'observer', got "
+                    f"{self.velocity_source!r}")
+            check_friction_config(self.friction, ("observed", "desired"),
+                                  "ForceMotionController")
 
     def law_parameters(self):
         """The ForceMotionParameters of this configuration."""
@@ -232,7 +247,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     builder.Connect(source.get_output_port_x_tilde(),
                     controller.get_input_port_x_tilde())
 
-    return {
+    systems = {
         "opspace": opspace,
         source_name: source,
         "impact_switch": switch,
@@ -245,3 +260,10 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
         },
         "velocity_estimate": velocity_estimate,
     }
+    if config.friction is not None:
+        # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
+        from drake_osc.adaptive_loop import attach_observer_friction_adapter
+
+        systems = attach_observer_friction_adapter(builder, parts, systems,
+                                                   config.friction)
+    return systems

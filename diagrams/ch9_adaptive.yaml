@@ -1,0 +1,55 @@
+# Ch. 9: the ch. 8 parallel force/motion controller (observed velocity, damping
+# control on impact) with the ch. 5 friction adaptation (5.53); Figs. 9.1-9.2,
+# Table 9.1. Gains (9.31) = (8.45); K_ad = 500, tau_dec = 1, theta_hat(0) = 0.
+# The rest as ch8_oc_damping:
+# Thesis: (8.1)-(8.15), task of Sec. 8.4: force control along Z with
+# f_d = -10 N (the tool presses with 10 N), sigma_F = diag(1, 1, 0.1),
+# sigma_M = I (8.43)-(8.44), the XY circle (8.42): 50 mm, 0.2 Hz
+# (sin(0.4 pi t)), constant orientation; gains (8.45).
+# Task set-up the thesis does not give (drake_osc choices, see
+# drake_osc/contact_loop.py and impact.py): the tool tip starts 5 mm above a
+# hard surface (point contact 1e6 N/m, Coulomb friction 0.2: the station
+# defaults) and approaches it in free motion, its reference descending along -Z
+# at 10 mm/s, until the F/T force exceeds 5 N; then damping control
+# (8.46)-(8.47) until the bounces are over, then force/motion control through
+# the sigmoid (8.49)-(8.51).
+# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
+# contact mode (omega h = 0.35) enough to change the force loop's behaviour.
+description: >-
+  Ch. 9 adaptive parallel force/motion control (ch. 8 + ch. 5 friction adaptation); Figs. 9.1-9.2, Table 9.1.
+duration_s: 15.0
+station:
+  plant_time_step_s: 0.00025
+  friction:
+    preset: thesis
+  surface:
+    enabled: true
+    # Tool-tip height at DEFAULT_INITIAL_Q from the model (0.5074757323 m) minus
+    # the 5 mm gap (tests/test_force_motion.py recomputes it).
+    height_m: 0.5024757323
+    center_xy_m: [0.596, -0.150]
+    stiffness_N_per_m: 1.0e6
+trajectory:
+  amplitude_m: 0.05
+  frequency_hz: 0.2
+  axes: xy
+metrics:
+  error_window_s: [7.5, -1.0]
+controller: !ForceMotionController
+  velocity_source: observer
+  k_nd: [120, 120, 120, 35, 35, 35]
+  k: [108, 108, 108, 32, 32, 32]
+  k_s: [97, 97, 97, 30, 30, 30]
+  k_i: [2000, 2000, 2000, 3000, 3000, 3000]
+  # Ch. 8 runs ch. 4's robust observer (Sec. 8.2.1 "as with before"), which
+  # the thesis integrated by Euler (Remark 10).
+  integrator: euler
+  desired_force_N: [0.0, 0.0, -10.0]
+  sigma_F: [1.0, 1.0, 0.1]
+  sigma_M: [1.0, 1.0, 1.0]
+  damping_enabled: true
+  observer_force: motion
+  friction:
+    law: observed
+    K_ad: [500.0]
+    decay: 1.0

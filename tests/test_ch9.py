@@ -1,0 +1,34 @@
+"""Ch. 9: the ch. 8 force/motion loop with the ch. 5 friction adaptation."""
+
+import pytest
+
+from drake_osc.runner import run
+from drake_osc.scenario import ScenarioError, build_closed_loop, load_scenario
+
+
+def test_ch9_loop_adds_the_adapter_feeding_observer_and_controller():
+    loop = build_closed_loop(load_scenario("ch9_adaptive", ["duration_s=0.5"]))
+    adapter = loop.systems["friction_adapter"]
+    assert adapter.get_output_port_f_hat().size() == 6
+    assert "friction_adapter.theta_hat" in loop.loggers
+    # f̂ reaches both consumers, and the loop has no algebraic loop (it builds
+    # and the observer's outputs do not depend on f̂).
+    observer = loop.systems["observer"]
+    f_hat_index = observer.get_input_port_f_hat().get_index()
+    for output in ("xdot_hat", "qdot_hat", "x_tilde"):
+        assert not observer.HasDirectFeedthrough(
+            f_hat_index, observer.GetOutputPort(output).get_index())
+
+
+def test_ch9_run_reports_identified_friction():
+    metrics = run(load_scenario("ch9_adaptive", ["duration_s=1.0"]),
+                  name="ch9_adaptive").metrics
+    assert metrics["status"] == "ok"
+    assert set(metrics["friction_theta_hat"]) >= {"viscous_Nms_per_rad",
+                                                  "coulomb_Nm", "static_Nm"}
+    assert "friction_theta_true" in metrics
+
+
+def test_ch9_needs_the_observer():
+    with pytest.raises(ScenarioError, match="friction.*observer"):
+        load_scenario("ch9_adaptive", ["controller.velocity_source=backward_difference"])
