@@ -2,7 +2,7 @@
 # it needs (.venv, with drake_osc installed in editable mode) on first use.
 VENV := .venv
 PY := $(VENV)/bin/python
-OUT ?= out/reference_ideal
+OUT ?= out/experiments/tracking_tables
 
 .PHONY: run test clean
 
@@ -13,7 +13,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 run: $(VENV)/.installed
-	$(VENV)/bin/drake-osc run reference_ideal --duration 10 --out $(OUT)
+	$(VENV)/bin/drake-osc experiment tracking_tables --out $(OUT)
 
 test: $(VENV)/.installed
 	$(PY) -m pytest -q

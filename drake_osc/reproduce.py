@@ -1,0 +1,665 @@
+"""Reproduce every thesis experiment and write one report.
+
+    drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N]
+                        [--no-plots] [--report-only]
+
+runs each experiment of the registry (experiments.EXPERIMENTS, looked up when
+the command runs, after importing drake_osc.experiments and every module
+drake_osc.experiments_*; such a module may register into that dict or define
+its own EXPERIMENTS or *_EXPERIMENTS dict) into DIR/<experiment>/, plots
+every run directory DIR/<experiment>/runs/<label>/ (drake_osc.plotting, PNGs
+beside the run's log), then writes
+
+  DIR/results.md     when (UTC), the command, quick or full, the git commit;
+                     a summary (status and wall time per experiment); the
+                     "Claims" table (experiment, claim, thesis, simulation,
+                     confirmed?); per experiment, its figures and its own
+                     results.md;
+  DIR/reproduce.json the same in machine-readable form.
+
+Claims are read from each experiment's results.json, generically: a "claims"
+list of {"claim", "thesis", "simulation", "confirmed"} if the experiment gives
+one (the preferred form); otherwise every boolean whose key contains
+"confirmed" (at any depth), and every top-level boolean except "quick", with
+the values of sibling keys containing "thesis" / "simulation" as the
+thesis / simulation columns.
+
+An experiment that raises is reported (status "error", the traceback in
+DIR/<experiment>/error.txt) and the others still run; the command then exits
+with code 1. A claim that is not confirmed is a result, not an error.
+`--quick` runs each experiment's quick mode (short runs, marked as such in the
+report: not the numbers to compare with the thesis).
+"""
+
+import datetime
+import importlib
+import inspect
+import json
+import multiprocessing
+import os
+import pkgutil
+import platform
+import re
+import shlex
+import subprocess
+import sys
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BASE_MODULE = "drake_osc.experiments"
+PLUGIN_PREFIX = "experiments_"
+REPORT = "results.md"
+SUMMARY = "reproduce.json"
+
+
+# ---------------------------------------------------------------------------
+# The registry.
+# ---------------------------------------------------------------------------
+
+def experiment_modules():
+    """drake_osc.experiments and the drake_osc.experiments_* modules present."""
+    import drake_osc
+
+    names = sorted(info.name for info in pkgutil.iter_modules(drake_osc.__path__)
+                   if info.name.startswith(PLUGIN_PREFIX))
+    return [BASE_MODULE] + [f"drake_osc.{name}" for name in names]
+
+
+def discover_experiments():
+    """(registry {name: function}, import_errors {module: message}).
+
+    Imports every experiment module first (so a module that registers into
+    experiments.EXPERIMENTS has done so), then merges experiments.EXPERIMENTS
+    with the EXPERIMENTS / *_EXPERIMENTS dicts of each module. The first
+    registration of a name wins; a clash with a different function is an
+    import error entry."""
+    modules, errors = {}, {}
+    for module_name in experiment_modules():
+        try:
+            modules[module_name] = importlib.import_module(module_name)
+        except Exception as e:  # noqa: BLE001 (a broken plugin must not hide the others)
+            errors[module_name] = f"{type(e).__name__}: {e}"
+    registry = {}
+    for module_name, module in modules.items():
+        for name, function in _module_experiments(module):
+            if name in registry and registry[name] is not function:
+                errors[module_name] = (f"experiment {name!r} is already registered "
+                                       f"by {registry[name].__module__}; kept that")
+                continue
+            registry[name] = function
+    return registry, errors
+
+
+def _module_experiments(module):
+    """(name, function) of a module's registries: every module-level dict
+    named EXPERIMENTS or *_EXPERIMENTS (e.g. FRICTION_EXPERIMENTS), EXPERIMENTS
+    first."""
+    names = sorted((n for n in vars(module) if n == "EXPERIMENTS"
+                    or n.endswith("_EXPERIMENTS")), key=lambda n: n != "EXPERIMENTS")
+    for attribute in names:
+        registry = getattr(module, attribute)
+        if isinstance(registry, dict):
+            for name, function in registry.items():
+                if isinstance(name, str) and callable(function):
+                    yield name, function
+
+
+def _call_experiment(function, out_dir, quick, progress):
+    parameters = inspect.signature(function).parameters
+    kwargs = {"quick": quick}
+    if "progress" in parameters or any(
+            p.kind is p.VAR_KEYWORD for p in parameters.values()):
+        kwargs["progress"] = progress
+    return function(out_dir, **kwargs)
+
+
+# ---------------------------------------------------------------------------
+# Running.
+# ---------------------------------------------------------------------------
+
+def _stderr_progress(name):
+    def progress(text):
+        print(f"drake-osc: [{name}] {text}", file=sys.stderr, flush=True)
+    return progress
+
+
+def run_dirs(experiment_dir):
+    """The run directories of an experiment (runs/<label>/ with a log.npz)."""
+    runs = os.path.join(experiment_dir, "runs")
+    if not os.path.isdir(runs):
+        return []
+    return [os.path.join(runs, label) for label in sorted(os.listdir(runs))
+            if os.path.isfile(os.path.join(runs, label, "log.npz"))
+            and os.path.isfile(os.path.join(runs, label, "metrics.json"))]
+
+
+def plot_experiment(experiment_dir, progress=None):
+    """Plots every run of an experiment; returns ({label: [figure paths
+    relative to experiment_dir]}, [notes])."""
+    from drake_osc import plotting
+
+    figures, notes = {}, []
+    for run_dir in run_dirs(experiment_dir):
+        label = os.path.basename(run_dir)
+        try:
+            data = plotting.run_data(run_dir, name=label)
+            paths = plotting.plot_run(data, run_dir)
+            notes += [f"{label}: {n}" for n in data.notes]
+        except Exception as e:  # noqa: BLE001 (a figure must not sink the report)
+            paths = []
+            notes.append(f"{label}: figures failed ({type(e).__name__}: {e})")
+        figures[label] = [os.path.relpath(p, experiment_dir) for p in paths]
+        if progress:
+            progress(f"plotted {label}: {len(paths)} figures")
+    return figures, notes
+
+
+def run_one(name, experiment_dir, *, quick, plots=True):
+    """Runs (and plots) one experiment by name; returns its outcome dict."""
+    registry, errors = discover_experiments()
+    progress = _stderr_progress(name)
+    outcome = {"name": name, "status": "ok", "message": "", "wall_time_s": None,
+               "cpu_time_s": None, "plot_time_s": None, "figures": {},
+               "plot_notes": []}
+    if name not in registry:
+        outcome.update(status="error", message=f"not registered ({errors})")
+        return outcome
+    function = registry[name]
+    outcome["module"] = function.__module__
+    outcome["doc"] = (inspect.getdoc(function) or "").split("\n\n")[0].replace(
+        "\n", " ")
+    os.makedirs(experiment_dir, exist_ok=True)
+    start, cpu_start = time.perf_counter(), time.process_time()
+    try:
+        _call_experiment(function, experiment_dir, quick, progress)
+    except Exception as e:  # noqa: BLE001 (reported; the others still run)
+        outcome.update(status="error", message=f"{type(e).__name__}: {e}")
+        with open(os.path.join(experiment_dir, "error.txt"), "w") as f:
+            f.write(traceback.format_exc())
+    outcome["wall_time_s"] = time.perf_counter() - start
+    # CPU time of this process: what the wall time would be on an idle
+    # machine (the simulation is single-threaded), whatever else runs.
+    outcome["cpu_time_s"] = time.process_time() - cpu_start
+    progress(f"{outcome['status']} in {outcome['wall_time_s']:.1f} s "
+             f"({outcome['cpu_time_s']:.1f} s CPU)")
+    if plots:
+        start = time.perf_counter()
+        outcome["figures"], outcome["plot_notes"] = plot_experiment(experiment_dir)
+        outcome["plot_time_s"] = time.perf_counter() - start
+        progress(f"figures in {outcome['plot_time_s']:.1f} s")
+    return outcome
+
+
+def _worker(arguments):
+    name, experiment_dir, quick, plots = arguments
+    return run_one(name, experiment_dir, quick=quick, plots=plots)
+
+
+def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
+              command=None):
+    """Runs the experiments (all, or `only`) into out_dir and writes the report.
+    Returns the summary dict (also written to out_dir/reproduce.json)."""
+    registry, import_errors = discover_experiments()
+    names = list(registry)
+    if only:
+        unknown = [n for n in only if n not in registry]
+        if unknown:
+            from drake_osc.scenario import ScenarioError
+
+            raise ScenarioError(f"unknown experiment {unknown[0]!r}; known: "
+                                f"{', '.join(registry)}")
+        names = [n for n in names if n in only]
+    os.makedirs(out_dir, exist_ok=True)
+    started = datetime.datetime.now(datetime.timezone.utc)
+    start = time.perf_counter()
+    tasks = [(n, os.path.join(out_dir, n), quick, plots) for n in names]
+    if jobs > 1 and len(tasks) > 1:
+        # Longest first (by the previous report's timings in out_dir, unknown
+        # ones first), so that the last experiment to start is a short one.
+        previous = _previous_wall_times(out_dir)
+        order = sorted(tasks, key=lambda task: -previous.get(task[0], 1e9))
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+            futures = {task[0]: pool.submit(_worker, task) for task in order}
+            outcomes = [futures[name].result() for name in names]
+    else:
+        outcomes = [_worker(task) for task in tasks]
+    header = run_header(quick=quick, command=command or _default_command(
+        out_dir, quick, only, jobs, plots), started=started,
+        wall_time_s=time.perf_counter() - start, jobs=jobs)
+    return write_report(out_dir, outcomes, header=header,
+                        import_errors=import_errors)
+
+
+def _previous_wall_times(out_dir):
+    previous = _read_json(os.path.join(out_dir, SUMMARY)) or {}
+    return {e["name"]: e.get("wall_time_s") or 0.0
+            for e in previous.get("experiments", []) if "name" in e}
+
+
+def _default_command(out_dir, quick, only, jobs, plots):
+    words = ["drake-osc", "reproduce"] + (["--quick"] if quick else []) + \
+        ["--out", out_dir]
+    for name in only or []:
+        words += ["--only", name]
+    if jobs != 1:
+        words += ["--jobs", str(jobs)]
+    if not plots:
+        words.append("--no-plots")
+    return shlex.join(words)
+
+
+# ---------------------------------------------------------------------------
+# Provenance.
+# ---------------------------------------------------------------------------
+
+def git_commit(repo=REPO_ROOT):
+    """(commit, dirty) of the repository, or (None, None) without git. Read
+    only: GIT_OPTIONAL_LOCKS=0 keeps `git status` from refreshing the index."""
+    env = dict(os.environ, GIT_OPTIONAL_LOCKS="0")
+    try:
+        commit = subprocess.run(["git", "-C", repo, "rev-parse", "HEAD"],
+                                check=False, capture_output=True, text=True, timeout=10,
+                                env=env)
+        if commit.returncode != 0:
+            return None, None
+        status = subprocess.run(["git", "-C", repo, "status", "--porcelain",
+                                 "--untracked-files=no"], check=False,
+                                capture_output=True, text=True, timeout=30,
+                                env=env)
+        dirty = bool(status.stdout.strip()) if status.returncode == 0 else None
+        return commit.stdout.strip(), dirty
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+
+
+def run_header(*, quick, command, started=None, wall_time_s=None, jobs=1):
+    """The provenance block of a report, as a dict."""
+    started = started or datetime.datetime.now(datetime.timezone.utc)
+    commit, dirty = git_commit()
+    try:
+        from importlib.metadata import version
+        drake_version = version("drake")
+    except Exception:  # noqa: BLE001 (provenance only)
+        drake_version = None
+    return {
+        "date_utc": started.strftime("%Y-%m-%d %H:%M:%S UTC"),
+        "command": command,
+        "mode": "quick" if quick else "full",
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "drake": drake_version,
+        "python": platform.python_version(),
+        "cpus": os.cpu_count(),
+        "jobs": jobs,
+        "wall_time_s": wall_time_s,
+        "load_average": _load_average(),
+    }
+
+
+def _load_average():
+    """The 1/5/15-min load averages (timings on a busy machine are longer)."""
+    try:
+        return " ".join(f"{v:.1f}" for v in os.getloadavg())
+    except (AttributeError, OSError):
+        return None
+
+
+# ---------------------------------------------------------------------------
+# Claims.
+# ---------------------------------------------------------------------------
+
+def _humanize(parts):
+    words = []
+    for part in parts:
+        text = str(part).replace("_confirmed", "").replace("confirmed_", "")
+        text = text.replace("confirmed", "").replace("_", " ").strip()
+        if text:
+            words.append(text)
+    return " › ".join(words) or "claim"
+
+
+def format_value(value, digits=3):
+    """A compact text for a thesis/simulation value (number, range, list)."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, (int, float)):
+        return f"{value:.{digits}g}"
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (list, tuple)):
+        numbers = [v for v in value if isinstance(v, (int, float))
+                   and not isinstance(v, bool)]
+        if len(numbers) == len(value) and numbers:
+            if len(numbers) <= 3:
+                return ", ".join(format_value(v, digits) for v in numbers)
+            return (f"{format_value(min(numbers), digits)}–"
+                    f"{format_value(max(numbers), digits)} "
+                    f"({len(numbers)} values)")
+        return ", ".join(format_value(v, digits) for v in value)
+    if isinstance(value, dict):
+        return "; ".join(f"{k}: {format_value(v, digits)}" for k, v in
+                         value.items())
+    return str(value)
+
+
+def _sibling(node, words):
+    """The most compact sibling value whose key contains the first of `words`
+    that any key contains."""
+    for word in words:
+        candidates = [(key, value) for key, value in node.items()
+                      if word in str(key).lower() and not isinstance(value, bool)]
+        if candidates:
+            break
+    else:
+        return "—"
+    candidates.sort(key=lambda kv: (isinstance(kv[1], dict), len(json.dumps(
+        kv[1], default=str))))
+    key, value = candidates[0]
+    text = format_value(value)
+    bare = str(key).lower().replace(word, "").strip("_")
+    return f"{bare.replace('_', ' ')} {text}" if bare else text
+
+
+THESIS_WORDS = ("thesis",)
+SIMULATION_WORDS = ("simulation", "sim", "measured", "ratio")
+
+
+def _stem(key, words):
+    """key without the first of `words` it contains, e.g. ratio_thesis ->
+    ratio_; None if it contains none."""
+    lower = str(key).lower()
+    for word in words:
+        if word in lower:
+            return lower.replace(word, "", 1).strip("_")
+    return None
+
+
+def _thesis_and_simulation(node):
+    """(thesis, simulation) texts for a claim from its sibling keys: a matched
+    pair first (ratio_thesis / ratio_simulation, axes_smaller_thesis /
+    axes_smaller_sim; "ratio" pairs preferred), else each on its own."""
+    thesis = {_stem(k, THESIS_WORDS): k for k, v in node.items()
+              if _stem(k, THESIS_WORDS) is not None and not isinstance(v, bool)}
+    simulation = {_stem(k, SIMULATION_WORDS[:2]): k for k, v in node.items()
+                  if _stem(k, SIMULATION_WORDS[:2]) is not None
+                  and not isinstance(v, bool)}
+    pairs = [stem for stem in thesis if stem in simulation
+             and not isinstance(node[thesis[stem]], dict)]
+    if pairs:
+        stem = min(pairs, key=lambda s: ("ratio" not in s, len(s)))
+        prefix = f"{stem.replace('_', ' ')} " if stem else ""
+        return (prefix + format_value(node[thesis[stem]]),
+                prefix + format_value(node[simulation[stem]]))
+    return _sibling(node, THESIS_WORDS), _sibling(node, SIMULATION_WORDS)
+
+
+def _as_bool(value):
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, str) and value.lower() in ("yes", "true", "confirmed"):
+        return True
+    if isinstance(value, str) and value.lower() in ("no", "false",
+                                                    "not confirmed"):
+        return False
+    return None
+
+
+def extract_claims(summary, default_label="claim"):
+    """[{"claim", "thesis", "simulation", "confirmed"}] of a results.json;
+    default_label names a top-level "confirmed" (the experiment's claim)."""
+    if not isinstance(summary, dict):
+        return []
+    explicit = summary.get("claims")
+    if isinstance(explicit, list):
+        claims = []
+        for i, item in enumerate(explicit):
+            if not isinstance(item, dict):
+                continue
+            text = (item.get("claim") or item.get("name")
+                    or item.get("description") or f"claim {i + 1}")
+            claims.append({
+                "claim": str(text),
+                "thesis": format_value(item.get("thesis")),
+                "simulation": format_value(item.get("simulation")),
+                "confirmed": _as_bool(item.get("confirmed")),
+            })
+        return claims
+    claims = []
+
+    def walk(node, path):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                lower = str(key).lower()
+                if isinstance(value, bool):
+                    if "confirmed" in lower or (not path and lower != "quick"):
+                        label = _humanize(path + [key])
+                        thesis, simulation = _thesis_and_simulation(node)
+                        claims.append({
+                            "claim": default_label if label == "claim" else label,
+                            "thesis": thesis,
+                            "simulation": simulation,
+                            "confirmed": value,
+                        })
+                elif isinstance(value, (dict, list)):
+                    walk(value, path + [key])
+        elif isinstance(node, list):
+            for i, item in enumerate(node):
+                walk(item, path + [str(i)])
+
+    walk(summary, [])
+    return claims
+
+
+# ---------------------------------------------------------------------------
+# The report.
+# ---------------------------------------------------------------------------
+
+def _read(path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return f.read()
+    except OSError:
+        return None
+
+
+def _read_json(path):
+    text = _read(path)
+    if text is None:
+        return None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return None
+
+
+_VERDICT = re.compile(r"\*\*(not )?confirmed\*\*", re.IGNORECASE)
+
+
+def stated_verdicts(markdown):
+    """The prose lines of a report that state a verdict (**confirmed** or
+    **not confirmed**), table rows and headings left out."""
+    return [line.strip() for line in markdown.splitlines()
+            if _VERDICT.search(line) and not line.lstrip().startswith(("|", "#"))]
+
+
+def _demote(markdown, levels=2):
+    """The experiment's own report with its headings `levels` deeper."""
+    lines, fenced = [], False
+    for line in markdown.splitlines():
+        if line.startswith("```"):
+            fenced = not fenced
+        if not fenced and line.startswith("#"):
+            line = "#" * levels + line
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def _cell(text):
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def _confirmed_text(value):
+    return {True: "yes", False: "**no**", None: "?"}[value]
+
+
+def _shorten(text, limit=100):
+    text = str(text)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
+
+
+def _seconds(value):
+    return "—" if value is None else f"{value:.1f} s"
+
+
+FIGURE_TITLES = {
+    "tracking_errors.png": "tracking errors",
+    "velocities_observed_vs_filtered.png": "observed vs filtered velocities",
+    "pseudo_velocity_errors.png": "pseudo-velocity errors",
+    "velocity_estimate_errors.png": "velocity vs truth",
+    "friction_coefficients.png": "friction coefficients",
+    "contact_force.png": "contact force",
+}
+
+
+def write_report(out_dir, outcomes, *, header, import_errors=None):
+    """Writes out_dir/results.md and out_dir/reproduce.json from the outcomes
+    (dicts as run_one returns; only "name" is required) and the files each
+    experiment wrote in out_dir/<name>/. Returns the summary dict."""
+    import_errors = import_errors or {}
+    experiments = []
+    for outcome in outcomes:
+        name = outcome["name"]
+        directory = os.path.join(out_dir, name)
+        results = _read_json(os.path.join(directory, "results.json"))
+        status = outcome.get("status") or ("ok" if results is not None
+                                           else "missing")
+        if status == "ok" and results is None:
+            status = "no results.json"
+        doc = outcome.get("doc") or ""
+        label = doc.split(". ")[0].rstrip(".") if doc else name
+        entry = dict(outcome, status=status,
+                     claims=extract_claims(results, label) if results else [],
+                     quick=(results or {}).get("quick"))
+        experiments.append(entry)
+    summary = {"header": header, "experiments": experiments,
+               "import_errors": import_errors}
+
+    h = header
+    commit = h.get("git_commit")
+    commit_text = (f"`{commit}`" + (" (with uncommitted changes)" if
+                                    h.get("git_dirty") else "")
+                   if commit else "unavailable (not a git checkout)")
+    lines = ["# Xia (2007) reproduced in simulation", "",
+             f"- Generated: {h.get('date_utc')}",
+             f"- Command: `{h.get('command')}`",
+             (f"- Mode: **{h.get('mode')}**" + (
+                 " (each experiment's short runs: a smoke test, not the numbers "
+                 "to compare with the thesis)" if h.get("mode") == "quick"
+                 else "")),
+             f"- Git commit: {commit_text}",
+             (f"- drake {h.get('drake')}, Python {h.get('python')}, "
+              f"{h.get('cpus')} CPUs, {h.get('jobs', 1)} job(s) in parallel"),
+             (f"- Wall time: {_seconds(h.get('wall_time_s'))}"
+              + (f" (load average at the end: {h['load_average']})"
+                 if h.get("load_average") else "")), ""]
+    for module, message in import_errors.items():
+        lines.append(f"- **Not loaded**: `{module}`: {_cell(message)}")
+    if import_errors:
+        lines.append("")
+
+    lines += ["## Summary", "",
+              ("| experiment | status | wall time | CPU time | plot time "
+               "| claims confirmed | report |"), "|---|---|---|---|---|---|---|"]
+    for e in experiments:
+        claims = e["claims"]
+        confirmed = sum(1 for c in claims if c["confirmed"] is True)
+        report = (f"[{e['name']}/results.md]({e['name']}/results.md)"
+                  if os.path.isfile(os.path.join(out_dir, e["name"], REPORT))
+                  else "—")
+        status = e["status"] + (f": {_cell(_shorten(e['message']))}"
+                                if e.get("message") else "")
+        lines.append(f"| {e['name']} | {status} | {_seconds(e.get('wall_time_s'))}"
+                     f" | {_seconds(e.get('cpu_time_s'))}"
+                     f" | {_seconds(e.get('plot_time_s'))} | "
+                     f"{confirmed}/{len(claims)} | {report} |")
+    lines += ["", "## Claims", "",
+              "| experiment | claim | thesis | simulation | confirmed? |",
+              "|---|---|---|---|---|"]
+    any_claim = False
+    for e in experiments:
+        for c in e["claims"]:
+            any_claim = True
+            lines.append(f"| {e['name']} | {_cell(c['claim'])} | "
+                         f"{_cell(c['thesis'])} | {_cell(c['simulation'])} | "
+                         f"{_confirmed_text(c['confirmed'])} |")
+    if not any_claim:
+        lines.append("| — | no claims found in any results.json | | | |")
+    lines += ["", ("Each claim's measured figures and the thesis' values are in "
+                   "the experiment's section below."), ""]
+    verdicts = [(e["name"], line) for e in experiments
+                for line in stated_verdicts(_read(os.path.join(
+                    out_dir, e["name"], REPORT)) or "")]
+    if verdicts:
+        lines += ["### The verdicts as each experiment's report states them", ""]
+        lines += [f"- {name}: {line}" for name, line in verdicts]
+        lines.append("")
+
+    for e in experiments:
+        name = e["name"]
+        lines += [f"## {name}", ""]
+        if e.get("doc"):
+            lines += [e["doc"], ""]
+        if e["status"] != "ok":
+            lines += [f"Status: **{e['status']}**"
+                      + (f" — {e['message']}" if e.get("message") else ""), ""]
+            if os.path.isfile(os.path.join(out_dir, name, "error.txt")):
+                lines += [f"Traceback: [{name}/error.txt]({name}/error.txt)", ""]
+        figures = e.get("figures") or {}
+        if any(figures.values()):
+            lines += ["| run | figures |", "|---|---|"]
+            for label, paths in figures.items():
+                links = " · ".join(
+                    f"[{FIGURE_TITLES.get(os.path.basename(p), os.path.basename(p))}]"
+                    f"({name}/{p})" for p in paths) or "—"
+                lines.append(f"| {label} | {links} |")
+            lines.append("")
+        for note in e.get("plot_notes") or []:
+            lines.append(f"- figure note: {note}")
+        if e.get("plot_notes"):
+            lines.append("")
+        own = _read(os.path.join(out_dir, name, REPORT))
+        if own:
+            lines += [f"Its report, [{name}/results.md]({name}/results.md):", "",
+                      _demote(own.strip()), ""]
+    with open(os.path.join(out_dir, REPORT), "w", encoding="utf-8") as f:
+        f.write("\n".join(lines).rstrip() + "\n")
+    with open(os.path.join(out_dir, SUMMARY), "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2, default=str)
+        f.write("\n")
+    return summary
+
+
+def rewrite_report(out_dir, *, command=None):
+    """Rebuilds out_dir/results.md from what is on disk (reproduce.json's
+    outcomes if present, else every out_dir/<name>/results.json)."""
+    previous = _read_json(os.path.join(out_dir, SUMMARY))
+    if previous:
+        outcomes = [{k: v for k, v in e.items() if k not in ("claims", "quick")}
+                    for e in previous.get("experiments", [])]
+        header = previous.get("header") or run_header(quick=False,
+                                                      command=command)
+        import_errors = previous.get("import_errors")
+    else:
+        outcomes = [{"name": n} for n in sorted(os.listdir(out_dir))
+                    if os.path.isfile(os.path.join(out_dir, n, "results.json"))]
+        quick = any((_read_json(os.path.join(out_dir, o["name"], "results.json"))
+                     or {}).get("quick") for o in outcomes)
+        header = run_header(quick=quick, command=command)
+        import_errors = None
+    return write_report(out_dir, outcomes, header=header,
+                        import_errors=import_errors)

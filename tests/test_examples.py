@@ -1,0 +1,107 @@
+"""Every example runs, in a short mode, and says what it claims to say."""
+
+import importlib.util
+import os
+import subprocess
+import sys
+
+import pytest
+
+from drake_osc.runner import run
+from drake_osc.scenario import ScenarioError, load_scenario, scenario_names
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLES = os.path.join(ROOT, "examples")
+EXAMPLE_FILES = sorted(f for f in os.listdir(EXAMPLES) if f.endswith(".py"))
+
+
+def _load(filename):
+    spec = importlib.util.spec_from_file_location(
+        f"example_{filename[:-3]}", os.path.join(EXAMPLES, filename))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("filename", EXAMPLE_FILES)
+def test_every_example_is_a_program_with_run_main_and_duration(filename):
+    module = _load(filename)
+    assert callable(module.run) and callable(module.main)
+    assert module.__doc__, "an example opens with what it shows"
+    result = subprocess.run(
+        [sys.executable, os.path.join(EXAMPLES, filename), "--help"],
+        check=False, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "--duration" in result.stdout
+
+
+def test_observer_controller_in_code_equals_the_scenario():
+    """The loop built by hand is the one `drake-osc run ch4_roc` builds."""
+    example = _load("observer_controller_in_code.py")
+    by_hand = example.run(duration=1.0)
+    scenario = load_scenario("ch4_roc", ["duration_s=1.0",
+                                         "metrics.error_window_s=[0.5, -1]"])
+    metrics = run(scenario, name="ch4_roc").metrics
+    assert by_hand["position_mm"] == pytest.approx(
+        metrics["max_abs_position_error_mm"], rel=1e-9)
+    assert by_hand["orientation_deg"] == pytest.approx(
+        metrics["max_abs_orientation_error_deg"], rel=1e-9)
+    assert by_hand["velocity_rms_error_rad_s"] == pytest.approx(
+        metrics["velocity_rms_error"], rel=1e-9)
+    assert max(by_hand["position_mm"]) < 2.0
+
+
+def test_unit_test_example_passes():
+    example = _load("unit_test_a_system.py")
+    result = example.run()
+    assert result["torque_error_Nm"] <= 1e-9 * result["torque_scale_Nm"]
+    assert result["tracking_error_error"] <= 1e-12
+    assert not result["has_direct_feedthrough_to_actuation"]
+    cli = subprocess.run(
+        [sys.executable, os.path.join(EXAMPLES, "unit_test_a_system.py")],
+        check=False, capture_output=True, text=True, timeout=120)
+    assert cli.returncode == 0 and "PASS" in cli.stdout
+
+
+def _contact_scenario_missing():
+    """Why the ch. 8 scenario cannot be used yet, or None."""
+    if "ch8_oc_damping" not in scenario_names():
+        return "ch8_oc_damping is not listed by `drake-osc list` yet"
+    try:
+        load_scenario("ch8_oc_damping")
+    except ScenarioError as e:
+        return f"ch8_oc_damping does not load yet: {str(e)[:160]}"
+    return None
+
+
+def test_contact_task_example(tmp_path):
+    missing = _contact_scenario_missing()
+    if missing:
+        pytest.skip(f"needs the ch. 8 contact scenario (contact_loop's "
+                    f"ForceMotionController in scenario.py): {missing}")
+    example = _load("contact_task.py")
+    metrics = example.run(gap_mm=5.0, force_N=12.0, duration=3.0,
+                          out_dir=str(tmp_path))
+    assert metrics["status"] == "ok", metrics.get("message")
+    assert metrics.get("contact") is True
+    assert (tmp_path / "contact_force.png").is_file()
+
+
+def test_swap_velocity_source_example():
+    example = _load("swap_velocity_source.py")
+    variants = example.variants("ch3_oc", 0.6)
+    assert variants["observer"].controller.velocity_source == "observer"
+    assert variants["backward_difference"].controller.velocity_source == \
+        "backward_difference"
+    assert variants["backward_difference"].controller.k_nd == list(
+        example.BD_K_ND)
+    # The dataclass route is the --set route.
+    assert variants["backward_difference"] == load_scenario("ch3_oc", [
+        "duration_s=0.6", "metrics.error_window_s=[0.3, -1]",
+        "controller.velocity_source=backward_difference",
+        f"controller.k_nd={list(example.BD_K_ND)}",
+        f"controller.k_s={list(example.BD_K_S)}"])
+    results = example.run(duration=0.6)
+    for label in ("observer", "backward_difference"):
+        assert results[label]["status"] == "ok"
+        assert len(results[label]["velocity_rms_error"]) == 6
