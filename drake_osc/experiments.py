@@ -17,6 +17,7 @@ import json
 import os
 
 import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
 
 from drake_osc import analysis
 from drake_osc.runner import run, write_outputs
@@ -71,8 +72,10 @@ def run_specs(specs, out_dir, *, quick, progress=None):
         if progress:
             progress(f"{spec.label}: {spec.scenario} {' '.join(spec.overrides)}")
         result = run(scenario, name=spec.scenario)
-        write_outputs(os.path.join(out_dir, "runs", spec.label), result.metrics,
-                      result.logs)
+        run_dir = os.path.join(out_dir, "runs", spec.label)
+        write_outputs(run_dir, result.metrics, result.logs)
+        with open(os.path.join(run_dir, "scenario.yaml"), "w") as f:
+            f.write(yaml_dump_typed(scenario))  # read by plotting and replay
         results[spec.label] = result
     return results
 
