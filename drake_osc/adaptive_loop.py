@@ -35,9 +35,8 @@ from drake_osc.friction_adaptation import (
     FrictionAdapter,
     thesis_adaptation_config,
 )
-from drake_osc.observer_loop import ObserverController, add_observer_controller
-from drake_osc.observers import BackwardDifferenceVelocity
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.observer_loop import (ObserverController, add_observer_controller,
+                                     add_opspace, add_velocity_source)
 
 # (5.55) = (7.45): the adaptive observer-controller's gains [1/s].
 ADAPTIVE_K_ND = [120.0, 120.0, 120.0, 35.0, 35.0, 35.0]
@@ -266,18 +265,10 @@ def add_filtered_adaptive_controller(builder, parts,
     config.validate()
     station = parts.station.diagram
     time_step = parts.scenario.station.control_period_s
-    q_measured = station.GetOutputPort("q_measured")
 
-    opspace = builder.AddNamedSystem("opspace",
-                                     OperationalSpaceDynamics(parts.model))
-    builder.Connect(q_measured, opspace.get_input_port_q_measured())
-    velocity = builder.AddNamedSystem("backward_difference",
-                                      BackwardDifferenceVelocity(
-                                          time_step=time_step,
-                                          cutoff_hz=config.filter_cutoff_hz))
-    builder.Connect(q_measured, velocity.get_input_port_q_measured())
-    builder.Connect(opspace.get_output_port_opspace(),
-                    velocity.get_input_port_opspace())
+    opspace = add_opspace(builder, parts)
+    _, velocity, velocity_logs, velocity_estimate = add_velocity_source(
+        builder, parts, "backward_difference", config, opspace)
     controller = builder.AddNamedSystem(
         "controller", FilteredVelocityAdaptiveController(
             time_step=time_step, k=config.k, K_f=config.K_f,
@@ -299,11 +290,10 @@ def add_filtered_adaptive_controller(builder, parts,
         "backward_difference": velocity,
         "controller": controller,
         "logged_outputs": {
-            "backward_difference": ["xdot_hat", "qdot_filtered",
-                                    "qdot_backward_difference"],
+            "backward_difference": velocity_logs,
             "controller": ["F_command", "tracking_error",
                            "filtered_tracking_error"],
         },
-        "velocity_estimate": "backward_difference.qdot_filtered",
+        "velocity_estimate": velocity_estimate,
     }
     return _with_adapter(systems, adapter)

@@ -22,9 +22,9 @@ from drake_osc.force_motion import (
     sensor_pose_in_tool_frame,
 )
 from drake_osc.impact import ImpactDampingSwitch, ImpactSwitchConfig
-from drake_osc.observer_loop import ESTIMATION_ERRORS, INTEGRATORS, VELOCITY_SOURCES
-from drake_osc.observers import BackwardDifferenceVelocity, VelocityObserver
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.observer_loop import (ESTIMATION_ERRORS, INTEGRATORS,
+                                     VELOCITY_SOURCES, add_opspace,
+                                     add_velocity_source)
 from drake_osc.task_specification import check_sigmas
 
 # (8.45): the observer-controller's gains [1/s]; (8.52): the backward-difference
@@ -198,12 +198,9 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     config.validate()
     station = parts.station.diagram
     time_step = parts.scenario.station.control_period_s
-    q_measured = station.GetOutputPort("q_measured")
     F_S = station.GetOutputPort("F_S")
 
-    opspace = builder.AddNamedSystem("opspace",
-                                     OperationalSpaceDynamics(parts.model))
-    builder.Connect(q_measured, opspace.get_input_port_q_measured())
+    opspace = add_opspace(builder, parts)
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=time_step, config=config.impact,
         damping_enabled=config.damping_enabled))
@@ -223,25 +220,9 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     builder.Connect(controller.get_output_port_actuation(),
                     station.GetInputPort("actuation"))
 
-    if config.velocity_source == "observer":
-        source_name = "observer"
-        source = builder.AddNamedSystem(source_name, VelocityObserver(
-            time_step=time_step, k=config.k, k_i=config.k_i,
-            estimation_error=config.estimation_error,
-            integrator=config.integrator))
-        builder.Connect(controller.get_output_port_F_observer(),
-                        source.get_input_port_F_command())
-        source_logs = ["xdot_hat", "qdot_hat", "x_tilde"]
-        velocity_estimate = f"{source_name}.qdot_hat"
-    else:
-        source_name = "backward_difference"
-        source = builder.AddNamedSystem(source_name, BackwardDifferenceVelocity(
-            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
-        source_logs = ["xdot_hat", "qdot_filtered"]
-        velocity_estimate = f"{source_name}.qdot_filtered"
-    builder.Connect(q_measured, source.get_input_port_q_measured())
-    builder.Connect(opspace.get_output_port_opspace(),
-                    source.get_input_port_opspace())
+    source_name, source, source_logs, velocity_estimate = add_velocity_source(
+        builder, parts, config.velocity_source, config, opspace,
+        controller.get_output_port_F_observer())
     builder.Connect(source.get_output_port_xdot_hat(),
                     controller.get_input_port_xdot_hat())
     builder.Connect(source.get_output_port_x_tilde(),

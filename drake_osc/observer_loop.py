@@ -84,6 +84,50 @@ class ObserverController:
                 f"6 finite joint offsets [rad], got {len(offset)} values")
 
 
+def add_opspace(builder, parts):
+    """Adds "opspace" (OperationalSpaceDynamics) fed by the station's q_measured."""
+    opspace = builder.AddNamedSystem("opspace",
+                                     OperationalSpaceDynamics(parts.model))
+    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
+                    opspace.get_input_port_q_measured())
+    return opspace
+
+
+def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
+                        *, name=None):
+    """Adds the velocity source `kind` fed by q_measured and opspace.
+
+    kind "observer": a VelocityObserver named "observer" with config.k, k_i,
+    estimation_error, integrator (and initial_q_hat_offset_rad if the config
+    has one), integrating the force of `force_port`; kind
+    "backward_difference": a BackwardDifferenceVelocity at
+    config.filter_cutoff_hz. Returns (name, system, output ports to log,
+    "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
+    """
+    time_step = parts.scenario.station.control_period_s
+    name = name or kind
+    if kind == "observer":
+        source = builder.AddNamedSystem(name, VelocityObserver(
+            time_step=time_step, k=config.k, k_i=config.k_i,
+            estimation_error=config.estimation_error,
+            integrator=config.integrator,
+            initial_q_hat_offset=getattr(config, "initial_q_hat_offset_rad",
+                                         None)))
+        builder.Connect(force_port, source.get_input_port_F_command())
+        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
+    else:
+        source = builder.AddNamedSystem(name, BackwardDifferenceVelocity(
+            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
+        logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
+                "x_tilde"]
+        estimate = "qdot_filtered"
+    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
+                    source.get_input_port_q_measured())
+    builder.Connect(opspace.get_output_port_opspace(),
+                    source.get_input_port_opspace())
+    return name, source, logs, f"{name}.{estimate}"
+
+
 def add_observer_controller(builder, parts, config: ObserverController):
     """Adds the ch. 3 / ch. 4 observer-controller loop to `builder`.
 
@@ -101,11 +145,8 @@ def add_observer_controller(builder, parts, config: ObserverController):
     config.validate()
     station = parts.station.diagram
     time_step = parts.scenario.station.control_period_s
-    q_measured = station.GetOutputPort("q_measured")
 
-    opspace = builder.AddNamedSystem("opspace",
-                                     OperationalSpaceDynamics(parts.model))
-    builder.Connect(q_measured, opspace.get_input_port_q_measured())
+    opspace = add_opspace(builder, parts)
     controller = builder.AddNamedSystem("controller", ObserverBasedController(
         time_step=time_step, k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i,
         trajectory=parts.trajectory))
@@ -113,28 +154,9 @@ def add_observer_controller(builder, parts, config: ObserverController):
                     controller.get_input_port_opspace())
     builder.Connect(controller.get_output_port_actuation(),
                     station.GetInputPort("actuation"))
-
-    if config.velocity_source == "observer":
-        source_name = "observer"
-        source = builder.AddNamedSystem(source_name, VelocityObserver(
-            time_step=time_step, k=config.k, k_i=config.k_i,
-            estimation_error=config.estimation_error,
-            integrator=config.integrator,
-            initial_q_hat_offset=config.initial_q_hat_offset_rad))
-        builder.Connect(controller.get_output_port_F_command(),
-                        source.get_input_port_F_command())
-        source_logs = ["xdot_hat", "qdot_hat", "x_tilde"]
-        velocity_estimate = f"{source_name}.qdot_hat"
-    else:
-        source_name = "backward_difference"
-        source = builder.AddNamedSystem(source_name, BackwardDifferenceVelocity(
-            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
-        source_logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
-                       "x_tilde"]
-        velocity_estimate = f"{source_name}.qdot_filtered"
-    builder.Connect(q_measured, source.get_input_port_q_measured())
-    builder.Connect(opspace.get_output_port_opspace(),
-                    source.get_input_port_opspace())
+    source_name, source, source_logs, velocity_estimate = add_velocity_source(
+        builder, parts, config.velocity_source, config, opspace,
+        controller.get_output_port_F_command())
     builder.Connect(source.get_output_port_xdot_hat(),
                     controller.get_input_port_xdot_hat())
     builder.Connect(source.get_output_port_x_tilde(),
@@ -151,12 +173,9 @@ def add_observer_controller(builder, parts, config: ObserverController):
         "velocity_estimate": velocity_estimate,
     }
     if config.monitor_backward_difference and source_name != "backward_difference":
-        monitor = builder.AddNamedSystem("bd_monitor", BackwardDifferenceVelocity(
-            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
-        builder.Connect(q_measured, monitor.get_input_port_q_measured())
-        builder.Connect(opspace.get_output_port_opspace(),
-                        monitor.get_input_port_opspace())
-        systems["bd_monitor"] = monitor
-        systems["logged_outputs"]["bd_monitor"] = [
-            "xdot_hat", "qdot_filtered", "qdot_backward_difference"]
+        name, monitor, logs, _ = add_velocity_source(
+            builder, parts, "backward_difference", config, opspace,
+            name="bd_monitor")
+        systems[name] = monitor
+        systems["logged_outputs"][name] = logs
     return systems

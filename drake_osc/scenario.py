@@ -253,7 +253,7 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
             logger.set_name(f"log[{key}]")
             loggers[key] = logger
     diagram = builder.Build()
-    diagram.set_name(f"closed_loop")
+    diagram.set_name("closed_loop")
     return ClosedLoop(diagram, parts, systems, loggers)
 
 

@@ -35,8 +35,7 @@ import dataclasses as dc
 from typing import Optional
 
 import numpy as np
-from pydrake.geometry import (AddContactMaterial, Box, ProximityProperties,
-                              SceneGraph)
+from pydrake.geometry import (AddContactMaterial, Box, ProximityProperties)
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction,
                                      MultibodyPlant, MultibodyPlantConfig)

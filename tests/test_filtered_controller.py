@@ -10,8 +10,7 @@ from drake_osc.filtered_controller import (
     filtered_velocity_adaptive_law,
 )
 from drake_osc.friction_adaptation import THESIS_K_F
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.station import DEFAULT_INITIAL_Q
 from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 T = 1e-3
@@ -21,16 +20,7 @@ K = 50.0  # Sec. 6.4
 K_F = np.array(THESIS_K_F)  # (6.19)
 
 
-@pytest.fixture(scope="module")
-def model():
-    plant, handles = make_control_plant()
-    return OperationalSpaceModel(plant, handles.tool_tip_frame)
-
-
-@pytest.fixture(scope="module")
-def trajectory(model):
-    start = model.evaluate(Q0)
-    return CircleTrajectory(CircleTrajectoryConfig(), start.p_WE, start.R_WE)
+# `model` and `trajectory` fixtures: tests/conftest.py
 
 
 def _controller(trajectory, k=K, K_f=K_F):
