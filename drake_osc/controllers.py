@@ -10,7 +10,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.opspace_dynamics import eval_opspace, opspace_value
 
 
 def _gain_vector(name, value):
@@ -176,11 +176,8 @@ class ObserverBasedController(LeafSystem):
         return self._error_port
 
     def _CalcLaw(self, context, value):
-        state = self._opspace_port.Eval(context)
-        if state is None:
-            raise ValueError("ObserverBasedController: the `opspace` input must be "
-                             "an OperationalSpaceState (connect "
-                             "OperationalSpaceDynamics)")
+        state = eval_opspace(self._opspace_port, context,
+                             "ObserverBasedController")
         f_hat = (self._f_hat_port.Eval(context)
                  if self._f_hat_port.HasValue(context) else self._zero6)
         value.set_value(observer_based_control_law(

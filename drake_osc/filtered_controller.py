@@ -22,7 +22,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_osc.friction_adaptation import filtered_tracking_error
 from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.opspace_dynamics import eval_opspace, opspace_value
 
 OWNER = "FilteredVelocityAdaptiveController"
 
@@ -202,11 +202,7 @@ class FilteredVelocityAdaptiveController(LeafSystem):
         return self._r_port
 
     def _Update(self, context, discrete_state):
-        state = self._opspace_port.Eval(context)
-        if state is None:
-            raise ValueError(f"{OWNER}: the `opspace` input must be an "
-                             "OperationalSpaceState (connect "
-                             "OperationalSpaceDynamics)")
+        state = eval_opspace(self._opspace_port, context, OWNER)
         f_hat = (self._f_hat_port.Eval(context)
                  if self._f_hat_port.HasValue(context) else self._zero6)
         command = filtered_velocity_adaptive_law(

@@ -24,7 +24,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.controllers import observer_based_control_law
 from drake_osc.impact import APPROACH, DAMPING, FORCE_MOTION, MODE_NAMES
-from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.opspace_dynamics import eval_opspace, opspace_value
 from drake_osc.task_specification import (
     check_sigmas,
     force_selection,
@@ -500,11 +500,8 @@ class ParallelForceMotionController(LeafSystem):
         return mode
 
     def _CalcLaw(self, context, value):
-        state = self._opspace_port.Eval(context)
-        if state is None:
-            raise ValueError("ParallelForceMotionController: the `opspace` input "
-                             "must be an OperationalSpaceState (connect "
-                             "OperationalSpaceDynamics)")
+        state = eval_opspace(self._opspace_port, context,
+                             "ParallelForceMotionController")
         f_hat = (self._f_hat_port.Eval(context)
                  if self._f_hat_port.HasValue(context) else self._zero6)
         value.set_value(parallel_force_motion_law(

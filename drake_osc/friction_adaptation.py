@@ -91,7 +91,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_osc.friction import DEFAULT_DECAY
 from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.opspace_dynamics import eval_opspace, opspace_value
 
 NUM_JOINTS = 6
 NUM_PARAMETERS = 3 * NUM_JOINTS
@@ -595,12 +595,7 @@ class FrictionAdapter(LeafSystem):
 
     # Callbacks.
     def _opspace(self, context):
-        state = self._opspace_port.Eval(context)
-        if state is None:
-            raise ValueError("FrictionAdapter: the `opspace` input must be an "
-                             "OperationalSpaceState (connect "
-                             "OperationalSpaceDynamics)")
-        return state
+        return eval_opspace(self._opspace_port, context, "FrictionAdapter")
 
     def _measurement(self, context):
         state = self._opspace(context)

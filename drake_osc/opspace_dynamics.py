@@ -89,3 +89,13 @@ class OperationalSpaceDynamics(LeafSystem):
 
     def _CalcOpspace(self, context, output):
         output.set_value(self._model.evaluate(self._q_port.Eval(context)))
+
+
+def eval_opspace(port, context, owner):
+    """The OperationalSpaceState on an `opspace` input port; a clear error when
+    the port carries none (OperationalSpaceDynamics not connected)."""
+    state = port.Eval(context)
+    if state is None:
+        raise ValueError(f"{owner}: the `opspace` input must be an "
+                         "OperationalSpaceState (connect OperationalSpaceDynamics)")
+    return state
