@@ -12,8 +12,8 @@
 
 `run` writes DIR/metrics.json, DIR/log.npz and DIR/scenario.yaml (the resolved
 scenario, overrides applied: `run DIR/scenario.yaml` repeats the run); --plot
-adds the thesis-style figures that apply (drake_osc.plotting), --html a
-self-contained 3D replay DIR/replay.html (drake_osc.replay). `plot` and
+adds the thesis-style figures that apply (drake_osc.viz.plotting), --html a
+self-contained 3D replay DIR/replay.html (drake_osc.viz.replay). `plot` and
 `replay` do the same for an existing run directory (e.g. an experiment's
 runs/<label>/).
 
@@ -112,8 +112,8 @@ def _say(text):
 
 
 def _experiment(args):
-    from drake_osc.reproduce import discover_experiments, plot_experiment
-    from drake_osc.scenario import ScenarioError
+    from drake_osc.experiments.reproduce import discover_experiments, plot_experiment
+    from drake_osc.loops.scenario import ScenarioError
 
     registry, import_errors = discover_experiments()
     if args.name not in registry:
@@ -152,8 +152,8 @@ def save_scenario(scenario, out_dir):
 
 
 def _run(args):
-    from drake_osc.runner import print_progress, run
-    from drake_osc.scenario import ScenarioError, load_scenario
+    from drake_osc.loops.runner import print_progress, run
+    from drake_osc.loops.scenario import ScenarioError, load_scenario
 
     overrides = list(args.set)
     if args.duration is not None:
@@ -176,13 +176,13 @@ def _run(args):
         summary += f" ({m['message']})"
     print(f"drake-osc: {summary}", file=sys.stderr)
     if args.plot:
-        from drake_osc.plotting import plot_run
+        from drake_osc.viz.plotting import plot_run
 
         paths = plot_run(result, out_dir, name=name)
         _say(f"{len(paths)} figures: "
              + ", ".join(os.path.basename(p) for p in paths))
     if args.html:
-        from drake_osc.replay import write_replay_html
+        from drake_osc.viz.replay import write_replay_html
 
         path, _ = write_replay_html(result, os.path.join(out_dir, "replay.html"))
         _say(f"3D replay: {path}")
@@ -191,7 +191,7 @@ def _run(args):
 
 
 def _check_run_dir(run_dir):
-    from drake_osc.scenario import ScenarioError
+    from drake_osc.loops.scenario import ScenarioError
 
     for filename in ("metrics.json", "log.npz"):
         if not os.path.isfile(os.path.join(run_dir, filename)):
@@ -200,7 +200,7 @@ def _check_run_dir(run_dir):
 
 
 def _plot(args):
-    from drake_osc.plotting import plot_run, run_data
+    from drake_osc.viz.plotting import plot_run, run_data
 
     _check_run_dir(args.run_dir)
     data = run_data(args.run_dir)
@@ -213,7 +213,7 @@ def _plot(args):
 
 
 def _replay(args):
-    from drake_osc.replay import write_replay_html
+    from drake_osc.viz.replay import write_replay_html
 
     _check_run_dir(args.run_dir)
     path, notes = write_replay_html(
@@ -225,8 +225,8 @@ def _replay(args):
 
 
 def _graph(args):
-    from drake_osc.graph import GraphvizMissing, write_scenario_graph
-    from drake_osc.scenario import ScenarioError, load_scenario
+    from drake_osc.viz.graph import GraphvizMissing, write_scenario_graph
+    from drake_osc.loops.scenario import ScenarioError, load_scenario
 
     if args.max_depth < 0:
         raise ScenarioError(f"--max-depth {args.max_depth}: must be >= 0")
@@ -242,8 +242,8 @@ def _graph(args):
 
 
 def _reproduce(args, argv):
-    from drake_osc.reproduce import reproduce, rewrite_report
-    from drake_osc.scenario import ScenarioError
+    from drake_osc.experiments.reproduce import reproduce, rewrite_report
+    from drake_osc.loops.scenario import ScenarioError
 
     if args.jobs < 1:
         raise ScenarioError(f"--jobs {args.jobs}: must be >= 1")
@@ -275,11 +275,11 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     args = _parser().parse_args(argv)
     if args.command == "list":
-        from drake_osc.scenario import scenario_names
+        from drake_osc.loops.scenario import scenario_names
 
         print("\n".join(scenario_names()))
         return 0
-    from drake_osc.scenario import ScenarioError
+    from drake_osc.loops.scenario import ScenarioError
 
     try:
         if args.command == "reproduce":

@@ -1,7 +1,7 @@
 """A contact task: approach a surface, press with a chosen force, track a circle.
 
 Uses the chapter 8 parallel force/motion controller with the impact/damping
-switch (drake_osc.contact_loop) through its scenario, changing only what a user
+switch (drake_osc.loops.force_motion) through its scenario, changing only what a user
 changes for a new task, with the same `key=value` overrides as
 `drake-osc run ... --set`:
 
@@ -22,11 +22,11 @@ import os
 
 import numpy as np
 
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.runner import run as run_scenario
-from drake_osc.scenario import load_scenario, scenario_names
-from drake_osc.sensors import Encoders, quantize
-from drake_osc.station import make_control_plant
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.loops.runner import run as run_scenario
+from drake_osc.loops.scenario import load_scenario, scenario_names
+from drake_osc.station.sensors import Encoders, quantize
+from drake_osc.station.builder import make_control_plant
 
 SCENARIO = "ch8_oc_damping"
 
@@ -68,7 +68,7 @@ def run(*, scenario=SCENARIO, gap_mm=None, surface_height_m=None, force_N=10.0,
     if out_dir is not None:
         from pydrake.common.yaml import yaml_dump_typed
 
-        from drake_osc.plotting import plot_contact_force, run_data
+        from drake_osc.viz.plotting import plot_contact_force, run_data
 
         # The resolved task, so that `drake-osc plot/replay out_dir` and
         # `drake-osc run out_dir/scenario.yaml` know exactly what ran.

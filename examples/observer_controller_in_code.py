@@ -21,20 +21,20 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.controllers import ObserverBasedController
-from drake_osc.metrics import tracking_errors
-from drake_osc.observer_loop import OC_K, OC_K_ND, OC_K_S, ROC_K_I
-from drake_osc.observers import VelocityObserver
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.sensors import quantize
-from drake_osc.station import (
+from drake_osc.systems.observer_controller import ObserverBasedController
+from drake_osc.loops.metrics import tracking_errors
+from drake_osc.loops.observer_based import OC_K, OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.systems.velocity_estimators import VelocityObserver
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.station.sensors import quantize
+from drake_osc.station.builder import (
     StationConfig,
     UncertaintyConfig,
     make_control_plant,
     make_station,
 )
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 CONTROL_PERIOD = 1e-3  # s: every controller-side system ticks at 1 kHz
 

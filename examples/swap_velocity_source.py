@@ -20,9 +20,9 @@ Run:  python examples/swap_velocity_source.py --duration 6
 import argparse
 import dataclasses
 
-from drake_osc.observer_loop import BD_K_ND, BD_K_S
-from drake_osc.runner import run as run_scenario
-from drake_osc.scenario import load_scenario
+from drake_osc.loops.observer_based import BD_K_ND, BD_K_S
+from drake_osc.loops.runner import run as run_scenario
+from drake_osc.loops.scenario import load_scenario
 
 
 def variants(scenario, duration, *, same_gains=False):

@@ -22,12 +22,12 @@ import argparse
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_osc.controllers import ObserverBasedController
-from drake_osc.observer_loop import OC_K_ND, OC_K_S, ROC_K_I
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.opspace_dynamics import opspace_value
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.observer_controller import ObserverBasedController
+from drake_osc.loops.observer_based import OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.systems.opspace_dynamics import opspace_value
+from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 
 def expected_torque(plant, frame_E, q, reference, x_tilde, k_s, k_nd, k_i):

@@ -1,4 +1,4 @@
-"""Writes models/puma560.sdf, the nominal PUMA 560, from drake_osc/puma560.py.
+"""Writes models/puma560.sdf, the nominal PUMA 560, from drake_osc/station/puma560.py.
 
 Run from the repository root:  python models/make_puma560_sdf.py
 tests/test_models.py checks that the committed file equals this output.
@@ -6,7 +6,7 @@ tests/test_models.py checks that the committed file equals this output.
 
 import os
 
-from drake_osc.models import puma560_sdf
+from drake_osc.station.models import puma560_sdf
 
 if __name__ == "__main__":
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "puma560.sdf")

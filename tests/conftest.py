@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 Q0 = np.array(DEFAULT_INITIAL_Q)
 

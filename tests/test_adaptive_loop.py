@@ -1,4 +1,4 @@
-"""The adaptive loops of chapters 5-7 (drake_osc.adaptive_loop): configuration,
+"""The adaptive loops of chapters 5-7 (drake_osc.loops.adaptive): configuration,
 wiring, and closed-loop friction compensation on the simulated PUMA 560; the
 runner's friction metrics.
 
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_osc.adaptive_loop import (
+from drake_osc.loops.adaptive import (
     AdaptiveObserverController,
     FilteredAdaptiveController,
     add_adaptive_observer_controller,
@@ -24,10 +24,10 @@ from drake_osc.adaptive_loop import (
     thesis_adaptive_observer_controller,
     thesis_filtered_adaptive_controller,
 )
-from drake_osc.filtered_controller import FilteredVelocityAdaptiveController
-from drake_osc.friction_adaptation import FrictionAdapter
-from drake_osc.runner import run, theta_hat_variation
-from drake_osc.scenario import (
+from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
+from drake_osc.systems.friction_adapter import FrictionAdapter
+from drake_osc.loops.runner import run, theta_hat_variation
+from drake_osc.loops.scenario import (
     CONTROLLER_BUILDERS,
     Scenario,
     ScenarioError,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_osc.analysis import high_frequency_rms, lag_at_frequency_s, rms_error
+from drake_osc.math.signals import high_frequency_rms, lag_at_frequency_s, rms_error
 
 DT = 1e-3
 T = np.arange(0, 10, DT)

@@ -2,8 +2,8 @@
 
 import pytest
 
-from drake_osc.runner import run
-from drake_osc.scenario import ScenarioError, build_closed_loop, load_scenario
+from drake_osc.loops.runner import run
+from drake_osc.loops.scenario import ScenarioError, build_closed_loop, load_scenario
 
 
 def test_ch9_loop_adds_the_adapter_feeding_observer_and_controller():

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.scenario import load_scenario, scenario_names
+from drake_osc.loops.scenario import load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

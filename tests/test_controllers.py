@@ -15,17 +15,17 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_osc.controllers import (ObserverBasedController,
+from drake_osc.systems.observer_controller import (ObserverBasedController,
                                    observer_based_control_law)
-from drake_osc.observer_loop import (BD_K_S, OC_K_ND, OC_K_S, ROC_K_I,
+from drake_osc.loops.observer_based import (BD_K_S, OC_K_ND, OC_K_S, ROC_K_I,
                                      ObserverController, add_observer_controller)
-from drake_osc.observers import BackwardDifferenceVelocity, butterworth2_coefficients
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.scenario import LoopParts, Scenario
-from drake_osc.sensors import quantize
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant, make_station
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, butterworth2_coefficients
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.loops.scenario import LoopParts, Scenario
+from drake_osc.station.sensors import quantize
+from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant, make_station
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)

@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-from drake_osc.runner import run
-from drake_osc.scenario import ScenarioError, load_scenario, scenario_names
+from drake_osc.loops.runner import run
+from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLES = os.path.join(ROOT, "examples")

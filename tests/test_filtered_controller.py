@@ -5,13 +5,13 @@ tests/test_adaptive_loop.py."""
 import numpy as np
 import pytest
 
-from drake_osc.filtered_controller import (
+from drake_osc.systems.filtered_controller import (
     FilteredVelocityAdaptiveController,
     filtered_velocity_adaptive_law,
 )
-from drake_osc.friction_adaptation import THESIS_K_F
-from drake_osc.station import DEFAULT_INITIAL_Q
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.friction_adapter import THESIS_K_F
+from drake_osc.station.builder import DEFAULT_INITIAL_Q
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)

@@ -1,5 +1,5 @@
-"""The parallel force/motion controller of ch. 8 (drake_osc.force_motion), its
-loop (drake_osc.contact_loop) and the contact scenarios. Layers (a)-(d) of
+"""The parallel force/motion controller of ch. 8 (drake_osc.systems.force_motion), its
+loop (drake_osc.loops.force_motion) and the contact scenarios. Layers (a)-(d) of
 STYLE.md §8.
 
 The closed-loop runs here use a frictionless surface (μ = 0) and the 1 ms plant
@@ -15,17 +15,17 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_file
 
-from drake_osc import runner
-from drake_osc import scenario as S
-from drake_osc.contact_loop import (
+from drake_osc.loops import runner
+from drake_osc.loops import scenario as S
+from drake_osc.loops.force_motion import (
     CH8_OC_K_I,
     CH8_OC_K_ND,
     CH8_OC_K_S,
     ForceMotionController,
     add_force_motion_controller,
 )
-from drake_osc.controllers import observer_based_control_law
-from drake_osc.force_motion import (
+from drake_osc.systems.observer_controller import observer_based_control_law
+from drake_osc.systems.force_motion import (
     ForceMotionParameters,
     ParallelForceMotionController,
     force_integral_step,
@@ -33,9 +33,9 @@ from drake_osc.force_motion import (
     sensor_pose_in_tool_frame,
     sensor_wrench_at_tool,
 )
-from drake_osc.impact import APPROACH, DAMPING, FORCE_MOTION
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
+from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)

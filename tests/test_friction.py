@@ -1,4 +1,4 @@
-"""Tests of drake_osc.friction: model (2.5), regressor (5.13), presets, and the
+"""Tests of drake_osc.math.friction: model (2.5), regressor (5.13), presets, and the
 truth-side JointFriction (topology, one update by hand, stick/slip on the PUMA)."""
 
 import numpy as np
@@ -9,8 +9,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc import puma560 as P
-from drake_osc.friction import (
+from drake_osc.station import puma560 as P
+from drake_osc.math.friction import (
     FRICTION_PRESETS,
     FrictionParameters,
     JointFriction,
@@ -20,7 +20,7 @@ from drake_osc.friction import (
     puma560_reflected_inertia,
     stribeck_friction,
 )
-from drake_osc.models import add_robot
+from drake_osc.station.models import add_robot
 
 H = 1e-3  # plant step [s]
 Q0 = np.array([0.0, 0.6, -2.4, 0.0, -0.8, 0.0])  # non-singular pose [rad]

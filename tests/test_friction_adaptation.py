@@ -13,9 +13,9 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_osc.controllers import ObserverBasedController
-from drake_osc.friction import friction_regressor
-from drake_osc.friction_adaptation import (
+from drake_osc.systems.observer_controller import ObserverBasedController
+from drake_osc.math.friction import friction_regressor
+from drake_osc.systems.friction_adapter import (
     FILTERED_K_AD,
     LAWS,
     THESIS_K_F,
@@ -30,10 +30,10 @@ from drake_osc.friction_adaptation import (
     operational_friction,
     thesis_adaptation_config,
 )
-from drake_osc.observers import VelocityObserver
-from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.station import DEFAULT_INITIAL_Q
+from drake_osc.systems.velocity_estimators import VelocityObserver
+from drake_osc.math.opspace import pose_error
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.station.builder import DEFAULT_INITIAL_Q
 
 DT = 1e-3
 DECAY = 1.0

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from drake_osc.impact import (
+from drake_osc.systems.impact import (
     APPROACH,
     DAMPING,
     FORCE_MOTION,

@@ -14,8 +14,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.multibody.tree import JointActuatorIndex
 
-from drake_osc import puma560 as P
-from drake_osc.models import MODELS_DIR, add_robot, make_parser, puma560_sdf
+from drake_osc.station import puma560 as P
+from drake_osc.common.resources import models_dir
+from drake_osc.station.models import add_robot, make_parser, puma560_sdf
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "puma560_rtb_reference.json")
 
@@ -46,7 +47,7 @@ def bare_puma():
 
 
 def test_committed_sdf_is_generator_output():
-    with open(os.path.join(MODELS_DIR, "puma560.sdf")) as f:
+    with open(os.path.join(models_dir(), "puma560.sdf")) as f:
         assert f.read() == puma560_sdf(), "run: python models/make_puma560_sdf.py"
 
 

@@ -13,14 +13,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Sine
 
-from drake_osc.controllers import ObserverBasedController
-from drake_osc.observers import (BackwardDifferenceVelocity, VelocityObserver,
+from drake_osc.systems.observer_controller import ObserverBasedController
+from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity, VelocityObserver,
                                  butterworth2_coefficients, observer_step)
-from drake_osc.opspace import (OperationalSpaceModel, estimation_error,
+from drake_osc.math.opspace import (OperationalSpaceModel, estimation_error,
                                estimation_error_linearized)
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.station import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)

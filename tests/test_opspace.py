@@ -1,4 +1,4 @@
-"""drake_osc.opspace against finite differences and against Drake's own paths.
+"""drake_osc.math.opspace against finite differences and against Drake's own paths.
 
 Every check compares two independent computations: J and Jdot qdot against finite
 differences of the forward kinematics, Lambda/Psi/p together against Drake's
@@ -11,9 +11,9 @@ import pytest
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
 
-from drake_osc import puma560 as P
-from drake_osc.models import add_robot
-from drake_osc.opspace import (
+from drake_osc.station import puma560 as P
+from drake_osc.station.models import add_robot
+from drake_osc.math.opspace import (
     OperationalSpaceModel,
     SingularConfigurationError,
     estimation_error,
@@ -21,7 +21,7 @@ from drake_osc.opspace import (
     orientation_error,
     pose_error,
 )
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
 # The brief's regular configuration: q5 = -0.8 rad (wrist), q3 = -2.4 rad is
 # 0.88 rad from the elbow singularity q3 = atan2(a3, d4) - pi/2 = -1.524 rad, and

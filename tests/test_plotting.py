@@ -7,9 +7,9 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc import plotting
-from drake_osc.runner import run, write_outputs
-from drake_osc.scenario import ScenarioError, load_scenario, scenario_names
+from drake_osc.viz import plotting
+from drake_osc.loops.runner import run, write_outputs
+from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -81,7 +81,7 @@ def test_run_directory_without_scenario_yaml_falls_back_honestly(tmp_path,
 
 
 def test_thesis_bounds_only_for_the_exact_thesis_scenario(short_run):
-    from drake_osc.experiments import THESIS_TRACKING
+    from drake_osc.experiments.thesis_tables import THESIS_TRACKING
 
     exact = run(load_scenario("ch3_oc", ["duration_s=0.05"]), name="ch3_oc")
     assert plotting.from_result(exact).thesis_max == THESIS_TRACKING["3.1"]["OC"]

@@ -10,8 +10,8 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc import replay
-from drake_osc.scenario import load_scenario
+from drake_osc.viz import replay
+from drake_osc.loops.scenario import load_scenario
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -61,7 +61,7 @@ def test_run_html_writes_one_self_contained_page(tmp_path):
 
 
 def test_contact_force_arrow_is_keyed_in_the_recording():
-    from drake_osc.station import make_control_plant
+    from drake_osc.station.builder import make_control_plant
 
     meshcat = replay.make_meshcat()
     plant, robot = make_control_plant()
@@ -86,7 +86,7 @@ def test_contact_force_arrow_is_keyed_in_the_recording():
 
 
 def test_replay_surface_matches_the_station():
-    from drake_osc.station import make_station
+    from drake_osc.station.builder import make_station
 
     config = load_scenario("ch3_oc", ["station.surface.enabled=true",
                                       "station.surface.height_m=0.4",

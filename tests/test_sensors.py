@@ -5,9 +5,9 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 
-from drake_osc import puma560 as P
-from drake_osc.sensors import Encoders, ForceTorqueSensor, quantize
-from drake_osc.timing import CommandLatch
+from drake_osc.station import puma560 as P
+from drake_osc.station.sensors import Encoders, ForceTorqueSensor, quantize
+from drake_osc.systems.command_latch import CommandLatch
 
 
 def test_quantize_rounds_to_the_nearest_count():

@@ -7,8 +7,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_osc import puma560 as P
-from drake_osc.station import (DEFAULT_INITIAL_Q, StationConfig,
+from drake_osc.station import puma560 as P
+from drake_osc.station.builder import (DEFAULT_INITIAL_Q, StationConfig,
                                make_control_plant, make_station)
 
 Q0 = np.array(DEFAULT_INITIAL_Q)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_osc.station import DEFAULT_INITIAL_Q
-from drake_osc.task_specification import (
+from drake_osc.station.builder import DEFAULT_INITIAL_Q
+from drake_osc.math.task_specification import (
     force_selection,
     force_selection_world,
     motion_selection,

@@ -1,11 +1,11 @@
-"""drake_osc.trajectories: the circle (3.51)/(8.42) and its analytic derivatives."""
+"""drake_osc.math.trajectories: the circle (3.51)/(8.42) and its analytic derivatives."""
 
 import dataclasses
 
 import numpy as np
 import pytest
 
-from drake_osc.trajectories import (
+from drake_osc.math.trajectories import (
     CircleTrajectory,
     CircleTrajectoryConfig,
     OperationalReference,

@@ -55,7 +55,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_osc import puma560 as P
+from drake_osc.station import puma560 as P
 
 FRAMES_PER_SECOND = 30.0
 ARROW_SCALE_M_PER_N = 0.004  # 10 N is a 40 mm arrow (plus its head)
@@ -185,7 +185,7 @@ def build_replay_scene(station_config, meshcat, *,
 
     Same kinematics as the truth plant (the parametric uncertainty changes
     inertias only), the payload as a sphere, the surface if enabled."""
-    from drake_osc.models import add_robot
+    from drake_osc.station.models import add_robot
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -226,8 +226,8 @@ def _replay_inputs(source):
     """(station_config, logs, name, notes) of a RunResult or a run directory."""
     notes = []
     if isinstance(source, (str, os.PathLike)):
-        from drake_osc.plotting import load_logs
-        from drake_osc.scenario import load_scenario, scenario_names
+        from drake_osc.viz.plotting import load_logs
+        from drake_osc.loops.scenario import load_scenario, scenario_names
 
         run_dir = os.fspath(source)
         with open(os.path.join(run_dir, "metrics.json")) as f:
@@ -243,7 +243,7 @@ def _replay_inputs(source):
                          "scenario.yaml; overrides of the surface or payload "
                          "are not shown)")
         else:
-            from drake_osc.station import StationConfig
+            from drake_osc.station.builder import StationConfig
 
             station = StationConfig()
             notes.append("default station geometry (scenario unknown)")

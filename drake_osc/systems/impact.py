@@ -4,7 +4,7 @@ impact (8.46)–(8.47), and the sigmoid return to force/motion control
 
 Math in functions (sigmoid_weight, impact_switch_step), wiring in the
 LeafSystem ImpactDampingSwitch. The laws of each mode are the controller's
-(drake_osc.force_motion); this module only decides which mode is active and how
+(drake_osc.systems.force_motion); this module only decides which mode is active and how
 far the return to force control has gone. SI units.
 
 What the thesis fixes and what it leaves open (Sec. 8.4.1):

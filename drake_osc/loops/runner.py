@@ -19,8 +19,8 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_osc import metrics as M
-from drake_osc.scenario import build_closed_loop
+from drake_osc.loops import metrics as M
+from drake_osc.loops.scenario import build_closed_loop
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
 MAX_POSITION_ERROR = 0.2  # m
@@ -233,11 +233,13 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     return result
 
 
-def _json_ready(value):
+def json_ready(value):
+    """`value` with numpy scalars as Python numbers and non-finite floats as None
+    (what metrics.json holds)."""
     if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
+        return {k: json_ready(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_json_ready(v) for v in value]
+        return [json_ready(v) for v in value]
     if isinstance(value, (np.floating, float)):
         return float(value) if np.isfinite(value) else None
     if isinstance(value, np.integer):
@@ -248,7 +250,7 @@ def _json_ready(value):
 def write_outputs(out_dir, metrics, logs):
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "metrics.json"), "w") as f:
-        json.dump(_json_ready(metrics), f, indent=2)
+        json.dump(json_ready(metrics), f, indent=2)
         f.write("\n")
     arrays = {}
     for name, (times, data) in logs.items():

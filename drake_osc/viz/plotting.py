@@ -110,7 +110,7 @@ def load_logs(path):
 
 
 def _kinematics():
-    from drake_osc.station import make_control_plant
+    from drake_osc.station.builder import make_control_plant
 
     plant, handles = make_control_plant()
     return plant, handles
@@ -128,8 +128,8 @@ def thesis_tracking_maxima(scenario, name):
     """The thesis' max |e| (mm ×3, ° ×3) when `scenario` is exactly one of the
     scenarios of experiments.TRACKING_TABLES, else None."""
     try:
-        from drake_osc.experiments import THESIS_TRACKING, TRACKING_TABLES
-        from drake_osc.scenario import load_scenario, scenario_names
+        from drake_osc.experiments.thesis_tables import THESIS_TRACKING, TRACKING_TABLES
+        from drake_osc.loops.scenario import load_scenario, scenario_names
     except ImportError:
         return None
     for table, rows in TRACKING_TABLES.items():
@@ -165,7 +165,7 @@ def _trajectory_of(scenario, sim_time):
     """The task trajectory exactly as scenario.build_closed_loop makes it."""
     import dataclasses
 
-    from drake_osc.scenario import build_closed_loop
+    from drake_osc.loops.scenario import build_closed_loop
 
     if sim_time and sim_time > 0:
         scenario = dataclasses.replace(scenario, duration_s=float(sim_time))
@@ -175,7 +175,7 @@ def _trajectory_of(scenario, sim_time):
 
 def _reproduces_metrics(data, trajectory):
     """Does `trajectory` give the run's recorded max position errors?"""
-    from drake_osc import metrics as M
+    from drake_osc.loops import metrics as M
 
     recorded = data.metrics.get("max_abs_position_error_mm")
     window = data.metrics.get("error_window_s")
@@ -193,7 +193,7 @@ def _reproduces_metrics(data, trajectory):
 
 def from_run_dir(run_dir):
     """RunData of a run directory (metrics.json, log.npz, maybe scenario.yaml)."""
-    from drake_osc.scenario import ScenarioError, load_scenario, scenario_names
+    from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
 
     with open(os.path.join(run_dir, "metrics.json")) as f:
         metrics = json.load(f)
@@ -344,7 +344,7 @@ def _velocity_estimates(data):
 def tracking_errors(data):
     """(times, e [6, N] in m and rad, description) or None: the true tracking
     error when the trajectory is known, else the controller's logged one."""
-    from drake_osc import metrics as M
+    from drake_osc.loops import metrics as M
 
     if data.trajectory is not None and data.has("cheat.state"):
         times, x = data.logs["cheat.state"]
@@ -417,7 +417,7 @@ def plot_observed_vs_filtered(data, path):
     truth = None
     ripple_text = ""
     if data.has("cheat.state"):
-        from drake_osc import analysis
+        from drake_osc.math import signals as analysis
 
         t_x, qd_true = _true_joint_velocity(data)
         truth = (t_x, qd_true)

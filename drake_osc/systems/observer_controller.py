@@ -9,8 +9,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.math.opspace import pose_error
+from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
 
 def _gain_vector(name, value):

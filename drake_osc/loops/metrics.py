@@ -11,7 +11,7 @@ only pose the thesis' hardware could measure.
 
 import numpy as np
 
-from drake_osc.opspace import orientation_error
+from drake_osc.math.opspace import orientation_error
 
 
 def window_mask(times, window, duration):

@@ -4,7 +4,7 @@
 
 Each runs its chapter's adaptive scenario and its "no compensation" twin (same
 wiring, the adapter disabled) and writes DIR/results.md, DIR/results.json and
-DIR/runs/<label>/{metrics.json, log.npz}, as drake_osc.experiments does:
+DIR/runs/<label>/{metrics.json, log.npz}, as drake_osc.experiments.thesis_tables does:
 
 * Tables 5.1/5.3, 6.2/6.1, 7.1/7.3: max |e| per axis with and without
   compensation at the end of the run (each scenario's error window, the last
@@ -29,8 +29,8 @@ to QUICK_DURATION_S (for CI); its numbers are not the ones to compare.
 
 import numpy as np
 
-from drake_osc import puma560 as P
-from drake_osc.experiments import (
+from drake_osc.station import puma560 as P
+from drake_osc.experiments.thesis_tables import (
     AXES,
     RunSpec,
     _errors_row,
@@ -41,7 +41,7 @@ from drake_osc.experiments import (
     _write_report,
     run_specs,
 )
-from drake_osc.runner import THETA_HAT_SMOOTHNESS_MEASURE, theta_hat_variation
+from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE, theta_hat_variation
 
 QUICK_DURATION_S = 20.0
 QUICK_WINDOW_START_S = 10.0

@@ -41,7 +41,7 @@ class Encoders(LeafSystem):
         q_measured = round((q + n) · c) / c,    n ~ N(0, (σ_counts / c)²) per tick
 
     with c the counts per radian of each joint (the PUMA's: 173.92 … 106.51 counts
-    per degree, drake_osc.puma560). The output is a pure function of the plant's
+    per degree, drake_osc.station.puma560). The output is a pure function of the plant's
     state at the current time (no delay of its own); noise is drawn afresh every
     `noise_period` seconds from a generator seeded by (seed, tick index), so a
     run is repeatable.

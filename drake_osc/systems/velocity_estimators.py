@@ -12,8 +12,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_osc.opspace import estimation_error, estimation_error_linearized
-from drake_osc.opspace_dynamics import opspace_value
+from drake_osc.math.opspace import estimation_error, estimation_error_linearized
+from drake_osc.systems.opspace_dynamics import opspace_value
 
 INTEGRATORS = ("rk4", "euler")
 ESTIMATION_ERRORS = ("linearized", "exact")

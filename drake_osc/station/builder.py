@@ -42,11 +42,11 @@ from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction,
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
-from drake_osc import puma560 as P
-from drake_osc.friction import FrictionParameters, JointFriction, friction_preset
-from drake_osc.models import add_robot, puma560_sdf
-from drake_osc.timing import CommandLatch
-from drake_osc.sensors import (Encoders, ForceTorqueSensor, ToolContactForce,
+from drake_osc.station import puma560 as P
+from drake_osc.math.friction import FrictionParameters, JointFriction, friction_preset
+from drake_osc.station.models import add_robot, puma560_sdf
+from drake_osc.systems.command_latch import CommandLatch
+from drake_osc.station.sensors import (Encoders, ForceTorqueSensor, ToolContactForce,
                                static_tool_wrench)
 
 # The starting pose: RTB's nominal qn with q5 negated, [0, 45, -180, 0, -45, 0] deg.

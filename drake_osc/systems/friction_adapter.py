@@ -89,9 +89,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_osc.friction import DEFAULT_DECAY
-from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.math.friction import DEFAULT_DECAY
+from drake_osc.math.opspace import pose_error
+from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
 NUM_JOINTS = 6
 NUM_PARAMETERS = 3 * NUM_JOINTS

@@ -20,9 +20,9 @@ from typing import NamedTuple
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_osc.friction_adaptation import filtered_tracking_error
-from drake_osc.opspace import pose_error
-from drake_osc.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.systems.friction_adapter import filtered_tracking_error
+from drake_osc.math.opspace import pose_error
+from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
 OWNER = "FilteredVelocityAdaptiveController"
 

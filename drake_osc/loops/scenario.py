@@ -23,21 +23,20 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.adaptive_loop import (AdaptiveObserverController,
+from drake_osc.loops.adaptive import (AdaptiveObserverController,
                                      FilteredAdaptiveController,
                                      add_adaptive_observer_controller,
                                      add_filtered_adaptive_controller)
-from drake_osc.contact_loop import (ForceMotionController,
+from drake_osc.loops.force_motion import (ForceMotionController,
                                     add_force_motion_controller)
-from drake_osc.observer_loop import ObserverController, add_observer_controller
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.reference import ReferenceIdeal, add_reference_ideal
-from drake_osc.sensors import quantize
-from drake_osc.station import StationConfig, make_control_plant, make_station
-from drake_osc.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.loops.observer_based import ObserverController, add_observer_controller
+from drake_osc.common.resources import diagrams_dir
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.loops.reference_ideal import ReferenceIdeal, add_reference_ideal
+from drake_osc.station.sensors import quantize
+from drake_osc.station.builder import StationConfig, make_control_plant, make_station
+from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
 
-DIAGRAMS_DIR = os.path.join(
-    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "diagrams")
 
 
 class ScenarioError(ValueError):
@@ -96,7 +95,7 @@ class Scenario:
 def scenario_names():
     """The scenarios in diagrams/, sorted."""
     return sorted(os.path.splitext(os.path.basename(p))[0]
-                  for p in glob.glob(os.path.join(DIAGRAMS_DIR, "*.yaml")))
+                  for p in glob.glob(os.path.join(diagrams_dir(), "*.yaml")))
 
 
 def scenario_path(name_or_file):
@@ -105,7 +104,7 @@ def scenario_path(name_or_file):
         if not os.path.isfile(name_or_file):
             raise ScenarioError(f"scenario file not found: {name_or_file}")
         return name_or_file
-    path = os.path.join(DIAGRAMS_DIR, name_or_file + ".yaml")
+    path = os.path.join(diagrams_dir(), name_or_file + ".yaml")
     if not os.path.isfile(path):
         raise ScenarioError(
             f"unknown scenario {name_or_file!r}; known: "

@@ -19,9 +19,9 @@ import os
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
-from drake_osc import analysis
-from drake_osc.runner import run, write_outputs
-from drake_osc.scenario import load_scenario
+from drake_osc.math import signals as analysis
+from drake_osc.loops.runner import run, write_outputs
+from drake_osc.loops.scenario import load_scenario
 
 AXES = ["e_x [mm]", "e_y [mm]", "e_z [mm]", "e_φx [°]", "e_φy [°]", "e_φz [°]"]
 
@@ -316,7 +316,7 @@ def gain_vibration(out_dir, *, quick=False, progress=None):
     """
     duration, start = (6.0, 3.0) if quick else (20.0, 10.0)
     base = [f"duration_s={duration}", f"metrics.error_window_s=[{start}, -1]"]
-    from drake_osc.observer_loop import OC_K_ND, OC_K_S
+    from drake_osc.loops.observer_based import OC_K_ND, OC_K_S
 
     def gains(k_nd, k_s):
         return [f"controller.k_nd={list(k_nd)}", f"controller.k_s={list(k_s)}"]
@@ -384,8 +384,8 @@ def contact_tables(out_dir, *, quick=False, progress=None):
     the last half of the run (steady state). Runs whose scenario is not
     present (ch9_adaptive before ch. 9 lands) are listed as missing.
     """
-    from drake_osc import metrics as M
-    from drake_osc.scenario import scenario_names
+    from drake_osc.loops import metrics as M
+    from drake_osc.loops.scenario import scenario_names
 
     names = [name for name in THESIS_CONTACT if name in scenario_names()]
     duration = 6.0 if quick else None

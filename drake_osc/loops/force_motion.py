@@ -12,8 +12,8 @@ import dataclasses as dc
 import math
 import typing
 
-from drake_osc.friction_adaptation import FrictionAdaptationConfig
-from drake_osc.force_motion import (
+from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
+from drake_osc.systems.force_motion import (
     GRAVITY_COMPENSATIONS,
     OBSERVER_FORCES,
     SENSOR_FEEDFORWARDS,
@@ -21,11 +21,11 @@ from drake_osc.force_motion import (
     ParallelForceMotionController,
     sensor_pose_in_tool_frame,
 )
-from drake_osc.impact import ImpactDampingSwitch, ImpactSwitchConfig
-from drake_osc.observer_loop import (ESTIMATION_ERRORS, INTEGRATORS,
+from drake_osc.systems.impact import ImpactDampingSwitch, ImpactSwitchConfig
+from drake_osc.loops.observer_based import (ESTIMATION_ERRORS, INTEGRATORS,
                                      VELOCITY_SOURCES, add_opspace,
                                      add_velocity_source)
-from drake_osc.task_specification import check_sigmas
+from drake_osc.math.task_specification import check_sigmas
 
 # (8.45): the observer-controller's gains [1/s]; (8.52): the backward-difference
 # ("filtered velocity") controller's.
@@ -154,7 +154,7 @@ class ForceMotionController:
                              f"{self.damping_enabled!r}: must be true or false")
         self.impact.validate(prefix="controller.impact")
         if self.friction is not None:
-            from drake_osc.adaptive_loop import check_friction_config
+            from drake_osc.loops.adaptive import check_friction_config
 
             if self.velocity_source != "observer":
                 raise ValueError(
@@ -243,7 +243,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     }
     if config.friction is not None:
         # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
-        from drake_osc.adaptive_loop import attach_observer_friction_adapter
+        from drake_osc.loops.adaptive import attach_observer_friction_adapter
 
         systems = attach_observer_friction_adapter(builder, parts, systems,
                                                    config.friction)

@@ -22,8 +22,8 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_osc.opspace import OperationalSpaceModel
-from drake_osc.timing import CommandLatch
+from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.systems.command_latch import CommandLatch
 
 
 @dc.dataclass
@@ -52,7 +52,7 @@ class ReferenceIdeal:
 def solve_ik(model: OperationalSpaceModel, q_guess, p_WEd, R_WEd, *,
              tolerance=1e-12, max_iterations=20):
     """Newton's method on the pose error: q ← q + J⁻¹ e(q) until |e| < tol."""
-    from drake_osc.opspace import pose_error
+    from drake_osc.math.opspace import pose_error
 
     q = np.array(q_guess, dtype=float)
     for _ in range(max_iterations):

@@ -7,7 +7,7 @@ ParallelForceMotionController. The motion part is the chapter 4 robust
 observer-controller law, controllers.observer_based_control_law, reused as is.
 Equation numbers are those of Xia (2007). SI units (m, rad, s, N, N m).
 
-Sign convention (drake_osc.sensors, thesis (2.16)): f_sensor is the wrench the
+Sign convention (drake_osc.station.sensors, thesis (2.16)): f_sensor is the wrench the
 environment exerts on the tool (the tared F/T reading F_S), f_contact = −f_sensor
 the wrench the robot exerts on the environment. Pressing down on the table gives
 f_contact_z < 0: the task's f_d = [0, 0, −10] N presses with 10 N.
@@ -22,17 +22,17 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_osc.controllers import observer_based_control_law
-from drake_osc.impact import APPROACH, DAMPING, FORCE_MOTION, MODE_NAMES
-from drake_osc.opspace_dynamics import eval_opspace, opspace_value
-from drake_osc.task_specification import (
+from drake_osc.systems.observer_controller import observer_based_control_law
+from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION, MODE_NAMES
+from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.math.task_specification import (
     check_sigmas,
     force_selection,
     motion_selection,
     rotate_wrench,
     shift_wrench,
 )
-from drake_osc.trajectories import OperationalReference
+from drake_osc.math.trajectories import OperationalReference
 
 GRAVITY_COMPENSATIONS = ("full", "selected")
 SENSOR_FEEDFORWARDS = ("plus_f_sensor", "minus_f_sensor", "none")

@@ -10,9 +10,9 @@
 import dataclasses as dc
 import math
 
-from drake_osc.controllers import ObserverBasedController
-from drake_osc.observers import BackwardDifferenceVelocity, VelocityObserver
-from drake_osc.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.systems.observer_controller import ObserverBasedController
+from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, VelocityObserver
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
 
 # (3.62): the observer-controller's gains [1/s]; (4.34): k_i; (3.63)/(4.35): the
 # backward-difference controller's gains.

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_osc import puma560 as P
+from drake_osc.station import puma560 as P
 
 # tau_dec [s^2/rad^2]. The thesis assumes tau_dec known (section 5.2.2) but never
 # states its value; 1 s^2/rad^2 is this project's ASSUMPTION (see puma560.py).
@@ -173,7 +173,7 @@ def puma560_reflected_inertia() -> np.ndarray:
     """G^2 Jm per joint [kg m^2]: what Drake adds to the diagonal of M(q).
 
     The natural `reflected_inertia` of JointFriction for the PUMA 560 of
-    drake_osc.models (whose perturbed truth models scale links only).
+    drake_osc.station.models (whose perturbed truth models scale links only).
     """
     return P.GEAR_RATIO**2 * P.MOTOR_INERTIA
 

@@ -4,10 +4,10 @@
                         [--no-plots] [--report-only]
 
 runs each experiment of the registry (experiments.EXPERIMENTS, looked up when
-the command runs, after importing drake_osc.experiments and every module
+the command runs, after importing drake_osc.experiments.thesis_tables and every module
 drake_osc.experiments_*; such a module may register into that dict or define
 its own EXPERIMENTS or *_EXPERIMENTS dict) into DIR/<experiment>/, plots
-every run directory DIR/<experiment>/runs/<label>/ (drake_osc.plotting, PNGs
+every run directory DIR/<experiment>/runs/<label>/ (drake_osc.viz.plotting, PNGs
 beside the run's log), then writes
 
   DIR/results.md     when (UTC), the command, quick or full, the git commit;
@@ -37,7 +37,6 @@ import inspect
 import json
 import multiprocessing
 import os
-import pkgutil
 import platform
 import re
 import shlex
@@ -47,9 +46,10 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BASE_MODULE = "drake_osc.experiments"
-PLUGIN_PREFIX = "experiments_"
+# The source checkout this package was imported from (no git repository when
+# drake_osc is installed from a wheel: git_commit then returns None).
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BASE_MODULE = "drake_osc.experiments.thesis_tables"
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
 
@@ -59,12 +59,8 @@ SUMMARY = "reproduce.json"
 # ---------------------------------------------------------------------------
 
 def experiment_modules():
-    """drake_osc.experiments and the drake_osc.experiments_* modules present."""
-    import drake_osc
-
-    names = sorted(info.name for info in pkgutil.iter_modules(drake_osc.__path__)
-                   if info.name.startswith(PLUGIN_PREFIX))
-    return [BASE_MODULE] + [f"drake_osc.{name}" for name in names]
+    """The experiment modules, in report order."""
+    return [BASE_MODULE, "drake_osc.experiments.friction"]
 
 
 def discover_experiments():
@@ -138,7 +134,7 @@ def run_dirs(experiment_dir):
 def plot_experiment(experiment_dir, progress=None):
     """Plots every run of an experiment; returns ({label: [figure paths
     relative to experiment_dir]}, [notes])."""
-    from drake_osc import plotting
+    from drake_osc.viz import plotting
 
     figures, notes = {}, []
     for run_dir in run_dirs(experiment_dir):
@@ -206,7 +202,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     if only:
         unknown = [n for n in only if n not in registry]
         if unknown:
-            from drake_osc.scenario import ScenarioError
+            from drake_osc.loops.scenario import ScenarioError
 
             raise ScenarioError(f"unknown experiment {unknown[0]!r}; known: "
                                 f"{', '.join(registry)}")

@@ -28,14 +28,14 @@ at θ̂(0) = 0, so f̂ = 0 (Table 5.3, Sec. 6.4.1, Table 7.3).
 import dataclasses as dc
 import math
 
-from drake_osc.filtered_controller import FilteredVelocityAdaptiveController
-from drake_osc.friction_adaptation import (
+from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
+from drake_osc.systems.friction_adapter import (
     THESIS_K_F,
     FrictionAdaptationConfig,
     FrictionAdapter,
     thesis_adaptation_config,
 )
-from drake_osc.observer_loop import (ObserverController, add_observer_controller,
+from drake_osc.loops.observer_based import (ObserverController, add_observer_controller,
                                      add_opspace, add_velocity_source)
 
 # (5.55) = (7.45): the adaptive observer-controller's gains [1/s].

@@ -13,7 +13,7 @@ import copyreg
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from drake_osc.opspace import OperationalSpaceModel, OperationalSpaceState
+from drake_osc.math.opspace import OperationalSpaceModel, OperationalSpaceState
 
 
 def _share_when_copied(state):
@@ -44,7 +44,7 @@ class OperationalSpaceDynamics(LeafSystem):
     """opspace = OperationalSpaceModel.evaluate(q_measured): x(q), J, J⁻¹, A, g,
     Λ = J⁻ᵀAJ⁻¹, p = J⁻ᵀg at the measured q (2.3), once per tick.
 
-    The output is an abstract OperationalSpaceState (drake_osc.opspace), whose
+    The output is an abstract OperationalSpaceState (drake_osc.math.opspace), whose
     velocity terms (bias(), psi_times()) are methods evaluated on demand. It
     depends only on `q_measured` (its calc's only prerequisite), so it is
     recomputed only when the measurement changes: the systems that read it in the

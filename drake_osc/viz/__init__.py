@@ -1,0 +1,1 @@
+"""Pictures: thesis-style plots of a run, the Meshcat replay, the diagram graph."""
