@@ -112,17 +112,15 @@ def _say(text):
 
 
 def _experiment(args):
-    from drake_osc.experiments.reproduce import discover_experiments, plot_experiment
+    from drake_osc.experiments.registry import EXPERIMENTS
+    from drake_osc.experiments.reproduce import plot_experiment
     from drake_osc.loops.scenario import ScenarioError
 
-    registry, import_errors = discover_experiments()
-    if args.name not in registry:
+    if args.name not in EXPERIMENTS:
         raise ScenarioError(f"unknown experiment {args.name!r}; known: "
-                            f"{', '.join(registry)}")
-    for module, message in import_errors.items():
-        _say(f"warning: {module} not loaded: {message}")
+                            f"{', '.join(EXPERIMENTS)}")
     out_dir = args.out or os.path.join("out", "experiments", args.name)
-    registry[args.name](out_dir, quick=args.quick, progress=_say)
+    EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
     if args.plot:
         _, notes = plot_experiment(out_dir, progress=_say)
         for note in notes:

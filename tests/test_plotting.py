@@ -81,7 +81,7 @@ def test_run_directory_without_scenario_yaml_falls_back_honestly(tmp_path,
 
 
 def test_thesis_bounds_only_for_the_exact_thesis_scenario(short_run):
-    from drake_osc.experiments.thesis_tables import THESIS_TRACKING
+    from drake_osc.common.thesis import THESIS_TRACKING
 
     exact = run(load_scenario("ch3_oc", ["duration_s=0.05"]), name="ch3_oc")
     assert plotting.from_result(exact).thesis_max == THESIS_TRACKING["3.1"]["OC"]

@@ -1,15 +1,17 @@
-"""`drake-osc reproduce`: discovery, claims, the report, one real quick run."""
+"""`drake-osc reproduce`: the registry, claims, the report, one real quick run."""
 
+import importlib
+import inspect
 import json
 import os
+import pkgutil
 import subprocess
 import sys
-import types
 
 import pytest
 
-from drake_osc.experiments import thesis_tables as experiments
-from drake_osc.experiments import reproduce
+import drake_osc.experiments
+from drake_osc.experiments import registry, reproduce
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -100,32 +102,41 @@ def test_claims_of_the_existing_experiments_shapes():
                        "confirmed": True}]
 
 
-def test_discovery_reads_the_registry_at_call_time(monkeypatch):
-    def fake_experiment(out_dir, *, quick=False, progress=None):
-        return {}
-
-    plugin = types.ModuleType("drake_osc.experiments_fake")
-    plugin.FAKE_EXPERIMENTS = {"fake": fake_experiment}
-    monkeypatch.setitem(sys.modules, "drake_osc.experiments_fake", plugin)
-    monkeypatch.setattr(reproduce, "experiment_modules", lambda: [
-        "drake_osc.experiments.thesis_tables", "drake_osc.experiments_fake",
-        "drake_osc.experiments_missing"])
-    monkeypatch.setitem(experiments.EXPERIMENTS, "late_addition",
-                        fake_experiment)
-    registry, errors = reproduce.discover_experiments()
-    assert list(registry)[:len(experiments.EXPERIMENTS)] == list(
-        experiments.EXPERIMENTS)
-    assert registry["late_addition"] is fake_experiment
-    assert registry["fake"] is fake_experiment
-    assert "drake_osc.experiments_missing" in errors
+def _entry_function_modules():
+    """{module name: module} of every module of drake_osc.experiments that
+    defines an entry function `run(out_dir, *, quick, progress)`."""
+    found = {}
+    for info in pkgutil.iter_modules(drake_osc.experiments.__path__):
+        module = importlib.import_module(f"drake_osc.experiments.{info.name}")
+        entry = getattr(module, "run", None)
+        if callable(entry) and entry.__module__ == module.__name__:
+            found[info.name] = module
+    return found
 
 
-def test_every_experiments_module_is_found():
-    modules = reproduce.experiment_modules()
-    assert modules[0] == "drake_osc.experiments.thesis_tables"
-    registry, errors = reproduce.discover_experiments()
-    assert not errors
-    assert set(experiments.EXPERIMENTS) <= set(registry)
+def test_the_registry_lists_every_experiment_module():
+    modules = _entry_function_modules()
+    assert list(registry.EXPERIMENTS) == [
+        "tracking_tables", "velocity_quality", "gain_vibration",
+        "contact_tables", "friction_ch5", "friction_ch6", "friction_ch7"]
+    assert set(registry.EXPERIMENTS) == set(modules)
+    for name, function in registry.EXPERIMENTS.items():
+        assert function is modules[name].run
+        parameters = inspect.signature(function).parameters
+        assert list(parameters) == ["out_dir", "quick", "progress"]
+        assert parameters["quick"].kind is inspect.Parameter.KEYWORD_ONLY
+        assert parameters["quick"].default is False
+        assert parameters["progress"].default is None
+        assert inspect.getdoc(function), name  # the report's description
+    assert reproduce.experiments() is registry.EXPERIMENTS
+
+
+def test_reproduce_rejects_unknown_experiment_names(tmp_path):
+    with pytest.raises(ValueError, match="unknown experiment 'nope'; known: "
+                       "tracking_tables, velocity_quality"):
+        reproduce.reproduce(str(tmp_path), quick=True, only=["gain_vibration",
+                                                             "nope"])
+    assert not os.listdir(tmp_path)  # nothing ran
 
 
 def test_a_failing_experiment_is_reported_and_the_rest_still_run(tmp_path,
@@ -137,19 +148,16 @@ def test_a_failing_experiment_is_reported_and_the_rest_still_run(tmp_path,
                json.dumps({"quick": quick, "confirmed": True}))
         _write(os.path.join(out_dir, "results.md"), "# Good\n")
 
-    def bad(out_dir, *, quick=False):  # no progress argument: still called
+    def bad(out_dir, *, quick=False, progress=None):
         raise RuntimeError("diverged in setup")
 
-    monkeypatch.setattr(reproduce, "discover_experiments",
-                        lambda: ({"bad": bad, "good": good}, {}))
+    monkeypatch.setattr(registry, "EXPERIMENTS", {"bad": bad, "good": good})
     summary = reproduce.reproduce(str(tmp_path), quick=True, plots=False)
     status = {e["name"]: e["status"] for e in summary["experiments"]}
     assert status == {"bad": "error", "good": "ok"}
     assert "diverged in setup" in (tmp_path / "bad" / "error.txt").read_text()
     text = (tmp_path / "results.md").read_text()
     assert "| good | A claim that holds | — | — | yes |" in text
-    with pytest.raises(ValueError, match="unknown experiment 'nope'"):
-        reproduce.reproduce(str(tmp_path), quick=True, only=["nope"])
 
 
 def test_reproduce_one_real_quick_experiment_end_to_end(tmp_path):

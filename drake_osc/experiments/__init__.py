@@ -1,2 +1,6 @@
-"""The thesis' experiments (one module each), their explicit registry, the
-shared report writer and `reproduce`."""
+"""The thesis' experiments, one module each (tracking_tables, velocity_quality,
+gain_vibration, contact_tables, friction_ch5, friction_ch6, friction_ch7, the
+last three sharing friction_chapters), their explicit registry
+(registry.EXPERIMENTS), what they share (runs: running their scenarios;
+report: one experiment's results.md / results.json and its tables) and
+`reproduce` (every experiment, one report)."""

@@ -3,12 +3,10 @@
     drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N]
                         [--no-plots] [--report-only]
 
-runs each experiment of the registry (experiments.EXPERIMENTS, looked up when
-the command runs, after importing drake_osc.experiments.thesis_tables and every module
-drake_osc.experiments_*; such a module may register into that dict or define
-its own EXPERIMENTS or *_EXPERIMENTS dict) into DIR/<experiment>/, plots
-every run directory DIR/<experiment>/runs/<label>/ (drake_osc.viz.plotting, PNGs
-beside the run's log), then writes
+runs each experiment of drake_osc.experiments.registry.EXPERIMENTS, in its
+order, into DIR/<experiment>/, plots every run directory
+DIR/<experiment>/runs/<label>/ (drake_osc.viz.plotting, PNGs beside the run's
+log), then writes
 
   DIR/results.md     when (UTC), the command, quick or full, the git commit;
                      a summary (status and wall time per experiment); the
@@ -32,7 +30,6 @@ report: not the numbers to compare with the thesis).
 """
 
 import datetime
-import importlib
 import inspect
 import json
 import multiprocessing
@@ -49,7 +46,6 @@ from concurrent.futures import ProcessPoolExecutor
 # The source checkout this package was imported from (no git repository when
 # drake_osc is installed from a wheel: git_commit then returns None).
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-BASE_MODULE = "drake_osc.experiments.thesis_tables"
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
 
@@ -58,57 +54,13 @@ SUMMARY = "reproduce.json"
 # The registry.
 # ---------------------------------------------------------------------------
 
-def experiment_modules():
-    """The experiment modules, in report order."""
-    return [BASE_MODULE, "drake_osc.experiments.friction"]
+def experiments():
+    """The registry {name: entry function}, in report order
+    (drake_osc.experiments.registry.EXPERIMENTS). Imported when first asked
+    for: importing this module does not import the experiments (nor Drake)."""
+    from drake_osc.experiments import registry
 
-
-def discover_experiments():
-    """(registry {name: function}, import_errors {module: message}).
-
-    Imports every experiment module first (so a module that registers into
-    experiments.EXPERIMENTS has done so), then merges experiments.EXPERIMENTS
-    with the EXPERIMENTS / *_EXPERIMENTS dicts of each module. The first
-    registration of a name wins; a clash with a different function is an
-    import error entry."""
-    modules, errors = {}, {}
-    for module_name in experiment_modules():
-        try:
-            modules[module_name] = importlib.import_module(module_name)
-        except Exception as e:  # noqa: BLE001 (a broken plugin must not hide the others)
-            errors[module_name] = f"{type(e).__name__}: {e}"
-    registry = {}
-    for module_name, module in modules.items():
-        for name, function in _module_experiments(module):
-            if name in registry and registry[name] is not function:
-                errors[module_name] = (f"experiment {name!r} is already registered "
-                                       f"by {registry[name].__module__}; kept that")
-                continue
-            registry[name] = function
-    return registry, errors
-
-
-def _module_experiments(module):
-    """(name, function) of a module's registries: every module-level dict
-    named EXPERIMENTS or *_EXPERIMENTS (e.g. FRICTION_EXPERIMENTS), EXPERIMENTS
-    first."""
-    names = sorted((n for n in vars(module) if n == "EXPERIMENTS"
-                    or n.endswith("_EXPERIMENTS")), key=lambda n: n != "EXPERIMENTS")
-    for attribute in names:
-        registry = getattr(module, attribute)
-        if isinstance(registry, dict):
-            for name, function in registry.items():
-                if isinstance(name, str) and callable(function):
-                    yield name, function
-
-
-def _call_experiment(function, out_dir, quick, progress):
-    parameters = inspect.signature(function).parameters
-    kwargs = {"quick": quick}
-    if "progress" in parameters or any(
-            p.kind is p.VAR_KEYWORD for p in parameters.values()):
-        kwargs["progress"] = progress
-    return function(out_dir, **kwargs)
+    return registry.EXPERIMENTS
 
 
 # ---------------------------------------------------------------------------
@@ -154,13 +106,13 @@ def plot_experiment(experiment_dir, progress=None):
 
 def run_one(name, experiment_dir, *, quick, plots=True):
     """Runs (and plots) one experiment by name; returns its outcome dict."""
-    registry, errors = discover_experiments()
+    registry = experiments()
     progress = _stderr_progress(name)
     outcome = {"name": name, "status": "ok", "message": "", "wall_time_s": None,
                "cpu_time_s": None, "plot_time_s": None, "figures": {},
                "plot_notes": []}
     if name not in registry:
-        outcome.update(status="error", message=f"not registered ({errors})")
+        outcome.update(status="error", message="not registered")
         return outcome
     function = registry[name]
     outcome["module"] = function.__module__
@@ -169,7 +121,7 @@ def run_one(name, experiment_dir, *, quick, plots=True):
     os.makedirs(experiment_dir, exist_ok=True)
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
-        _call_experiment(function, experiment_dir, quick, progress)
+        function(experiment_dir, quick=quick, progress=progress)
     except Exception as e:  # noqa: BLE001 (reported; the others still run)
         outcome.update(status="error", message=f"{type(e).__name__}: {e}")
         with open(os.path.join(experiment_dir, "error.txt"), "w") as f:
@@ -197,7 +149,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
               command=None):
     """Runs the experiments (all, or `only`) into out_dir and writes the report.
     Returns the summary dict (also written to out_dir/reproduce.json)."""
-    registry, import_errors = discover_experiments()
+    registry = experiments()
     names = list(registry)
     if only:
         unknown = [n for n in only if n not in registry]
@@ -225,8 +177,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     header = run_header(quick=quick, command=command or _default_command(
         out_dir, quick, only, jobs, plots), started=started,
         wall_time_s=time.perf_counter() - start, jobs=jobs)
-    return write_report(out_dir, outcomes, header=header,
-                        import_errors=import_errors)
+    return write_report(out_dir, outcomes, header=header)
 
 
 def _previous_wall_times(out_dir):

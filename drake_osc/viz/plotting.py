@@ -126,9 +126,9 @@ def _same_task(scenario, named):
 
 def thesis_tracking_maxima(scenario, name):
     """The thesis' max |e| (mm ×3, ° ×3) when `scenario` is exactly one of the
-    scenarios of experiments.TRACKING_TABLES, else None."""
+    scenarios of thesis.TRACKING_TABLES, else None."""
     try:
-        from drake_osc.experiments.thesis_tables import THESIS_TRACKING, TRACKING_TABLES
+        from drake_osc.common.thesis import THESIS_TRACKING, TRACKING_TABLES
         from drake_osc.loops.scenario import load_scenario, scenario_names
     except ImportError:
         return None

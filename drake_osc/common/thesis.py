@@ -1,0 +1,145 @@
+"""The numbers of Xia (2007), in one place: controller gains, adaptation gains,
+the identified friction, and the tables the experiments compare against.
+
+Every other module imports them from here; none copies them. Diagonal task
+gains are 6-vectors [x y z φx φy φz] in 1/s, as the thesis writes them.
+Where the thesis gives no value, the constant says ASSUMED and why.
+"""
+
+# ---------------------------------------------------------------------------
+# Chapters 3-4: observer-controller, robust observer-controller, backward
+# difference.
+# ---------------------------------------------------------------------------
+
+# (3.62): the observer-controller's gains.
+OC_K_ND = (220.0, 220.0, 220.0, 66.0, 66.0, 66.0)
+OC_K = (200.0, 200.0, 200.0, 60.0, 60.0, 60.0)
+OC_K_S = (180.0, 180.0, 180.0, 54.0, 54.0, 54.0)
+# (4.34): the robust terms k_i.
+ROC_K_I = (2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0)
+# (3.63)/(4.35): the backward-difference controller's gains.
+BD_K_ND = (20.0, 20.0, 20.0, 12.0, 12.0, 12.0)
+BD_K_S = (90.0, 90.0, 90.0, 30.0, 30.0, 30.0)
+# Sec. 3.5.2: the backward difference's 2nd-order Butterworth low-pass [Hz].
+BD_CUTOFF_HZ = 100.0
+
+# ---------------------------------------------------------------------------
+# Chapters 5-7: adaptive friction compensation.
+# ---------------------------------------------------------------------------
+
+# (5.55) = (7.45): the adaptive observer-controller's gains.
+ADAPTIVE_K_ND = (120.0, 120.0, 120.0, 35.0, 35.0, 35.0)
+ADAPTIVE_K = (108.0, 108.0, 108.0, 32.0, 32.0, 32.0)
+ADAPTIVE_K_S = (97.0, 97.0, 97.0, 30.0, 30.0, 30.0)
+ADAPTIVE_K_I = (2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0)
+# Sec. 5.5: "All the diagonal terms of the 18x18 friction adaptation gains
+# K_ad were selected to be 500"; Sec. 7.5: "... to be 100".
+THESIS_K_AD = {"observed": 500.0, "desired": 100.0}
+# Chapter 6 gives no K_ad (Sec. 6.4 gives k = 50 and K_f (6.19) only):
+# ASSUMED, the ch. 7 value.
+FILTERED_K_AD = 100.0
+# Sec. 6.4: the scalar gain k of kΛr in (6.9) [1/s], and K_f (6.19) [1/s].
+FILTERED_K = 50.0
+THESIS_K_F = (32.0, 37.0, 43.0, 53.0, 77.0, 50.0)
+# Ch. 6 does not repeat the backward difference's cutoff: ASSUMED ch. 3-4's.
+FILTERED_CUTOFF_HZ = BD_CUTOFF_HZ
+# tau_dec of (2.5) [s^2/rad^2], known (Sec. 5.2.2): 1 in Secs. 5.5, 6.4.2, 7.5.
+THESIS_DECAY = 1.0
+# Table 5.2: the thesis' identified joint friction, joints 1-6.
+THESIS_VISCOUS = (5.8, 3.7, 6.0, 0.1, 1.9, 0.7)  # N m s/rad
+THESIS_COULOMB = (4.9, 4.8, 3.0, 1.0, 0.6, 1.2)  # N m
+THESIS_STATIC = (4.1, 4.3, 0.6, 1.5, 0.4, 1.0)  # N m (tau_sti)
+
+# ---------------------------------------------------------------------------
+# Chapters 8-9: parallel force/motion control.
+# ---------------------------------------------------------------------------
+
+# (8.45): the observer-controller's gains; (8.52): the backward-difference
+# ("filtered velocity") controller's.
+CH8_OC_K_ND = ADAPTIVE_K_ND
+CH8_OC_K = ADAPTIVE_K
+CH8_OC_K_S = ADAPTIVE_K_S
+CH8_OC_K_I = ADAPTIVE_K_I
+CH8_BD_K_ND = BD_K_ND
+CH8_BD_K_S = BD_K_S
+CH8_BD_K_I = (100.0, 100.0, 100.0, 120.0, 120.0, 120.0)
+# Sec. 8.4: f_d [N] in W (pressing down with 10 N), Σ_F, Σ_M (8.43)-(8.44).
+CH8_DESIRED_FORCE_N = (0.0, 0.0, -10.0)
+CH8_SIGMA_F = (1.0, 1.0, 0.1)
+CH8_SIGMA_M = (1.0, 1.0, 1.0)
+
+# ---------------------------------------------------------------------------
+# The thesis' tables (what the experiments compare against).
+# ---------------------------------------------------------------------------
+
+# Tables 3.1, 3.2, 4.1, 4.2: max |e| per axis [mm, mm, mm, deg, deg, deg] of
+# the observer-controller (OC, ch. 3), the robust one (ROC, ch. 4) and the
+# backward-difference controller (BD), per table and row.
+THESIS_TRACKING = {
+    "3.1": {"OC": [0.68, 0.53, 0.49, 0.08, 0.04, 0.09],
+            "BD": [1.02, 0.75, 1.55, 0.20, 0.14, 0.22]},
+    "3.2": {"OC": [0.74, 0.53, 0.71, 0.08, 0.04, 0.09],
+            "BD": [1.96, 1.40, 3.12, 0.30, 0.38, 0.33]},
+    "4.1": {"ROC": [0.57, 0.44, 0.40, 0.04, 0.03, 0.06],
+            "BD": [1.02, 0.75, 1.55, 0.20, 0.14, 0.22]},
+    "4.2": {"ROC": [0.70, 0.48, 0.67, 0.03, 0.03, 0.07],
+            "BD": [1.96, 1.58, 3.12, 0.30, 0.38, 0.33]},
+}
+
+# Tables 5.1, 5.3, 6.1, 6.2, 7.1, 7.3: max |e| per axis [mm, mm, mm, deg, deg,
+# deg] with and without friction compensation.
+THESIS_FRICTION_TRACKING = {
+    "5.1": [0.37, 0.44, 0.27, 0.06, 0.04, 0.06],   # ch. 5, with compensation
+    "5.3": [1.84, 1.58, 1.30, 0.11, 0.09, 0.19],   # ch. 5, without
+    "6.1": [1.88, 1.73, 1.90, 0.18, 0.18, 0.19],   # ch. 6, without
+    "6.2": [0.65, 0.47, 0.40, 0.09, 0.04, 0.07],   # ch. 6, with
+    "7.1": [0.45, 0.62, 0.37, 0.04, 0.04, 0.11],   # ch. 7, with
+    "7.3": [2.14, 1.59, 1.51, 0.08, 0.07, 0.14],   # ch. 7, without
+}
+# Secs. 5.5.1, 6.4.2, 7.5.1: "with compensation the max errors are lo-hi
+# times smaller" (lo, hi), per section.
+THESIS_COMPENSATION_RATIO = {
+    "5.5.1": (2.0, 5.0),
+    "6.4.2": (3.0, 5.0),
+    "7.5.1": (1.3, 4.7),
+}
+# Tables 5.2, 6.3, 7.2: the identified friction coefficients per joint,
+# tau_vis [N m s/rad], tau_cou, tau_sti [N m]. Table 5.2 is THESIS_VISCOUS,
+# THESIS_COULOMB, THESIS_STATIC (the simulated robot's truth preset "thesis").
+THESIS_IDENTIFIED = {
+    "5.2": {"viscous": list(THESIS_VISCOUS),
+            "coulomb": list(THESIS_COULOMB),
+            "static": list(THESIS_STATIC)},
+    "6.3": {"viscous": [0.2, 0.4, 0.6, 0.01, 0.01, 0.01],
+            "coulomb": [4.0, 5.3, 3.0, 0.8, 0.4, 0.5],
+            "static": [4.0, 5.0, 2.0, 0.8, 0.5, 0.6]},
+    "7.2": {"viscous": [0.2, 0.5, 1.3, 0.3, 0.1, 0.1],
+            "coulomb": [3.5, 4.8, 2.3, 0.8, 0.2, 0.5],
+            "static": [3.5, 4.7, 2.0, 0.7, 0.2, 0.5]},
+}
+
+# Chapters 8-9, contact with a hard surface, per table (Fig. 8.3 states a
+# claim instead): the figures and tables it is read from, the contact force
+# held around (mean) and its range (max, min) [N], and the max tracking errors
+# at impact [mm, mm, deg, deg, deg].
+THESIS_CONTACT = {
+    "Table 8.1": {"table": "Fig. 8.1 / Table 8.1", "mean": -8.6,
+                  "range": [5.0, -56.0],
+                  "impact_errors": [4.69, 3.09, 0.20, 0.97, 0.48]},
+    "Fig. 8.3": {"table": "Fig. 8.3", "claim": "unstable"},
+    "Table 8.2": {"table": "Figs. 8.4, 8.5 / Table 8.2", "mean": -8.2,
+                  "range": [16.0, -69.0],
+                  "impact_errors": [8.68, 5.20, 0.80, 4.33, 1.98]},
+    "Table 9.1": {"table": "Figs. 9.1, 9.2 / Table 9.1", "mean": -9.5,
+                  "range": [-3.0, -40.0],
+                  "impact_errors": [2.55, 1.22, 0.07, 0.38, 0.13]},
+}
+
+# The scenarios (diagrams/NAME.yaml) that reproduce the rows of Tables
+# 3.1-4.2: table -> {row label: scenario}.
+TRACKING_TABLES = {
+    "3.1": {"OC": "ch3_oc", "BD": "ch3_bd"},
+    "3.2": {"OC": "ch3_oc_payload", "BD": "ch3_bd_payload"},
+    "4.1": {"ROC": "ch4_roc", "BD": "ch4_bd"},
+    "4.2": {"ROC": "ch4_roc_payload", "BD": "ch4_bd_payload"},
+}
