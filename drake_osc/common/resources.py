@@ -2,24 +2,27 @@
 
 Both directories live at the repository's top level and ship in the wheel as
 the data packages `drake_osc.models` and `drake_osc.diagrams` (pyproject's
-`package-dir` mapping), so they are found with `importlib.resources` whether
-drake_osc is installed from a wheel, installed in editable mode, or imported
-from a source checkout (the fallback: the directory beside the package).
+`package-dir` mapping), so they are found by importing those packages when
+drake_osc is installed from a wheel, and beside the package when it is
+installed in editable mode or imported from a source checkout.
 """
 
 import functools
-import importlib.resources
+import importlib
 import os
 
 
 @functools.cache
 def _data_dir(name):
+    # The data packages have no __init__.py (namespace packages), so their
+    # directory is the one entry of __path__ that exists (importlib.resources
+    # would hand back a MultiplexedPath, which is no file-system path).
     try:
-        files = importlib.resources.files(f"drake_osc.{name}")
-        path = os.fspath(files)  # a real directory for file-system installs
-    except (ModuleNotFoundError, TypeError):
+        package = importlib.import_module(f"drake_osc.{name}")
+        path = next((p for p in package.__path__ if os.path.isdir(p)), None)
+    except ModuleNotFoundError:  # a source checkout or an editable install
         path = None
-    if path is None or not os.path.isdir(path):
+    if path is None:
         here = os.path.dirname(os.path.abspath(__file__))
         path = os.path.join(os.path.dirname(os.path.dirname(here)), name)
     if not os.path.isdir(path):
