@@ -2,14 +2,18 @@
 
 What `drake-osc run ch4_roc` builds from YAML, written out in code so that each
 piece is visible: the simulated PUMA ("station", the truth), the controllers'
-own nominal model, the circle task (3.51), and the three controller-side
-LeafSystems of the thesis' loop:
+own nominal model, the circle task (3.51) as a TaskReferenceSource, and the
+three controller-side LeafSystems of the thesis' loop:
 
     q_measured ─► OperationalSpaceDynamics ─► opspace ─┬─► VelocityObserver
                                                       │     (4.1)–(4.2)
                                                       └─► ObserverBasedController
-                                                            (4.4), Γ = JᵀF
+    TaskReferenceSource ── X_WEd, xdot_d, xddot_d ──────────►  (4.4), Γ = JᵀF
     controller.F_command (this tick) ─► observer;  controller.actuation ─► station
+
+The desired motion enters the controller on its X_WEd, xdot_d, xddot_d input
+ports: swap the TaskReferenceSource for any system with those outputs (a
+planner, a waypoint path, teleoperation) without touching the controller.
 
 Run:  python examples/observer_controller_in_code.py --duration 12
 """
@@ -21,9 +25,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_osc.common.thesis import OC_K, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.loops.metrics import tracking_errors
-from drake_osc.loops.observer_based import OC_K, OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference)
 from drake_osc.systems.velocity_estimators import VelocityObserver
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
@@ -34,7 +40,7 @@ from drake_osc.station.builder import (
     make_control_plant,
     make_station,
 )
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 CONTROL_PERIOD = 1e-3  # s: every controller-side system ticks at 1 kHz
 
@@ -60,7 +66,7 @@ def build(*, payload_kg=0.0, frequency_hz=0.1):
                   station.encoders.counts_per_radian())
     start = model.evaluate(q0)
     trajectory = CircleTrajectory(
-        CircleTrajectoryConfig(amplitude_m=0.05, frequency_hz=frequency_hz),
+        Circle(amplitude_m=0.05, frequency_hz=frequency_hz),
         start.p_WE, start.R_WE)
 
     # 4. The controller side, one LeafSystem per algorithm.
@@ -70,8 +76,11 @@ def build(*, payload_kg=0.0, frequency_hz=0.1):
         time_step=CONTROL_PERIOD, k=OC_K, k_i=ROC_K_I,
         integrator="euler"))  # Remark 10: Euler for the robust observer
     controller = builder.AddNamedSystem("controller", ObserverBasedController(
-        time_step=CONTROL_PERIOD, k_s=OC_K_S, k_nd=OC_K_ND, k_i=ROC_K_I,
-        trajectory=trajectory))
+        time_step=CONTROL_PERIOD, k_s=OC_K_S, k_nd=OC_K_ND, k_i=ROC_K_I))
+    # x_d(t), ẋ_d(t), ẍ_d(t) of the circle on the controller's reference inputs.
+    reference = builder.AddNamedSystem("task_reference",
+                                       TaskReferenceSource(trajectory))
+    connect_reference(builder, reference, controller)
 
     q_measured = station.diagram.GetOutputPort("q_measured")
     builder.Connect(q_measured, opspace.get_input_port_q_measured())

@@ -1,8 +1,9 @@
 """Unit-test one LeafSystem on its own: the observer-based controller (4.4).
 
 The pattern for any 1 ms system of drake_osc: make the system, make its
-context, FIX every input port, set the time, evaluate ONE periodic discrete
-update, and compare the new state with the equation written out by hand from
+context, FIX every input port (the task reference too: fix_reference_inputs
+puts x_d(t), ẋ_d(t), ẍ_d(t) of a trajectory on the X_WEd, xdot_d, xddot_d
+inputs), set the time, evaluate ONE periodic discrete update, and compare the new state with the equation written out by hand from
 independent quantities (here straight from Drake's MultibodyPlant: M(q),
 g(q), the Jacobian), not from the library's own helpers.
 
@@ -22,12 +23,13 @@ import argparse
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from drake_osc.common.thesis import OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import ObserverBasedController
-from drake_osc.loops.observer_based import OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.systems.opspace_dynamics import opspace_value
+from drake_osc.systems.reference_source import fix_reference_inputs
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 
 def expected_torque(plant, frame_E, q, reference, x_tilde, k_s, k_nd, k_i):
@@ -61,11 +63,11 @@ def run(*, t=2.0, q_offset_deg=0.5, seed=0):
     model = OperationalSpaceModel(plant, robot.tool_tip_frame)
     q0 = np.asarray(DEFAULT_INITIAL_Q)
     start = model.evaluate(q0)
-    trajectory = CircleTrajectory(CircleTrajectoryConfig(frequency_hz=0.1),
-                                  start.p_WE, start.R_WE)
+    trajectory = CircleTrajectory(Circle(frequency_hz=0.1), start.p_WE,
+                                  start.R_WE)
     k_s, k_nd, k_i = (np.asarray(v) for v in (OC_K_S, OC_K_ND, ROC_K_I))
     controller = ObserverBasedController(time_step=1e-3, k_s=k_s, k_nd=k_nd,
-                                         k_i=k_i, trajectory=trajectory)
+                                         k_i=k_i)
 
     # Inputs: a measured configuration, zero observed velocity, some x̃.
     rng = np.random.default_rng(seed)
@@ -73,6 +75,8 @@ def run(*, t=2.0, q_offset_deg=0.5, seed=0):
     x_tilde = 1e-4 * rng.uniform(-1, 1, 6)
     context = controller.CreateDefaultContext()
     context.SetTime(t)
+    # The reference inputs: the circle at the tick time, x_d(t).
+    fix_reference_inputs(controller, context, trajectory.pose_and_derivatives(t))
     controller.get_input_port_opspace().FixValue(
         context, opspace_value(model.evaluate(q)))
     controller.get_input_port_xdot_hat().FixValue(context, np.zeros(6))
@@ -92,9 +96,11 @@ def run(*, t=2.0, q_offset_deg=0.5, seed=0):
         "torque_error_Nm": float(np.max(np.abs(Gamma - Gamma_expected))),
         "torque_scale_Nm": float(np.max(np.abs(Gamma_expected))),
         "tracking_error_error": float(np.max(np.abs(e - e_expected))),
-        "has_direct_feedthrough_to_actuation": controller.HasDirectFeedthrough(
-            controller.get_input_port_opspace().get_index(),
-            controller.get_output_port_actuation().get_index()),
+        # From any input, the reference ones included: Γ is latched state.
+        "has_direct_feedthrough_to_actuation": any(
+            controller.HasDirectFeedthrough(
+                i, controller.get_output_port_actuation().get_index())
+            for i in range(controller.num_input_ports())),
     }
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 Q0 = np.array(DEFAULT_INITIAL_Q)
 
@@ -21,4 +21,4 @@ def model():
 def trajectory(model):
     """The default circle (3.51) from the tool's pose at the start pose."""
     start = model.evaluate(Q0)
-    return CircleTrajectory(CircleTrajectoryConfig(), start.p_WE, start.R_WE)
+    return CircleTrajectory(Circle(), start.p_WE, start.R_WE)

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
+from drake_osc.common.thesis import FILTERED_K, FILTERED_K_AD, THESIS_K_AD
 from drake_osc.loops.adaptive import (
     AdaptiveObserverController,
     FilteredAdaptiveController,
@@ -26,9 +27,10 @@ from drake_osc.loops.adaptive import (
 )
 from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
 from drake_osc.systems.friction_adapter import FrictionAdapter
+from drake_osc.systems.reference_source import REFERENCE_PORTS, TaskReferenceSource
+from drake_osc.loops.registry import CONTROLLER_KINDS
 from drake_osc.loops.runner import run, theta_hat_variation
 from drake_osc.loops.scenario import (
-    CONTROLLER_BUILDERS,
     Scenario,
     ScenarioError,
     build_closed_loop,
@@ -47,9 +49,9 @@ SHORT_RUN = [f"duration_s={DURATION}", f"metrics.error_window_s=[{WINDOW_START},
 # --- configuration --------------------------------------------------------------
 
 def test_the_scenario_registry_knows_both_loops():
-    assert CONTROLLER_BUILDERS[AdaptiveObserverController] is \
+    assert CONTROLLER_KINDS[AdaptiveObserverController] is \
         add_adaptive_observer_controller
-    assert CONTROLLER_BUILDERS[FilteredAdaptiveController] is \
+    assert CONTROLLER_KINDS[FilteredAdaptiveController] is \
         add_filtered_adaptive_controller
 
 
@@ -78,22 +80,30 @@ def test_scenarios_hold_the_thesis_setups(name, law):
     assert controller == expected                           # (5.55)/(6.19)/(7.45)
     assert controller.friction.K_ad == {"observed": [500.0], "desired": [100.0],
                                         "filtered": [100.0]}[law]
+    assert controller.friction.K_ad == [
+        FILTERED_K_AD if law == "filtered" else THESIS_K_AD[law]]
 
 
 @pytest.mark.parametrize("config,match", [
-    (AdaptiveObserverController(k_s=[1.0] * 5), "controller.k_s"),
-    (AdaptiveObserverController(integrator="rk5"), "controller.integrator"),
+    (AdaptiveObserverController(k_s=[1.0] * 5),
+     r"controller\.k_s = \[1.0, 1.0, 1.0, 1.0, 1.0\] has 5 values: allowed 6"),
+    (AdaptiveObserverController(integrator="rk5"),
+     r"controller\.integrator = 'rk5': allowed 'rk4', 'euler'"),
     (AdaptiveObserverController(friction=thesis_filtered_adaptive_controller()
                                 .friction),
      r"controller.friction.law = 'filtered' is not allowed in "
      r"!AdaptiveObserverController"),
     (FilteredAdaptiveController(friction=thesis_adaptive_observer_controller(
         "observed").friction), r"controller.friction.law = 'observed'"),
-    (FilteredAdaptiveController(k=0.0), "controller.k = 0.0"),
+    (FilteredAdaptiveController(k=0.0),
+     r"controller\.k = 0.0: allowed one finite number > 0"),
     (FilteredAdaptiveController(K_f=[30.0] * 6),
      r"controller.friction.K_f = .* differs from controller.K_f"),
-    (FilteredAdaptiveController(K_f=[30.0] * 5), "controller.K_f"),
-    (FilteredAdaptiveController(filter_cutoff_hz=600.0), "filter_cutoff_hz"),
+    (FilteredAdaptiveController(K_f=[30.0] * 5),
+     r"controller\.K_f = \[30.0(, 30.0){4}\] has 5 values: allowed 6"),
+    (FilteredAdaptiveController(filter_cutoff_hz=600.0),
+     r"controller\.filter_cutoff_hz = 600.0: allowed one finite number > 0 "
+     r"and < 500"),
 ])
 def test_bad_configs_name_the_field(config, match):
     with pytest.raises(ValueError, match=match):
@@ -103,7 +113,9 @@ def test_bad_configs_name_the_field(config, match):
 def test_friction_errors_carry_the_yaml_path():
     config = AdaptiveObserverController()
     config.friction.K_ad = [1.0, 2.0]
-    with pytest.raises(ValueError, match=r"^controller.friction: .*K_ad"):
+    with pytest.raises(ValueError, match=r"^controller.friction: "
+                                         r"FrictionAdaptationConfig\.K_ad = "
+                                         r"\[1.0, 2.0\] has 2 values"):
         config.validate()
 
 
@@ -139,8 +151,18 @@ def test_observer_loop_wiring(name):
     assert adapter.law() == SCENARIOS[name]
     assert adapter.adaptation_gains()[0] == {"ch5_adaptive": 500.0,
                                              "ch7_adaptive": 100.0}[name]
-    for system_name in ("opspace", "observer", "controller", "friction_adapter"):
+    for system_name in ("opspace", "task_reference", "observer", "controller",
+                        "friction_adapter"):
         assert loop.diagram.GetSubsystemByName(system_name) is systems[system_name]
+    assert isinstance(systems["task_reference"], TaskReferenceSource)
+    # One reference for the controller and (law desired) the adapter's xd_d.
+    for port in REFERENCE_PORTS:
+        assert _source(loop, "controller", port) == ("task_reference", port)
+    assert [p for p in REFERENCE_PORTS if adapter.HasInputPort(p)] == (
+        ["xdot_d"] if SCENARIOS[name] == "desired" else [])
+    if adapter.HasInputPort("xdot_d"):
+        assert _source(loop, "friction_adapter", "xdot_d") == ("task_reference",
+                                                               "xdot_d")
     assert _source(loop, "friction_adapter", "q_measured") == ("station",
                                                                "q_measured")
     assert _source(loop, "friction_adapter", "opspace") == ("opspace", "opspace")
@@ -166,13 +188,20 @@ def test_filtered_loop_wiring():
     assert isinstance(controller, FilteredVelocityAdaptiveController)
     assert adapter.law() == "filtered" and "observer" not in systems
     np.testing.assert_array_equal(controller.gains()["K_f"], adapter.config().K_f)
-    assert controller.gains()["k"] == 50.0
+    assert controller.gains()["k"] == FILTERED_K == 50.0
     assert systems["backward_difference"].cutoff_hz() == 100.0
     assert _source(loop, "controller", "xdot_hat") == ("backward_difference",
                                                        "xdot_hat")
     assert _source(loop, "controller", "f_hat") == ("friction_adapter", "f_hat")
     assert _source(loop, "friction_adapter", "qdot_filtered") == (
         "backward_difference", "qdot_filtered")
+    # The controller's e, r and the adapter's r (6.4) use one reference.
+    for port in REFERENCE_PORTS:
+        assert _source(loop, "controller", port) == ("task_reference", port)
+    for port in ("X_WEd", "xdot_d"):
+        assert _source(loop, "friction_adapter", port) == ("task_reference",
+                                                           port)
+    assert not adapter.HasInputPort("xddot_d")
     assert _source(loop, "backward_difference", "q_measured") == ("station",
                                                                   "q_measured")
     station = loop.parts.station.diagram

@@ -4,6 +4,15 @@ import pytest
 
 from drake_osc.loops.runner import run
 from drake_osc.loops.scenario import ScenarioError, build_closed_loop, load_scenario
+from drake_osc.systems.reference_source import REFERENCE_PORTS
+
+
+def _source(loop, system_name, input_name):
+    """(system name, output port name) that feeds system_name.input_name."""
+    system = loop.systems[system_name]
+    port = system.GetInputPort(input_name)
+    source, index = loop.diagram.connection_map()[(system, port.get_index())]
+    return source.get_name(), source.get_output_port(index).get_name()
 
 
 def test_ch9_loop_adds_the_adapter_feeding_observer_and_controller():
@@ -13,6 +22,13 @@ def test_ch9_loop_adds_the_adapter_feeding_observer_and_controller():
     assert "friction_adapter.theta_hat" in loop.loggers
     # f̂ reaches both consumers, and the loop has no algebraic loop (it builds
     # and the observer's outputs do not depend on f̂).
+    for consumer in ("observer", "controller"):
+        assert _source(loop, consumer, "f_hat") == ("friction_adapter", "f_hat")
+    # The controller's x_d comes from the loop's task reference; the adapter's
+    # law "observed" (5.53) reads no reference.
+    for port in REFERENCE_PORTS:
+        assert _source(loop, "controller", port) == ("task_reference", port)
+        assert not adapter.HasInputPort(port)
     observer = loop.systems["observer"]
     f_hat_index = observer.get_input_port_f_hat().get_index()
     for output in ("xdot_hat", "qdot_hat", "x_tilde"):
@@ -30,5 +46,7 @@ def test_ch9_run_reports_identified_friction():
 
 
 def test_ch9_needs_the_observer():
-    with pytest.raises(ScenarioError, match="friction.*observer"):
+    with pytest.raises(ScenarioError, match=r"controller\.friction: .*needs "
+                                            r"velocity_source 'observer', got "
+                                            r"'backward_difference'"):
         load_scenario("ch9_adaptive", ["controller.velocity_source=backward_difference"])

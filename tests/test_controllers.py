@@ -10,22 +10,32 @@ checked is the algorithm, not the sensors.
 
 import numpy as np
 import pytest
-from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from pydrake.systems.framework import DiagramBuilder, LeafSystem, PortDataType
+from pydrake.systems.primitives import (ConstantValueSource,
+                                        ConstantVectorSource, LogVectorOutput)
 
-from drake_osc.systems.observer_controller import (ObserverBasedController,
-                                   observer_based_control_law)
-from drake_osc.loops.observer_based import (BD_K_S, OC_K_ND, OC_K_S, ROC_K_I,
-                                     ObserverController, add_observer_controller)
+from drake_osc.common.thesis import BD_K_S, OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.systems.observer_controller import (ObserverBasedCommand,
+                                                   ObserverBasedController,
+                                                   observer_based_control_law)
+from drake_osc.loops.observer_based import (ObserverController,
+                                            add_observer_controller)
+from drake_osc.loops.wiring import LoopParts
 from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, butterworth2_coefficients
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.loops.scenario import LoopParts, Scenario
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference,
+                                                fix_reference_inputs)
+from drake_osc.loops.scenario import Scenario
 from drake_osc.station.sensors import quantize
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant, make_station
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import (Circle, CircleTrajectory, Hold,
+                                         HoldTrajectory, Waypoints,
+                                         WaypointsTrajectory)
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)
@@ -51,25 +61,29 @@ def _port_names(system, kind):
     return [get(i).get_name() for i in range(count)]
 
 
-def _controller(trajectory, k_i=None):
-    return ObserverBasedController(time_step=T, k_s=K_S, k_nd=K_ND, k_i=k_i,
-                                   trajectory=trajectory)
+def _controller(k_i=None):
+    return ObserverBasedController(time_step=T, k_s=K_S, k_nd=K_ND, k_i=k_i)
 
 
 # --- (a) topology -------------------------------------------------------------
 
-def test_controller_ports_and_feedthrough(trajectory):
-    controller = _controller(trajectory)
+def test_controller_ports_and_feedthrough():
+    controller = _controller()
     assert _port_names(controller, "input") == [
-        "opspace", "xdot_hat", "x_tilde", "f_hat"]
+        "opspace", "X_WEd", "xdot_d", "xddot_d", "xdot_hat", "f_hat", "x_tilde"]
     assert _port_names(controller, "output") == [
         "F_command", "actuation", "tracking_error"]
-    for name in ("xdot_hat", "x_tilde", "f_hat"):
+    for name in ("opspace", "X_WEd"):
+        assert controller.GetInputPort(name).get_data_type() == \
+            PortDataType.kAbstractValued
+    for name in ("xdot_d", "xddot_d", "xdot_hat", "f_hat", "x_tilde"):
         assert controller.GetInputPort(name).size() == 6
     for i in range(controller.num_output_ports()):
         assert controller.get_output_port(i).size() == 6
-    # F_command is this tick's law (the observer integrates with it); the
-    # torque and the error are latched state.
+    # F_command is this tick's law (the observer integrates with it): it
+    # depends on every input, the reference ones included; the torque and the
+    # error are latched state and depend on none.
+    assert controller.num_input_ports() == 7
     for i in range(controller.num_input_ports()):
         assert controller.HasDirectFeedthrough(i, 0)
         assert not controller.HasDirectFeedthrough(i, 1)
@@ -77,27 +91,47 @@ def test_controller_ports_and_feedthrough(trajectory):
 
 
 @pytest.mark.parametrize("gain", ["k_s", "k_nd", "k_i"])
-def test_controller_gain_of_wrong_length_is_named(trajectory, gain):
+def test_controller_gain_of_wrong_length_is_named(gain):
     gains = dict(k_s=K_S, k_nd=K_ND, k_i=K_I)
     gains[gain] = [1.0] * 5
-    with pytest.raises(ValueError, match=rf"{gain} = .*got length 5"):
-        ObserverBasedController(time_step=T, trajectory=trajectory, **gains)
+    with pytest.raises(ValueError, match=(
+            rf"ObserverBasedController\.{gain} = \[1\.0, 1\.0, 1\.0, 1\.0, 1\.0\] "
+            r"has 5 values: allowed 6 finite values")):
+        ObserverBasedController(time_step=T, **gains)
 
 
-def test_controller_rejects_bad_trajectory_and_time_step(trajectory):
+def test_controller_rejects_bad_time_step_and_source_bad_trajectory():
+    # The trajectory is no longer the controller's: the reference source
+    # checks it.
     with pytest.raises(ValueError, match="pose_and_derivatives"):
-        ObserverBasedController(time_step=T, k_s=K_S, k_nd=K_ND,
-                                trajectory=object())
-    with pytest.raises(ValueError, match="time_step"):
-        ObserverBasedController(time_step=-1.0, k_s=K_S, k_nd=K_ND,
-                                trajectory=trajectory)
+        TaskReferenceSource(object())
+    with pytest.raises(ValueError,
+                       match=r"ObserverBasedController\.time_step = -1\.0: "
+                             r"allowed one finite number > 0 \[s\]"):
+        ObserverBasedController(time_step=-1.0, k_s=K_S, k_nd=K_ND)
 
 
 # --- (b) one update against the law --------------------------------------------
 
+def _rotating_waypoints(model):
+    """A reference with an angular twist and acceleration (the circle has
+    none): waypoints that also turn the tool."""
+    start = model.evaluate(Q0)
+    return WaypointsTrajectory(
+        Waypoints(times_s=[2.0, 4.0], offsets_m=[[0.02, 0.0, -0.01],
+                                                 [0.0, 0.03, 0.0]],
+                  rpy_offsets_deg=[[5.0, -3.0, 8.0], [0.0, 4.0, -6.0]]),
+        start.p_WE, start.R_WE)
+
+
 @pytest.mark.parametrize("with_f_hat", [False, True])
-def test_controller_update_is_the_written_out_law(model, trajectory, with_f_hat):
-    controller = _controller(trajectory, k_i=K_I)
+@pytest.mark.parametrize("reference", ["circle", "rotating_waypoints"])
+def test_controller_update_is_the_written_out_law(model, trajectory, with_f_hat,
+                                                  reference):
+    if reference == "rotating_waypoints":
+        trajectory = _rotating_waypoints(model)
+        assert np.linalg.norm(trajectory.pose_and_derivatives(2.3).xdot_d[3:]) > 0
+    controller = _controller(k_i=K_I)
     state = model.evaluate(Q)
     xdot_hat = np.array([0.03, -0.02, 0.01, 0.05, -0.04, 0.02])
     x_tilde = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0]) * 1e-4
@@ -105,6 +139,7 @@ def test_controller_update_is_the_written_out_law(model, trajectory, with_f_hat)
     t = 2.3
     context = controller.CreateDefaultContext()
     context.SetTime(t)
+    fix_reference_inputs(controller, context, trajectory.pose_and_derivatives(t))
     controller.get_input_port_opspace().FixValue(context, state)
     controller.get_input_port_xdot_hat().FixValue(context, xdot_hat)
     controller.get_input_port_x_tilde().FixValue(context, x_tilde)
@@ -131,35 +166,104 @@ def test_controller_update_is_the_written_out_law(model, trajectory, with_f_hat)
     np.testing.assert_allclose(values[0], F, rtol=1e-11, atol=1e-9)
     np.testing.assert_allclose(values[1], Gamma, rtol=1e-11, atol=1e-9)
     np.testing.assert_allclose(values[2], e, rtol=1e-12, atol=1e-15)
-    # The law is the pure function the system calls.
-    F_f, Gamma_f, e_f = observer_based_control_law(
+    # The law is the pure function the system calls; it returns a NamedTuple
+    # (F, Gamma, e) that still unpacks as a 3-tuple.
+    command = observer_based_control_law(
         state, trajectory.pose_and_derivatives(t), xdot_hat, x_tilde, f_hat,
         K_S, K_ND, K_I)
+    assert isinstance(command, ObserverBasedCommand)
+    F_f, Gamma_f, e_f = command
     np.testing.assert_array_equal(F_f, values[0])
     np.testing.assert_array_equal(Gamma_f, values[1])
     np.testing.assert_array_equal(e_f, values[2])
+    assert command.F is F_f and command.Gamma is Gamma_f and command.e is e_f
 
 
 # --- (c) a physical answer ------------------------------------------------------
 
+def _gravity(model, q):
+    plant = model.plant
+    plant_context = plant.CreateDefaultContext()
+    plant.SetPositions(plant_context, q)
+    return -plant.CalcGravityGeneralizedForces(plant_context)
+
+
 def test_zero_error_and_zero_velocity_give_gravity_compensation(model):
     state = model.evaluate(Q)
-    at_rest = CircleTrajectory(CircleTrajectoryConfig(), state.p_WE, state.R_WE)
-    controller = _controller(at_rest, k_i=K_I)
+    at_rest = CircleTrajectory(Circle(), state.p_WE, state.R_WE)
+    controller = _controller(k_i=K_I)
     context = controller.CreateDefaultContext()  # t = 0: x_d = x(Q), at rest
+    fix_reference_inputs(controller, context, at_rest.pose_and_derivatives(0.0))
     controller.get_input_port_opspace().FixValue(context, state)
     controller.get_input_port_xdot_hat().FixValue(context, np.zeros(6))
     controller.get_input_port_x_tilde().FixValue(context, np.zeros(6))
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    plant = model.plant
-    plant_context = plant.CreateDefaultContext()
-    plant.SetPositions(plant_context, Q)
-    g = -plant.CalcGravityGeneralizedForces(plant_context)
+    g = _gravity(model, Q)
     np.testing.assert_allclose(update.get_vector(0).CopyToVector(), g,
                                rtol=1e-10, atol=1e-10)  # Γ = g(q)
     np.testing.assert_allclose(
         controller.get_output_port_F_command().Eval(context), state.p,
         rtol=1e-10, atol=1e-10)  # F = p(x)
+    np.testing.assert_allclose(update.get_vector(1).CopyToVector(), np.zeros(6),
+                               atol=1e-15)
+
+
+class _PoseHold(LeafSystem):
+    """A user's reference source that is not a TaskReferenceSource: the three
+    reference outputs of one fixed pose, at rest."""
+
+    def __init__(self, p_WEd, R_WEd):
+        super().__init__()
+        X_WEd = RigidTransform(RotationMatrix(R_WEd), p_WEd)
+        self.DeclareAbstractOutputPort(
+            "X_WEd", lambda: AbstractValue.Make(RigidTransform()),
+            lambda context, output: output.set_value(X_WEd))
+        for name in ("xdot_d", "xddot_d"):
+            self.DeclareVectorOutputPort(
+                name, 6, lambda context, output: output.SetFromVector(
+                    np.zeros(6)))
+
+
+@pytest.mark.parametrize("source_kind", ["hold_trajectory", "user_system",
+                                         "primitives"])
+def test_reference_from_another_source_at_rest_gives_gravity_compensation(
+        model, source_kind):
+    """The reference inputs fed by a source other than the circle's (a hold of
+    the start pose): x = x_d, x̂̇ = ẋ_d = ẍ_d = 0 and x̃ = 0 give F = p(x) and
+    Γ = g(q), at a time where the circle would be moving."""
+    state = model.evaluate(Q)
+    builder = DiagramBuilder()
+    controller = builder.AddSystem(_controller(k_i=K_I))
+    if source_kind == "hold_trajectory":
+        source = builder.AddSystem(TaskReferenceSource(
+            HoldTrajectory(Hold(), state.p_WE, state.R_WE)))
+        connect_reference(builder, source, controller)
+    elif source_kind == "user_system":
+        source = builder.AddSystem(_PoseHold(state.p_WE, state.R_WE))
+        connect_reference(builder, source, controller)
+    else:  # Drake's primitives, connected by hand
+        pose = builder.AddSystem(ConstantValueSource(AbstractValue.Make(
+            RigidTransform(RotationMatrix(state.R_WE), state.p_WE))))
+        zero = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
+        builder.Connect(pose.get_output_port(),
+                        controller.get_input_port_X_WEd())
+        builder.Connect(zero.get_output_port(),
+                        controller.get_input_port_xdot_d())
+        builder.Connect(zero.get_output_port(),
+                        controller.get_input_port_xddot_d())
+    builder.ExportInput(controller.get_input_port_opspace(), "opspace")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    context.SetTime(2.3)
+    diagram.get_input_port(0).FixValue(context, state)
+    ctx = controller.GetMyMutableContextFromRoot(context)
+    controller.get_input_port_xdot_hat().FixValue(ctx, np.zeros(6))
+    controller.get_input_port_x_tilde().FixValue(ctx, np.zeros(6))
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(ctx),
+                               state.p, rtol=1e-10, atol=1e-10)  # F = p(x)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(ctx)
+    np.testing.assert_allclose(update.get_vector(0).CopyToVector(),
+                               _gravity(model, Q), rtol=1e-10, atol=1e-10)
     np.testing.assert_allclose(update.get_vector(1).CopyToVector(), np.zeros(6),
                                atol=1e-15)
 
@@ -172,12 +276,14 @@ def test_backward_difference_x_tilde_is_zero_so_k_i_has_no_effect(model,
     source = builder.AddSystem(ConstantVectorSource(Q))
     opspace = builder.AddSystem(OperationalSpaceDynamics(model))
     bd = builder.AddSystem(BackwardDifferenceVelocity(time_step=T))
-    with_k_i = builder.AddSystem(_controller(trajectory, k_i=K_I))
-    without_k_i = builder.AddSystem(_controller(trajectory))
+    reference = builder.AddSystem(TaskReferenceSource(trajectory))
+    with_k_i = builder.AddSystem(_controller(k_i=K_I))
+    without_k_i = builder.AddSystem(_controller())
     builder.Connect(source.get_output_port(), opspace.get_input_port_q_measured())
     builder.Connect(source.get_output_port(), bd.get_input_port_q_measured())
     builder.Connect(opspace.get_output_port_opspace(), bd.get_input_port_opspace())
     for controller in (with_k_i, without_k_i):
+        connect_reference(builder, reference, controller)
         builder.Connect(opspace.get_output_port_opspace(),
                         controller.get_input_port_opspace())
         builder.Connect(bd.get_output_port_xdot_hat(),
@@ -303,8 +409,10 @@ def test_add_observer_controller_names_and_logs():
     config = ObserverController(k_nd=TEST_K_ND)
     builder, parts = _loop_parts(config, duration=1.0)
     systems = add_observer_controller(builder, parts, config)
-    for name in ("opspace", "observer", "controller"):
+    for name in ("opspace", "task_reference", "observer", "controller"):
         assert builder.GetSubsystemByName(name) is systems[name]
+    assert isinstance(systems["task_reference"], TaskReferenceSource)
+    assert systems["task_reference"].trajectory() is parts.trajectory
     assert systems["velocity_estimate"] == "observer.qdot_hat"
     for system_name, ports in systems["logged_outputs"].items():
         for port in ports:

@@ -5,6 +5,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from drake_osc.loops.runner import run
@@ -105,3 +106,19 @@ def test_swap_velocity_source_example():
     for label in ("observer", "backward_difference"):
         assert results[label]["status"] == "ok"
         assert len(results[label]["velocity_rms_error"]) == 6
+
+
+def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
+    """A user's own task through the reference ports: contact is made, the
+    controller ends in force/motion control, the wipe and the turn to the
+    normal are tracked (the force figures are printed, not asserted: the
+    rigid contact chatters, see the issue on contact)."""
+    example = _load("tilted_wipe.py")
+    figures = example.run(duration=5.0)
+    assert figures["contact"]
+    assert 0.3 < figures["impact_time_s"] < 1.5  # 5 mm at 10 mm/s, after the turn
+    assert figures["final_mode"] == 2
+    assert figures["wipe_max_abs_error_along_x_mm"] < 10.0
+    assert figures["orientation_max_abs_error_deg"] < 1.0
+    normal = example.surface_normal(10.0)
+    assert normal @ [0.0, 0.0, 1.0] == pytest.approx(np.cos(np.deg2rad(10.0)))

@@ -14,28 +14,35 @@ import typing
 import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_file
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
 
+from drake_osc.common.thesis import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
+                                     CH8_OC_K_ND, CH8_OC_K_S)
 from drake_osc.loops import runner
 from drake_osc.loops import scenario as S
 from drake_osc.loops.force_motion import (
-    CH8_OC_K_I,
-    CH8_OC_K_ND,
-    CH8_OC_K_S,
     ForceMotionController,
     add_force_motion_controller,
 )
+from drake_osc.loops.registry import CONTROLLER_KINDS
 from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.force_motion import (
     ForceMotionParameters,
     ParallelForceMotionController,
+    approach_direction_W,
+    approach_reference,
     force_integral_step,
     parallel_force_motion_law,
     sensor_pose_in_tool_frame,
     sensor_wrench_at_tool,
 )
 from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference,
+                                                fix_reference_inputs)
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)
@@ -48,6 +55,9 @@ X_TILDE = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0]) * 1e-4
 F_HAT = np.array([0.4, -0.2, 0.3, 0.02, 0.01, -0.03])
 F_S = np.array([1.5, -0.7, -9.0, 0.05, -0.08, 0.02])
 INTEGRAL = np.array([0.0, 0.0, -0.3, 0.0, 0.0, 0.0])
+# A desired wrench on the f_d_W port, other than the configured [0, 0, -10; 0]:
+# pressing harder, tilted, with a desired moment.
+F_D_W = np.array([1.0, -2.0, -15.0, 0.1, -0.2, 0.05])
 
 
 @pytest.fixture(scope="module")
@@ -68,20 +78,12 @@ def tip_z():
     return handles.tool_tip_frame.CalcPoseInWorld(context).translation()[2]
 
 
-@pytest.fixture(scope="module")
-def registered():
-    """ForceMotionController in scenario.py's controller union and builders
-    (a no-op once scenario.py registers it)."""
-    patch = pytest.MonkeyPatch()
-    if ForceMotionController not in S.CONTROLLER_BUILDERS:
-        patch.setitem(S.CONTROLLER_BUILDERS, ForceMotionController,
-                      add_force_motion_controller)
+def test_force_motion_controller_is_a_registered_kind():
+    """ForceMotionController is in the registry and the scenario's controller
+    union (YAML `!ForceMotionController`)."""
+    assert CONTROLLER_KINDS[ForceMotionController] is add_force_motion_controller
     field = {f.name: f for f in dc.fields(S.Scenario)}["controller"]
-    if ForceMotionController not in typing.get_args(field.type):
-        patch.setattr(field, "type", typing.Union[  # noqa: UP007 (a tuple)
-            typing.get_args(field.type) + (ForceMotionController,)])
-    yield
-    patch.undo()
+    assert ForceMotionController in typing.get_args(field.type)
 
 
 def _params(**overrides):
@@ -91,15 +93,29 @@ def _params(**overrides):
     return ForceMotionParameters.make(**values)
 
 
-def _controller(trajectory, X_TS, **overrides):
+def _controller(X_TS, **overrides):
     return ParallelForceMotionController(time_step=T, parameters=_params(
-        **overrides), trajectory=trajectory, X_TS=X_TS)
+        **overrides), X_TS=X_TS)
 
 
-def _context(controller, state, *, mode, blend=0.7, t=2.3, integral=INTEGRAL,
-             offset=0.0, f_hat=True):
+LATCHED = ("actuation", "tracking_error", "force_error", "f_contact")
+
+
+def _latched_after_update(controller, context):
+    """(update, {latched output: value after the periodic update}); the
+    latched outputs are state, read in a fresh context holding the update."""
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    after = controller.CreateDefaultContext()
+    after.SetDiscreteState(update)
+    return update, {name: controller.GetOutputPort(name).Eval(after).copy()
+                    for name in LATCHED}
+
+
+def _context(controller, state, trajectory, *, mode, blend=0.7, t=2.3,
+             integral=INTEGRAL, offset=0.0, f_hat=True, f_d_W=None):
     context = controller.CreateDefaultContext()
     context.SetTime(t)
+    fix_reference_inputs(controller, context, trajectory.pose_and_derivatives(t))
     controller.get_input_port_opspace().FixValue(context, state)
     controller.get_input_port_xdot_hat().FixValue(context, XDOT_HAT)
     controller.get_input_port_x_tilde().FixValue(context, X_TILDE)
@@ -108,6 +124,8 @@ def _context(controller, state, *, mode, blend=0.7, t=2.3, integral=INTEGRAL,
     controller.get_input_port_blend().FixValue(context, [blend])
     if f_hat:
         controller.get_input_port_f_hat().FixValue(context, F_HAT)
+    if f_d_W is not None:
+        controller.get_input_port_f_d_W().FixValue(context, f_d_W)
     context.SetDiscreteState(controller.force_integral_state_index(), integral)
     context.SetDiscreteState(controller.approach_offset_state_index(), [offset])
     return context
@@ -115,32 +133,39 @@ def _context(controller, state, *, mode, blend=0.7, t=2.3, integral=INTEGRAL,
 
 # --- (a) topology -----------------------------------------------------------
 
-def test_ports_and_feedthrough(trajectory, X_TS):
-    controller = _controller(trajectory, X_TS)
+def test_ports_and_feedthrough(X_TS):
+    controller = _controller(X_TS)
     inputs = [controller.get_input_port(i).get_name()
               for i in range(controller.num_input_ports())]
     outputs = [controller.get_output_port(i).get_name()
                for i in range(controller.num_output_ports())]
-    assert inputs == ["opspace", "xdot_hat", "x_tilde", "F_S", "mode", "blend",
-                      "f_hat"]
-    assert outputs == ["F_command", "F_observer", "actuation", "tracking_error",
+    assert inputs == ["opspace", "X_WEd", "xdot_d", "xddot_d", "xdot_hat",
+                      "f_hat", "x_tilde", "F_S", "mode", "blend", "f_d_W"]
+    assert outputs == ["F_command", "actuation", "tracking_error", "F_observer",
                        "force_error", "f_contact"]
+    for name, size in (("xdot_d", 6), ("xddot_d", 6), ("f_d_W", 6), ("F_S", 6),
+                       ("mode", 1), ("blend", 1)):
+        assert controller.GetInputPort(name).size() == size
     index = {name: i for i, name in enumerate(outputs)}
     for i, name in enumerate(inputs):
         # F_command and F_observer are this tick's law (the observer integrates
-        # with it); everything else is latched state.
-        for latched in ("actuation", "tracking_error", "force_error",
-                        "f_contact"):
+        # with it): every input, the reference and f_d_W included, feeds
+        # through; everything else is latched state.
+        for latched in LATCHED:
             assert not controller.HasDirectFeedthrough(i, index[latched])
-        if name != "opspace":  # abstract: Drake cannot tell, assumes yes
-            assert controller.HasDirectFeedthrough(i, index["F_command"])
+        for law in ("F_command", "F_observer"):
+            assert controller.HasDirectFeedthrough(i, index[law]), (name, law)
 
 
-def test_the_loop_builds_without_algebraic_loop(registered):
+def test_the_loop_builds_without_algebraic_loop():
     loop = S.build_closed_loop(_contact_scenario(0.01))
     systems = loop.systems
-    for name in ("opspace", "observer", "impact_switch", "controller"):
+    for name in ("opspace", "task_reference", "observer", "impact_switch",
+                 "controller"):
         assert systems[name].get_name() == name
+    assert isinstance(systems["task_reference"], TaskReferenceSource)
+    # No force profile configured: f_d_W is left unconnected (the default).
+    assert "desired_force" not in systems
     observer = systems["observer"]
     assert not observer.HasDirectFeedthrough(
         observer.get_input_port_F_command().get_index(),
@@ -161,30 +186,34 @@ def test_with_every_axis_in_motion_control_it_is_the_chapter_4_law(
     F_m, Gamma_m, e_m = observer_based_control_law(
         state, ref, XDOT_HAT, X_TILDE, F_HAT, K_S, K_ND, K_I)
     for compensation in ("full", "selected"):
-        controller = _controller(trajectory, X_TS, sigma_F=[1, 1, 1],
-                                 sigma_M=[1, 1, 1],
+        controller = _controller(X_TS, sigma_F=[1, 1, 1], sigma_M=[1, 1, 1],
                                  gravity_compensation=compensation)
         for mode in (DAMPING, FORCE_MOTION):
-            context = _context(controller, state, mode=mode)
+            context = _context(controller, state, trajectory, mode=mode)
             np.testing.assert_allclose(
                 controller.get_output_port_F_command().Eval(context), F_m,
                 rtol=1e-12, atol=1e-10)
-            update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-            np.testing.assert_allclose(update.get_vector(0).CopyToVector(),
-                                       Gamma_m, rtol=1e-12, atol=1e-10)
-            np.testing.assert_array_equal(update.get_vector(1).CopyToVector(),
-                                          e_m)
+            _, latched = _latched_after_update(controller, context)
+            np.testing.assert_allclose(latched["actuation"], Gamma_m,
+                                       rtol=1e-12, atol=1e-10)
+            np.testing.assert_array_equal(latched["tracking_error"], e_m)
             np.testing.assert_array_equal(
                 controller.get_output_port_F_observer().Eval(context), F_m)
 
 
-def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS):
+@pytest.mark.parametrize("f_d_port", ["unconnected", "connected"])
+def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
+                                                        f_d_port):
     """Mode 2: f = Ω(f*_motion − p) + p + Λ Ω̄ f_sigmoid(K_pf e + K_if ∫e)
-    + Ω̄ f_sensor, with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T."""
+    + Ω̄ f_sensor, with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T;
+    f_d the configured [0, 0, −10] N, or F_D_W on the f_d_W port."""
     state = model.evaluate(Q)
     blend = 0.7
-    controller = _controller(trajectory, X_TS)
-    context = _context(controller, state, mode=FORCE_MOTION, blend=blend)
+    controller = _controller(X_TS)
+    connected = f_d_port == "connected"
+    f_d = F_D_W if connected else np.r_[0, 0, -10.0, 0, 0, 0]
+    context = _context(controller, state, trajectory, mode=FORCE_MOTION,
+                       blend=blend, f_d_W=F_D_W if connected else None)
 
     R = state.R_WE                                   # R_WT: T is the tool tip
     F_m, _, _ = observer_based_control_law(
@@ -199,7 +228,7 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS)
     f_T = F_S[:3]
     tau_T = F_S[3:] - np.cross([0, 0, 0.12], f_T)
     f_sensor_T = np.r_[f_T, tau_T]
-    e_force = np.r_[R.T @ [0, 0, -10.0], 0, 0, 0] + f_sensor_T   # (8.5)
+    e_force = np.r_[R.T @ f_d[:3], R.T @ f_d[3:]] + f_sensor_T   # (8.5)
     K_pf = np.array([0.05] * 3 + [0] * 3)
     K_if = np.array([2.0] * 3 + [0] * 3)
     f_star = blend * (K_pf * e_force + K_if * INTEGRAL)           # (8.49)
@@ -210,15 +239,12 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS)
         context), F, rtol=1e-12, atol=1e-10)
     np.testing.assert_array_equal(controller.get_output_port_F_observer().Eval(
         context), F_m)                               # (8.11): f*_motion
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
-    # State groups: Γ, e, force error, f_contact, ∫e_force, approach offset.
-    np.testing.assert_allclose(update.get_vector(0).CopyToVector(),
-                               state.J.T @ F, rtol=1e-12, atol=1e-9)
+    update, latched = _latched_after_update(controller, context)
+    np.testing.assert_allclose(latched["actuation"], state.J.T @ F,
+                               rtol=1e-12, atol=1e-9)
     f_contact_W = -np.r_[R @ f_T, R @ tau_T]
-    np.testing.assert_allclose(update.get_vector(3).CopyToVector(), f_contact_W,
-                               atol=1e-14)
-    np.testing.assert_allclose(update.get_vector(2).CopyToVector(),
-                               np.r_[0, 0, -10.0, 0, 0, 0] - f_contact_W,
+    np.testing.assert_allclose(latched["f_contact"], f_contact_W, atol=1e-14)
+    np.testing.assert_allclose(latched["force_error"], f_d - f_contact_W,
                                atol=1e-14)
     # ∫e integrates on the force axes only (σ < 1: the tool's z), offset held.
     np.testing.assert_allclose(
@@ -226,9 +252,20 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS)
         INTEGRAL + T * np.r_[0, 0, e_force[2], 0, 0, 0], atol=1e-15)
     assert update.get_vector(controller.approach_offset_state_index())[0] == 0.0
 
+    # The law is the pure function the system calls, with f_d as its last
+    # argument.
+    command = parallel_force_motion_law(
+        state, trajectory.pose_and_derivatives(2.3), XDOT_HAT, X_TILDE, F_HAT,
+        F_S, FORCE_MOTION, blend, INTEGRAL, 0.0, controller.parameters(), X_TS,
+        f_d)
+    np.testing.assert_array_equal(
+        controller.get_output_port_F_command().Eval(context), command.F)
+    np.testing.assert_allclose(command.e_force_T, e_force, atol=1e-14)
+
     # "total": the observer integrates f − f_contact.
-    total = _controller(trajectory, X_TS, observer_force="total")
-    context = _context(total, state, mode=FORCE_MOTION, blend=blend)
+    total = _controller(X_TS, observer_force="total")
+    context = _context(total, state, trajectory, mode=FORCE_MOTION, blend=blend,
+                       f_d_W=F_D_W if connected else None)
     np.testing.assert_allclose(total.get_output_port_F_observer().Eval(context),
                                F - f_contact_W, rtol=1e-12, atol=1e-10)
 
@@ -236,7 +273,7 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS)
 def test_damping_and_approach_modes(model, trajectory, X_TS):
     state = model.evaluate(Q)
     R = state.R_WE
-    controller = _controller(trajectory, X_TS, damping_gain_per_s=80.0,
+    controller = _controller(X_TS, damping_gain_per_s=80.0,
                              approach_speed_m_per_s=0.01)
     F_m, _, _ = observer_based_control_law(
         state, trajectory.pose_and_derivatives(2.3), XDOT_HAT, X_TILDE, F_HAT,
@@ -245,7 +282,7 @@ def test_damping_and_approach_modes(model, trajectory, X_TS):
         np.eye(2), R.T)
     Omega_bar = np.kron(np.eye(2), R) @ np.diag([0, 0, 0.9, 0, 0, 0])
     # Mode 1 (8.46)-(8.47) along the force axes: f*_damp = −K_d x̂̇ (in T).
-    context = _context(controller, state, mode=DAMPING)
+    context = _context(controller, state, trajectory, mode=DAMPING)
     f_damp_T = -80.0 * np.kron(np.eye(2), R.T) @ XDOT_HAT
     F = Omega @ (F_m - state.p) + state.p + state.Lambda @ Omega_bar @ f_damp_T
     np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
@@ -256,7 +293,7 @@ def test_damping_and_approach_modes(model, trajectory, X_TS):
         np.zeros(6))                                 # reset outside mode 2
     # Mode 0: the ch. 4 law toward x_d moved by d along n = f_d/|f_d| = −Z.
     d = 0.002
-    context = _context(controller, state, mode=APPROACH, offset=d)
+    context = _context(controller, state, trajectory, mode=APPROACH, offset=d)
     p_d, R_d, xd_dot, xd_ddot = trajectory.pose_and_derivatives(2.3)
     xd_dot = xd_dot + np.r_[0, 0, -0.01, 0, 0, 0]
     F_0, _, _ = observer_based_control_law(
@@ -273,15 +310,14 @@ def test_zero_error_at_rest_holds_gravity_and_selected_scales_it(model, X_TS):
     """At rest on the trajectory, out of contact, blend 0: "full" commands p;
     the literal Ω f*_motion of (8.2) commands Ω p (σ_FZ = 0.1 of the weight)."""
     state = model.evaluate(Q0)
-    at_rest = CircleTrajectory(CircleTrajectoryConfig(axes="xy"), state.p_WE,
-                               state.R_WE)
+    at_rest = CircleTrajectory(Circle(axes="xy"), state.p_WE, state.R_WE)
     for compensation, expected in (("full", state.p),
                                    ("selected",
                                     np.diag([1, 1, 0.1, 1, 1, 1]) @ state.p)):
-        controller = _controller(at_rest, X_TS, gravity_compensation=compensation,
+        controller = _controller(X_TS, gravity_compensation=compensation,
                                  sensor_feedforward="none")
-        context = _context(controller, state, mode=FORCE_MOTION, blend=0.0, t=0.0,
-                           f_hat=False)
+        context = _context(controller, state, at_rest, mode=FORCE_MOTION,
+                           blend=0.0, t=0.0, f_hat=False)
         for port, value in ((controller.get_input_port_xdot_hat(), np.zeros(6)),
                             (controller.get_input_port_x_tilde(), np.zeros(6)),
                             (controller.get_input_port_F_S(), np.zeros(6))):
@@ -289,6 +325,95 @@ def test_zero_error_at_rest_holds_gravity_and_selected_scales_it(model, X_TS):
         np.testing.assert_allclose(
             controller.get_output_port_F_command().Eval(context), expected,
             atol=1e-10)
+
+
+def test_unconnected_f_d_W_is_the_configured_wrench_and_a_connected_one_wins(
+        model, trajectory, X_TS):
+    """f_d_W unconnected: f_d = parameters.desired_wrench_W() (here not the
+    default −10 N, to tell them apart); connected (fixed, or by a source in a
+    diagram): its value. The force error output (f_d − f_contact, W), the
+    law's e_force_T (R_TW f_d − f_contact_T) and F follow it."""
+    state = model.evaluate(Q)
+    R = state.R_WE
+    controller = _controller(X_TS, desired_force_W=(0.5, 0.0, -7.0))
+    params = controller.parameters()
+    configured = params.desired_wrench_W()
+    np.testing.assert_array_equal(configured, [0.5, 0.0, -7.0, 0, 0, 0])
+    f_sensor_T, f_sensor_W = sensor_wrench_at_tool(F_S, R, X_TS)
+    rotate = np.kron(np.eye(2), R.T)
+
+    def check(context, f_d):
+        law = controller.EvalLaw(context)
+        np.testing.assert_allclose(law.e_force_T, rotate @ f_d + f_sensor_T,
+                                   atol=1e-14)
+        expected = parallel_force_motion_law(
+            state, trajectory.pose_and_derivatives(2.3), XDOT_HAT, X_TILDE,
+            F_HAT, F_S, FORCE_MOTION, 0.7, INTEGRAL, 0.0, params, X_TS, f_d)
+        np.testing.assert_array_equal(
+            controller.get_output_port_F_command().Eval(context), expected.F)
+        _, latched = _latched_after_update(controller, context)
+        np.testing.assert_allclose(latched["force_error"], f_d + f_sensor_W,
+                                   atol=1e-14)
+        np.testing.assert_allclose(latched["f_contact"], -f_sensor_W,
+                                   atol=1e-14)
+        return expected.F
+
+    unconnected = _context(controller, state, trajectory, mode=FORCE_MOTION)
+    assert not controller.get_input_port_f_d_W().HasValue(unconnected)
+    F_default = check(unconnected, configured)
+    fixed = _context(controller, state, trajectory, mode=FORCE_MOTION,
+                     f_d_W=F_D_W)
+    F_fixed = check(fixed, F_D_W)
+    assert np.linalg.norm(F_fixed - F_default) > 1e-3  # K_pf e_force moved F
+
+    # Connected in a diagram: a constant source of F_D_W.
+    builder = DiagramBuilder()
+    system = builder.AddSystem(controller)
+    wrench = builder.AddSystem(ConstantVectorSource(F_D_W))
+    builder.Connect(wrench.get_output_port(), system.get_input_port_f_d_W())
+    reference = builder.AddSystem(TaskReferenceSource(trajectory))
+    connect_reference(builder, reference, system)
+    for name in ("opspace", "xdot_hat", "x_tilde", "F_S", "mode", "blend",
+                 "f_hat"):
+        builder.ExportInput(system.GetInputPort(name), name)
+    diagram = builder.Build()
+    root = diagram.CreateDefaultContext()
+    root.SetTime(2.3)
+    for name, value in (("opspace", state), ("xdot_hat", XDOT_HAT),
+                        ("x_tilde", X_TILDE), ("F_S", F_S),
+                        ("mode", [float(FORCE_MOTION)]), ("blend", [0.7]),
+                        ("f_hat", F_HAT)):
+        diagram.GetInputPort(name).FixValue(root, value)
+    context = system.GetMyMutableContextFromRoot(root)
+    context.SetDiscreteState(system.force_integral_state_index(), INTEGRAL)
+    np.testing.assert_array_equal(check(context, F_D_W), F_fixed)
+
+
+def test_the_approach_follows_the_connected_desired_force(model, trajectory,
+                                                          X_TS):
+    """Mode 0 moves x_d along n = f_d/|f_d| of the CURRENT f_d: with F_D_W on
+    the port, along its (tilted) force, not the configured −Z."""
+    n = approach_direction_W(F_D_W)
+    np.testing.assert_allclose(n, F_D_W[:3] / np.linalg.norm(F_D_W[:3]))
+    np.testing.assert_array_equal(approach_direction_W(np.zeros(6)), np.zeros(3))
+    np.testing.assert_array_equal(
+        approach_direction_W(_params().desired_wrench_W()), [0, 0, -1.0])
+    state = model.evaluate(Q)
+    controller = _controller(X_TS, approach_speed_m_per_s=0.01)
+    d = 0.002
+    context = _context(controller, state, trajectory, mode=APPROACH, offset=d,
+                       f_d_W=F_D_W)
+    p_d, R_d, xd_dot, xd_ddot = trajectory.pose_and_derivatives(2.3)
+    shifted = approach_reference(trajectory.pose_and_derivatives(2.3),
+                                 controller.parameters(), APPROACH, d, F_D_W)
+    np.testing.assert_allclose(shifted.p_WEd, p_d + d * n, atol=1e-15)
+    np.testing.assert_allclose(shifted.xdot_d, xd_dot + np.r_[0.01 * n, 0, 0, 0],
+                               atol=1e-15)
+    F_0, _, _ = observer_based_control_law(
+        state, (p_d + d * n, R_d, xd_dot + np.r_[0.01 * n, 0, 0, 0], xd_ddot),
+        XDOT_HAT, X_TILDE, F_HAT, K_S, K_ND, K_I)
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
+        context), F_0, rtol=1e-12, atol=1e-10)
 
 
 def test_sensor_reading_becomes_the_contact_force_at_the_tip(X_TS):
@@ -320,24 +445,41 @@ def test_integral_anti_windup_and_reset():
 
 def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
     state = model.evaluate(Q)
-    with pytest.raises(ValueError, match="mode = 3"):
+    params = _params()
+    with pytest.raises(ValueError, match="mode = 3: allowed"):
         parallel_force_motion_law(
             state, trajectory.pose_and_derivatives(0.0), XDOT_HAT, X_TILDE,
-            F_HAT, F_S, 3, 0.0, INTEGRAL, 0.0, _params(), X_TS)
-    controller = _controller(trajectory, X_TS)
-    context = _context(controller, state, mode=FORCE_MOTION)
+            F_HAT, F_S, 3, 0.0, INTEGRAL, 0.0, params, X_TS,
+            params.desired_wrench_W())
+    controller = _controller(X_TS)
+    context = _context(controller, state, trajectory, mode=FORCE_MOTION)
     controller.get_input_port_mode().FixValue(context, [1.5])
-    with pytest.raises(ValueError, match="mode = 1.5"):
+    with pytest.raises(ValueError, match="mode = 1.5: allowed"):
         controller.get_output_port_F_command().Eval(context)
-    for field, value in (("sigma_F", [1, 1, 2]), ("k_s", [1.0] * 5),
-                         ("sensor_feedforward", "plus"),
-                         ("observer_force", "both"),
-                         ("damping_gain_per_s", -1.0)):
-        with pytest.raises(ValueError, match=field):
+    owner = r"ParallelForceMotionController\."
+    for field, value, match in (
+            ("sigma_F", [1, 1, 2], r"sigma_F\[2\] = 2 .*allowed 3 finite "
+                                   r"values, each >= 0 and <= 1"),
+            ("k_s", [1.0] * 5, r"k_s = \[1.0, 1.0, 1.0, 1.0, 1.0\] has 5 "
+                               r"values: allowed 6"),
+            ("sensor_feedforward", "plus", r"sensor_feedforward = 'plus': "
+                                           r"allowed 'plus_f_sensor'"),
+            ("observer_force", "both", r"observer_force = 'both': allowed "
+                                       r"'motion', 'total'"),
+            ("damping_gain_per_s", -1.0, r"damping_gain_per_s = -1.0: allowed "
+                                         r"one finite number >= 0")):
+        with pytest.raises(ValueError, match=owner + match):
             _params(**{field: value})
     with pytest.raises(ValueError, match="X_TS"):
         ParallelForceMotionController(time_step=T, parameters=_params(),
-                                      trajectory=trajectory, X_TS=np.eye(4))
+                                      X_TS=np.eye(4))
+    with pytest.raises(ValueError, match="parameters"):
+        ParallelForceMotionController(time_step=T, parameters=None, X_TS=X_TS)
+    with pytest.raises(ValueError, match=owner + r"time_step = 0.0: allowed"):
+        ParallelForceMotionController(time_step=0.0, parameters=_params(),
+                                      X_TS=X_TS)
+    with pytest.raises(ValueError, match="pose_and_derivatives"):
+        TaskReferenceSource(object())
 
 
 # --- configuration and scenarios ----------------------------------------------
@@ -362,7 +504,7 @@ def test_config_errors_name_the_field(field, value):
     ("ch8_oc_damping", "observer", True),
     ("ch8_oc_no_damping", "observer", False),
     ("ch8_bd_damping", "backward_difference", True)])
-def test_contact_scenarios(registered, tip_z, name, source, damping):
+def test_contact_scenarios(tip_z, name, source, damping):
     scenario = S.load_scenario(name)
     surface = scenario.station.surface
     assert surface.enabled
@@ -370,7 +512,8 @@ def test_contact_scenarios(registered, tip_z, name, source, damping):
     assert surface.stiffness_N_per_m == 1e6
     controller = scenario.controller
     assert isinstance(controller, ForceMotionController)
-    assert controller.desired_force_N == [0.0, 0.0, -10.0]
+    assert controller.desired_force_N == list(CH8_DESIRED_FORCE_N) == [
+        0.0, 0.0, -10.0]
     assert controller.sigma_F == [1.0, 1.0, 0.1]
     assert controller.velocity_source == source
     assert controller.damping_enabled is damping
@@ -392,7 +535,7 @@ def _contact_scenario(duration, **controller):
     surface.height_m = (handles.tool_tip_frame.CalcPoseInWorld(context)
                         .translation()[2] - GAP)
     surface.friction_coefficient = 0.0
-    scenario.trajectory = CircleTrajectoryConfig(axes="xy", frequency_hz=0.2)
+    scenario.trajectory = Circle(axes="xy", frequency_hz=0.2)
     scenario.controller = ForceMotionController(**controller)
     scenario.metrics.error_window_s = [duration / 2, -1.0]
     return scenario
@@ -421,12 +564,12 @@ def _transitions(mode):
 
 
 @pytest.fixture(scope="module")
-def damping_run(registered):
+def damping_run():
     return _run(4.0)
 
 
 @pytest.fixture(scope="module")
-def no_damping_run(registered):
+def no_damping_run():
     return _run(4.0, damping_enabled=False)
 
 
@@ -461,14 +604,14 @@ def test_without_damping_the_simulated_impact_is_still_stable(no_damping_run,
     assert abs(np.min(fig["f_z"]) - np.min(damped["f_z"])) < 10.0
 
 
-def test_observer_driven_by_the_total_force_also_settles(registered):
+def test_observer_driven_by_the_total_force_also_settles():
     fig = _contact_figures(_run(4.0, observer_force="total"))
     f_settled = fig["f_z"][fig["settled"]]
     assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
     assert np.all(fig["e_xy_mm"] < 5.0)
 
 
-def test_the_same_scenario_gives_the_same_run(registered):
+def test_the_same_scenario_gives_the_same_run():
     first, second = _run(0.7), _run(0.7)
     for key in ("cheat.state", "controller.F_command", "impact_switch.mode"):
         np.testing.assert_array_equal(first.logs[key][1], second.logs[key][1])

@@ -1,5 +1,6 @@
-"""Tests of drake_osc.math.friction: model (2.5), regressor (5.13), presets, and the
-truth-side JointFriction (topology, one update by hand, stick/slip on the PUMA)."""
+"""Tests of drake_osc.math.friction (model (2.5), regressor (5.13), parameters)
+and drake_osc.station.joint_friction (presets and the truth-side JointFriction:
+topology, one update by hand, stick/slip on the PUMA)."""
 
 import numpy as np
 import pytest
@@ -9,18 +10,21 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_osc.common import thesis
 from drake_osc.station import puma560 as P
 from drake_osc.math.friction import (
-    FRICTION_PRESETS,
     FrictionParameters,
-    JointFriction,
     elastoplastic_friction_step,
-    friction_preset,
     friction_regressor,
-    puma560_reflected_inertia,
     stribeck_friction,
 )
-from drake_osc.station.models import add_robot
+from drake_osc.station.joint_friction import (
+    FRICTION_PRESETS,
+    JointFriction,
+    friction_preset,
+    puma560_reflected_inertia,
+)
+from drake_osc.station.robot import add_robot
 
 H = 1e-3  # plant step [s]
 Q0 = np.array([0.0, 0.6, -2.4, 0.0, -0.8, 0.0])  # non-singular pose [rad]
@@ -81,9 +85,9 @@ def test_regressor_times_theta_is_stribeck(decay):
 def test_theta_order_is_5_14():
     theta = THESIS.theta()
     assert theta.shape == (18,)
-    np.testing.assert_array_equal(theta[:6], P.THESIS_VISCOUS)
-    np.testing.assert_array_equal(theta[6:12], P.THESIS_COULOMB)
-    np.testing.assert_array_equal(theta[12:], P.THESIS_STATIC)
+    np.testing.assert_array_equal(theta[:6], thesis.THESIS_VISCOUS)
+    np.testing.assert_array_equal(theta[6:12], thesis.THESIS_COULOMB)
+    np.testing.assert_array_equal(theta[12:], thesis.THESIS_STATIC)
 
 
 # --- parameters and presets ------------------------------------------------------
@@ -93,7 +97,7 @@ def test_thesis_preset_is_table_5_2():
     np.testing.assert_array_equal(p.viscous, [5.8, 3.7, 6.0, 0.1, 1.9, 0.7])
     np.testing.assert_array_equal(p.coulomb, [4.9, 4.8, 3.0, 1.0, 0.6, 1.2])
     np.testing.assert_array_equal(p.static, [4.1, 4.3, 0.6, 1.5, 0.4, 1.0])
-    assert p.decay == 1.0
+    assert p.decay == 1.0 == thesis.THESIS_DECAY
     assert FrictionParameters() == p  # the dataclass defaults are the thesis'
     p.validate()
 
@@ -125,11 +129,19 @@ def test_none_preset_and_unknown_name():
 
 
 @pytest.mark.parametrize("field, value, words", [
-    ("viscous", [1.0] * 5, ["viscous", "6"]),
-    ("coulomb", [1.0, -0.5, 1.0, 1.0, 1.0, 1.0], ["coulomb[1]", "-0.5", ">= 0"]),
-    ("static", [1.0, 1.0, float("nan"), 1.0, 1.0, 1.0], ["static[2]", "nan", "finite"]),
-    ("decay", 0.0, ["decay", "0.0", "> 0"]),
-    ("decay", [1.0] * 6, ["decay", "one finite number"]),
+    ("viscous", [1.0] * 5,
+     ["FrictionParameters.viscous = [1.0, 1.0, 1.0, 1.0, 1.0] has 5 values",
+      "allowed 6"]),
+    ("coulomb", [1.0] * 5,
+     ["FrictionParameters.coulomb = [1.0, 1.0, 1.0, 1.0, 1.0] has 5 values",
+      "allowed 6"]),
+    ("coulomb", [1.0, -0.5, 1.0, 1.0, 1.0, 1.0],
+     ["FrictionParameters.coulomb[1] = -0.5", "allowed", ">= 0"]),
+    ("static", [1.0, 1.0, float("nan"), 1.0, 1.0, 1.0],
+     ["FrictionParameters.static[2] = nan", "allowed", "finite"]),
+    ("decay", 0.0, ["FrictionParameters.decay = 0.0", "allowed", "> 0"]),
+    ("decay", [1.0] * 6,
+     ["FrictionParameters.decay = [1.0", "allowed one finite number"]),
 ])
 def test_validate_names_field_value_and_allowed(field, value, words):
     params = friction_preset("thesis")

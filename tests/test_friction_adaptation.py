@@ -13,12 +13,13 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
+from drake_osc.common.thesis import (ADAPTIVE_K, ADAPTIVE_K_I, ADAPTIVE_K_ND,
+                                     ADAPTIVE_K_S, FILTERED_K_AD, THESIS_K_AD,
+                                     THESIS_K_F)
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.math.friction import friction_regressor
 from drake_osc.systems.friction_adapter import (
-    FILTERED_K_AD,
     LAWS,
-    THESIS_K_F,
     FrictionAdaptationConfig,
     FrictionAdapter,
     adaptation_gain_vector,
@@ -33,6 +34,9 @@ from drake_osc.systems.friction_adapter import (
 from drake_osc.systems.velocity_estimators import VelocityObserver
 from drake_osc.math.opspace import pose_error
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference,
+                                                fix_reference_inputs)
 from drake_osc.station.builder import DEFAULT_INITIAL_Q
 
 DT = 1e-3
@@ -327,21 +331,27 @@ def test_freeze_stops_the_standstill_drift_of_remark_13():
 # --- configuration ------------------------------------------------------------
 
 @pytest.mark.parametrize("changes, match", [
-    (dict(law="adaptive"), r"law = 'adaptive'.*'observed', 'filtered', 'desired'"),
-    (dict(K_ad=[1.0, 2.0]), r"K_ad = \[1.0, 2.0\] is 2 values.*1 or 3 or 18"),
-    (dict(K_ad=[-1.0]), r"K_ad\[0\] = -1.0.*>= 0"),
-    (dict(K_ad=500.0), r"K_ad = 500.0 is not a list"),
-    (dict(decay=0.0), r"decay = 0.0.*> 0"),
-    (dict(K_f=[32.0] * 5), r"K_f = .* is 5 values.*6"),
-    (dict(K_f=[32.0] * 5 + [0.0]), r"K_f\[5\] = 0.0.*> 0"),
-    (dict(theta_hat_initial=[0.0] * 17), r"theta_hat_initial = .* is 17 values"),
+    (dict(law="adaptive"),
+     r"law = 'adaptive': allowed 'observed', 'filtered', 'desired'"),
+    (dict(K_ad=[1.0, 2.0]),
+     r"K_ad = \[1.0, 2.0\] has 2 values: allowed 1 or 3 or 18 finite values"),
+    (dict(K_ad=[-1.0]), r"K_ad\[0\] = -1.0 .*: allowed .*each >= 0"),
+    (dict(K_ad=500.0), r"K_ad = 500.0: allowed 1 or 3 or 18 finite values"),
+    (dict(decay=0.0), r"decay = 0.0: allowed one finite number > 0"),
+    (dict(K_f=[32.0] * 5),
+     r"K_f = \[32.0(, 32.0){4}\] has 5 values: allowed 6 finite values"),
+    (dict(K_f=[32.0] * 5 + [0.0]), r"K_f\[5\] = 0.0 .*: allowed .*each > 0"),
+    (dict(theta_hat_initial=[0.0] * 17),
+     r"theta_hat_initial = .* has 17 values: allowed 18"),
     (dict(theta_hat_initial=[-1.0] + [0.0] * 17),
-     r"theta_hat_initial\[0\] = -1.0.*nonnegative"),
-    (dict(freeze_speed_rad_s=-1e-3), r"freeze_speed_rad_s = -0.001.*>= 0"),
-    (dict(nonnegative=1), r"nonnegative = 1.*true or false"),
-    (dict(enabled="yes"), r"enabled = 'yes'.*true or false"),
+     r"theta_hat_initial\[0\] = -1.0 .*: allowed 18 finite values, each >= 0"),
+    (dict(freeze_speed_rad_s=-1e-3),
+     r"freeze_speed_rad_s = -0.001: allowed one finite number >= 0"),
+    (dict(nonnegative=1), r"nonnegative = 1: allowed true or false"),
+    (dict(enabled="yes"), r"enabled = 'yes': allowed true or false"),
 ])
 def test_bad_config_names_the_field(changes, match):
+    match = r"FrictionAdaptationConfig\." + match
     config = FrictionAdaptationConfig(**changes)
     with pytest.raises(ValueError, match=match):
         config.validate()
@@ -361,6 +371,7 @@ freeze_speed_rad_s: 0.002
         yaml_load_typed(schema=FrictionAdaptationConfig, data="K_adapt: [1]")
     assert thesis_adaptation_config("observed").K_ad == [500.0]      # Sec. 5.5
     assert thesis_adaptation_config("desired").K_ad == [100.0]       # Sec. 7.5
+    assert THESIS_K_AD == {"observed": 500.0, "desired": 100.0}
     filtered = thesis_adaptation_config("filtered")
     assert filtered.K_ad == [FILTERED_K_AD]
     assert filtered.K_f == [32.0, 37.0, 43.0, 53.0, 77.0, 50.0]      # (6.19)
@@ -371,12 +382,21 @@ freeze_speed_rad_s: 0.002
         thesis_adaptation_config("x")
 
 
-def test_laws_that_need_a_trajectory_say_so():
-    for law in ("desired", "filtered"):
-        with pytest.raises(ValueError, match=f"law '{law}' needs trajectory"):
-            FrictionAdapter(FrictionAdaptationConfig(law=law), time_step=DT)
-    with pytest.raises(ValueError, match="time_step = 0"):
+def test_laws_that_need_the_reference_read_it_on_their_inputs(model):
+    """The laws "desired" and "filtered" take the task reference on inputs
+    (no trajectory argument): left unconnected, the update says which."""
+    for law, missing in (("desired", "xdot_d"), ("filtered", "X_WEd")):
+        adapter = FrictionAdapter(FrictionAdaptationConfig(law=law),
+                                  time_step=DT)
+        context = _adapter_context(adapter, model.evaluate(Q), t=1.0,
+                                   reference=None)
+        with pytest.raises(RuntimeError, match=missing):
+            adapter.EvalUniquePeriodicDiscreteUpdate(context)
+    with pytest.raises(ValueError, match=r"FrictionAdapter\.time_step = 0: "
+                                         r"allowed one finite number > 0"):
         FrictionAdapter(FrictionAdaptationConfig(), time_step=0)
+    with pytest.raises(ValueError, match="FrictionAdaptationConfig"):
+        FrictionAdapter("observed", time_step=DT)
 
 
 # --- FrictionAdapter: (a) topology ---------------------------------------------
@@ -390,23 +410,25 @@ def _names(system, kind):
 
 EXPECTED_INPUTS = {
     "observed": ["q_measured", "opspace", "qdot_hat"],
-    "desired": ["q_measured", "opspace", "qdot_hat"],
-    "filtered": ["opspace", "qdot_filtered"],
+    "desired": ["q_measured", "opspace", "qdot_hat", "xdot_d"],
+    "filtered": ["opspace", "qdot_filtered", "X_WEd", "xdot_d"],
 }
 
 
 @pytest.mark.parametrize("law", LAWS)
-def test_ports_per_law(law, trajectory):
-    adapter = FrictionAdapter(FrictionAdaptationConfig(law=law), time_step=DT,
-                              trajectory=trajectory)
+def test_ports_per_law(law):
+    adapter = FrictionAdapter(FrictionAdaptationConfig(law=law), time_step=DT)
     assert _names(adapter, "input") == EXPECTED_INPUTS[law]
     assert _names(adapter, "output") == ["theta_hat", "tau_f_hat", "f_hat"]
     sizes = {"theta_hat": 18, "tau_f_hat": 6, "f_hat": 6}
     for name, size in sizes.items():
         assert adapter.GetOutputPort(name).size() == size
     for name in EXPECTED_INPUTS[law]:
-        if name != "opspace":
+        if name not in ("opspace", "X_WEd"):
             assert adapter.GetInputPort(name).size() == 6
+    # The reference accessors: the port of the law, None otherwise.
+    assert (adapter.get_input_port_X_WEd() is None) == (law != "filtered")
+    assert (adapter.get_input_port_xdot_d() is None) == (law == "observed")
     velocity = adapter.GetInputPort(
         "qdot_filtered" if law == "filtered" else "qdot_hat").get_index()
     opspace = adapter.GetInputPort("opspace").get_index()
@@ -421,6 +443,16 @@ def test_ports_per_law(law, trajectory):
     assert adapter.HasDirectFeedthrough(opspace, f_hat)
     # ... J^-1 xd_d for the viscous column of law desired only ...
     assert adapter.HasDirectFeedthrough(opspace, tau) == (law == "desired")
+    if law == "desired":
+        xdot_d = adapter.get_input_port_xdot_d().get_index()
+        assert adapter.HasDirectFeedthrough(xdot_d, tau)
+        assert adapter.HasDirectFeedthrough(xdot_d, f_hat)
+    # ... while the filtered law reads the reference in its update only.
+    if law == "filtered":
+        for name in ("X_WEd", "xdot_d"):
+            i = adapter.GetInputPort(name).get_index()
+            assert not any(adapter.HasDirectFeedthrough(i, j)
+                           for j in (theta, tau, f_hat))
     # ... and never the encoders (they enter the update only).
     if law != "filtered":
         q = adapter.GetInputPort("q_measured").get_index()
@@ -430,9 +462,14 @@ def test_ports_per_law(law, trajectory):
 
 # --- FrictionAdapter: (b) one update per law against the formulas -------------
 
-def _adapter_context(adapter, state, *, t=0.0, qdot=QDOT_HAT):
+def _adapter_context(adapter, state, *, t=0.0, qdot=QDOT_HAT, reference=None):
+    """A context with the inputs fixed; `reference` (an OperationalReference,
+    e.g. trajectory.pose_and_derivatives(t)) on the reference inputs the law
+    has."""
     context = adapter.CreateDefaultContext()
     context.SetTime(t)
+    if reference is not None:
+        fix_reference_inputs(adapter, context, reference)
     adapter.get_input_port_opspace().FixValue(context, state)
     if adapter.law() == "filtered":
         adapter.get_input_port_qdot_filtered().FixValue(context, qdot)
@@ -482,10 +519,11 @@ def test_system_observed_update_and_outputs(model):
 def test_system_desired_update_and_outputs(model, trajectory):
     config = FrictionAdaptationConfig(law="desired", K_ad=K_AD.tolist(),
                                       nonnegative=False, freeze_speed_rad_s=0.0)
-    adapter = FrictionAdapter(config, time_step=DT, trajectory=trajectory)
+    adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
     t = 3.0
-    context = _adapter_context(adapter, state, t=t)
+    context = _adapter_context(adapter, state, t=t,
+                               reference=trajectory.pose_and_derivatives(t))
     adapter.SetPreviousSample(context, q=Q_PREVIOUS, qdot_hat=QDOT_HAT_PREVIOUS,
                               qdot_desired=QDOT_DESIRED_PREVIOUS)
     D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT                    # (7.43)
@@ -507,10 +545,11 @@ def test_system_desired_update_and_outputs(model, trajectory):
 def test_system_filtered_update(model, trajectory):
     config = FrictionAdaptationConfig(law="filtered", K_ad=K_AD.tolist(),
                                       nonnegative=False, freeze_speed_rad_s=0.0)
-    adapter = FrictionAdapter(config, time_step=DT, trajectory=trajectory)
+    adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
     t = 2.0
-    context = _adapter_context(adapter, state, t=t)
+    context = _adapter_context(adapter, state, t=t,
+                               reference=trajectory.pose_and_derivatives(t))
     p_WEd, R_WEd, xdot_d, _ = trajectory.pose_and_derivatives(t)
     e = pose_error(state.p_WE, state.R_WE, p_WEd, R_WEd)              # (6.1)
     r = xdot_d - state.J @ QDOT_HAT + np.array(THESIS_K_F) * e        # (6.4)
@@ -527,9 +566,10 @@ def test_system_filtered_update(model, trajectory):
 @pytest.mark.parametrize("law", LAWS)
 def test_disabled_keeps_theta_hat(model, trajectory, law):
     config = FrictionAdaptationConfig(law=law, enabled=False)
-    adapter = FrictionAdapter(config, time_step=DT, trajectory=trajectory)
+    adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
-    context = _adapter_context(adapter, state, t=2.0)
+    context = _adapter_context(adapter, state, t=2.0,
+                               reference=trajectory.pose_and_derivatives(2.0))
     if law != "filtered":
         adapter.SetPreviousSample(
             context, q=Q_PREVIOUS, qdot_hat=QDOT_HAT_PREVIOUS,
@@ -621,20 +661,21 @@ def test_simulated_run_is_the_replayed_law(model):
 
 # --- the ch. 5 wiring builds (no algebraic loop) and runs ----------------------
 
+@pytest.mark.parametrize("law", ["observed", "desired"])
 def test_observer_adapter_controller_loop_has_no_algebraic_loop(model,
-                                                                trajectory):
+                                                                trajectory, law):
     builder = DiagramBuilder()
     motion = builder.AddSystem(SyntheticMotion())
     opspace = builder.AddSystem(OperationalSpaceDynamics(model))
     observer = builder.AddSystem(VelocityObserver(
-        time_step=DT, k=[108.0] * 3 + [32.0] * 3,
-        k_i=[2000.0] * 3 + [3000.0] * 3))
+        time_step=DT, k=ADAPTIVE_K, k_i=ADAPTIVE_K_I))            # (5.55)
     adapter = builder.AddSystem(FrictionAdapter(
-        thesis_adaptation_config("observed"), time_step=DT))
+        thesis_adaptation_config(law), time_step=DT))
     controller = builder.AddSystem(ObserverBasedController(
-        time_step=DT, k_s=[97.0] * 3 + [30.0] * 3,
-        k_nd=[120.0] * 3 + [35.0] * 3, k_i=[2000.0] * 3 + [3000.0] * 3,
-        trajectory=trajectory))
+        time_step=DT, k_s=ADAPTIVE_K_S, k_nd=ADAPTIVE_K_ND, k_i=ADAPTIVE_K_I))
+    reference = builder.AddSystem(TaskReferenceSource(trajectory))
+    connect_reference(builder, reference, controller)
+    connect_reference(builder, reference, adapter)  # xdot_d for law desired
     q = motion.GetOutputPort("q")
     for port in (opspace.get_input_port_q_measured(),
                  observer.get_input_port_q_measured(),

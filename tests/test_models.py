@@ -16,7 +16,8 @@ from pydrake.multibody.tree import JointActuatorIndex
 
 from drake_osc.station import puma560 as P
 from drake_osc.common.resources import models_dir
-from drake_osc.station.models import add_robot, make_parser, puma560_sdf
+from drake_osc.station.models import make_parser, puma560_sdf
+from drake_osc.station.robot import add_robot
 
 DATA = os.path.join(os.path.dirname(__file__), "data", "puma560_rtb_reference.json")
 

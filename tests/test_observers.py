@@ -20,7 +20,9 @@ from drake_osc.math.opspace import (OperationalSpaceModel, estimation_error,
                                estimation_error_linearized)
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference)
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)
@@ -94,15 +96,15 @@ def test_observer_and_controller_of_one_tick_share_one_evaluation():
     counting = CountingModel(plant, handles.tool_tip_frame)
     start = counting.evaluate(Q)
     counting.calls = 0
-    trajectory = CircleTrajectory(CircleTrajectoryConfig(), start.p_WE,
-                                  start.R_WE)
+    trajectory = CircleTrajectory(Circle(), start.p_WE, start.R_WE)
     builder = DiagramBuilder()
     source = builder.AddSystem(ConstantVectorSource(Q))
     opspace = builder.AddSystem(OperationalSpaceDynamics(counting))
     observer = builder.AddSystem(VelocityObserver(time_step=T, k=K_OBSERVER))
     controller = builder.AddSystem(ObserverBasedController(
-        time_step=T, k_s=np.full(6, 50.0), k_nd=np.full(6, 50.0),
-        trajectory=trajectory))
+        time_step=T, k_s=np.full(6, 50.0), k_nd=np.full(6, 50.0)))
+    reference = builder.AddSystem(TaskReferenceSource(trajectory))
+    connect_reference(builder, reference, controller)
     builder.Connect(source.get_output_port(), opspace.get_input_port_q_measured())
     builder.Connect(source.get_output_port(),
                     observer.get_input_port_q_measured())
@@ -161,13 +163,23 @@ def test_observer_ports_and_feedthrough():
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(k=[200.0] * 5), r"k = .* got 5 values"),
-    (dict(k=K_OBSERVER, k_i=[1.0] * 7), r"k_i = .* got 7 values"),
-    (dict(k=[-1.0] * 6), r"k = .*>= 0"),
-    (dict(k=K_OBSERVER, integrator="rk2"), r"integrator = 'rk2'.*'rk4'"),
-    (dict(k=K_OBSERVER, estimation_error="angles"), r"'linearized', 'exact'"),
-    (dict(k=K_OBSERVER, initial_q_hat_offset=[0.0] * 3), r"initial_q_hat"),
-    (dict(k=K_OBSERVER, time_step=0.0), r"time_step = 0.0"),
+    (dict(k=[200.0] * 5), r"VelocityObserver\.k = \[200\.0, 200\.0, 200\.0, "
+                          r"200\.0, 200\.0\] has 5 values: allowed 6 finite "
+                          r"values, each >= 0"),
+    (dict(k=K_OBSERVER, k_i=[1.0] * 7),
+     r"VelocityObserver\.k_i = \[1\.0(, 1\.0){6}\] has 7 values: allowed 6"),
+    (dict(k=[-1.0] * 6), r"VelocityObserver\.k\[0\] = -1\.0 \(in .*\): allowed "
+                         r"6 finite values, each >= 0"),
+    (dict(k=K_OBSERVER, integrator="rk2"),
+     r"VelocityObserver\.integrator = 'rk2': allowed 'rk4', 'euler'"),
+    (dict(k=K_OBSERVER, estimation_error="angles"),
+     r"VelocityObserver\.estimation_error = 'angles': allowed 'linearized', "
+     r"'exact'"),
+    (dict(k=K_OBSERVER, initial_q_hat_offset=[0.0] * 3),
+     r"VelocityObserver\.initial_q_hat_offset = \[0\.0, 0\.0, 0\.0\] has 3 "
+     r"values: allowed 6"),
+    (dict(k=K_OBSERVER, time_step=0.0),
+     r"VelocityObserver\.time_step = 0\.0: allowed one finite number > 0"),
 ])
 def test_observer_rejects_bad_parameters(kwargs, match):
     kwargs.setdefault("time_step", T)

@@ -12,7 +12,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces
 
 from drake_osc.station import puma560 as P
-from drake_osc.station.models import add_robot
+from drake_osc.station.robot import add_robot
 from drake_osc.math.opspace import (
     OperationalSpaceModel,
     SingularConfigurationError,

@@ -216,12 +216,24 @@ def test_bad_station_values_name_the_field():
     with pytest.raises(ValueError, match="command_delay_s"):
         make_station(config)
     config = StationConfig(torque_limit_Nm=[1.0] * 5)
-    with pytest.raises(ValueError, match="torque_limit_Nm.*expected 6"):
+    with pytest.raises(ValueError, match=r"station\.torque_limit_Nm = .* has 5 "
+                       r"values: allowed 6"):
         make_station(config)
     config = StationConfig()
     config.friction.preset = "sticky"
-    with pytest.raises(ValueError, match="sticky"):
+    with pytest.raises(ValueError, match=r"station\.friction\.preset = 'sticky': "
+                       "allowed 'thesis', 'corke', 'none'"):
         make_station(config)
+    for field, value in [("payload.mass_kg", float("nan")),
+                         ("surface.stiffness_N_per_m", float("inf")),
+                         ("encoders.noise_std_counts", -1.0),
+                         ("robot", "kuka")]:
+        config = StationConfig()
+        config.surface.enabled = True
+        head, _, leaf = field.rpartition(".")
+        setattr(getattr(config, head) if head else config, leaf, value)
+        with pytest.raises(ValueError, match=rf"station\.{field} = "):
+            make_station(config)
 
 
 def test_torque_limit_is_what_the_plant_applies():

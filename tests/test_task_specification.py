@@ -6,6 +6,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_osc.station.builder import DEFAULT_INITIAL_Q
 from drake_osc.math.task_specification import (
+    check_sigmas,
     force_selection,
     force_selection_world,
     motion_selection,
@@ -78,12 +79,32 @@ def test_8_9_is_the_world_complement_applied_to_tool_frame_vectors(R):
                                    atol=1e-15)
 
 
-@pytest.mark.parametrize("sigma_F, sigma_M, field", [
-    ([1, 1], [1, 1, 1], "sigma_F"), ([1, 1, 1.5], [1, 1, 1], "sigma_F"),
-    ([1, 1, 1], [1, -0.1, 1], "sigma_M"), ([1, 1, np.nan], [1, 1, 1], "sigma_F")])
-def test_bad_sigmas_are_named(sigma_F, sigma_M, field):
-    with pytest.raises(ValueError, match=field):
-        motion_selection(sigma_F, sigma_M, np.eye(3))
+ALLOWED_SIGMA = r"allowed 3 finite values, each >= 0 and <= 1"
+
+
+@pytest.mark.parametrize("sigma_F, sigma_M, match", [
+    ([1, 1], [1, 1, 1], r"^sigma_F = \[1, 1\] has 2 values: "),
+    ([1, 1, 1.5], [1, 1, 1], r"^sigma_F\[2\] = 1.5 \(in \[1, 1, 1.5\]\): "),
+    ([1, 1, 1], [1, -0.1, 1], r"^sigma_M\[1\] = -0.1 \(in \[1, -0.1, 1\]\): "),
+    ([1, 1, np.nan], [1, 1, 1], r"^sigma_F\[2\] = nan \(in \[1, 1, nan\]\): ")])
+def test_bad_sigmas_are_named(sigma_F, sigma_M, match):
+    for check in (lambda: motion_selection(sigma_F, sigma_M, np.eye(3)),
+                  lambda: force_selection(sigma_F, sigma_M, np.eye(3)),
+                  lambda: check_sigmas(sigma_F, sigma_M)):
+        with pytest.raises(ValueError, match=match + ALLOWED_SIGMA):
+            check()
+
+
+def test_check_sigmas_returns_arrays_and_prefixes_the_field():
+    sigma_F, sigma_M = check_sigmas([1, 1, 0.1], (1, 0, 1))
+    assert sigma_F.dtype == float and sigma_M.dtype == float
+    np.testing.assert_array_equal(sigma_F, [1.0, 1.0, 0.1])
+    np.testing.assert_array_equal(sigma_M, [1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match=r"^controller\.sigma_F\[2\] = 2 .*"
+                                         + ALLOWED_SIGMA):
+        check_sigmas([1, 1, 2], [1, 1, 1], prefix="controller")
+    with pytest.raises(ValueError, match=r"^Owner\.sigma_M = .* has 4 values"):
+        check_sigmas([1, 1, 1], [1, 1, 1, 1], prefix="Owner")
 
 
 def test_wrench_rotation_and_moment_shift():

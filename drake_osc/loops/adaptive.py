@@ -3,7 +3,7 @@ compensation. Scenario tags `!AdaptiveObserverController` (ch. 5, 7) and
 `!FilteredAdaptiveController` (ch. 6).
 
 Ch. 5 / ch. 7 (add_adaptive_observer_controller): the ch. 4 loop of
-observer_loop.add_observer_controller plus a FrictionAdapter whose f̂ enters
+observer_based.add_observer_controller plus a FrictionAdapter whose f̂ enters
 the observer (5.2)/(7.2) and the controller's w_e (5.24)/(7.16):
 
     q_measured ─► opspace ─┬─► observer ── x̂̇, x̃ ──► controller ── Γ ─► station
@@ -26,50 +26,21 @@ at θ̂(0) = 0, so f̂ = 0 (Table 5.3, Sec. 6.4.1, Table 7.3).
 """
 
 import dataclasses as dc
-import math
 
-from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
-from drake_osc.systems.friction_adapter import (
-    THESIS_K_F,
-    FrictionAdaptationConfig,
-    FrictionAdapter,
-    thesis_adaptation_config,
-)
-from drake_osc.loops.observer_based import (ObserverController, add_observer_controller,
-                                     add_opspace, add_velocity_source)
-
-# (5.55) = (7.45): the adaptive observer-controller's gains [1/s].
-ADAPTIVE_K_ND = [120.0, 120.0, 120.0, 35.0, 35.0, 35.0]
-ADAPTIVE_K = [108.0, 108.0, 108.0, 32.0, 32.0, 32.0]
-ADAPTIVE_K_S = [97.0, 97.0, 97.0, 30.0, 30.0, 30.0]
-ADAPTIVE_K_I = [2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0]
-# Sec. 6.4: k = 50, K_f of (6.19); the backward difference's low-pass as in
-# ch. 3-4 (Sec. 3.5.2: 100 Hz; ch. 6 does not repeat it).
-FILTERED_K = 50.0
-FILTERED_CUTOFF_HZ = 100.0
+from drake_osc.common import thesis, validation
+from drake_osc.loops.observer_based import (ObserverController,
+                                            add_observer_controller,
+                                            check_filter_cutoff)
+from drake_osc.loops.wiring import (add_friction_adapter,
+                                    add_task_space_controller,
+                                    attach_observer_friction_adapter,
+                                    check_friction_config)
+from drake_osc.systems.filtered_controller import (
+    FilteredVelocityAdaptiveController)
+from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
+                                                thesis_adaptation_config)
 
 OBSERVER_LAWS = ("observed", "desired")
-
-# How a loop's returned dict names the logged friction estimates
-# ("<system>.<port>"), for the runner's metrics.
-THETA_HAT_LOG = "friction_adapter.theta_hat"
-TAU_F_HAT_LOG = "friction_adapter.tau_f_hat"
-
-
-def check_friction_config(config, allowed_laws, tag):
-    if not isinstance(config, FrictionAdaptationConfig):
-        raise ValueError(f"controller.friction = {config!r}; allowed: a "
-                         "FrictionAdaptationConfig mapping (law, K_ad, ...)")
-    if config.law not in allowed_laws:
-        raise ValueError(
-            f"controller.friction.law = {config.law!r} is not allowed in !{tag}; "
-            f"use {' or '.join(repr(law) for law in allowed_laws)} (the law "
-            "'filtered' (6.5) belongs to !FilteredAdaptiveController, 'observed' "
-            "(5.53) and 'desired' (7.43) to !AdaptiveObserverController)")
-    try:
-        config.validate()
-    except ValueError as e:
-        raise ValueError(f"controller.friction: {e}") from e
 
 
 @dc.dataclass
@@ -90,10 +61,11 @@ class AdaptiveObserverController:
       K_ad = 500) or "desired" (ch. 7, K_ad = 100); enabled: false is the
       "without friction compensation" twin (same wiring, f̂ = 0).
     """
-    k_nd: list[float] = dc.field(default_factory=lambda: list(ADAPTIVE_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(ADAPTIVE_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(ADAPTIVE_K))
-    k_i: list[float] = dc.field(default_factory=lambda: list(ADAPTIVE_K_I))
+    k_nd: list[float] = dc.field(
+        default_factory=lambda: list(thesis.ADAPTIVE_K_ND))
+    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K_S))
+    k: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K))
+    k_i: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K_I))
     integrator: str = "euler"
     estimation_error: str = "linearized"
     initial_q_hat_offset_rad: list[float] = dc.field(
@@ -138,35 +110,22 @@ class FilteredAdaptiveController:
       ch. 6, which does not state it).
     friction: the FrictionAdapter's configuration, law "filtered"; its K_f
       must equal K_f (r of (6.4) is shared by (6.5) and (6.9)). K_ad is not
-      given in ch. 6: the default FILTERED_K_AD = 100 is an assumption.
+      given in ch. 6: the default thesis.FILTERED_K_AD = 100 is an assumption.
       enabled: false is the "without friction compensation" twin (f̂_f = 0,
       Sec. 6.4.1).
     """
-    k: float = FILTERED_K
-    K_f: list[float] = dc.field(default_factory=lambda: list(THESIS_K_F))
-    filter_cutoff_hz: float = FILTERED_CUTOFF_HZ
+    k: float = thesis.FILTERED_K
+    K_f: list[float] = dc.field(default_factory=lambda: list(thesis.THESIS_K_F))
+    filter_cutoff_hz: float = thesis.FILTERED_CUTOFF_HZ
     friction: FrictionAdaptationConfig = dc.field(
         default_factory=lambda: thesis_adaptation_config("filtered"))
 
     def validate(self):
         """Raises ValueError naming the field (controller.<field>)."""
-        if not (isinstance(self.k, (int, float)) and not isinstance(self.k, bool)
-                and math.isfinite(self.k) and self.k > 0):
-            raise ValueError(f"controller.k = {self.k!r}: allowed one finite "
-                             "number > 0 [1/s] (the gain of kΛr in (6.9))")
-        values = list(self.K_f)
-        if len(values) != 6:
-            raise ValueError(f"controller.K_f = {values}: expected 6 gains "
-                             f"[x y z φx φy φz], got {len(values)}")
-        if any(isinstance(v, bool) or not isinstance(v, (int, float))
-               or not (math.isfinite(v) and v > 0) for v in values):
-            raise ValueError(f"controller.K_f = {values}: each gain must be "
-                             "finite and > 0 [1/s]")
-        cutoff = self.filter_cutoff_hz
-        if not (isinstance(cutoff, (int, float)) and not isinstance(cutoff, bool)
-                and 0 < cutoff < 500):
-            raise ValueError(f"controller.filter_cutoff_hz = {cutoff!r}: allowed "
-                             "(0, 500) Hz (below Nyquist at 1 kHz)")
+        validation.finite_real("controller.k", self.k, above=0.0, units="1/s")
+        values = validation.real_vector("controller.K_f", self.K_f, 6,
+                                        above=0.0, units="1/s").tolist()
+        check_filter_cutoff(self.filter_cutoff_hz)
         check_friction_config(self.friction, ("filtered",), "FilteredAdaptiveController")
         if [float(v) for v in self.friction.K_f] != [float(v) for v in values]:
             raise ValueError(
@@ -184,24 +143,6 @@ def thesis_filtered_adaptive_controller(*, enabled=True):
     config = FilteredAdaptiveController(friction=friction)
     config.validate()
     return config
-
-
-def _add_friction_adapter(builder, parts, config, opspace):
-    adapter = builder.AddNamedSystem("friction_adapter", FrictionAdapter(
-        config, time_step=parts.scenario.station.control_period_s,
-        trajectory=parts.trajectory))
-    builder.Connect(opspace.get_output_port_opspace(),
-                    adapter.get_input_port_opspace())
-    return adapter
-
-
-def _with_adapter(systems, adapter):
-    systems["friction_adapter"] = adapter
-    systems["logged_outputs"]["friction_adapter"] = ["theta_hat", "tau_f_hat",
-                                                     "f_hat"]
-    systems["friction_parameter_estimate"] = THETA_HAT_LOG
-    systems["friction_torque_estimate"] = TAU_F_HAT_LOG
-    return systems
 
 
 def add_adaptive_observer_controller(builder, parts,
@@ -227,25 +168,6 @@ def add_adaptive_observer_controller(builder, parts,
                                             config.friction)
 
 
-def attach_observer_friction_adapter(builder, parts, systems, friction):
-    """Adds "friction_adapter" (law "observed" or "desired") to a loop with an
-    "observer" and a "controller" that both take `f_hat`: q_measured, opspace
-    and observer.qdot_hat feed the adapter, its f_hat feeds the observer
-    (5.2)/(7.2)/(9.2) and the controller (5.24)/(7.16). Returns `systems` with
-    the adapter and its logged outputs added."""
-    observer, controller = systems["observer"], systems["controller"]
-    adapter = _add_friction_adapter(builder, parts, friction, systems["opspace"])
-    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
-                    adapter.get_input_port_q_measured())
-    builder.Connect(observer.get_output_port_qdot_hat(),
-                    adapter.get_input_port_qdot_hat())
-    builder.Connect(adapter.get_output_port_f_hat(),
-                    observer.get_input_port_f_hat())
-    builder.Connect(adapter.get_output_port_f_hat(),
-                    controller.get_input_port_f_hat())
-    return _with_adapter(systems, adapter)
-
-
 def add_filtered_adaptive_controller(builder, parts,
                                      config: FilteredAdaptiveController):
     """Adds the ch. 6 adaptive loop with filtered velocity to `builder`.
@@ -263,37 +185,13 @@ def add_filtered_adaptive_controller(builder, parts,
     "friction_torque_estimate", as add_adaptive_observer_controller.
     """
     config.validate()
-    station = parts.station.diagram
-    time_step = parts.scenario.station.control_period_s
-
-    opspace = add_opspace(builder, parts)
-    _, velocity, velocity_logs, velocity_estimate = add_velocity_source(
-        builder, parts, "backward_difference", config, opspace)
-    controller = builder.AddNamedSystem(
-        "controller", FilteredVelocityAdaptiveController(
-            time_step=time_step, k=config.k, K_f=config.K_f,
-            trajectory=parts.trajectory))
-    builder.Connect(opspace.get_output_port_opspace(),
-                    controller.get_input_port_opspace())
-    builder.Connect(velocity.get_output_port_xdot_hat(),
-                    controller.get_input_port_xdot_hat())
-    builder.Connect(controller.get_output_port_actuation(),
-                    station.GetInputPort("actuation"))
-    adapter = _add_friction_adapter(builder, parts, config.friction, opspace)
-    builder.Connect(velocity.get_output_port_qdot_filtered(),
-                    adapter.get_input_port_qdot_filtered())
-    builder.Connect(adapter.get_output_port_f_hat(),
-                    controller.get_input_port_f_hat())
-
-    systems = {
-        "opspace": opspace,
-        "backward_difference": velocity,
-        "controller": controller,
-        "logged_outputs": {
-            "backward_difference": velocity_logs,
-            "controller": ["F_command", "tracking_error",
-                           "filtered_tracking_error"],
-        },
-        "velocity_estimate": velocity_estimate,
-    }
-    return _with_adapter(systems, adapter)
+    systems = add_task_space_controller(
+        builder, parts, FilteredVelocityAdaptiveController(
+            time_step=parts.control_period(), k=config.k, K_f=config.K_f),
+        velocity_source="backward_difference", config=config,
+        logged=["F_command", "tracking_error", "filtered_tracking_error"])
+    systems = add_friction_adapter(builder, systems, parts, config.friction)
+    builder.Connect(
+        systems["backward_difference"].get_output_port_qdot_filtered(),
+        systems["friction_adapter"].get_input_port_qdot_filtered())
+    return systems

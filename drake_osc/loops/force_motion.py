@@ -4,56 +4,28 @@
                                                         │  (or BackwardDifference)
     F_S ─────────► ImpactDampingSwitch ── mode, blend ──┤                     │
         └──────────────────────────────────────────────►└─► ParallelForceMotion ◄┘
-                                                             │ F_observer (this tick) ─► observer
-                                                             └ Γ = Jᵀf ─► station actuation
+    task_reference ── X_WEd, xdot_d, xddot_d ─────────────────►│ F_observer (this tick) ─► observer
+    desired_force (force_profile) ── f_d_W ───────────────────►└ Γ = Jᵀf ─► station actuation
 """
 
 import dataclasses as dc
-import math
 import typing
 
+import numpy as np
+from pydrake.systems.primitives import TrajectorySource
+
+from drake_osc.common import thesis, validation
+from drake_osc.loops.observer_based import (check_filter_cutoff,
+                                            check_observer_options)
+from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_task_space_controller,
+                                    attach_observer_friction_adapter,
+                                    check_friction_config)
+from drake_osc.math.trajectories import ForceProfile, force_profile_trajectory
+from drake_osc.systems.force_motion import (ForceMotionParameters,
+                                            ParallelForceMotionController,
+                                            sensor_pose_in_tool_frame)
 from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
-from drake_osc.systems.force_motion import (
-    GRAVITY_COMPENSATIONS,
-    OBSERVER_FORCES,
-    SENSOR_FEEDFORWARDS,
-    ForceMotionParameters,
-    ParallelForceMotionController,
-    sensor_pose_in_tool_frame,
-)
 from drake_osc.systems.impact import ImpactDampingSwitch, ImpactSwitchConfig
-from drake_osc.loops.observer_based import (ESTIMATION_ERRORS, INTEGRATORS,
-                                     VELOCITY_SOURCES, add_opspace,
-                                     add_velocity_source)
-from drake_osc.math.task_specification import check_sigmas
-
-# (8.45): the observer-controller's gains [1/s]; (8.52): the backward-difference
-# ("filtered velocity") controller's.
-CH8_OC_K_ND = [120.0, 120.0, 120.0, 35.0, 35.0, 35.0]
-CH8_OC_K = [108.0, 108.0, 108.0, 32.0, 32.0, 32.0]
-CH8_OC_K_S = [97.0, 97.0, 97.0, 30.0, 30.0, 30.0]
-CH8_OC_K_I = [2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0]
-CH8_BD_K_ND = [20.0, 20.0, 20.0, 12.0, 12.0, 12.0]
-CH8_BD_K_S = [90.0, 90.0, 90.0, 30.0, 30.0, 30.0]
-CH8_BD_K_I = [100.0, 100.0, 100.0, 120.0, 120.0, 120.0]
-
-
-def _check_vector(name, values, size, *, nonnegative=True):
-    if len(values) != size:
-        raise ValueError(f"controller.{name} = {list(values)}: expected {size} "
-                         f"values, got {len(values)}")
-    for v in values:
-        if not (isinstance(v, (int, float)) and math.isfinite(v)
-                and (v >= 0 or not nonnegative)):
-            raise ValueError(f"controller.{name} = {list(values)}: each value "
-                             f"must be finite{' and >= 0' if nonnegative else ''}")
-
-
-def _check_scalar(name, value, *, positive=False):
-    if not (isinstance(value, (int, float)) and math.isfinite(value)
-            and (value > 0 if positive else value >= 0)):
-        raise ValueError(f"controller.{name} = {value!r}: must be a finite "
-                         f"number {'> 0' if positive else '>= 0'}")
 
 
 @dc.dataclass
@@ -67,7 +39,11 @@ class ForceMotionController:
     k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
     integrator, estimation_error: the observer's, as in ObserverController.
     desired_force_N: f_d in W [N], the force the tool exerts on the surface
-      (pressing down: z < 0); the desired moment is zero.
+      (pressing down: z < 0); the desired moment is zero. A constant: the
+      controller's f_d_W input is left unconnected.
+    force_profile: instead of the constant, f_d(t) piecewise linear through
+      {times_s, values_N} (held before the first and after the last time),
+      fed to the controller's f_d_W input by a TrajectorySource.
     sigma_F, sigma_M: Σ_F, Σ_M (8.43)–(8.44), σ in [0, 1], 1 = motion control.
     force_k_p [1/kg], force_k_i [1/(kg s)]: K_pf, K_if of (8.4).
     force_integral_limit_Ns: anti-windup clamp on each component of ∫e_force.
@@ -97,17 +73,18 @@ class ForceMotionController:
       observer (9.2) and the motion law (none: ch. 8).
     """
     velocity_source: str = "observer"
-    k_nd: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K))
-    k_i: list[float] = dc.field(default_factory=lambda: list(CH8_OC_K_I))
+    k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_ND))
+    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_S))
+    k: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K))
+    k_i: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_I))
     integrator: str = "rk4"
     estimation_error: str = "linearized"
-    filter_cutoff_hz: float = 100.0
+    filter_cutoff_hz: float = thesis.BD_CUTOFF_HZ
     desired_force_N: list[float] = dc.field(
-        default_factory=lambda: [0.0, 0.0, -10.0])
-    sigma_F: list[float] = dc.field(default_factory=lambda: [1.0, 1.0, 0.1])
-    sigma_M: list[float] = dc.field(default_factory=lambda: [1.0, 1.0, 1.0])
+        default_factory=lambda: list(thesis.CH8_DESIRED_FORCE_N))
+    force_profile: typing.Optional[ForceProfile] = None
+    sigma_F: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_SIGMA_F))
+    sigma_M: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_SIGMA_M))
     force_k_p: list[float] = dc.field(
         default_factory=lambda: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0])
     force_k_i: list[float] = dc.field(
@@ -124,38 +101,18 @@ class ForceMotionController:
     impact: ImpactSwitchConfig = dc.field(default_factory=ImpactSwitchConfig)
 
     def validate(self):
-        for name in ("k_nd", "k_s", "k", "k_i", "force_k_p", "force_k_i"):
-            _check_vector(name, getattr(self, name), 6)
-        _check_vector("desired_force_N", self.desired_force_N, 3,
-                      nonnegative=False)
-        try:
-            check_sigmas(self.sigma_F, self.sigma_M)
-        except ValueError as e:
-            raise ValueError(f"controller.{e}") from e
-        for name, allowed in (("velocity_source", VELOCITY_SOURCES),
-                              ("integrator", INTEGRATORS),
-                              ("estimation_error", ESTIMATION_ERRORS),
-                              ("gravity_compensation", GRAVITY_COMPENSATIONS),
-                              ("sensor_feedforward", SENSOR_FEEDFORWARDS),
-                              ("observer_force", OBSERVER_FORCES)):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"controller.{name} = {getattr(self, name)!r}: "
-                                 f"allowed {allowed}")
-        if not (isinstance(self.filter_cutoff_hz, (int, float))
-                and 0 < self.filter_cutoff_hz < 500):
-            raise ValueError(f"controller.filter_cutoff_hz = "
-                             f"{self.filter_cutoff_hz}: allowed (0, 500) Hz "
-                             "(below Nyquist at 1 kHz)")
-        for name in ("force_integral_limit_Ns", "damping_gain_per_s",
-                     "approach_speed_m_per_s", "approach_max_travel_m"):
-            _check_scalar(name, getattr(self, name))
-        if not isinstance(self.damping_enabled, bool):
-            raise ValueError(f"controller.damping_enabled = "
-                             f"{self.damping_enabled!r}: must be true or false")
+        """Raises ValueError naming the field (controller.<field>); the law's
+        constants are checked where they are used, by law_parameters()."""
+        self.law_parameters()
+        check_observer_options(self)
+        validation.choice("controller.velocity_source", self.velocity_source,
+                          VELOCITY_SOURCES)
+        check_filter_cutoff(self.filter_cutoff_hz)
+        validation.boolean("controller.damping_enabled", self.damping_enabled)
+        if self.force_profile is not None:
+            self.force_profile.validate("controller.force_profile")
         self.impact.validate(prefix="controller.impact")
         if self.friction is not None:
-            from drake_osc.loops.adaptive import check_friction_config
-
             if self.velocity_source != "observer":
                 raise ValueError(
                     "controller.friction: ch. 9 adapts with the observed velocity;"
@@ -197,54 +154,54 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     """
     config.validate()
     station = parts.station.diagram
-    time_step = parts.scenario.station.control_period_s
+    time_step = parts.control_period()
     F_S = station.GetOutputPort("F_S")
 
-    opspace = add_opspace(builder, parts)
+    controller = ParallelForceMotionController(
+        time_step=time_step, parameters=config.law_parameters(),
+        X_TS=sensor_pose_in_tool_frame(parts.handles))
+    systems = add_task_space_controller(
+        builder, parts, controller, velocity_source=config.velocity_source,
+        config=config, observer_force="F_observer",
+        logged=["F_command", "F_observer", "tracking_error", "force_error",
+                "f_contact"])
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=time_step, config=config.impact,
         damping_enabled=config.damping_enabled))
     builder.Connect(F_S, switch.get_input_port_F_S())
-    controller = builder.AddNamedSystem(
-        "controller", ParallelForceMotionController(
-            time_step=time_step, parameters=config.law_parameters(),
-            trajectory=parts.trajectory,
-            X_TS=sensor_pose_in_tool_frame(parts.handles)))
-    builder.Connect(opspace.get_output_port_opspace(),
-                    controller.get_input_port_opspace())
     builder.Connect(F_S, controller.get_input_port_F_S())
     builder.Connect(switch.get_output_port_mode(),
                     controller.get_input_port_mode())
     builder.Connect(switch.get_output_port_blend(),
                     controller.get_input_port_blend())
-    builder.Connect(controller.get_output_port_actuation(),
-                    station.GetInputPort("actuation"))
-
-    source_name, source, source_logs, velocity_estimate = add_velocity_source(
-        builder, parts, config.velocity_source, config, opspace,
-        controller.get_output_port_F_observer())
-    builder.Connect(source.get_output_port_xdot_hat(),
-                    controller.get_input_port_xdot_hat())
-    builder.Connect(source.get_output_port_x_tilde(),
-                    controller.get_input_port_x_tilde())
-
-    systems = {
-        "opspace": opspace,
-        source_name: source,
-        "impact_switch": switch,
-        "controller": controller,
-        "logged_outputs": {
-            source_name: source_logs,
-            "impact_switch": ["mode", "blend"],
-            "controller": ["F_command", "F_observer", "tracking_error",
-                           "force_error", "f_contact"],
-        },
-        "velocity_estimate": velocity_estimate,
-    }
+    systems["impact_switch"] = switch
+    systems["logged_outputs"]["impact_switch"] = ["mode", "blend"]
+    if config.force_profile is not None:
+        systems["desired_force"] = add_force_profile(
+            builder, config.force_profile, controller)
     if config.friction is not None:
         # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
-        from drake_osc.loops.adaptive import attach_observer_friction_adapter
-
         systems = attach_observer_friction_adapter(builder, parts, systems,
                                                    config.friction)
     return systems
+
+
+def add_force_profile(builder, profile, controller):
+    """Adds "desired_force", a TrajectorySource of the piecewise-linear desired
+    wrench [f_d(t); 0] of `profile`, feeding controller.f_d_W."""
+    source = builder.AddNamedSystem("desired_force", TrajectorySource(
+        force_profile_trajectory(profile)))
+    builder.Connect(source.get_output_port(), controller.get_input_port_f_d_W())
+    return source
+
+
+def desired_force_W(config, times):
+    """f_d [N] in W at `times` (3 x N) of a ForceMotionController config: its
+    force profile, or the constant desired_force_N."""
+    times = np.asarray(times, dtype=float)
+    if config.force_profile is None:
+        return np.tile(np.asarray(config.desired_force_N, dtype=float)[:, None],
+                       (1, times.size))
+    profile = force_profile_trajectory(config.force_profile)
+    return np.array([profile.value(t)[:3, 0] for t in times]).reshape(
+        times.size, 3).T

@@ -3,29 +3,39 @@
     q_measured ─► OperationalSpaceDynamics ─► opspace ─┬─► VelocityObserver ──┐ x̂̇, x̃
                                                         │  (or BackwardDifference)
                                                         └─► ObserverController ◄┘
-                                                               │ F (this tick) ─► observer
+    task_reference ── X_WEd, xdot_d, xddot_d ────────────────────────►│ F (this tick) ─► observer
                                                                └ Γ = JᵀF ─► station actuation
 """
 
 import dataclasses as dc
-import math
 
+from drake_osc.common import thesis, validation
+from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_task_space_controller,
+                                    add_velocity_source)
 from drake_osc.systems.observer_controller import ObserverBasedController
-from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, VelocityObserver
-from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.systems.velocity_estimators import (ESTIMATION_ERRORS,
+                                                   INTEGRATORS)
 
-# (3.62): the observer-controller's gains [1/s]; (4.34): k_i; (3.63)/(4.35): the
-# backward-difference controller's gains.
-OC_K_ND = [220.0, 220.0, 220.0, 66.0, 66.0, 66.0]
-OC_K = [200.0, 200.0, 200.0, 60.0, 60.0, 60.0]
-OC_K_S = [180.0, 180.0, 180.0, 54.0, 54.0, 54.0]
-ROC_K_I = [2000.0, 2000.0, 2000.0, 3000.0, 3000.0, 3000.0]
-BD_K_ND = [20.0, 20.0, 20.0, 12.0, 12.0, 12.0]
-BD_K_S = [90.0, 90.0, 90.0, 30.0, 30.0, 30.0]
 
-VELOCITY_SOURCES = ("observer", "backward_difference")
-INTEGRATORS = ("rk4", "euler")
-ESTIMATION_ERRORS = ("linearized", "exact")
+def check_observer_options(config):
+    """Validates the observer fields a loop config shares with
+    ObserverController: k, k_i, integrator, estimation_error and, if present,
+    initial_q_hat_offset_rad."""
+    for name in ("k", "k_i"):
+        validation.task_gains(f"controller.{name}", getattr(config, name))
+    validation.choice("controller.integrator", config.integrator, INTEGRATORS)
+    validation.choice("controller.estimation_error", config.estimation_error,
+                      ESTIMATION_ERRORS)
+    if hasattr(config, "initial_q_hat_offset_rad"):
+        validation.real_vector("controller.initial_q_hat_offset_rad",
+                               config.initial_q_hat_offset_rad, 6, units="rad")
+
+
+def check_filter_cutoff(value):
+    """The backward difference's low-pass cutoff: (0, 500) Hz, below Nyquist
+    at the 1 kHz control rate."""
+    validation.finite_real("controller.filter_cutoff_hz", value, above=0.0,
+                           below=500.0, units="Hz")
 
 
 @dc.dataclass
@@ -48,94 +58,37 @@ class ObserverController:
       wrong initial estimate). Observer only.
     """
     velocity_source: str = "observer"
-    k_nd: list[float] = dc.field(default_factory=lambda: list(OC_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(OC_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(OC_K))
+    k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_ND))
+    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_S))
+    k: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K))
     k_i: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
     integrator: str = "rk4"
     estimation_error: str = "linearized"
-    filter_cutoff_hz: float = 100.0
+    filter_cutoff_hz: float = thesis.BD_CUTOFF_HZ
     monitor_backward_difference: bool = False
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
 
     def validate(self):
-        for name in ("k_nd", "k_s", "k", "k_i"):
-            values = getattr(self, name)
-            if len(values) != 6:
-                raise ValueError(f"controller.{name} = {list(values)}: expected 6 "
-                                 f"gains [x y z φx φy φz], got {len(values)}")
-            if any(not v >= 0 for v in values):
-                raise ValueError(f"controller.{name} = {list(values)}: gains must "
-                                 "be >= 0")
-        for name, allowed in (("velocity_source", VELOCITY_SOURCES),
-                              ("integrator", INTEGRATORS),
-                              ("estimation_error", ESTIMATION_ERRORS)):
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"controller.{name} = {getattr(self, name)!r}: "
-                                 f"allowed {allowed}")
-        if not 0 < self.filter_cutoff_hz < 500:
-            raise ValueError(f"controller.filter_cutoff_hz = {self.filter_cutoff_hz}"
-                             ": allowed (0, 500) Hz (below Nyquist at 1 kHz)")
-        offset = self.initial_q_hat_offset_rad
-        if len(offset) != 6 or any(not math.isfinite(v) for v in offset):
-            raise ValueError(
-                f"controller.initial_q_hat_offset_rad = {list(offset)}: expected "
-                f"6 finite joint offsets [rad], got {len(offset)} values")
-
-
-def add_opspace(builder, parts):
-    """Adds "opspace" (OperationalSpaceDynamics) fed by the station's q_measured."""
-    opspace = builder.AddNamedSystem("opspace",
-                                     OperationalSpaceDynamics(parts.model))
-    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
-                    opspace.get_input_port_q_measured())
-    return opspace
-
-
-def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
-                        *, name=None):
-    """Adds the velocity source `kind` fed by q_measured and opspace.
-
-    kind "observer": a VelocityObserver named "observer" with config.k, k_i,
-    estimation_error, integrator (and initial_q_hat_offset_rad if the config
-    has one), integrating the force of `force_port`; kind
-    "backward_difference": a BackwardDifferenceVelocity at
-    config.filter_cutoff_hz. Returns (name, system, output ports to log,
-    "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
-    """
-    time_step = parts.scenario.station.control_period_s
-    name = name or kind
-    if kind == "observer":
-        source = builder.AddNamedSystem(name, VelocityObserver(
-            time_step=time_step, k=config.k, k_i=config.k_i,
-            estimation_error=config.estimation_error,
-            integrator=config.integrator,
-            initial_q_hat_offset=getattr(config, "initial_q_hat_offset_rad",
-                                         None)))
-        builder.Connect(force_port, source.get_input_port_F_command())
-        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
-    else:
-        source = builder.AddNamedSystem(name, BackwardDifferenceVelocity(
-            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
-        logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
-                "x_tilde"]
-        estimate = "qdot_filtered"
-    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
-                    source.get_input_port_q_measured())
-    builder.Connect(opspace.get_output_port_opspace(),
-                    source.get_input_port_opspace())
-    return name, source, logs, f"{name}.{estimate}"
+        for name in ("k_nd", "k_s"):
+            validation.task_gains(f"controller.{name}", getattr(self, name))
+        check_observer_options(self)
+        validation.choice("controller.velocity_source", self.velocity_source,
+                          VELOCITY_SOURCES)
+        check_filter_cutoff(self.filter_cutoff_hz)
+        validation.boolean("controller.monitor_backward_difference",
+                           self.monitor_backward_difference)
 
 
 def add_observer_controller(builder, parts, config: ObserverController):
     """Adds the ch. 3 / ch. 4 observer-controller loop to `builder`.
 
-    Adds and names "opspace" (OperationalSpaceDynamics), the velocity source
+    Adds and names "opspace" (OperationalSpaceDynamics), "task_reference"
+    (TaskReferenceSource of parts.trajectory), the velocity source
     ("observer", a VelocityObserver, or "backward_difference", a
     BackwardDifferenceVelocity) and "controller" (ObserverBasedController), and
     connects them to parts.station.diagram's "q_measured" and "actuation" ports
-    (the station must already be in `builder`). parts: a scenario.LoopParts.
+    (the station must already be in `builder`). parts: a wiring.LoopParts.
 
     Returns the named systems plus
       "logged_outputs": {system name: [output port names to log]},
@@ -143,38 +96,16 @@ def add_observer_controller(builder, parts, config: ObserverController):
         estimate (observer.qdot_hat or backward_difference.qdot_filtered).
     """
     config.validate()
-    station = parts.station.diagram
-    time_step = parts.scenario.station.control_period_s
-
-    opspace = add_opspace(builder, parts)
-    controller = builder.AddNamedSystem("controller", ObserverBasedController(
-        time_step=time_step, k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i,
-        trajectory=parts.trajectory))
-    builder.Connect(opspace.get_output_port_opspace(),
-                    controller.get_input_port_opspace())
-    builder.Connect(controller.get_output_port_actuation(),
-                    station.GetInputPort("actuation"))
-    source_name, source, source_logs, velocity_estimate = add_velocity_source(
-        builder, parts, config.velocity_source, config, opspace,
-        controller.get_output_port_F_command())
-    builder.Connect(source.get_output_port_xdot_hat(),
-                    controller.get_input_port_xdot_hat())
-    builder.Connect(source.get_output_port_x_tilde(),
-                    controller.get_input_port_x_tilde())
-
-    systems = {
-        "opspace": opspace,
-        source_name: source,
-        "controller": controller,
-        "logged_outputs": {
-            source_name: source_logs,
-            "controller": ["F_command", "tracking_error"],
-        },
-        "velocity_estimate": velocity_estimate,
-    }
-    if config.monitor_backward_difference and source_name != "backward_difference":
+    systems = add_task_space_controller(
+        builder, parts, ObserverBasedController(
+            time_step=parts.control_period(), k_s=config.k_s, k_nd=config.k_nd,
+            k_i=config.k_i),
+        velocity_source=config.velocity_source, config=config,
+        observer_force="F_command", logged=["F_command", "tracking_error"])
+    if (config.monitor_backward_difference
+            and config.velocity_source != "backward_difference"):
         name, monitor, logs, _ = add_velocity_source(
-            builder, parts, "backward_difference", config, opspace,
+            builder, parts, "backward_difference", config, systems["opspace"],
             name="bd_monitor")
         systems[name] = monitor
         systems["logged_outputs"][name] = logs

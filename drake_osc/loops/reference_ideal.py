@@ -22,7 +22,8 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.common import validation
+from drake_osc.math.opspace import OperationalSpaceModel, pose_error
 from drake_osc.systems.command_latch import CommandLatch
 
 
@@ -41,19 +42,15 @@ class ReferenceIdeal:
 
     def validate(self):
         for name in ("natural_frequency_hz", "damping_ratio", "ik_knot_period_s"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"controller.{name} = {getattr(self, name)}: "
-                                 "must be > 0")
-        if not self.integral_gain >= 0:
-            raise ValueError(f"controller.integral_gain = {self.integral_gain}: "
-                             "must be >= 0")
+            validation.finite_real(f"controller.{name}", getattr(self, name),
+                                   above=0.0)
+        validation.finite_real("controller.integral_gain", self.integral_gain,
+                               at_least=0.0, units="1/s^3")
 
 
 def solve_ik(model: OperationalSpaceModel, q_guess, p_WEd, R_WEd, *,
              tolerance=1e-12, max_iterations=20):
     """Newton's method on the pose error: q ← q + J⁻¹ e(q) until |e| < tol."""
-    from drake_osc.math.opspace import pose_error
-
     q = np.array(q_guess, dtype=float)
     for _ in range(max_iterations):
         state = model.evaluate(q)
@@ -85,11 +82,14 @@ def joint_trajectory(model, trajectory, q0, duration, knot_period):
                                             np.array(derivatives).T)
 
 
-def add_reference_ideal(builder, station, control_plant, model, trajectory,
-                        config: ReferenceIdeal, *, q0, duration, control_period):
-    """Adds the ideal-sensor reference controller; returns the named systems."""
+def add_reference_ideal(builder, parts, config: ReferenceIdeal):
+    """Adds the ideal-sensor reference controller tracking the IK of
+    parts.trajectory from the first encoder sample over the scenario's
+    duration; returns the named systems. parts: a wiring.LoopParts."""
     config.validate()
-    desired_state = joint_trajectory(model, trajectory, q0, duration,
+    station, control_plant = parts.station.diagram, parts.control_plant
+    desired_state = joint_trajectory(parts.model, parts.trajectory,
+                                     parts.q0_measured, parts.scenario.duration_s,
                                      config.ik_knot_period_s)
     n = control_plant.num_positions()
     desired_acceleration = desired_state.derivative().Block(n, 0, n, 1)
@@ -103,7 +103,7 @@ def add_reference_ideal(builder, station, control_plant, model, trajectory,
     accel_source = builder.AddNamedSystem("desired_acceleration",
                                           TrajectorySource(desired_acceleration))
     hold = builder.AddNamedSystem("command_latch", CommandLatch(
-        n, period=control_period))
+        n, period=parts.control_period()))
     builder.Connect(station.GetOutputPort("cheat.state"),
                     controller.get_input_port_estimated_state())
     builder.Connect(state_source.get_output_port(),

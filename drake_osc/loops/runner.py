@@ -20,6 +20,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_osc.loops import metrics as M
+from drake_osc.loops.force_motion import ForceMotionController, desired_force_W
 from drake_osc.loops.scenario import build_closed_loop
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
@@ -228,8 +229,10 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     result["max_abs_torque_Nm"] = np.max(np.abs(u), axis=1).tolist()
     if scenario.station.surface.enabled:
         t_c, f_c = logs["cheat.f_contact_W"]
-        desired = getattr(scenario.controller, "desired_force_N", [0, 0, 0])
-        result.update(M.contact_force_figures(t_c, f_c[2], desired[2]))
+        desired_z = (desired_force_W(scenario.controller, t_c)[2]
+                     if isinstance(scenario.controller, ForceMotionController)
+                     else 0.0)
+        result.update(M.contact_force_figures(t_c, f_c[2], desired_z))
     return result
 
 

@@ -7,15 +7,15 @@ task trajectory, one controller and how to measure the run. Loading is strict:
 names the field. `build_closed_loop(scenario)` wires station, controller and
 loggers in one DiagramBuilder and returns the diagram with its handles.
 
-The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc. Each
-controller type registers the function that adds it to a builder in
-CONTROLLER_BUILDERS.
+The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc., one
+of the kinds of drake_osc.loops.registry; the trajectory too:
+`trajectory: !Circle {...}` (the default for an untagged mapping),
+`!Waypoints {...}`, `!Hold {}` (drake_osc.math.trajectories).
 """
 
 import dataclasses as dc
 import glob
 import os
-import typing
 
 import numpy as np
 import yaml
@@ -23,20 +23,16 @@ from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.loops.adaptive import (AdaptiveObserverController,
-                                     FilteredAdaptiveController,
-                                     add_adaptive_observer_controller,
-                                     add_filtered_adaptive_controller)
-from drake_osc.loops.force_motion import (ForceMotionController,
-                                    add_force_motion_controller)
-from drake_osc.loops.observer_based import ObserverController, add_observer_controller
+from drake_osc.common import validation
 from drake_osc.common.resources import diagrams_dir
+from drake_osc.loops.reference_ideal import ReferenceIdeal
+from drake_osc.loops.registry import CONTROLLER_KINDS, ControllerConfig
+from drake_osc.loops.wiring import LoopParts
 from drake_osc.math.opspace import OperationalSpaceModel
-from drake_osc.loops.reference_ideal import ReferenceIdeal, add_reference_ideal
+from drake_osc.math.trajectories import Circle, TrajectoryConfig, make_trajectory
+from drake_osc.station.builder import (StationConfig, make_control_plant,
+                                       make_station)
 from drake_osc.station.sensors import quantize
-from drake_osc.station.builder import StationConfig, make_control_plant, make_station
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
-
 
 
 class ScenarioError(ValueError):
@@ -50,39 +46,30 @@ class MetricsConfig:
     error_window_s: list[float] = dc.field(default_factory=lambda: [5.0, -1.0])
 
 
-ControllerConfig = typing.Union[ReferenceIdeal, ObserverController,
-                                 ForceMotionController,
-                                 AdaptiveObserverController,
-                                 FilteredAdaptiveController]
-
-# Controller config type -> function(builder, loop_parts, config) -> dict of
-# named systems; filled below and by the controller modules.
-CONTROLLER_BUILDERS = {}
-
-
 @dc.dataclass
 class Scenario:
     """One experiment: the simulated robot, the task, the controller."""
     description: str = ""
     duration_s: float = 10.0
     station: StationConfig = dc.field(default_factory=StationConfig)
-    trajectory: CircleTrajectoryConfig = dc.field(
-        default_factory=CircleTrajectoryConfig)
+    trajectory: TrajectoryConfig = dc.field(default_factory=Circle)
     controller: ControllerConfig = dc.field(default_factory=ReferenceIdeal)
     metrics: MetricsConfig = dc.field(default_factory=MetricsConfig)
     log_period_s: float = 1e-3
 
     def validate(self):
-        if not self.duration_s > 0:
-            raise ScenarioError(f"duration_s = {self.duration_s}: must be > 0")
-        if not self.log_period_s > 0:
-            raise ScenarioError(f"log_period_s = {self.log_period_s}: must be > 0")
-        window = self.metrics.error_window_s
-        if len(window) != 2 or (window[1] >= 0 and window[1] <= window[0]):
-            raise ScenarioError(
-                f"metrics.error_window_s = {window}: expected [t0, t1] with "
-                "t1 > t0 (or t1 < 0 for the end of the run)")
         try:
+            validation.finite_real("duration_s", self.duration_s, above=0.0,
+                                   units="s")
+            validation.finite_real("log_period_s", self.log_period_s,
+                                   above=0.0, units="s")
+            window = validation.real_vector("metrics.error_window_s",
+                                            self.metrics.error_window_s, 2,
+                                            units="s")
+            if window[1] >= 0 and window[1] <= window[0]:
+                raise ScenarioError(
+                    f"metrics.error_window_s = {list(window)}: expected [t0, t1] "
+                    "with t1 > t0 (or t1 < 0 for the end of the run)")
             self.station.validate()
             self.trajectory.validate()
             self.controller.validate()
@@ -192,20 +179,6 @@ def _first_line(error):
     return text.splitlines()[0] if text else type(error).__name__
 
 
-class LoopParts:
-    """What a controller builder needs: station, nominal model, trajectory."""
-
-    def __init__(self, scenario, station, control_plant, handles, model,
-                 trajectory, q0_measured):
-        self.scenario = scenario
-        self.station = station
-        self.control_plant = control_plant
-        self.handles = handles
-        self.model = model
-        self.trajectory = trajectory
-        self.q0_measured = q0_measured
-
-
 class ClosedLoop:
     """The built closed loop: the diagram, its parts, and its loggers by name."""
 
@@ -222,16 +195,17 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
     builder = DiagramBuilder()
     station = make_station(scenario.station)
     builder.AddNamedSystem("station", station.diagram)
-    control_plant, handles = make_control_plant()
+    control_plant, handles = make_control_plant(
+        scenario.station.robot_description())
     model = OperationalSpaceModel(control_plant, handles.tool_tip_frame)
     # The task starts where the encoders say the tool is, as on the hardware.
     q0_measured = quantize(np.asarray(scenario.station.initial_q_rad),
                            station.encoders.counts_per_radian())
     start = model.evaluate(q0_measured)
-    trajectory = CircleTrajectory(scenario.trajectory, start.p_WE, start.R_WE)
+    trajectory = make_trajectory(scenario.trajectory, start.p_WE, start.R_WE)
     parts = LoopParts(scenario, station, control_plant, handles, model,
                       trajectory, q0_measured)
-    add_controller = CONTROLLER_BUILDERS[type(scenario.controller)]
+    add_controller = CONTROLLER_KINDS[type(scenario.controller)]
     systems = add_controller(builder, parts, scenario.controller)
 
     loggers = {}
@@ -254,19 +228,3 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
     diagram = builder.Build()
     diagram.set_name("closed_loop")
     return ClosedLoop(diagram, parts, systems, loggers)
-
-
-def _add_reference_ideal(builder, parts, config):
-    systems = add_reference_ideal(
-        builder, parts.station.diagram, parts.control_plant, parts.model,
-        parts.trajectory, config, q0=parts.q0_measured,
-        duration=parts.scenario.duration_s,
-        control_period=parts.scenario.station.control_period_s)
-    return systems
-
-
-CONTROLLER_BUILDERS[ReferenceIdeal] = _add_reference_ideal
-CONTROLLER_BUILDERS[ObserverController] = add_observer_controller
-CONTROLLER_BUILDERS[ForceMotionController] = add_force_motion_controller
-CONTROLLER_BUILDERS[AdaptiveObserverController] = add_adaptive_observer_controller
-CONTROLLER_BUILDERS[FilteredAdaptiveController] = add_filtered_adaptive_controller

@@ -28,16 +28,7 @@ complement of (2.21): Ω + Ω̄_W = I for any σ, both are symmetric, and for bi
 
 import numpy as np
 
-
-def _sigma(name, values):
-    sigma = np.asarray(values, dtype=float)
-    if sigma.shape != (3,):
-        raise ValueError(f"{name} = {np.asarray(values).tolist()}: expected 3 "
-                         "values [x y z] of the tool frame T")
-    if not np.all(np.isfinite(sigma) & (sigma >= 0.0) & (sigma <= 1.0)):
-        raise ValueError(f"{name} = {sigma.tolist()}: each σ must be in [0, 1] "
-                         "(1 = motion control, 0 = force control)")
-    return sigma
+from drake_osc.common import validation
 
 
 def _rotation(R_WT):
@@ -56,9 +47,14 @@ def _block_diagonal(A, B):
     return out
 
 
-def check_sigmas(sigma_F, sigma_M):
-    """(σ_F, σ_M) as float arrays; ValueError naming the field otherwise."""
-    return _sigma("sigma_F", sigma_F), _sigma("sigma_M", sigma_M)
+def check_sigmas(sigma_F, sigma_M, *, prefix=None):
+    """(σ_F, σ_M) as float arrays, 3 values [x y z] of the tool frame T, each
+    in [0, 1] (1 = motion control, 0 = force control); ValueError naming the
+    field ("{prefix}.sigma_F") otherwise."""
+    head = f"{prefix}." if prefix else ""
+    return tuple(validation.real_vector(f"{head}{name}", values, 3, at_least=0.0,
+                                        at_most=1.0)
+                 for name, values in (("sigma_F", sigma_F), ("sigma_M", sigma_M)))
 
 
 def motion_selection(sigma_F, sigma_M, R_WT):

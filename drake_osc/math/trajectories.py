@@ -1,9 +1,17 @@
-"""The thesis' desired task trajectories, with analytic derivatives.
+"""Desired task trajectories (the thesis' circle, holds, waypoints) and force
+profiles, with analytic derivatives.
 
-Math only: the controllers call CircleTrajectory.evaluate(t) (or
-pose_and_derivatives(t), the 6-vector form) at each tick.
+Math only: the controllers call `trajectory.pose_and_derivatives(t)` at each
+tick, which returns OperationalReference(p_WEd, R_WEd, xdot_d = [v_d; w_d],
+xddot_d = [a_d; alpha_d]) in W, translation FIRST (the thesis' order, not
+Drake's SpatialVelocity order). Each trajectory is built as
+`Cls(config, p_W0, R_W0)` from the tool's start pose, or by
+`make_trajectory(config, p_W0, R_W0)`; before t = 0 each rests at its t = 0
+value. In a scenario: `trajectory: !Circle {...}`, `!Waypoints {...}` or
+`!Hold {}` (an untagged mapping reads as a Circle).
 
-The circle of (3.51), (4.33), (5.54) (axes "xyz") and (8.42), (9.30) (axes "xy"):
+Circle (CircleTrajectory), the circle of (3.51), (4.33), (5.54) (axes "xyz")
+and (8.42), (9.30) (axes "xy"):
 
     p_d(t) = p_0 + A s(t) rho(t),   rho(t) = 1 - exp(-r t^3),
     s(t) = [sin(w t), cos(w t), cos(w t)]   ("xyz"),
@@ -16,20 +24,58 @@ the whole sinusoid, so p_d(0) = p_0 exactly (although s(0) = [0, 1, 1]), and
 rho(0) = rho'(0) = rho''(0) = 0 gives zero initial velocity and acceleration.
 Before t = 0 the trajectory rests at p_0; that extension is twice continuously
 differentiable. SI units: m, s, rad.
+
+Hold (HoldTrajectory):
+
+    p_d(t) = p_0,  R_d(t) = R_W0,  xdot_d = xddot_d = 0.
+
+Waypoints (WaypointsTrajectory): knots t_0 = 0 < t_1 < ... < t_N with samples
+y_i = [dp_i; rpy_i] in R^6 (tool-tip offset from p_0 in W [m], roll-pitch-yaw
+offset [rad]; y_0 = 0 is the start pose, prepended when times_s[0] > 0):
+
+    p_d(t) = p_0 + dp(t),   R_d(t) = R_rpy(rpy(t)) R_W0,
+    R_rpy(r, p, y) = Rz(y) Ry(p) Rx(r)   (Drake's RollPitchYaw; applied in W),
+    w_d = E(rpy) rpy',   alpha_d = E(rpy) rpy'' + E'(rpy, rpy') rpy',
+    E(r, p, y) = [[cp cy, -sy, 0], [cp sy, cy, 0], [-sp, 0, 1]],
+
+and on each [t_i, t_{i+1}], tau = t - t_i, y(t) is the quintic Hermite
+polynomial matching (y, y', y'') at both ends:
+
+    y(tau) = sum_k c_k tau^k,  c_0 = y_i, c_1 = v_i, c_2 = a_i / 2, c_3..c_5
+    from (y_{i+1}, v_{i+1}, a_{i+1}) at tau = h = t_{i+1} - t_i.
+
+The knot rates are v_0 = a_0 = v_N = a_N = 0 and, at the interior knots, the
+first and second derivatives of Drake's C^2 cubic spline through the same
+samples (zero end velocities, PiecewisePolynomial.
+CubicWithContinuousSecondDerivatives). Both sides of a knot share (y, y', y''),
+so y is C^2 everywhere, through every waypoint, at rest (zero velocity and
+acceleration) at the first and last knot; after t_N it holds y_N.
+
+Force profile (force_profile_trajectory -> PiecewisePolynomial, 3 rows):
+f_d(t) = piecewise linear through (t_i, f_i) [N], f_d = f_0 for t <= t_0 and
+f_N for t >= t_N (Drake's value() clamps t to [start_time, end_time]).
 """
 
+import copy
 import dataclasses
 import math
+import typing
 from typing import NamedTuple
 
 import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_osc.common.validation import choice, finite_real, real_vector
 
 CIRCLE_AXES = ("xyz", "xy")
 
 
 @dataclasses.dataclass
-class CircleTrajectoryConfig:
-    """The circle (3.51)/(8.42). Defaults: the thesis' 50 mm, 0.2 Hz, 0.05 s^-3."""
+class Circle:
+    """The circle (3.51)/(8.42). Defaults: the thesis' 50 mm, 0.2 Hz, 0.05 s^-3.
+
+    YAML: `trajectory: !Circle {...}` (or untagged)."""
 
     amplitude_m: float = 0.05
     """Radius A of the sinusoids [m], >= 0 (the thesis: 50.0 mm)."""
@@ -43,30 +89,25 @@ class CircleTrajectoryConfig:
     ramp_rate: float = 0.05
     """r in the start ramp 1 - exp(-r t^3) [1/s^3], > 0 (the thesis: 0.05)."""
 
-    def validate(self):
-        """Raises ValueError naming the field, its value and what is allowed."""
-        _check_real("amplitude_m", self.amplitude_m, "a finite number >= 0 [m]",
-                    lambda v: v >= 0.0)
-        _check_real("frequency_hz", self.frequency_hz, "a finite number > 0 [Hz]",
-                    lambda v: v > 0.0)
-        _check_real("ramp_rate", self.ramp_rate, "a finite number > 0 [1/s^3]",
-                    lambda v: v > 0.0)
-        if self.axes not in CIRCLE_AXES:
-            raise ValueError(f"CircleTrajectoryConfig.axes = {self.axes!r} is not "
-                             f"allowed; use one of {', '.join(CIRCLE_AXES)}")
+    def validate(self, field="trajectory"):
+        """Raises ValueError naming the field (`field`.amplitude_m etc.), its
+        value and what is allowed."""
+        finite_real(f"{field}.amplitude_m", self.amplitude_m, at_least=0.0,
+                    units="m")
+        finite_real(f"{field}.frequency_hz", self.frequency_hz, above=0.0,
+                    units="Hz")
+        finite_real(f"{field}.ramp_rate", self.ramp_rate, above=0.0,
+                    units="1/s^3")
+        choice(f"{field}.axes", self.axes, CIRCLE_AXES)
 
 
-def _check_real(name, value, allowed, condition):
-    ok = (isinstance(value, (int, float, np.floating, np.integer))
-          and not isinstance(value, bool) and math.isfinite(value)
-          and condition(float(value)))
-    if not ok:
-        raise ValueError(f"CircleTrajectoryConfig.{name} = {value!r} is not "
-                         f"allowed; it must be {allowed}")
+CircleTrajectoryConfig = Circle
+"""The former name of Circle, kept for current users."""
 
 
 class OperationalReference(NamedTuple):
-    """x_d at one time: p_WEd [m], R_WEd, xdot_d = [v_d; 0], xddot_d = [a_d; 0]."""
+    """x_d at one time, in W: p_WEd [m], R_WEd, xdot_d = [v_d; w_d] [m/s, rad/s],
+    xddot_d = [a_d; alpha_d] [m/s^2, rad/s^2] (translation first)."""
 
     p_WEd: np.ndarray
     R_WEd: np.ndarray
@@ -91,16 +132,21 @@ def _as_rotation(value, name):
     return matrix.copy()
 
 
+def _validated_start(config, p_W0, R_W0):
+    """(a validated copy of config, read-only p_W0, read-only R_W0)."""
+    config.validate()
+    p_W0 = _as_vector3(p_W0, "p_W0")
+    R_W0 = _as_rotation(R_W0, "R_W0")
+    p_W0.setflags(write=False)
+    R_W0.setflags(write=False)
+    return dataclasses.replace(config), p_W0, R_W0
+
+
 class CircleTrajectory:
     """x_d(t) of (3.51)/(4.33)/(5.54)/(8.42) around p_W0, holding R_W0."""
 
     def __init__(self, config, p_W0, R_W0):
-        config.validate()
-        self.config = dataclasses.replace(config)
-        self.p_W0 = _as_vector3(p_W0, "p_W0")
-        self.R_W0 = _as_rotation(R_W0, "R_W0")
-        self.p_W0.setflags(write=False)
-        self.R_W0.setflags(write=False)
+        self.config, self.p_W0, self.R_W0 = _validated_start(config, p_W0, R_W0)
         self._omega = 2.0 * math.pi * config.frequency_hz
         self._z_on = 1.0 if config.axes == "xyz" else 0.0
 
@@ -136,3 +182,341 @@ class CircleTrajectory:
         return OperationalReference(p_d, self.R_W0.copy(),
                                     np.concatenate([v_d, zero]),
                                     np.concatenate([a_d, zero]))
+
+
+# --------------------------------------------------------------------------
+# Hold.
+
+
+@dataclasses.dataclass
+class Hold:
+    """Stay at the start pose. YAML: `trajectory: !Hold {}`."""
+
+    def validate(self, field="trajectory"):
+        """Nothing to check (no fields); here for a uniform interface."""
+
+
+class HoldTrajectory:
+    """x_d(t) = (p_W0, R_W0) for all t, zero twist and acceleration."""
+
+    def __init__(self, config, p_W0, R_W0):
+        self.config, self.p_W0, self.R_W0 = _validated_start(config, p_W0, R_W0)
+
+    def pose_and_derivatives(self, t):
+        """OperationalReference(p_W0, R_W0, 0, 0) at any time t [s]."""
+        return OperationalReference(self.p_W0.copy(), self.R_W0.copy(),
+                                    np.zeros(6), np.zeros(6))
+
+
+# --------------------------------------------------------------------------
+# Shared validation of time and vector lists.
+
+
+def _list_field(field, value, what):
+    """`value` as a list if it is a list, tuple or 1-or-more-D array."""
+    if isinstance(value, np.ndarray) and value.ndim >= 1:
+        return list(value)
+    if not isinstance(value, (list, tuple)):
+        raise ValueError(f"{field} = {value!r}: allowed a list of {what}")
+    return list(value)
+
+
+def _increasing_times(field, value):
+    """A non-empty list of finite times >= 0 [s], strictly increasing."""
+    items = _list_field(field, value, "times [s]")
+    if not items:
+        raise ValueError(f"{field} = {value!r}: allowed a list of at least "
+                         "one time >= 0 [s], strictly increasing")
+    times = real_vector(field, items, len(items), at_least=0.0, units="s")
+    for i in range(1, len(times)):
+        if not times[i] > times[i - 1]:
+            raise ValueError(
+                f"{field}[{i}] = {items[i]!r} (in {items!r}): allowed a time > "
+                f"{field}[{i - 1}] = {items[i - 1]!r} (strictly increasing) [s]")
+    return times
+
+
+def _vectors3(field, value, count, count_field, units):
+    """`count` finite 3-vectors, as a (count, 3) array."""
+    items = _list_field(field, value, f"[x, y, z] [{units}]")
+    if len(items) != count:
+        raise ValueError(
+            f"{field} has {len(items)} entries: allowed one 3-vector [{units}] "
+            f"per entry of {count_field} ({count})")
+    rows = [real_vector(f"{field}[{i}]", row, 3, units=units)
+            for i, row in enumerate(items)]
+    return np.array(rows, dtype=float).reshape(count, 3)
+
+
+# --------------------------------------------------------------------------
+# Waypoints: quintic Hermite through the knots, C^2, at rest at both ends.
+
+
+@dataclasses.dataclass
+class Waypoints:
+    """Tool-tip waypoints relative to the start pose. YAML:
+    `trajectory: !Waypoints {times_s: [2, 4], offsets_m: [[0.05, 0, 0],
+    [0, 0.05, 0]]}`.
+
+    If times_s[0] > 0 the start pose (zero offsets) is prepended at t = 0; if
+    times_s[0] == 0 the first offsets must be zero. After the last time the
+    last waypoint is held."""
+
+    times_s: list[float] = dataclasses.field(default_factory=list)
+    """The waypoint times [s], >= 0, strictly increasing, at least one."""
+
+    offsets_m: list[list[float]] = dataclasses.field(default_factory=list)
+    """[dx, dy, dz] tool-tip offset from the start position, in W [m], one per
+    time."""
+
+    rpy_offsets_deg: list[list[float]] = dataclasses.field(default_factory=list)
+    """Empty: keep the start orientation. Else one [roll, pitch, yaw] [deg]
+    per time: R_WEd = R_rpy R_W0 with R_rpy = Rz(yaw) Ry(pitch) Rx(roll)
+    (Drake's RollPitchYaw), the offset rotation applied in W."""
+
+    def validate(self, field="trajectory"):
+        """Raises ValueError naming the field (`field`.times_s,
+        `field`.offsets_m[2], ...), its value and what is allowed."""
+        self._knots(field)
+
+    def _knots(self, field="trajectory"):
+        """(times (n,), samples (n, 6) = [offset_m, rpy_rad]) with the start
+        pose prepended when times_s[0] > 0; validates on the way."""
+        times = _increasing_times(f"{field}.times_s", self.times_s)
+        count = len(times)
+        offsets = _vectors3(f"{field}.offsets_m", self.offsets_m, count,
+                            f"{field}.times_s", "m")
+        rpy_items = _list_field(f"{field}.rpy_offsets_deg",
+                                self.rpy_offsets_deg, "[roll, pitch, yaw] [deg]")
+        if rpy_items:
+            rpy_deg = _vectors3(f"{field}.rpy_offsets_deg", rpy_items, count,
+                                f"{field}.times_s", "deg")
+        else:
+            rpy_deg = np.zeros((count, 3))
+        if times[0] == 0.0:
+            for name, rows, units in (("offsets_m", offsets, "m"),
+                                      ("rpy_offsets_deg", rpy_deg, "deg")):
+                if np.any(rows[0] != 0.0):
+                    raise ValueError(
+                        f"{field}.{name}[0] = {rows[0].tolist()!r}: allowed "
+                        f"[0, 0, 0] [{units}] when {field}.times_s[0] = 0 (the "
+                        "trajectory starts at the start pose)")
+        samples = np.hstack([offsets, np.radians(rpy_deg)])
+        if times[0] > 0.0:
+            times = np.concatenate([[0.0], times])
+            samples = np.vstack([np.zeros(6), samples])
+        return np.array(times, dtype=float), samples
+
+
+def quintic_hermite_coefficients(y0, v0, a0, y1, v1, a1, duration):
+    """Coefficients c (6, ...) of y(tau) = sum_k c[k] tau^k, tau in [0, h],
+    h = duration > 0, with y, y', y'' = (y0, v0, a0) at tau = 0 and
+    (y1, v1, a1) at tau = h. Arguments: scalars or equal-shape arrays."""
+    h = float(duration)
+    if not (math.isfinite(h) and h > 0.0):
+        raise ValueError(f"duration = {duration!r}: allowed one finite number "
+                         "> 0 [s]")
+    y0, v0, a0, y1, v1, a1 = (np.asarray(x, dtype=float)
+                              for x in (y0, v0, a0, y1, v1, a1))
+    # In s = tau / h: Y(s) = y(h s), Y' = h y', Y'' = h^2 y''.
+    d = y1 - y0
+    V0, V1 = h * v0, h * v1
+    A0, A1 = h * h * a0, h * h * a1
+    b = np.stack([
+        y0,
+        V0,
+        0.5 * A0,
+        10.0 * d - 6.0 * V0 - 4.0 * V1 - 1.5 * A0 + 0.5 * A1,
+        -15.0 * d + 8.0 * V0 + 7.0 * V1 + 1.5 * A0 - A1,
+        6.0 * d - 3.0 * V0 - 3.0 * V1 - 0.5 * A0 + 0.5 * A1,
+    ])
+    scale = h ** -np.arange(6.0)
+    return b * scale.reshape((6,) + (1,) * (b.ndim - 1))
+
+
+def polynomial_value_and_derivatives(coefficients, tau):
+    """(y, y', y'') at tau of y(tau) = sum_k c[k] tau^k (c along axis 0), by
+    Horner's rule."""
+    c = np.asarray(coefficients, dtype=float)
+    tau = float(tau)
+    n = c.shape[0]
+    y = c[n - 1].copy()
+    for k in range(n - 2, -1, -1):
+        y = y * tau + c[k]
+    dy = (n - 1) * c[n - 1]
+    for k in range(n - 2, 0, -1):
+        dy = dy * tau + k * c[k]
+    ddy = (n - 1) * (n - 2) * c[n - 1]
+    for k in range(n - 2, 1, -1):
+        ddy = ddy * tau + k * (k - 1) * c[k]
+    return y, np.asarray(dy, dtype=float), np.asarray(ddy, dtype=float)
+
+
+def rpy_rate_matrix(rpy):
+    """E(rpy) with w_W = E(rpy) rpy' for R = Rz(y) Ry(p) Rx(r): the columns
+    are Rz Ry x, Rz y, z."""
+    _, p, y = rpy
+    cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([[cp * cy, -sy, 0.0],
+                     [cp * sy, cy, 0.0],
+                     [-sp, 0.0, 1.0]])
+
+
+def rpy_rate_matrix_dt(rpy, rpy_dot):
+    """dE/dt along rpy(t) with rates rpy_dot."""
+    _, p, y = rpy
+    _, p_dot, y_dot = rpy_dot
+    cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([
+        [-sp * cy * p_dot - cp * sy * y_dot, -cy * y_dot, 0.0],
+        [-sp * sy * p_dot + cp * cy * y_dot, -sy * y_dot, 0.0],
+        [-cp * p_dot, 0.0, 0.0]])
+
+
+def angular_velocity_and_acceleration_from_rpy(rpy, rpy_dot, rpy_ddot):
+    """(w_W, alpha_W) of R_rpy(t) in its parent W: w = E rpy',
+    alpha = dw/dt = E rpy'' + E' rpy' (exact)."""
+    rpy_dot = np.asarray(rpy_dot, dtype=float)
+    E = rpy_rate_matrix(rpy)
+    omega = E @ rpy_dot
+    alpha = E @ np.asarray(rpy_ddot, dtype=float) + rpy_rate_matrix_dt(
+        rpy, rpy_dot) @ rpy_dot
+    return omega, alpha
+
+
+class WaypointsTrajectory:
+    """x_d(t) through the Waypoints (module docstring): p_W0 + offset(t),
+    R_rpy(rpy(t)) R_W0, each of the 6 coordinates a C^2 piecewise quintic."""
+
+    def __init__(self, config, p_W0, R_W0):
+        times, samples = config._knots()
+        self.config = copy.deepcopy(config)
+        self.p_W0 = _as_vector3(p_W0, "p_W0")
+        self.R_W0 = _as_rotation(R_W0, "R_W0")
+        self._rotates = bool(np.any(samples[:, 3:] != 0.0))
+        n = len(times)
+        velocities = np.zeros((n, 6))
+        accelerations = np.zeros((n, 6))
+        if n >= 3:
+            spline = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+                list(times), samples.T, np.zeros((6, 1)), np.zeros((6, 1)))
+            for i in range(1, n - 1):
+                velocities[i] = spline.EvalDerivative(times[i], 1).ravel()
+                accelerations[i] = spline.EvalDerivative(times[i], 2).ravel()
+        coefficients = np.array([
+            quintic_hermite_coefficients(
+                samples[i], velocities[i], accelerations[i], samples[i + 1],
+                velocities[i + 1], accelerations[i + 1], times[i + 1] - times[i])
+            for i in range(n - 1)]).reshape(n - 1, 6, 6)
+        self.knot_times = times
+        """The knots [s]: 0 (start pose), then the config's times."""
+        self.knot_samples = samples
+        """(n, 6): [offset_m, rpy_rad] at each knot."""
+        self.knot_velocities = velocities
+        self.knot_accelerations = accelerations
+        self.segment_coefficients = coefficients
+        """(n - 1, 6, 6): [segment, power k, coordinate], in tau = t - t_i."""
+        for array in (self.p_W0, self.R_W0, self.knot_times, self.knot_samples,
+                      self.knot_velocities, self.knot_accelerations,
+                      self.segment_coefficients):
+            array.setflags(write=False)
+
+    def coordinates_and_derivatives(self, t):
+        """(y, y', y'') of y = [offset_m; rpy_rad] (6,) at time t [s]; at rest
+        at the first knot for t <= 0 and at the last one after the last time."""
+        t = float(t)
+        times = self.knot_times
+        if t <= times[0] or t >= times[-1]:
+            sample = self.knot_samples[0 if t <= times[0] else -1]
+            return sample.copy(), np.zeros(6), np.zeros(6)
+        i = int(np.searchsorted(times, t, side="right")) - 1
+        i = min(max(i, 0), len(times) - 2)
+        return polynomial_value_and_derivatives(self.segment_coefficients[i],
+                                                t - times[i])
+
+    def pose_and_derivatives(self, t):
+        """OperationalReference(p_WEd, R_WEd, [v; w], [a; alpha]) at t [s]."""
+        y, y_dot, y_ddot = self.coordinates_and_derivatives(t)
+        p = self.p_W0 + y[:3]
+        if not self._rotates:
+            return OperationalReference(
+                p, self.R_W0.copy(), np.concatenate([y_dot[:3], np.zeros(3)]),
+                np.concatenate([y_ddot[:3], np.zeros(3)]))
+        rpy = y[3:]
+        R = RollPitchYaw(rpy).ToRotationMatrix().matrix() @ self.R_W0
+        omega, alpha = angular_velocity_and_acceleration_from_rpy(
+            rpy, y_dot[3:], y_ddot[3:])
+        return OperationalReference(p, R, np.concatenate([y_dot[:3], omega]),
+                                    np.concatenate([y_ddot[:3], alpha]))
+
+
+# --------------------------------------------------------------------------
+# The union and the factory.
+
+
+TrajectoryConfig = typing.Union[Circle, Waypoints, Hold]
+"""A scenario's `trajectory:`. Circle FIRST: yaml_load_typed reads an untagged
+mapping as the first member, which keeps untagged scenario files valid."""
+
+_TRAJECTORY_TYPES = ((Circle, CircleTrajectory), (Waypoints, WaypointsTrajectory),
+                     (Hold, HoldTrajectory))
+
+
+def make_trajectory(config, p_W0, R_W0):
+    """The trajectory (CircleTrajectory, WaypointsTrajectory or HoldTrajectory)
+    of a Circle, Waypoints or Hold config, from the start pose (p_W0, R_W0)."""
+    for config_type, trajectory_type in _TRAJECTORY_TYPES:
+        if type(config) is config_type:
+            return trajectory_type(config, p_W0, R_W0)
+    raise ValueError(
+        f"trajectory = {config!r} (a {type(config).__name__}): allowed "
+        + ", ".join(c.__name__ for c, _ in _TRAJECTORY_TYPES))
+
+
+# --------------------------------------------------------------------------
+# Force profiles, for Drake's TrajectorySource.
+
+
+@dataclasses.dataclass
+class ForceProfile:
+    """A desired contact force f_d(t) [N] in W, the force the tool exerts on
+    the environment, piecewise linear through (times_s[i], values_N[i]);
+    f_d = values_N[0] before times_s[0] and values_N[-1] after times_s[-1]."""
+
+    times_s: list[float] = dataclasses.field(default_factory=lambda: [0.0])
+    """[s], >= 0, strictly increasing, at least one."""
+
+    values_N: list[list[float]] = dataclasses.field(
+        default_factory=lambda: [[0.0, 0.0, 0.0]])
+    """[fx, fy, fz] [N] in W at each time."""
+
+    def validate(self, field="force_profile"):
+        """Raises ValueError naming the field (`field`.times_s,
+        `field`.values_N[1], ...), its value and what is allowed."""
+        self._points(field)
+
+    def _points(self, field="force_profile"):
+        times = _increasing_times(f"{field}.times_s", self.times_s)
+        values = _vectors3(f"{field}.values_N", self.values_N, len(times),
+                           f"{field}.times_s", "N")
+        return times, values
+
+
+def force_profile_trajectory(profile, field="force_profile"):
+    """The desired wrench [f_d(t); 0] [N, N m] in W as a 6-row
+    PiecewisePolynomial (FirstOrderHold: f_d piecewise linear, zero moment),
+    for a TrajectorySource feeding ParallelForceMotionController.f_d_W.
+
+    Outside [start_time(), end_time()] Drake's value(t) clamps t to the range,
+    so f_d is the first value before and the last value after (checked in
+    tests/test_trajectories.py; EvalDerivative clamps t too, so the first
+    derivative outside is the edge segment's slope, which TrajectorySource's
+    default zero_derivatives_beyond_limits=True zeroes on its derivative
+    ports). A single point gives a constant: it is duplicated 1 s later, as
+    FirstOrderHold needs two breaks."""
+    times, values = profile._points(field)
+    if len(times) == 1:
+        times = np.array([times[0], times[0] + 1.0])
+        values = np.vstack([values, values])
+    wrenches = np.hstack([values, np.zeros_like(values)])
+    return PiecewisePolynomial.FirstOrderHold(list(times), wrenches.T)

@@ -42,29 +42,18 @@ from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction,
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Saturation
 
-from drake_osc.station import puma560 as P
-from drake_osc.math.friction import FrictionParameters, JointFriction, friction_preset
-from drake_osc.station.models import add_robot, puma560_sdf
+from drake_osc.common import validation
+from drake_osc.math.friction import FrictionParameters
+from drake_osc.station.joint_friction import JointFriction
+from drake_osc.station.robot import PUMA560, add_robot, robot_description
 from drake_osc.systems.command_latch import CommandLatch
 from drake_osc.station.sensors import (Encoders, ForceTorqueSensor, ToolContactForce,
                                static_tool_wrench)
 
-# The starting pose: RTB's nominal qn with q5 negated, [0, 45, -180, 0, -45, 0] deg.
-# The tool points straight down (tool z = -world z), the tip is at
-# (0.596, -0.150, 0.507) m, cond(J) = 7.9, every joint >= 45 deg inside its limits,
-# and cond(J) stays below 10 along the 50 mm circle (tests/test_opspace.py).
-DEFAULT_INITIAL_Q = [0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0]
+# The PUMA 560's start pose (robot.PUMA560.initial_q_rad), for scripts and tests.
+DEFAULT_INITIAL_Q = list(PUMA560.initial_q_rad)
 
-
-def _check_length(name, values, n=P.NUM_JOINTS):
-    if len(values) != n:
-        raise ValueError(f"{name} = {list(values)}: expected {n} values, "
-                         f"got {len(values)}")
-
-
-def _check_positive(name, value):
-    if not value > 0.0:
-        raise ValueError(f"{name} = {value}: must be > 0")
+CONTACT_APPROXIMATIONS = ("sap", "tamsi", "similar", "lagged")
 
 
 @dc.dataclass
@@ -80,18 +69,23 @@ class FrictionConfig:
     parameters: Optional[FrictionParameters] = None
     bristle_frequency_hz: float = 50.0
 
-    def resolve(self) -> FrictionParameters:
-        params = (self.parameters if self.parameters is not None
-                  else friction_preset(self.preset))
-        params.validate()
-        return params
+    def resolve(self, robot) -> FrictionParameters:
+        """The coefficients for `robot` (a RobotDescription): the explicit
+        parameters, or its preset; ValueError naming the field otherwise."""
+        if self.parameters is not None:
+            self.parameters.validate(prefix="station.friction.parameters",
+                                     num_joints=robot.num_joints())
+            return self.parameters
+        validation.choice("station.friction.preset", self.preset,
+                          robot.friction_presets)
+        return robot.friction_preset(self.preset)
 
 
 @dc.dataclass
 class EncoderConfig:
     """Joint encoders: counts per degree of joint motion, white noise in counts."""
     counts_per_degree: list[float] = dc.field(
-        default_factory=lambda: P.ENCODER_COUNTS_PER_DEGREE.tolist())
+        default_factory=lambda: list(PUMA560.encoder_counts_per_degree))
     noise_std_counts: float = 0.0
     seed: int = 0
 
@@ -170,14 +164,20 @@ class UncertaintyConfig:
 
 @dc.dataclass
 class StationConfig:
-    """The simulated robot. SI units; see each nested config."""
+    """The simulated robot. SI units; see each nested config.
+
+    robot: the RobotDescription's name (drake_osc.station.robot.ROBOTS); the
+      per-joint defaults below (start pose, torque limits, encoder counts) are
+      the PUMA 560's: another robot sets its own.
+    """
     plant_time_step_s: float = 1e-3
     control_period_s: float = 1e-3
     command_delay_s: float = 1e-3
+    robot: str = PUMA560.name
     initial_q_rad: list[float] = dc.field(
-        default_factory=lambda: list(DEFAULT_INITIAL_Q))
+        default_factory=lambda: list(PUMA560.initial_q_rad))
     torque_limit_Nm: list[float] = dc.field(
-        default_factory=lambda: P.PEAK_JOINT_TORQUE.tolist())
+        default_factory=lambda: list(PUMA560.torque_limits_Nm))
     discrete_contact_approximation: str = "similar"
     friction: FrictionConfig = dc.field(default_factory=FrictionConfig)
     encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
@@ -192,66 +192,98 @@ class StationConfig:
     def delay_steps(self):
         return int(round(self.command_delay_s / self.plant_time_step_s))
 
+    def robot_description(self):
+        return robot_description(self.robot)
+
     def validate(self):
-        _check_positive("station.plant_time_step_s", self.plant_time_step_s)
-        _check_positive("station.control_period_s", self.control_period_s)
-        n = self.steps_per_control_period()
-        if n < 1 or abs(n * self.plant_time_step_s - self.control_period_s) > 1e-12:
+        """Raises ValueError naming the field, the value and what is allowed."""
+        robot = self.robot_description()
+        n = robot.num_joints()
+        h = validation.time_step("station.plant_time_step_s",
+                                 self.plant_time_step_s)
+        T = validation.time_step("station.control_period_s",
+                                 self.control_period_s)
+        steps = self.steps_per_control_period()
+        if steps < 1 or abs(steps * h - T) > 1e-12:
             raise ValueError(
-                f"station.plant_time_step_s = {self.plant_time_step_s}: must be "
-                f"the control period {self.control_period_s} s or an integer "
-                "divisor of it")
+                f"station.plant_time_step_s = {h}: allowed the control period "
+                f"{T} s or an integer divisor of it")
+        delay = validation.time_step("station.command_delay_s",
+                                     self.command_delay_s)
         m = self.delay_steps()
-        if (not 1 <= m <= n
-                or abs(m * self.plant_time_step_s - self.command_delay_s) > 1e-12):
+        if not 1 <= m <= steps or abs(m * h - delay) > 1e-12:
             raise ValueError(
-                f"station.command_delay_s = {self.command_delay_s}: must be a "
-                f"multiple of the plant step {self.plant_time_step_s} s between "
-                f"one plant step and the control period {self.control_period_s} s")
-        _check_length("station.initial_q_rad", self.initial_q_rad)
-        q0 = np.asarray(self.initial_q_rad)
-        if np.any(q0 < P.JOINT_LOWER_LIMIT) or np.any(q0 > P.JOINT_UPPER_LIMIT):
+                f"station.command_delay_s = {delay}: allowed a multiple of the "
+                f"plant step {h} s between one plant step and the control "
+                f"period {T} s")
+        q0 = validation.real_vector("station.initial_q_rad", self.initial_q_rad,
+                                    n, units="rad")
+        lower = np.asarray(robot.joint_lower_limits_rad)
+        upper = np.asarray(robot.joint_upper_limits_rad)
+        if np.any(q0 < lower) or np.any(q0 > upper):
             raise ValueError(
                 f"station.initial_q_rad = {list(self.initial_q_rad)}: outside the "
-                f"joint limits [{np.round(P.JOINT_LOWER_LIMIT, 3).tolist()}, "
-                f"{np.round(P.JOINT_UPPER_LIMIT, 3).tolist()}]")
-        _check_length("station.torque_limit_Nm", self.torque_limit_Nm)
-        if any(not t > 0 for t in self.torque_limit_Nm):
-            raise ValueError(f"station.torque_limit_Nm = {self.torque_limit_Nm}: "
-                             "each limit must be > 0")
-        allowed = ("sap", "tamsi", "similar", "lagged")
-        if self.discrete_contact_approximation not in allowed:
-            raise ValueError(
-                "station.discrete_contact_approximation = "
-                f"{self.discrete_contact_approximation!r}: allowed {allowed}")
-        self.friction.resolve()
-        _check_length("station.encoders.counts_per_degree",
-                      self.encoders.counts_per_degree)
+                f"joint limits [{np.round(lower, 3).tolist()}, "
+                f"{np.round(upper, 3).tolist()}] of {robot.name}")
+        validation.real_vector("station.torque_limit_Nm", self.torque_limit_Nm,
+                               n, above=0.0, units="N m")
+        validation.choice("station.discrete_contact_approximation",
+                          self.discrete_contact_approximation,
+                          CONTACT_APPROXIMATIONS)
+        self.friction.resolve(robot)
+        validation.finite_real("station.friction.bristle_frequency_hz",
+                               self.friction.bristle_frequency_hz, above=0.0,
+                               units="Hz")
+        encoders = self.encoders
+        validation.real_vector("station.encoders.counts_per_degree",
+                               encoders.counts_per_degree, n, above=0.0)
+        validation.finite_real("station.encoders.noise_std_counts",
+                               encoders.noise_std_counts, at_least=0.0)
+        validation.integer("station.encoders.seed", encoders.seed, at_least=0)
+        sensor = self.force_sensor
+        validation.boolean("station.force_sensor.tare", sensor.tare)
+        for name in ("noise_std_force_N", "noise_std_torque_Nm", "cutoff_hz"):
+            validation.finite_real(f"station.force_sensor.{name}",
+                                   getattr(sensor, name), at_least=0.0)
+        validation.integer("station.force_sensor.seed", sensor.seed, at_least=0)
+        uncertainty = self.uncertainty
         for name in ("mass_scale", "com_scale", "inertia_scale"):
-            values = getattr(self.uncertainty, name)
-            _check_length(f"station.uncertainty.{name}", values)
-            if any(not v > 0 for v in values):
-                raise ValueError(f"station.uncertainty.{name} = {values}: "
-                                 "each factor must be > 0")
-        if not 0.0 <= self.uncertainty.random_relative < 1.0:
-            raise ValueError("station.uncertainty.random_relative = "
-                             f"{self.uncertainty.random_relative}: allowed [0, 1)")
-        if self.payload.mass_kg < 0:
-            raise ValueError(f"station.payload.mass_kg = {self.payload.mass_kg}: "
-                             "must be >= 0")
-        _check_length("station.payload.p_TC_m", self.payload.p_TC_m, 3)
-        if self.surface.enabled:
-            _check_positive("station.surface.stiffness_N_per_m",
-                            self.surface.stiffness_N_per_m)
-            _check_length("station.surface.center_xy_m",
-                          self.surface.center_xy_m, 2)
+            validation.real_vector(f"station.uncertainty.{name}",
+                                   getattr(uncertainty, name), n, above=0.0)
+        validation.finite_real("station.uncertainty.random_relative",
+                               uncertainty.random_relative, at_least=0.0,
+                               below=1.0)
+        validation.integer("station.uncertainty.seed", uncertainty.seed,
+                           at_least=0)
+        if not uncertainty.is_nominal() and robot.perturbed_model_sdf is None:
+            raise ValueError(f"station.uncertainty: {robot.name} has no "
+                             "perturbed model; allowed only nominal factors")
+        validation.finite_real("station.payload.mass_kg", self.payload.mass_kg,
+                               at_least=0.0, units="kg")
+        validation.real_vector("station.payload.p_TC_m", self.payload.p_TC_m, 3,
+                               units="m")
+        surface = self.surface
+        validation.boolean("station.surface.enabled", surface.enabled)
+        if surface.enabled:
+            for name in ("height_m", "roll_deg", "pitch_deg"):
+                validation.finite_real(f"station.surface.{name}",
+                                       getattr(surface, name))
+            validation.real_vector("station.surface.center_xy_m",
+                                   surface.center_xy_m, 2, units="m")
+            validation.finite_real("station.surface.stiffness_N_per_m",
+                                   surface.stiffness_N_per_m, above=0.0,
+                                   units="N/m")
+            for name in ("dissipation_s_per_m", "friction_coefficient"):
+                validation.finite_real(f"station.surface.{name}",
+                                       getattr(surface, name), at_least=0.0)
 
 
-def make_control_plant():
-    """The controllers' nominal model: PUMA + sensor + tool, continuous, no
-    payload, no friction, no perturbation. Returns (plant, RobotHandles)."""
+def make_control_plant(robot=PUMA560):
+    """The controllers' nominal model: the arm of `robot` (a RobotDescription)
+    + sensor + tool, continuous, no payload, no friction, no perturbation.
+    Returns (plant, RobotHandles)."""
     plant = MultibodyPlant(0.0)
-    handles = add_robot(plant)
+    handles = add_robot(plant, robot)
     plant.Finalize()
     return plant, handles
 
@@ -277,19 +309,17 @@ def _add_surface(plant, config: SurfaceConfig):
     return X_WS
 
 
+@dc.dataclass
 class Station:
     """The built station: `diagram` plus the handles tests and metrics need."""
-
-    def __init__(self, diagram, plant, handles, friction, encoders, ft_sensor,
-                 friction_parameters, X_W_surface):
-        self.diagram = diagram
-        self.plant = plant
-        self.handles = handles
-        self.friction = friction
-        self.encoders = encoders
-        self.ft_sensor = ft_sensor
-        self.friction_parameters = friction_parameters
-        self.X_W_surface = X_W_surface
+    diagram: object
+    plant: object
+    handles: object
+    friction: object
+    encoders: object
+    ft_sensor: object
+    friction_parameters: FrictionParameters
+    X_W_surface: object
 
 
 def make_station(config: StationConfig, *, builder=None) -> Station:
@@ -305,10 +335,11 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
         use_sampled_output_ports=False)
     plant, scene_graph = AddMultibodyPlant(plant_config, station_builder)
     plant.set_name("truth_plant")
+    robot = config.robot_description()
     mass_scale, com_scale, inertia_scale = config.uncertainty.scales()
     sdf_text = (None if config.uncertainty.is_nominal() else
-                puma560_sdf(mass_scale, com_scale, inertia_scale))
-    handles = add_robot(plant, puma_sdf_text=sdf_text,
+                robot.perturbed_model_sdf(mass_scale, com_scale, inertia_scale))
+    handles = add_robot(plant, robot, model_sdf_text=sdf_text,
                         payload_mass=config.payload.mass_kg,
                         payload_p_TC=config.payload.p_TC_m)
     X_W_surface = (_add_surface(plant, config.surface)
@@ -331,7 +362,8 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     delay_steps = config.delay_steps()
     if delay_steps > 1:
         hold = station_builder.AddNamedSystem(
-            "command_hold", CommandLatch(6, period=config.control_period_s,
+            "command_hold", CommandLatch(robot.num_joints(),
+                                         period=config.control_period_s,
                                          offset=(delay_steps - 1) * h))
         station_builder.Connect(hold.get_output_port_y(),
                                 saturation.get_input_port())
@@ -339,7 +371,7 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     else:
         station_builder.ExportInput(saturation.get_input_port(), "actuation")
 
-    friction_parameters = config.friction.resolve()
+    friction_parameters = config.friction.resolve(robot)
     reflected = np.array([
         plant.get_joint_actuator(index).default_reflected_inertia()
         for index in plant.GetJointActuatorIndices()])

@@ -14,8 +14,6 @@ Frame conventions (standard DH, distal):
   * base_link is DH frame 0, welded to the world at the origin.
 """
 
-import os
-
 import numpy as np
 
 from drake_osc.common.resources import models_dir
@@ -106,18 +104,6 @@ def puma560_sdf(mass_scale=None, com_scale=None, inertia_scale=None) -> str:
     return "\n".join(lines)
 
 
-PUMA560_URL = "package://drake_osc/puma560.sdf"
-END_EFFECTOR_URL = "package://drake_osc/ft_sensor_tool.sdf"
-
-# Names the rest of the library relies on.
-FLANGE_FRAME = "dh6"
-FT_SENSOR_BODY = "ft_sensor"
-TOOL_BODY = "tool"
-FT_WELD_JOINT = "ft_measurement"
-TOOL_TIP_FRAME = "tool_tip"
-PAYLOAD_BODY = "payload"
-
-
 def make_parser(plant):
     """A Parser on `plant` that resolves package://drake_osc/... to models/."""
     from pydrake.multibody.parsing import Parser
@@ -125,58 +111,3 @@ def make_parser(plant):
     parser = Parser(plant)
     parser.package_map().Add("drake_osc", models_dir())
     return parser
-
-
-class RobotHandles:
-    """Model instances, bodies and frames of the PUMA + F/T sensor + tool."""
-
-    def __init__(self, plant, puma, end_effector, payload_body=None):
-        self.plant = plant
-        self.puma = puma
-        self.end_effector = end_effector
-        self.flange_frame = plant.GetFrameByName(FLANGE_FRAME, puma)
-        self.ft_sensor_body = plant.GetBodyByName(FT_SENSOR_BODY, end_effector)
-        self.tool_body = plant.GetBodyByName(TOOL_BODY, end_effector)
-        self.tool_tip_frame = plant.GetFrameByName(TOOL_TIP_FRAME, end_effector)
-        self.ft_weld_joint = plant.GetJointByName(FT_WELD_JOINT, end_effector)
-        self.payload_body = payload_body
-
-    def bodies_beyond_sensor(self):
-        """The bodies whose weight and inertia the F/T sensor carries."""
-        bodies = [self.tool_body]
-        if self.payload_body is not None:
-            bodies.append(self.payload_body)
-        return bodies
-
-
-def add_robot(plant, *, puma_sdf_text=None, payload_mass=0.0,
-              payload_p_TC=(0.0, 0.0, 0.06), payload_radius=0.04):
-    """Adds the PUMA 560, the F/T sensor and the tool (and a payload) to `plant`.
-
-    `puma_sdf_text` replaces models/puma560.sdf (e.g. a perturbed truth model from
-    puma560_sdf(...)). A payload of `payload_mass` kg, a solid sphere of
-    `payload_radius` m whose centre is at `payload_p_TC` in the tool frame, is
-    welded to the tool when payload_mass > 0. Call before plant.Finalize().
-    """
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.tree import SpatialInertia, UnitInertia
-
-    parser = make_parser(plant)
-    if puma_sdf_text is None:
-        (puma,) = parser.AddModels(url=PUMA560_URL)
-    else:
-        (puma,) = parser.AddModelsFromString(puma_sdf_text, "sdf")
-    (end_effector,) = parser.AddModels(url=END_EFFECTOR_URL)
-    plant.WeldFrames(plant.GetFrameByName(FLANGE_FRAME, puma),
-                     plant.GetFrameByName(FT_SENSOR_BODY, end_effector),
-                     RigidTransform())
-    payload_body = None
-    if payload_mass > 0.0:
-        payload_body = plant.AddRigidBody(
-            PAYLOAD_BODY, end_effector,
-            SpatialInertia(mass=payload_mass, p_PScm_E=np.zeros(3),
-                           G_SP_E=UnitInertia.SolidSphere(payload_radius)))
-        plant.WeldFrames(plant.GetBodyByName(TOOL_BODY, end_effector).body_frame(),
-                         payload_body.body_frame(),
-                         RigidTransform(np.asarray(payload_p_TC, float)))
-    return RobotHandles(plant, puma, end_effector, payload_body)

@@ -3,7 +3,8 @@
 Kinematics and dynamics are those of the Robotics Toolbox for Python 1.5.0,
 ``rtb.models.DH.Puma560()`` (Corke & Armstrong-Hélouvry, ICRA 1994, AKB86-derived):
 standard (distal) DH, link i attached to DH frame i, every product of inertia zero.
-See ``../shared/reference/puma560_facts.md`` for the sources.
+tests/data/puma560_rtb_reference.json records RTB's values the tests compare
+against; the encoder counts are S. Graves' (TAMU, 1990).
 
 Two published inertias fail Drake's ``CouldBePhysicallyValid()`` check; the values
 below are stand-ins that leave M(q) and g(q) unchanged or nearly so:

@@ -11,18 +11,17 @@ Printed typos read as follows (the Lyapunov argument (6.10)-(6.16) needs them so
   Λṙ = −Ψ(x, ẋ) r − kΛr + (f − f̂_f), the printed (6.14).
 * (6.13)-(6.15) print W_jᵀ(q̇) J⁻¹ θ where J⁻ᵀ W_j(q̇) θ = f (2.8), (5.12) is meant;
   the adaptation (6.5), θ̂̇ = K_ad W_jᵀ J⁻¹ r, is the one that cancels
-  rᵀ J⁻ᵀ W_j θ̃ in V̇ (friction_adaptation.filtered_adaptation_step).
+  rᵀ J⁻ᵀ W_j θ̃ in V̇ (friction_adapter.filtered_adaptation_step).
 """
 
-import math
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
 
-from drake_osc.systems.friction_adapter import filtered_tracking_error
+from drake_osc.common import validation
 from drake_osc.math.opspace import pose_error
-from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.systems.friction_adapter import filtered_tracking_error
+from drake_osc.systems.task_space_controller import TaskSpaceController
 
 OWNER = "FilteredVelocityAdaptiveController"
 
@@ -46,8 +45,8 @@ def filtered_velocity_adaptive_law(state, reference, xdot_filtered, f_hat, k, K_
         F = Λ[ẍ_d + K_f ė] + kΛr + Ψ(x, x̂̇)(x̂̇ + r) + p + f̂_f             (6.9)
         Γ = Jᵀ F
 
-    state: the OperationalSpaceState at the measured q; reference: (p_WEd,
-    R_WEd, xdot_d, xddot_d) as from CircleTrajectory.pose_and_derivatives(t);
+    state: the OperationalSpaceState at the measured q; reference: an
+    OperationalReference (p_WEd, R_WEd, xdot_d, xddot_d);
     xdot_filtered: x̂̇ = J q̇_f (BackwardDifferenceVelocity.xdot_hat); f_hat:
     f̂_f = J⁻ᵀ W_j(q̇_f) θ̂ (6.8) (zeros: no compensation); k: the scalar gain
     [1/s]; K_f: 6-vector (the diagonal of K_f) [1/s]. Ψ(x, x̂̇)(x̂̇ + r) is
@@ -67,30 +66,7 @@ def filtered_velocity_adaptive_law(state, reference, xdot_filtered, f_hat, k, K_
     return FilteredAdaptiveCommand(F, state.J.T @ F, e, r)
 
 
-def _scalar_gain(value):
-    if not (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, bool) and math.isfinite(value)
-            and value > 0.0):
-        raise ValueError(f"{OWNER}: k = {value!r} must be one finite number > 0 "
-                         "[1/s] (the scalar gain of kΛr in (6.9); 50 in Sec. 6.4)")
-    return float(value)
-
-
-def _diagonal_gain(name, value):
-    vector = np.asarray(value, dtype=float)
-    if vector.shape != (6,):
-        raise ValueError(f"{OWNER}: {name} = {np.asarray(value).tolist()} must be "
-                         f"6 diagonal gains [x y z φx φy φz], got {vector.size} "
-                         "values")
-    if not np.all(np.isfinite(vector) & (vector > 0.0)):
-        raise ValueError(f"{OWNER}: {name} = {vector.tolist()}: each gain must be "
-                         "finite and > 0 [1/s] (K_f is positive definite, (6.4))")
-    vector = vector.copy()
-    vector.setflags(write=False)
-    return vector
-
-
-class FilteredVelocityAdaptiveController(LeafSystem):
+class FilteredVelocityAdaptiveController(TaskSpaceController):
     """The adaptive operational-space controller with filtered velocity (ch. 6).
 
         e = x_d − x (6.1), x = x(q_measured), orientation part (3.58)
@@ -104,20 +80,18 @@ class FilteredVelocityAdaptiveController(LeafSystem):
     output), f̂_f = J⁻ᵀ W_j(q̇_f) θ̂ (6.7)-(6.8) from a FrictionAdapter with law
     "filtered" (6.5), whose K_f must be this K_f (r is shared); f̂_f is zero
     when `f_hat` is not connected (Sec. 6.4.1, "no friction compensation").
-    x_d(t) comes from `trajectory.pose_and_derivatives(t)`, evaluated at the
-    tick time t_k. The law is filtered_velocity_adaptive_law; the module doc
-    lists the thesis' typos and how they are read.
+    x_d, ẋ_d, ẍ_d come from the reference ports (a TaskReferenceSource), read
+    at the tick time t_k. The law is filtered_velocity_adaptive_law; the module
+    doc lists the thesis' typos and how they are read; ports, latch and timing
+    shared with the other task-space controllers are TaskSpaceController's.
 
     .. pydrake_system::
         name: FilteredVelocityAdaptiveController
         input_ports:
-        - opspace
-        - xdot_hat
-        - f_hat (optional)
+        - TaskSpaceController's inputs (opspace, X_WEd, xdot_d, xddot_d,
+          xdot_hat, f_hat (optional))
         output_ports:
-        - F_command
-        - actuation
-        - tracking_error
+        - TaskSpaceController's outputs (F_command, actuation, tracking_error)
         - filtered_tracking_error
 
     Outputs, all latched state of the last update: F_command = F,
@@ -136,79 +110,28 @@ class FilteredVelocityAdaptiveController(LeafSystem):
     plant step does not start from zero torque.
     """
 
-    def __init__(self, *, time_step, k, K_f, trajectory):
-        super().__init__()
-        if not (isinstance(time_step, (int, float)) and not isinstance(time_step, bool)
-                and math.isfinite(time_step) and time_step > 0):
-            raise ValueError(f"{OWNER}: time_step = {time_step!r} must be a finite "
-                             "number > 0 [s] (the control period, 1 ms)")
-        if not callable(getattr(trajectory, "pose_and_derivatives", None)):
-            raise ValueError(
-                f"{OWNER}: trajectory must have a method pose_and_derivatives(t) "
-                "-> (p_WEd, R_WEd, xdot_d, xddot_d), e.g. a CircleTrajectory; got "
-                f"{type(trajectory).__name__}")
-        self._time_step = float(time_step)
-        self._k = _scalar_gain(k)
-        self._K_f = _diagonal_gain("K_f", K_f)
-        self._trajectory = trajectory
-        self._zero6 = np.zeros(6)
-
-        self._opspace_port = self.DeclareAbstractInputPort(
-            "opspace", opspace_value())
-        self._xdot_hat_port = self.DeclareVectorInputPort("xdot_hat", 6)
-        self._f_hat_port = self.DeclareVectorInputPort("f_hat", 6)
-
-        self._F_index = self.DeclareDiscreteState(6)
-        self._actuation_index = self.DeclareDiscreteState(6)
-        self._error_index = self.DeclareDiscreteState(6)
+    def __init__(self, *, time_step, k, K_f):
+        super().__init__(time_step=time_step, F_command_feedthrough=False)
+        self._k = validation.finite_real(f"{OWNER}.k", k, above=0.0, units="1/s")
+        self._K_f = validation.real_vector(f"{OWNER}.K_f", K_f, 6, above=0.0,
+                                           units="1/s")
         self._r_index = self.DeclareDiscreteState(6)
-        self.DeclareInitializationDiscreteUpdateEvent(self._Update)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
-        self._F_port = self.DeclareStateOutputPort("F_command", self._F_index)
-        self._actuation_port = self.DeclareStateOutputPort(
-            "actuation", self._actuation_index)
-        self._error_port = self.DeclareStateOutputPort(
-            "tracking_error", self._error_index)
+        self.DeclareCommonOutputPorts()
         self._r_port = self.DeclareStateOutputPort(
             "filtered_tracking_error", self._r_index)
-
-    def time_step(self):
-        return self._time_step
 
     def gains(self):
         """{"k": scalar, "K_f": read-only 6-vector}."""
         return {"k": self._k, "K_f": self._K_f}
 
-    def get_input_port_opspace(self):
-        return self._opspace_port
-
-    def get_input_port_xdot_hat(self):
-        return self._xdot_hat_port
-
-    def get_input_port_f_hat(self):
-        return self._f_hat_port
-
-    def get_output_port_F_command(self):
-        return self._F_port
-
-    def get_output_port_actuation(self):
-        return self._actuation_port
-
-    def get_output_port_tracking_error(self):
-        return self._error_port
-
     def get_output_port_filtered_tracking_error(self):
         return self._r_port
 
-    def _Update(self, context, discrete_state):
-        state = eval_opspace(self._opspace_port, context, OWNER)
-        f_hat = (self._f_hat_port.Eval(context)
-                 if self._f_hat_port.HasValue(context) else self._zero6)
-        command = filtered_velocity_adaptive_law(
-            state, self._trajectory.pose_and_derivatives(context.get_time()),
-            self._xdot_hat_port.Eval(context), f_hat, self._k, self._K_f)
-        discrete_state.set_value(self._F_index, command.F)
-        discrete_state.set_value(self._actuation_index, command.Gamma)
-        discrete_state.set_value(self._error_index, command.e)
+    def CalcLaw(self, context):
+        return filtered_velocity_adaptive_law(
+            self.EvalOpspace(context), self.EvalReference(context),
+            self.get_input_port_xdot_hat().Eval(context), self.EvalFHat(context),
+            self._k, self._K_f)
+
+    def DoLatch(self, context, discrete_state, command, *, initializing):
         discrete_state.set_value(self._r_index, command.r)

@@ -14,17 +14,15 @@ f_contact_z < 0: the task's f_d = [0, 0, −10] N presses with 10 N.
 """
 
 import dataclasses as dc
-import math
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_osc.systems.observer_controller import observer_based_control_law
+from drake_osc.common import validation
 from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION, MODE_NAMES
-from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
+from drake_osc.systems.observer_controller import observer_based_control_law
+from drake_osc.systems.task_space_controller import TaskSpaceController
 from drake_osc.math.task_specification import (
     check_sigmas,
     force_selection,
@@ -38,20 +36,6 @@ GRAVITY_COMPENSATIONS = ("full", "selected")
 SENSOR_FEEDFORWARDS = ("plus_f_sensor", "minus_f_sensor", "none")
 OBSERVER_FORCES = ("motion", "total")
 _SENSOR_SIGN = {"plus_f_sensor": 1.0, "minus_f_sensor": -1.0, "none": 0.0}
-
-
-def _vector(owner, name, value, size, *, nonnegative=True):
-    vector = np.asarray(value, dtype=float)
-    if vector.shape != (size,):
-        raise ValueError(f"{owner}: {name} = {np.asarray(value).tolist()} must "
-                         f"have {size} values, got {vector.size}")
-    ok = np.isfinite(vector) & ((vector >= 0.0) if nonnegative else True)
-    if not np.all(ok):
-        raise ValueError(f"{owner}: {name} = {vector.tolist()}: each value must "
-                         f"be finite{' and >= 0' if nonnegative else ''}")
-    vector = vector.copy()
-    vector.setflags(write=False)
-    return vector
 
 
 @dc.dataclass(frozen=True, eq=False)
@@ -104,55 +88,62 @@ class ForceMotionParameters:
              approach_max_travel_m=0.05, gravity_compensation="full",
              sensor_feedforward="plus_f_sensor", observer_force="motion",
              owner="ParallelForceMotionController"):
-        """Validated parameters; ValueError naming the field otherwise."""
-        try:
-            sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
-        except ValueError as e:
-            raise ValueError(f"{owner}: {e}") from e
-        for name, value in (("force_integral_limit_Ns", force_integral_limit_Ns),
-                            ("damping_gain_per_s", damping_gain_per_s),
-                            ("approach_speed_m_per_s", approach_speed_m_per_s),
-                            ("approach_max_travel_m", approach_max_travel_m)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value)
-                    and value >= 0):
-                raise ValueError(f"{owner}: {name} = {value!r}: must be a "
-                                 "finite number >= 0")
-        for name, value, allowed in (
-                ("gravity_compensation", gravity_compensation,
-                 GRAVITY_COMPENSATIONS),
-                ("sensor_feedforward", sensor_feedforward, SENSOR_FEEDFORWARDS),
-                ("observer_force", observer_force, OBSERVER_FORCES)):
-            if value not in allowed:
-                raise ValueError(f"{owner}: {name} = {value!r}: allowed "
-                                 f"{allowed}")
+        """Validated parameters; ValueError naming the field ("{owner}.{name}")
+        otherwise."""
+        def gains(name, value):
+            return validation.task_gains(f"{owner}.{name}", value)
+
+        def nonnegative(name, value):
+            return validation.finite_real(f"{owner}.{name}", value, at_least=0.0)
+
+        sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M, prefix=owner)
         zeros = np.zeros(6)
         return cls(
-            k_s=_vector(owner, "k_s", k_s, 6), k_nd=_vector(owner, "k_nd", k_nd, 6),
-            k_i=_vector(owner, "k_i", zeros if k_i is None else k_i, 6),
+            k_s=gains("k_s", k_s), k_nd=gains("k_nd", k_nd),
+            k_i=gains("k_i", zeros if k_i is None else k_i),
             sigma_F=sigma_F, sigma_M=sigma_M,
-            desired_force_W=_vector(owner, "desired_force_W", desired_force_W, 3,
-                                    nonnegative=False),
-            force_k_p=_vector(owner, "force_k_p",
-                              zeros if force_k_p is None else force_k_p, 6),
-            force_k_i=_vector(owner, "force_k_i",
-                              zeros if force_k_i is None else force_k_i, 6),
-            force_integral_limit_Ns=float(force_integral_limit_Ns),
-            damping_gain_per_s=float(damping_gain_per_s),
-            approach_speed_m_per_s=float(approach_speed_m_per_s),
-            approach_max_travel_m=float(approach_max_travel_m),
-            gravity_compensation=gravity_compensation,
-            sensor_feedforward=sensor_feedforward, observer_force=observer_force)
+            desired_force_W=validation.real_vector(
+                f"{owner}.desired_force_N", desired_force_W, 3, units="N"),
+            force_k_p=validation.real_vector(
+                f"{owner}.force_k_p", zeros if force_k_p is None else force_k_p,
+                6, at_least=0.0, units="1/kg"),
+            force_k_i=validation.real_vector(
+                f"{owner}.force_k_i", zeros if force_k_i is None else force_k_i,
+                6, at_least=0.0, units="1/(kg s)"),
+            force_integral_limit_Ns=nonnegative("force_integral_limit_Ns",
+                                                force_integral_limit_Ns),
+            damping_gain_per_s=nonnegative("damping_gain_per_s",
+                                           damping_gain_per_s),
+            approach_speed_m_per_s=nonnegative("approach_speed_m_per_s",
+                                               approach_speed_m_per_s),
+            approach_max_travel_m=nonnegative("approach_max_travel_m",
+                                              approach_max_travel_m),
+            gravity_compensation=validation.choice(
+                f"{owner}.gravity_compensation", gravity_compensation,
+                GRAVITY_COMPENSATIONS),
+            sensor_feedforward=validation.choice(
+                f"{owner}.sensor_feedforward", sensor_feedforward,
+                SENSOR_FEEDFORWARDS),
+            observer_force=validation.choice(
+                f"{owner}.observer_force", observer_force, OBSERVER_FORCES))
 
     def force_axes(self):
         """1 on the axes of T with a force-control share (σ < 1), else 0."""
         return np.concatenate([self.sigma_F < 1.0, self.sigma_M < 1.0]).astype(
             float)
 
-    def approach_direction_W(self):
-        """n = f_d / |f_d|: the approach moves the tool toward the surface it is
-        to press on (zero if f_d = 0)."""
-        norm = np.linalg.norm(self.desired_force_W)
-        return self.desired_force_W / norm if norm > 0 else np.zeros(3)
+    def desired_wrench_W(self):
+        """[f_d; 0]: the configured desired wrench in W (the default of the
+        controller's optional f_d_W input)."""
+        return np.concatenate([self.desired_force_W, np.zeros(3)])
+
+
+def approach_direction_W(F_d_W):
+    """n = f_d / |f_d| of the desired wrench's force: the approach moves the
+    tool toward the surface it is to press on (zero if f_d = 0)."""
+    f_d = np.asarray(F_d_W[:3], dtype=float)
+    norm = np.linalg.norm(f_d)
+    return f_d / norm if norm > 0 else np.zeros(3)
 
 
 class ForceMotionCommand(NamedTuple):
@@ -165,6 +156,7 @@ class ForceMotionCommand(NamedTuple):
     e_force_T: np.ndarray       # f_d − f_contact in T (8.5)
     f_contact_W: np.ndarray     # −f_sensor, at E, in W
     f_sensor_T: np.ndarray      # the environment's wrench on the tool, at E, in T
+    e_force_W: np.ndarray       # f_d − f_contact in W
 
 
 def sensor_wrench_at_tool(F_S, R_WT, X_TS):
@@ -185,10 +177,11 @@ def _approach_velocity(params, mode, approach_offset):
     return params.approach_speed_m_per_s if moving else 0.0
 
 
-def approach_reference(reference, params, mode, approach_offset):
-    """x_d shifted along n by the approach offset d: p_d + d n, ẋ_d + ḋ n with
-    ḋ = approach speed while approaching (mode 0, d below its maximum), else 0."""
-    n = params.approach_direction_W()
+def approach_reference(reference, params, mode, approach_offset, F_d_W):
+    """x_d shifted along n = approach_direction_W(F_d_W) by the approach offset
+    d: p_d + d n, ẋ_d + ḋ n with ḋ = approach speed while approaching (mode 0,
+    d below its maximum), else 0."""
+    n = approach_direction_W(F_d_W)
     speed = _approach_velocity(params, mode, approach_offset)
     p, R, xdot, xddot = reference
     xdot = np.array(xdot, dtype=float)
@@ -199,17 +192,19 @@ def approach_reference(reference, params, mode, approach_offset):
 
 def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
                               mode, blend, force_integral_T, approach_offset,
-                              params, X_TS):
+                              params, X_TS, F_d_W):
     """The chapter 8 command at one tick, a ForceMotionCommand.
 
     T is the operational frame E (R_WT = state.R_WE); Ω, Ω̄ of (8.6), (8.9).
     x_d is `reference` moved by the approach offset (approach_reference).
+    F_d_W = [f_d; τ_d]: the desired wrench of the robot on the environment,
+    in W (the thesis' f_d, with τ_d = 0).
 
         f*_motion = (k_s + k_nd)η_p + w_e − k_i x̃                     (8.12)
         f_motion  = Ω f*_motion                  ("selected": (8.2) literally)
                   = Ω (f*_motion − p̂) + p̂       ("full": p̂ once, see below)
         f_sensor  = F_S at E, in T;  f_contact = −f_sensor             (2.16)
-        e_force   = f_d − f_contact  (in T)                            (8.5)
+        e_force   = f_d − f_contact  (in T, f_d = R_TW F_d_W)          (8.5)
       mode 2, force/motion control:
         f*_force  = f_sigmoid (K_pf e_force + K_if ∫e_force dt)  (8.4), (8.49)
         f_force   = Λ̂ Ω̄ f*_force ± Ω̄ f_sensor               (8.3)/(8.48)
@@ -236,7 +231,7 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
                          f"{sorted(MODE_NAMES)}")
     R_WT = state.R_WE
     R_TW = R_WT.T
-    ref = approach_reference(reference, params, mode, approach_offset)
+    ref = approach_reference(reference, params, mode, approach_offset, F_d_W)
     F_m, _, e = observer_based_control_law(
         state, ref, xdot_hat, x_tilde, f_hat, params.k_s, params.k_nd,
         params.k_i)
@@ -249,8 +244,7 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
 
     f_sensor_T, f_sensor_W = sensor_wrench_at_tool(F_S, R_WT, X_TS)
     f_contact_T = -f_sensor_T
-    f_d_T = np.concatenate([R_TW @ params.desired_force_W, np.zeros(3)])
-    e_force_T = f_d_T - f_contact_T
+    e_force_T = rotate_wrench(R_TW, F_d_W) - f_contact_T
 
     if mode == APPROACH:
         F = F_m
@@ -265,7 +259,8 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
     F_observer = F_m if params.observer_force == "motion" else F + f_sensor_W
     return ForceMotionCommand(
         F=F, Gamma=state.J.T @ F, e=e, F_motion_star=F_m, F_observer=F_observer,
-        e_force_T=e_force_T, f_contact_W=-f_sensor_W, f_sensor_T=f_sensor_T)
+        e_force_T=e_force_T, f_contact_W=-f_sensor_W, f_sensor_T=f_sensor_T,
+        e_force_W=F_d_W + f_sensor_W)
 
 
 def force_integral_step(integral_T, e_force_T, mode, params, time_step):
@@ -303,7 +298,7 @@ def sensor_pose_in_tool_frame(handles):
     return tip.GetFixedPoseInBodyFrame().inverse()
 
 
-class ParallelForceMotionController(LeafSystem):
+class ParallelForceMotionController(TaskSpaceController):
     """Parallel force/motion control with observed velocity (Sec. 8.2, 8.4).
 
     The thesis' command (8.1)–(8.3), (8.12), for the task of Sec. 8.4 (force
@@ -333,20 +328,23 @@ class ParallelForceMotionController(LeafSystem):
     .. pydrake_system::
         name: ParallelForceMotionController
         input_ports:
-        - opspace
-        - xdot_hat
+        - TaskSpaceController's inputs (opspace, X_WEd, xdot_d, xddot_d,
+          xdot_hat, f_hat (optional))
         - x_tilde
         - F_S
         - mode
         - blend
-        - f_hat (optional)
+        - f_d_W (optional)
         output_ports:
-        - F_command
+        - TaskSpaceController's outputs (F_command, actuation, tracking_error)
         - F_observer
-        - actuation
-        - tracking_error
         - force_error
         - f_contact
+
+    x_d, ẋ_d, ẍ_d come from the reference ports (a TaskReferenceSource), the
+    desired wrench [f_d; τ_d] in W from `f_d_W` (e.g. a TrajectorySource of a
+    force profile); unconnected, f_d_W is parameters.desired_wrench_W(), the
+    configured constant. The approach direction follows the current f_d.
 
     Outputs: F_command = f and F_observer (f*_motion or f − f_contact, per
     observer_force) of the current tick; actuation = Γ, tracking_error = e
@@ -357,7 +355,8 @@ class ParallelForceMotionController(LeafSystem):
     (in T, force_integral_step: integrates in mode 2 only, clamped, reset in
     modes 0 and 1) and the approach offset d (approach_offset_step).
 
-    Timing: as ObserverBasedController. Updates every `time_step` (1 ms); the
+    Timing: as ObserverBasedController (ports, latch and law cache are
+    TaskSpaceController's). Updates every `time_step` (1 ms); the
     law is evaluated once per tick in a cache entry (inputs, time, state);
     `F_command` and `F_observer` are its direct feedthrough (the observer's
     update at t_k integrates with the F of the same tick), `actuation` is
@@ -368,85 +367,46 @@ class ParallelForceMotionController(LeafSystem):
     t = 0 without advancing ∫e_force or d.
     """
 
-    def __init__(self, *, time_step, parameters, trajectory, X_TS):
-        super().__init__()
+    def __init__(self, *, time_step, parameters, X_TS):
+        super().__init__(time_step=time_step, F_command_feedthrough=True)
         owner = "ParallelForceMotionController"
-        if not (isinstance(time_step, (int, float)) and math.isfinite(time_step)
-                and time_step > 0):
-            raise ValueError(f"{owner}: time_step = {time_step!r} must be a "
-                             "finite number > 0 [s]")
         if not isinstance(parameters, ForceMotionParameters):
             raise ValueError(f"{owner}: parameters must be ForceMotionParameters "
                              "(ForceMotionParameters.make(...)), got "
                              f"{type(parameters).__name__}")
-        if not callable(getattr(trajectory, "pose_and_derivatives", None)):
-            raise ValueError(
-                f"{owner}: trajectory must have a method pose_and_derivatives(t) "
-                "-> (p_WEd, R_WEd, xdot_d, xddot_d), e.g. a CircleTrajectory; "
-                f"got {type(trajectory).__name__}")
         if not isinstance(X_TS, RigidTransform):
             raise ValueError(f"{owner}: X_TS must be a RigidTransform (the F/T "
                              "frame in the tool frame: "
                              "sensor_pose_in_tool_frame(handles))")
-        self._time_step = float(time_step)
         self._params = parameters
-        self._trajectory = trajectory
         self._X_TS = RigidTransform(X_TS)
-        self._zero6 = np.zeros(6)
+        self._default_F_d_W = parameters.desired_wrench_W()
 
-        self._opspace_port = self.DeclareAbstractInputPort(
-            "opspace", opspace_value())
-        self._xdot_hat_port = self.DeclareVectorInputPort("xdot_hat", 6)
         self._x_tilde_port = self.DeclareVectorInputPort("x_tilde", 6)
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
         self._mode_port = self.DeclareVectorInputPort("mode", 1)
         self._blend_port = self.DeclareVectorInputPort("blend", 1)
-        self._f_hat_port = self.DeclareVectorInputPort("f_hat", 6)
+        self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
 
-        self._actuation_index = self.DeclareDiscreteState(6)
-        self._error_index = self.DeclareDiscreteState(6)
         self._force_error_index = self.DeclareDiscreteState(6)
         self._f_contact_index = self.DeclareDiscreteState(6)
         self._integral_index = self.DeclareDiscreteState(6)
         self._offset_index = self.DeclareDiscreteState(1)
 
-        self._law = self.DeclareCacheEntry(
-            "parallel force/motion law",
-            ValueProducer(allocate=lambda: AbstractValue.Make(None),
-                          calc=self._CalcLaw),
-            {self.time_ticket(), self.xd_ticket(),
-             self._opspace_port.ticket(), self._xdot_hat_port.ticket(),
-             self._x_tilde_port.ticket(), self._F_S_port.ticket(),
-             self._mode_port.ticket(), self._blend_port.ticket(),
-             self._f_hat_port.ticket()})
-        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self._time_step, offset_sec=0.0, update=self._Update)
-        self._F_port = self.DeclareVectorOutputPort(
-            "F_command", 6, self._CalcF, {self._law.ticket()})
+        self.DeclareCommonOutputPorts()
         self._F_observer_port = self.DeclareVectorOutputPort(
-            "F_observer", 6, self._CalcFObserver, {self._law.ticket()})
-        self._actuation_port = self.DeclareStateOutputPort(
-            "actuation", self._actuation_index)
-        self._error_port = self.DeclareStateOutputPort(
-            "tracking_error", self._error_index)
+            "F_observer", 6,
+            lambda context, output: output.SetFromVector(
+                self.EvalLaw(context).F_observer),
+            {self.law_ticket()})
         self._force_error_port = self.DeclareStateOutputPort(
             "force_error", self._force_error_index)
         self._f_contact_port = self.DeclareStateOutputPort(
             "f_contact", self._f_contact_index)
 
     # Accessors.
-    def time_step(self):
-        return self._time_step
-
     def parameters(self):
         return self._params
-
-    def get_input_port_opspace(self):
-        return self._opspace_port
-
-    def get_input_port_xdot_hat(self):
-        return self._xdot_hat_port
 
     def get_input_port_x_tilde(self):
         return self._x_tilde_port
@@ -460,20 +420,12 @@ class ParallelForceMotionController(LeafSystem):
     def get_input_port_blend(self):
         return self._blend_port
 
-    def get_input_port_f_hat(self):
-        return self._f_hat_port
-
-    def get_output_port_F_command(self):
-        return self._F_port
+    def get_input_port_f_d_W(self):
+        """The desired wrench [f_d; τ_d] in W (optional)."""
+        return self._F_d_port
 
     def get_output_port_F_observer(self):
         return self._F_observer_port
-
-    def get_output_port_actuation(self):
-        return self._actuation_port
-
-    def get_output_port_tracking_error(self):
-        return self._error_port
 
     def get_output_port_force_error(self):
         return self._force_error_port
@@ -489,7 +441,7 @@ class ParallelForceMotionController(LeafSystem):
         """Discrete-state group of the approach offset d [m]."""
         return self._offset_index
 
-    # Callbacks.
+    # The law.
     def _mode(self, context):
         value = float(self._mode_port.Eval(context)[0])
         mode = round(value)
@@ -499,46 +451,31 @@ class ParallelForceMotionController(LeafSystem):
                              "ImpactDampingSwitch.mode)")
         return mode
 
-    def _CalcLaw(self, context, value):
-        state = eval_opspace(self._opspace_port, context,
-                             "ParallelForceMotionController")
-        f_hat = (self._f_hat_port.Eval(context)
-                 if self._f_hat_port.HasValue(context) else self._zero6)
-        value.set_value(parallel_force_motion_law(
-            state, self._trajectory.pose_and_derivatives(context.get_time()),
-            self._xdot_hat_port.Eval(context), self._x_tilde_port.Eval(context),
-            f_hat, self._F_S_port.Eval(context), self._mode(context),
+    def _desired_wrench(self, context):
+        return (self._F_d_port.Eval(context) if self._F_d_port.HasValue(context)
+                else self._default_F_d_W)
+
+    def CalcLaw(self, context):
+        return parallel_force_motion_law(
+            self.EvalOpspace(context), self.EvalReference(context),
+            self.get_input_port_xdot_hat().Eval(context),
+            self._x_tilde_port.Eval(context), self.EvalFHat(context),
+            self._F_S_port.Eval(context), self._mode(context),
             float(self._blend_port.Eval(context)[0]),
             context.get_discrete_state(self._integral_index).get_value(),
             float(context.get_discrete_state(self._offset_index).get_value()[0]),
-            self._params, self._X_TS))
+            self._params, self._X_TS, self._desired_wrench(context))
 
-    def _CalcF(self, context, output):
-        output.SetFromVector(self._law.Eval(context).F)
-
-    def _CalcFObserver(self, context, output):
-        output.SetFromVector(self._law.Eval(context).F_observer)
-
-    def _latch(self, command, discrete_state):
-        discrete_state.set_value(self._actuation_index, command.Gamma)
-        discrete_state.set_value(self._error_index, command.e)
-        discrete_state.set_value(self._force_error_index,
-                                 -command.f_contact_W
-                                 + np.r_[self._params.desired_force_W,
-                                         np.zeros(3)])
+    def DoLatch(self, context, discrete_state, command, *, initializing):
+        discrete_state.set_value(self._force_error_index, command.e_force_W)
         discrete_state.set_value(self._f_contact_index, command.f_contact_W)
-
-    def _Initialize(self, context, discrete_state):
-        self._latch(self._law.Eval(context), discrete_state)
-
-    def _Update(self, context, discrete_state):
-        command = self._law.Eval(context)
-        self._latch(command, discrete_state)
+        if initializing:  # t = 0: latch the law without advancing ∫e_force, d
+            return
         mode = self._mode(context)
         discrete_state.set_value(self._integral_index, force_integral_step(
             context.get_discrete_state(self._integral_index).get_value(),
-            command.e_force_T, mode, self._params, self._time_step))
+            command.e_force_T, mode, self._params, self.time_step()))
         offset = float(context.get_discrete_state(
             self._offset_index).get_value()[0])
         discrete_state.set_value(self._offset_index, [approach_offset_step(
-            offset, mode, self._params, self._time_step)])
+            offset, mode, self._params, self.time_step())])

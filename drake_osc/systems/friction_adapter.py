@@ -84,11 +84,13 @@ Choices where the thesis is silent or ambiguous
 
 import copy
 import dataclasses
-import math
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from drake_osc.common import thesis, validation
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
 from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
@@ -97,14 +99,6 @@ NUM_JOINTS = 6
 NUM_PARAMETERS = 3 * NUM_JOINTS
 LAWS = ("observed", "filtered", "desired")
 
-# Sec. 5.5: "All the diagonal terms of the 18x18 friction adaptation gains K_ad
-# were selected to be 500"; Sec. 7.5: "... to be 100". Chapter 6 gives no K_ad
-# (Sec. 6.4 gives k = 50 and K_f (6.19) only): FILTERED_K_AD is this project's
-# ASSUMPTION (see thesis_adaptation_config).
-THESIS_K_AD = {"observed": 500.0, "desired": 100.0}
-FILTERED_K_AD = 100.0
-# (6.19): K_f = diag{32, 37, 43, 53, 77, 50} [1/s].
-THESIS_K_F = (32.0, 37.0, 43.0, 53.0, 77.0, 50.0)
 DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
 
 
@@ -213,14 +207,13 @@ def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
     K_ad: scalar or 3n diagonal; decay: tau_dec [s^2/rad^2]; time_step: dt [s].
     Freeze (joint j not adapted while |qhd_j(t - dt)| < freeze_speed) and
     clipping at 0 (nonnegative) as in the module doc. The sign is (5.15)'s,
-    derived there.
+    derived there. It is desired_adaptation_step with qhd in the viscous
+    column too.
     """
-    qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
-    D_q = (np.asarray(q, dtype=float) - np.asarray(q_previous, dtype=float)
-           - qdot_prev * time_step)
-    increment = -K_ad * _regressor_transpose_times(qdot_prev, qdot_prev, decay,
-                                                   D_q)
-    return _finish(theta_hat, increment, qdot_prev, freeze_speed, nonnegative)
+    return desired_adaptation_step(
+        theta_hat, q, q_previous, qdot_hat_previous, qdot_hat_previous,
+        K_ad=K_ad, decay=decay, time_step=time_step, freeze_speed=freeze_speed,
+        nonnegative=nonnegative)
 
 
 def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
@@ -275,27 +268,6 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
 # Configuration.
 # ---------------------------------------------------------------------------
 
-def _is_real(value):
-    return (isinstance(value, (int, float, np.integer, np.floating))
-            and not isinstance(value, bool) and math.isfinite(value))
-
-
-def _real_list(owner, name, value, sizes, allowed, condition):
-    sizes_text = " or ".join(str(s) for s in sizes)
-    try:
-        values = list(value)
-    except TypeError:
-        values = None
-    if values is None or len(values) not in sizes:
-        count = "not a list" if values is None else f"{len(values)} values"
-        raise ValueError(f"{owner}.{name} = {value!r} is {count}; allowed: a list "
-                         f"of {sizes_text} values, each {allowed}")
-    for i, x in enumerate(values):
-        if not (_is_real(x) and condition(float(x))):
-            raise ValueError(f"{owner}.{name}[{i}] = {x!r}; allowed: {allowed} "
-                             f"({name} = {list(values)!r})")
-
-
 @dataclasses.dataclass
 class FrictionAdaptationConfig:
     """Parameters of FrictionAdapter. Defaults: the thesis' chapter 5 (5.53)."""
@@ -310,14 +282,14 @@ class FrictionAdaptationConfig:
     theta' = -/+ K_ad W_j^T v with v a joint velocity error [rad/s] (qt, or
     J^-1 r), so K_ad is in (N m s/rad)/(rad^2/s^2) . 1/s for the viscous
     entries and (N m)/(rad/s) . 1/s for the others. Thesis: [500] (Sec. 5.5),
-    [100] (Sec. 7.5); ch. 6 gives none (FILTERED_K_AD = 100 is an
+    [100] (Sec. 7.5); ch. 6 gives none (thesis.FILTERED_K_AD = 100 is an
     assumption)."""
 
     decay: float = DEFAULT_DECAY
     """tau_dec of (2.5) [s^2/rad^2], > 0, known (Sec. 5.2.2); 1 in Secs. 5.5,
     6.4.2, 7.5."""
 
-    K_f: list[float] = dataclasses.field(default_factory=lambda: list(THESIS_K_F))
+    K_f: list[float] = dataclasses.field(default_factory=lambda: list(thesis.THESIS_K_F))
     """Law "filtered" only: K_f of (6.4) [1/s], 6 values > 0 [x y z phix phiy
     phiz]; default (6.19). Must equal the ch. 6 controller's K_f (6.9)."""
 
@@ -340,43 +312,33 @@ class FrictionAdaptationConfig:
     def validate(self):
         """Raises ValueError naming the field, the value and what is allowed."""
         owner = "FrictionAdaptationConfig"
-        if self.law not in LAWS:
-            raise ValueError(f"{owner}.law = {self.law!r} is not allowed; use one "
-                             f"of {', '.join(repr(law) for law in LAWS)}")
-        _real_list(owner, "K_ad", self.K_ad, (1, 3, NUM_PARAMETERS),
-                   "finite and >= 0", lambda x: x >= 0.0)
-        if not (_is_real(self.decay) and self.decay > 0.0):
-            raise ValueError(f"{owner}.decay = {self.decay!r}; allowed: one finite "
-                             "number > 0 [s^2/rad^2] (tau_dec of (2.5))")
-        _real_list(owner, "K_f", self.K_f, (NUM_JOINTS,), "finite and > 0 [1/s]",
-                   lambda x: x > 0.0)
+        validation.choice(f"{owner}.law", self.law, LAWS)
+        validation.real_vector(f"{owner}.K_ad", self.K_ad, (1, 3, NUM_PARAMETERS),
+                               at_least=0.0)
+        validation.finite_real(f"{owner}.decay", self.decay, above=0.0,
+                               units="s^2/rad^2")
+        validation.real_vector(f"{owner}.K_f", self.K_f, NUM_JOINTS, above=0.0,
+                               units="1/s")
         for name in ("nonnegative", "enabled"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{owner}.{name} = {getattr(self, name)!r}; "
-                                 "allowed: true or false")
-        if self.nonnegative:
-            _real_list(owner, "theta_hat_initial", self.theta_hat_initial,
-                       (NUM_PARAMETERS,), "finite and >= 0 (nonnegative is true)",
-                       lambda x: x >= 0.0)
-        else:
-            _real_list(owner, "theta_hat_initial", self.theta_hat_initial,
-                       (NUM_PARAMETERS,), "finite", lambda x: True)
-        if not (_is_real(self.freeze_speed_rad_s)
-                and self.freeze_speed_rad_s >= 0.0):
-            raise ValueError(f"{owner}.freeze_speed_rad_s = "
-                             f"{self.freeze_speed_rad_s!r}; allowed: a finite "
-                             "number >= 0 [rad/s] (0 disables the freeze)")
+            validation.boolean(f"{owner}.{name}", getattr(self, name))
+        validation.real_vector(f"{owner}.theta_hat_initial",
+                               self.theta_hat_initial, NUM_PARAMETERS,
+                               at_least=0.0 if self.nonnegative else None)
+        validation.finite_real(f"{owner}.freeze_speed_rad_s",
+                               self.freeze_speed_rad_s, at_least=0.0,
+                               units="rad/s")
 
 
 def thesis_adaptation_config(law):
     """The thesis' settings of `law`: K_ad = 500 (Sec. 5.5) / 100 (Sec. 7.5),
     tau_dec = 1, theta_hat(0) = 0; "filtered": K_f of (6.19) and the ASSUMED
-    K_ad = FILTERED_K_AD (ch. 6 states none). Freeze and clipping at their
+    K_ad = thesis.FILTERED_K_AD (ch. 6 states none). Freeze and clipping at their
     defaults (the thesis uses neither in its experiments)."""
     if law not in LAWS:
         raise ValueError(f"law = {law!r} is not allowed; use one of "
                          f"{', '.join(repr(x) for x in LAWS)}")
-    K_ad = FILTERED_K_AD if law == "filtered" else THESIS_K_AD[law]
+    K_ad = (thesis.FILTERED_K_AD if law == "filtered"
+            else thesis.THESIS_K_AD[law])
     return FrictionAdaptationConfig(law=law, K_ad=[K_ad])
 
 
@@ -408,6 +370,8 @@ class FrictionAdapter(LeafSystem):
         - opspace
         - qdot_hat (observed, desired)
         - qdot_filtered (filtered)
+        - X_WEd (filtered)
+        - xdot_d (desired, filtered)
         output_ports:
         - theta_hat
         - tau_f_hat
@@ -417,17 +381,17 @@ class FrictionAdapter(LeafSystem):
     opspace: the OperationalSpaceState at q_measured (J, J^-1, x(q)); qdot_hat:
     the VelocityObserver's joint velocity; qdot_filtered: the
     BackwardDifferenceVelocity's qdot_filtered (xhd = J qd_f is formed here).
-    x_d(t) comes from `trajectory.pose_and_derivatives(t)` (the controller's
-    trajectory object, evaluated at the tick time; laws desired and filtered
-    only): xd_d, and e = x_d - x(q) with the controller's pose_error, so no
-    extra desired-state port and no one-tick-old e. Ch. 5/7 wiring: q_measured
+    X_WEd, xdot_d: the task reference of the controller (the same
+    TaskReferenceSource's outputs, read at the tick time): xd_d, and (law
+    filtered) e = x_d - x(q) with the controller's pose_error, so no
+    one-tick-old e. Ch. 5/7 wiring: q_measured
     and opspace as the observer's, qdot_hat <- VelocityObserver.qdot_hat,
     f_hat -> VelocityObserver.f_hat and ObserverBasedController.f_hat (tested
     in tests/test_friction_adaptation.py).
 
     Outputs: theta_hat (3n = 18, state); tau_f_hat (6) and f_hat (6), computed
     from theta_hat and the CURRENT velocity input (and, for desired, opspace and
-    the time; f_hat also opspace): direct feedthrough of qdot_hat /
+    xdot_d; f_hat also opspace): direct feedthrough of qdot_hat /
     qdot_filtered, never of anything downstream. No algebraic loop: the
     observer's and the backward difference's outputs do not depend on f_hat
     (the observer reads it in its update only), the controller's outputs are
@@ -445,28 +409,18 @@ class FrictionAdapter(LeafSystem):
     Set* methods.
     """
 
-    def __init__(self, config: FrictionAdaptationConfig, *, time_step,
-                 trajectory=None):
+    def __init__(self, config: FrictionAdaptationConfig, *, time_step):
         super().__init__()
         owner = "FrictionAdapter"
         if not isinstance(config, FrictionAdaptationConfig):
             raise ValueError(f"{owner}: config = {config!r}; allowed: a "
                              "FrictionAdaptationConfig")
         config.validate()
-        if not (_is_real(time_step) and time_step > 0.0):
-            raise ValueError(f"{owner}: time_step = {time_step!r} must be a finite "
-                             "number > 0 [s] (the control period, 1 ms)")
+        validation.time_step(f"{owner}.time_step", time_step)
         law = config.law
-        if law in ("desired", "filtered") and not callable(
-                getattr(trajectory, "pose_and_derivatives", None)):
-            raise ValueError(
-                f"{owner}: law {law!r} needs trajectory, an object with "
-                "pose_and_derivatives(t) -> (p_WEd, R_WEd, xdot_d, xddot_d) (the "
-                f"controller's, e.g. a CircleTrajectory); got {trajectory!r}")
         self._config = copy.deepcopy(config)
         self._law = law
         self._time_step = float(time_step)
-        self._trajectory = trajectory if law != "observed" else None
         self._K_ad = adaptation_gain_vector(config.K_ad)
         self._K_f = np.asarray(config.K_f, dtype=float)
         self._decay = float(config.decay)
@@ -488,6 +442,12 @@ class FrictionAdapter(LeafSystem):
             else self.DeclareVectorInputPort("qdot_filtered", NUM_JOINTS))
         self._velocity_port = (self._qdot_hat_port if uses_observer
                                else self._qdot_filtered_port)
+        self._X_WEd_port = (
+            self.DeclareAbstractInputPort("X_WEd",
+                                          AbstractValue.Make(RigidTransform()))
+            if law == "filtered" else None)
+        self._xdot_d_port = (None if law == "observed"
+                             else self.DeclareVectorInputPort("xdot_d", 6))
 
         # State.
         self._theta_index = self.DeclareDiscreteState(self._theta_initial)
@@ -510,7 +470,8 @@ class FrictionAdapter(LeafSystem):
         tau_prerequisites = {self.xd_ticket(), self.input_port_ticket(
             self._velocity_port.get_index())}
         if law == "desired":
-            tau_prerequisites |= {opspace_ticket, self.time_ticket()}
+            tau_prerequisites |= {opspace_ticket, self.input_port_ticket(
+                self._xdot_d_port.get_index())}
         self._tau_port = self.DeclareVectorOutputPort(
             "tau_f_hat", NUM_JOINTS, self._CalcTauFHat,
             prerequisites_of_calc=tau_prerequisites)
@@ -547,6 +508,14 @@ class FrictionAdapter(LeafSystem):
     def get_input_port_qdot_filtered(self):
         """Law filtered (None for observed and desired)."""
         return self._qdot_filtered_port
+
+    def get_input_port_X_WEd(self):
+        """Law filtered (None for observed and desired): the desired pose."""
+        return self._X_WEd_port
+
+    def get_input_port_xdot_d(self):
+        """Laws desired and filtered (None for observed): the desired twist."""
+        return self._xdot_d_port
 
     def get_output_port_theta_hat(self):
         return self._theta_port
@@ -608,8 +577,7 @@ class FrictionAdapter(LeafSystem):
         return state, q
 
     def _desired_joint_velocity(self, context, state):
-        reference = self._trajectory.pose_and_derivatives(context.get_time())
-        return state.J_inv @ np.asarray(reference[2], dtype=float)
+        return state.J_inv @ self._xdot_d_port.Eval(context)
 
     def _CalcTauFHat(self, context, output: BasicVector):
         theta = context.get_discrete_state(self._theta_index).value()
@@ -646,12 +614,13 @@ class FrictionAdapter(LeafSystem):
         if law == "filtered":
             if self._enabled:
                 state = self._opspace(context)
-                reference = self._trajectory.pose_and_derivatives(
-                    context.get_time())
+                X_WEd = self._X_WEd_port.Eval(context)
                 qdot_f = self._qdot_filtered_port.Eval(context)
-                e = pose_error(state.p_WE, state.R_WE, reference[0], reference[1])
+                e = pose_error(state.p_WE, state.R_WE, X_WEd.translation(),
+                               X_WEd.rotation().matrix())
                 theta = filtered_adaptation_step(
-                    theta, qdot_f, state.J @ qdot_f, reference[2], e, state.J_inv,
+                    theta, qdot_f, state.J @ qdot_f,
+                    self._xdot_d_port.Eval(context), e, state.J_inv,
                     K_f=self._K_f, **options)
             discrete_state.set_value(self._theta_index, theta)
             return

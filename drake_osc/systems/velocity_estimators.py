@@ -12,41 +12,12 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_osc.common import validation
 from drake_osc.math.opspace import estimation_error, estimation_error_linearized
 from drake_osc.systems.opspace_dynamics import opspace_value
 
 INTEGRATORS = ("rk4", "euler")
 ESTIMATION_ERRORS = ("linearized", "exact")
-
-
-def _gain_vector(name, value, *, owner, allow_zero=True):
-    vector = np.asarray(value, dtype=float)
-    if vector.shape != (6,):
-        raise ValueError(
-            f"{owner}: {name} = {np.asarray(value).tolist()} must be 6 diagonal "
-            f"gains [x y z φx φy φz], got {vector.size} values")
-    ok = np.isfinite(vector) & ((vector >= 0.0) if allow_zero else (vector > 0.0))
-    if not np.all(ok):
-        raise ValueError(f"{owner}: {name} = {vector.tolist()}: each gain must be "
-                         f"finite and {'>= 0' if allow_zero else '> 0'}")
-    vector = vector.copy()
-    vector.setflags(write=False)
-    return vector
-
-
-def _time_step(value, owner):
-    if not (isinstance(value, (int, float)) and math.isfinite(value)
-            and value > 0.0):
-        raise ValueError(f"{owner}: time_step = {value!r} must be a finite number "
-                         "> 0 [s] (the control period, 1 ms on the thesis' robot)")
-    return float(value)
-
-
-def _choice(name, value, allowed, owner):
-    if value not in allowed:
-        raise ValueError(f"{owner}: {name} = {value!r} is not allowed; use one of "
-                         f"{', '.join(repr(a) for a in allowed)}")
-    return value
 
 
 def _measurement(q_port, opspace_port, context, owner):
@@ -171,8 +142,8 @@ class VelocityObserver(LeafSystem):
     Outputs: x_tilde = x̃(q_k, q̂_k), xdot_hat = y_k + k x̃_k, qdot_hat =
     J⁻¹(q_k) x̂̇_k, q_hat = q̂_k.
 
-    Timing (updates every `time_step`, 1 ms). Unlike DESIGN.md's "every output
-    is state", the outputs are computed from the state (q̂_k, y_k) AND the current
+    Timing (updates every `time_step`, 1 ms). Unlike the usual "every output
+    of a 1 ms system is state", the outputs are computed from the state (q̂_k, y_k) AND the current
     measurement q_k (x̃_k needs q_k): the controller at t_k uses the estimate at
     t_k with no artificial extra sample of lag, as on the thesis' hardware, where
     observer and controller run in the same tick. The outputs depend only on the
@@ -185,7 +156,7 @@ class VelocityObserver(LeafSystem):
     mismatch is the hardware's too (its computation delay), and feeding the
     observer the previous tick's F instead would put a one-sample delay inside
     the observer–controller loop that the thesis' wrist gains do not survive
-    (ObserverBasedController docstring). This assumes what station.py
+    (ObserverBasedController docstring). This assumes what station.builder
     documents: q_measured at t_k is the state BEFORE the plant's step at t_k.
 
     The initial state is set by an unrestricted-update initialization event:
@@ -198,20 +169,18 @@ class VelocityObserver(LeafSystem):
                  integrator="rk4", initial_q_hat_offset=None):
         super().__init__()
         owner = "VelocityObserver"
-        self._time_step = _time_step(time_step, owner)
-        self._k = _gain_vector("k", k, owner=owner)
-        self._k_i = _gain_vector("k_i", np.zeros(6) if k_i is None else k_i,
-                                 owner=owner)
-        self._kind = _choice("estimation_error", estimation_error,
-                             ESTIMATION_ERRORS, owner)
-        self._integrator = _choice("integrator", integrator, INTEGRATORS, owner)
-        offset = np.zeros(6) if initial_q_hat_offset is None else np.asarray(
-            initial_q_hat_offset, dtype=float)
-        if offset.shape != (6,) or not np.all(np.isfinite(offset)):
-            raise ValueError(f"{owner}: initial_q_hat_offset = "
-                             f"{np.asarray(initial_q_hat_offset).tolist()} must be "
-                             "6 finite joint offsets [rad]")
-        self._offset = offset
+        self._time_step = validation.time_step(f"{owner}.time_step", time_step)
+        self._k = validation.task_gains(f"{owner}.k", k)
+        self._k_i = validation.task_gains(f"{owner}.k_i",
+                                          np.zeros(6) if k_i is None else k_i)
+        self._kind = validation.choice(f"{owner}.estimation_error",
+                                       estimation_error, ESTIMATION_ERRORS)
+        self._integrator = validation.choice(f"{owner}.integrator", integrator,
+                                             INTEGRATORS)
+        self._offset = validation.real_vector(
+            f"{owner}.initial_q_hat_offset",
+            np.zeros(6) if initial_q_hat_offset is None else initial_q_hat_offset,
+            6, units="rad")
         self._zero6 = np.zeros(6)
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
@@ -396,7 +365,7 @@ class BackwardDifferenceVelocity(LeafSystem):
     def __init__(self, *, time_step, cutoff_hz=100.0):
         super().__init__()
         owner = "BackwardDifferenceVelocity"
-        self._time_step = _time_step(time_step, owner)
+        self._time_step = validation.time_step(f"{owner}.time_step", time_step)
         try:
             self._b, self._a = butterworth2_coefficients(cutoff_hz,
                                                          self._time_step)

@@ -185,7 +185,7 @@ def build_replay_scene(station_config, meshcat, *,
 
     Same kinematics as the truth plant (the parametric uncertainty changes
     inertias only), the payload as a sphere, the surface if enabled."""
-    from drake_osc.station.models import add_robot
+    from drake_osc.station.robot import add_robot
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
@@ -193,7 +193,7 @@ def build_replay_scene(station_config, meshcat, *,
     payload = station_config.payload
     handles = add_robot(plant, payload_mass=payload.mass_kg,
                         payload_p_TC=payload.p_TC_m)
-    _add_link_visuals(plant, handles.puma)
+    _add_link_visuals(plant, handles.arm)
     plant.RegisterVisualGeometry(
         plant.world_body(), RigidTransform([0.0, 0.0, 0.02]), Cylinder(0.12, 0.04),
         "pedestal_foot", JOINT_RGBA.rgba)

@@ -1,0 +1,193 @@
+"""The wiring every closed loop shares: its parts, the per-tick
+operational-space model, the task reference, the velocity source and the
+friction adapter, each added, named and connected in one place.
+
+Each function adds systems to a DiagramBuilder that already holds the station
+(parts.station.diagram) and returns what it added; the loop builders
+(observer_based, adaptive, force_motion) compose them.
+"""
+
+import dataclasses
+
+from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
+                                                FrictionAdapter)
+from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
+from drake_osc.systems.reference_source import (TaskReferenceSource,
+                                                connect_reference)
+from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity,
+                                                   VelocityObserver)
+
+VELOCITY_SOURCES = ("observer", "backward_difference")
+
+# How a loop's returned dict names the logged friction estimates
+# ("<system>.<port>"), for the runner's metrics.
+THETA_HAT_LOG = "friction_adapter.theta_hat"
+TAU_F_HAT_LOG = "friction_adapter.tau_f_hat"
+
+
+@dataclasses.dataclass
+class LoopParts:
+    """What a controller builder needs: the scenario, the station (already in
+    the builder), the nominal control plant and its handles, the
+    operational-space model, the task trajectory and the first encoder
+    sample."""
+    scenario: object
+    station: object
+    control_plant: object
+    handles: object
+    model: object
+    trajectory: object
+    q0_measured: object
+
+    def control_period(self):
+        return self.scenario.station.control_period_s
+
+
+def add_opspace(builder, parts):
+    """Adds "opspace" (OperationalSpaceDynamics) fed by the station's q_measured."""
+    opspace = builder.AddNamedSystem("opspace",
+                                     OperationalSpaceDynamics(parts.model))
+    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
+                    opspace.get_input_port_q_measured())
+    return opspace
+
+
+def add_task_reference(builder, parts, *systems):
+    """Adds "task_reference" (a TaskReferenceSource of parts.trajectory) and
+    connects its X_WEd, xdot_d, xddot_d to those inputs of each of `systems`."""
+    source = builder.AddNamedSystem("task_reference",
+                                    TaskReferenceSource(parts.trajectory))
+    for system in systems:
+        connect_reference(builder, source, system)
+    return source
+
+
+def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
+                        *, name=None):
+    """Adds the velocity source `kind` fed by q_measured and opspace.
+
+    kind "observer": a VelocityObserver named "observer" with config.k, k_i,
+    estimation_error, integrator (and initial_q_hat_offset_rad if the config
+    has one), integrating the force of `force_port`; kind
+    "backward_difference": a BackwardDifferenceVelocity at
+    config.filter_cutoff_hz. Returns (name, system, output ports to log,
+    "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
+    """
+    time_step = parts.control_period()
+    name = name or kind
+    if kind == "observer":
+        source = builder.AddNamedSystem(name, VelocityObserver(
+            time_step=time_step, k=config.k, k_i=config.k_i,
+            estimation_error=config.estimation_error,
+            integrator=config.integrator,
+            initial_q_hat_offset=getattr(config, "initial_q_hat_offset_rad",
+                                         None)))
+        builder.Connect(force_port, source.get_input_port_F_command())
+        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
+    else:
+        source = builder.AddNamedSystem(name, BackwardDifferenceVelocity(
+            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
+        logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
+                "x_tilde"]
+        estimate = "qdot_filtered"
+    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
+                    source.get_input_port_q_measured())
+    builder.Connect(opspace.get_output_port_opspace(),
+                    source.get_input_port_opspace())
+    return name, source, logs, f"{name}.{estimate}"
+
+
+def add_task_space_controller(builder, parts, controller, *, velocity_source,
+                              config, observer_force=None, logged):
+    """Adds the loop every task-space controller sits in and returns its systems.
+
+    Adds and names "opspace" (OperationalSpaceDynamics of q_measured),
+    "controller" (`controller`, a TaskSpaceController), "task_reference"
+    (TaskReferenceSource of parts.trajectory) and the velocity source
+    `velocity_source` ("observer", integrating the controller's output port
+    `observer_force`, or "backward_difference"; add_velocity_source with
+    `config`); connects opspace, the reference, x̂̇ (and x̃, if the controller
+    takes it) to the controller and its actuation to the station.
+
+    Returns {"opspace", "task_reference", "controller", <source name>: the
+    systems, "logged_outputs": {source: its logs, "controller": `logged`},
+    "velocity_estimate": "<source>.<port>" of the joint velocity estimate}.
+    """
+    opspace = add_opspace(builder, parts)
+    controller = builder.AddNamedSystem("controller", controller)
+    reference = add_task_reference(builder, parts, controller)
+    builder.Connect(opspace.get_output_port_opspace(),
+                    controller.get_input_port_opspace())
+    builder.Connect(controller.get_output_port_actuation(),
+                    parts.station.diagram.GetInputPort("actuation"))
+    force_port = (controller.GetOutputPort(observer_force)
+                  if observer_force is not None else None)
+    name, source, logs, estimate = add_velocity_source(
+        builder, parts, velocity_source, config, opspace, force_port)
+    builder.Connect(source.get_output_port_xdot_hat(),
+                    controller.get_input_port_xdot_hat())
+    if controller.HasInputPort("x_tilde"):
+        builder.Connect(source.get_output_port_x_tilde(),
+                        controller.GetInputPort("x_tilde"))
+    return {"opspace": opspace, "task_reference": reference, name: source,
+            "controller": controller,
+            "logged_outputs": {name: logs, "controller": list(logged)},
+            "velocity_estimate": estimate}
+
+
+def check_friction_config(config, allowed_laws, tag):
+    """Validates controller.friction for the loop of YAML tag `tag`, which
+    allows the adaptation laws `allowed_laws`."""
+    if not isinstance(config, FrictionAdaptationConfig):
+        raise ValueError(f"controller.friction = {config!r}; allowed: a "
+                         "FrictionAdaptationConfig mapping (law, K_ad, ...)")
+    if config.law not in allowed_laws:
+        raise ValueError(
+            f"controller.friction.law = {config.law!r} is not allowed in !{tag}; "
+            f"use {' or '.join(repr(law) for law in allowed_laws)} (the law "
+            "'filtered' (6.5) belongs to !FilteredAdaptiveController, 'observed' "
+            "(5.53) and 'desired' (7.43) to !AdaptiveObserverController and "
+            "!ForceMotionController)")
+    try:
+        config.validate()
+    except ValueError as e:
+        raise ValueError(f"controller.friction: {e}") from e
+
+
+def add_friction_adapter(builder, systems, parts, config):
+    """Adds "friction_adapter" (a FrictionAdapter with `config`) fed by
+    systems["opspace"] and, for the laws that need them, the task reference
+    (systems["task_reference"]); its f_hat feeds systems["controller"].
+    Returns `systems` with the adapter, its logged outputs and the names of
+    the logged friction estimates added (the wiring of its velocity input is
+    the caller's)."""
+    adapter = builder.AddNamedSystem("friction_adapter", FrictionAdapter(
+        config, time_step=parts.control_period()))
+    builder.Connect(systems["opspace"].get_output_port_opspace(),
+                    adapter.get_input_port_opspace())
+    connect_reference(builder, systems["task_reference"], adapter)
+    builder.Connect(adapter.get_output_port_f_hat(),
+                    systems["controller"].get_input_port_f_hat())
+    systems["friction_adapter"] = adapter
+    systems["logged_outputs"]["friction_adapter"] = ["theta_hat", "tau_f_hat",
+                                                     "f_hat"]
+    systems["friction_parameter_estimate"] = THETA_HAT_LOG
+    systems["friction_torque_estimate"] = TAU_F_HAT_LOG
+    return systems
+
+
+def attach_observer_friction_adapter(builder, parts, systems, friction):
+    """Adds "friction_adapter" (law "observed" or "desired") to a loop with an
+    "observer" and a "controller" that both take `f_hat`: q_measured, opspace
+    and observer.qdot_hat feed the adapter, its f_hat feeds the observer
+    (5.2)/(7.2)/(9.2) and the controller (5.24)/(7.16). Returns `systems` with
+    the adapter and its logged outputs added."""
+    systems = add_friction_adapter(builder, systems, parts, friction)
+    adapter, observer = systems["friction_adapter"], systems["observer"]
+    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
+                    adapter.get_input_port_q_measured())
+    builder.Connect(observer.get_output_port_qdot_hat(),
+                    adapter.get_input_port_qdot_hat())
+    builder.Connect(adapter.get_output_port_f_hat(),
+                    observer.get_input_port_f_hat())
+    return systems

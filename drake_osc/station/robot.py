@@ -1,0 +1,163 @@
+"""The robot as data: one description that the station, the control plant and
+the loops read.
+
+A RobotDescription names a non-redundant 6-DoF arm's model file (and how to
+write a perturbed copy of it for the truth plant's parametric uncertainty), the
+tool frame the controllers act at, the encoder resolution, the torque limits,
+the joint limits, the start pose and the named joint-friction sets. The PUMA
+560 of the thesis is PUMA560, the default of StationConfig.robot; another arm
+is another description registered in ROBOTS, not new code.
+
+The wrist F/T sensor and tool (models/ft_sensor_tool.sdf) are welded to the
+description's flange frame; their names (sensor body, tool body, weld joint,
+tool tip) are those of that model.
+"""
+
+import dataclasses
+import typing
+
+import numpy as np
+
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+from drake_osc.math.friction import FrictionParameters
+from drake_osc.station import puma560 as P
+from drake_osc.station.joint_friction import FRICTION_PRESETS, friction_preset
+from drake_osc.station.models import make_parser, puma560_sdf
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotDescription:
+    """A 6-DoF arm with the wrist F/T sensor and tool; SI units.
+
+    model_url: the nominal arm (package://drake_osc/...), one model instance
+      whose actuated revolute joints are the controlled joints, in order.
+    perturbed_model_sdf: (mass_scale, com_scale, inertia_scale) -> SDF text of
+      the arm with per-link scale factors (the truth plant's uncertainty), or
+      None when the description cannot perturb its model.
+    flange_frame: the arm's frame the F/T sensor is welded to.
+    end_effector_url: the F/T sensor + tool model; tool_tip_frame is the
+      operational point E the controllers act at.
+    encoder_counts_per_degree, torque_limits_Nm, joint_lower_limits_rad,
+    joint_upper_limits_rad, initial_q_rad: one entry per joint.
+    friction_preset: name -> FrictionParameters of the arm's joint friction.
+    friction_presets: the valid names.
+    reflected_inertia_kg_m2: G² J_m per joint (sizes the stick-slip proxy).
+    """
+
+    name: str
+    model_url: str
+    perturbed_model_sdf: typing.Optional[typing.Callable[..., str]]
+    flange_frame: str
+    encoder_counts_per_degree: tuple
+    torque_limits_Nm: tuple
+    joint_lower_limits_rad: tuple
+    joint_upper_limits_rad: tuple
+    initial_q_rad: tuple
+    friction_preset: typing.Callable[[str], FrictionParameters]
+    friction_presets: tuple
+    reflected_inertia_kg_m2: tuple
+    end_effector_url: str = "package://drake_osc/ft_sensor_tool.sdf"
+    ft_sensor_body: str = "ft_sensor"
+    tool_body: str = "tool"
+    ft_weld_joint: str = "ft_measurement"
+    tool_tip_frame: str = "tool_tip"
+
+    def num_joints(self):
+        return len(self.initial_q_rad)
+
+
+def _tuple(values):
+    return tuple(float(v) for v in values)
+
+
+# The PUMA 560 (drake_osc.station.puma560). The starting pose: RTB's nominal qn
+# with q5 negated, [0, 45, -180, 0, -45, 0] deg. The tool points straight down
+# (tool z = -world z), the tip is at (0.596, -0.150, 0.507) m, cond(J) = 7.9,
+# every joint >= 45 deg inside its limits, and cond(J) stays below 10 along
+# the 50 mm circle (tests/test_opspace.py).
+PUMA560 = RobotDescription(
+    name="puma560",
+    model_url="package://drake_osc/puma560.sdf",
+    perturbed_model_sdf=puma560_sdf,
+    flange_frame="dh6",
+    encoder_counts_per_degree=_tuple(P.ENCODER_COUNTS_PER_DEGREE),
+    torque_limits_Nm=_tuple(P.PEAK_JOINT_TORQUE),
+    joint_lower_limits_rad=_tuple(P.JOINT_LOWER_LIMIT),
+    joint_upper_limits_rad=_tuple(P.JOINT_UPPER_LIMIT),
+    initial_q_rad=(0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0),
+    friction_preset=friction_preset,
+    friction_presets=FRICTION_PRESETS,
+    reflected_inertia_kg_m2=_tuple(P.GEAR_RATIO**2 * P.MOTOR_INERTIA),
+)
+
+# The robots a scenario can name (StationConfig.robot).
+ROBOTS = {PUMA560.name: PUMA560}
+
+
+def robot_description(name):
+    """The registered RobotDescription `name`; ValueError listing the names."""
+    if name not in ROBOTS:
+        raise ValueError(f"station.robot = {name!r}: allowed "
+                         + ", ".join(repr(n) for n in ROBOTS))
+    return ROBOTS[name]
+
+
+class RobotHandles:
+    """Model instances, bodies and frames of the arm + F/T sensor + tool."""
+
+    def __init__(self, plant, robot, arm, end_effector, payload_body=None):
+        self.plant = plant
+        self.robot = robot
+        self.arm = arm
+        self.end_effector = end_effector
+        self.flange_frame = plant.GetFrameByName(robot.flange_frame, arm)
+        self.ft_sensor_body = plant.GetBodyByName(robot.ft_sensor_body,
+                                                  end_effector)
+        self.tool_body = plant.GetBodyByName(robot.tool_body, end_effector)
+        self.tool_tip_frame = plant.GetFrameByName(robot.tool_tip_frame,
+                                                   end_effector)
+        self.ft_weld_joint = plant.GetJointByName(robot.ft_weld_joint,
+                                                  end_effector)
+        self.payload_body = payload_body
+
+    def bodies_beyond_sensor(self):
+        """The bodies whose weight and inertia the F/T sensor carries."""
+        bodies = [self.tool_body]
+        if self.payload_body is not None:
+            bodies.append(self.payload_body)
+        return bodies
+
+
+def add_robot(plant, robot=None, *, model_sdf_text=None, payload_mass=0.0,
+              payload_p_TC=(0.0, 0.0, 0.06), payload_radius=0.04):
+    """Adds the arm of `robot` (a RobotDescription, PUMA560 by default), the
+    F/T sensor and the tool (and a payload) to `plant`.
+
+    `model_sdf_text` replaces the arm's model file (e.g. a perturbed truth
+    model from robot.perturbed_model_sdf(...)). A payload of `payload_mass` kg, a solid sphere of
+    `payload_radius` m whose centre is at `payload_p_TC` in the tool frame, is
+    welded to the tool when payload_mass > 0. Call before plant.Finalize().
+    """
+    robot = PUMA560 if robot is None else robot
+    parser = make_parser(plant)
+    if model_sdf_text is None:
+        (arm,) = parser.AddModels(url=robot.model_url)
+    else:
+        (arm,) = parser.AddModelsFromString(model_sdf_text, "sdf")
+    (end_effector,) = parser.AddModels(url=robot.end_effector_url)
+    plant.WeldFrames(plant.GetFrameByName(robot.flange_frame, arm),
+                     plant.GetFrameByName(robot.ft_sensor_body, end_effector),
+                     RigidTransform())
+    payload_body = None
+    if payload_mass > 0.0:
+        payload_body = plant.AddRigidBody(
+            "payload", end_effector,
+            SpatialInertia(mass=payload_mass, p_PScm_E=np.zeros(3),
+                           G_SP_E=UnitInertia.SolidSphere(payload_radius)))
+        plant.WeldFrames(plant.GetBodyByName(robot.tool_body,
+                                             end_effector).body_frame(),
+                         payload_body.body_frame(),
+                         RigidTransform(np.asarray(payload_p_TC, float)))
+    return RobotHandles(plant, robot, arm, end_effector, payload_body)
