@@ -21,7 +21,7 @@ from drake_osc.math.opspace import (
     orientation_error,
     pose_error,
 )
-from drake_osc.math.trajectories import CircleTrajectory, CircleTrajectoryConfig
+from drake_osc.math.trajectories import Circle, CircleTrajectory
 
 # The brief's regular configuration: q5 = -0.8 rad (wrist), q3 = -2.4 rad is
 # 0.88 rad from the elbow singularity q3 = atan2(a3, d4) - pi/2 = -1.524 rad, and
@@ -345,7 +345,7 @@ def test_circle_start_points_the_tool_down_and_keeps_the_circle_regular(model):
     assert np.all(Q_CIRCLE_START > P.JOINT_LOWER_LIMIT + margin)
     assert np.all(Q_CIRCLE_START < P.JOINT_UPPER_LIMIT - margin)
     assert np.linalg.svd(state.J, compute_uv=False)[-1] > 0.2
-    trajectory = CircleTrajectory(CircleTrajectoryConfig(), state.p_WE, state.R_WE)
+    trajectory = CircleTrajectory(Circle(), state.p_WE, state.R_WE)
     q, dt, worst_condition, worst_error = Q_CIRCLE_START.copy(), 0.01, 0.0, 0.0
     for t in np.arange(0.0, 10.0, dt):
         state = model.evaluate(q)

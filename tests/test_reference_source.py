@@ -12,9 +12,9 @@ from pydrake.systems.framework import DiagramBuilder, PortDataType
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.common.thesis import OC_K_ND, OC_K_S
-from drake_osc.math.trajectories import (Circle, CircleTrajectory, Hold,
-                                         HoldTrajectory, OperationalReference,
-                                         Waypoints, WaypointsTrajectory)
+from drake_osc.math.trajectories import (Hold, HoldTrajectory,
+                                         OperationalReference, Waypoints,
+                                         WaypointsTrajectory)
 from drake_osc.station.builder import DEFAULT_INITIAL_Q
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
@@ -274,15 +274,3 @@ def test_fix_reference_inputs_fixes_only_the_ports_the_system_has(trajectory):
     np.testing.assert_array_equal(
         controller.get_input_port_xddot_d().Eval(context), reference.xddot_d)
 
-
-def test_circle_config_alias_still_builds_the_same_source(model):
-    """CircleTrajectoryConfig is the former name of Circle."""
-    from drake_osc.math.trajectories import CircleTrajectoryConfig
-    assert CircleTrajectoryConfig is Circle
-    start = model.evaluate(Q0)
-    source = TaskReferenceSource(CircleTrajectory(Circle(), start.p_WE,
-                                                  start.R_WE))
-    context = source.CreateDefaultContext()
-    context.SetTime(0.0)
-    np.testing.assert_array_equal(
-        source.get_output_port_X_WEd().Eval(context).translation(), start.p_WE)

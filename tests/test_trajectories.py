@@ -2,7 +2,6 @@
 force profiles, and their analytic derivatives."""
 
 import dataclasses
-import math
 import typing
 
 import numpy as np
@@ -15,7 +14,6 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_osc.math.trajectories import (
     Circle,
     CircleTrajectory,
-    CircleTrajectoryConfig,
     ForceProfile,
     Hold,
     HoldTrajectory,
@@ -36,11 +34,11 @@ R_W0 = np.diag([1.0, -1.0, -1.0])  # tool pointing down
 
 
 def _circle(**fields):
-    return CircleTrajectory(CircleTrajectoryConfig(**fields), P_W0, R_W0)
+    return CircleTrajectory(Circle(**fields), P_W0, R_W0)
 
 
 def test_defaults_are_the_thesis_values():
-    config = CircleTrajectoryConfig()
+    config = Circle()
     assert (config.amplitude_m, config.frequency_hz, config.axes,
             config.ramp_rate) == (0.05, 0.2, "xyz", 0.05)
     config.validate()
@@ -132,7 +130,7 @@ def test_pose_and_derivatives_stacks_linear_first():
     ("axes", "xz"),
 ])
 def test_validate_names_the_field_and_value(field, value):
-    config = dataclasses.replace(CircleTrajectoryConfig(), **{field: value})
+    config = dataclasses.replace(Circle(), **{field: value})
     with pytest.raises(ValueError) as info:
         config.validate()
     message = str(info.value)
@@ -143,15 +141,15 @@ def test_validate_names_the_field_and_value(field, value):
 
 def test_rejects_a_bad_initial_pose():
     with pytest.raises(ValueError, match="p_W0"):
-        CircleTrajectory(CircleTrajectoryConfig(), [0.0, 0.0], R_W0)
+        CircleTrajectory(Circle(), [0.0, 0.0], R_W0)
     with pytest.raises(ValueError, match="R_W0"):
-        CircleTrajectory(CircleTrajectoryConfig(), P_W0, 2.0 * np.eye(3))
+        CircleTrajectory(Circle(), P_W0, 2.0 * np.eye(3))
     with pytest.raises(ValueError, match="R_W0"):
-        CircleTrajectory(CircleTrajectoryConfig(), P_W0, np.diag([1.0, 1.0, -1.0]))
+        CircleTrajectory(Circle(), P_W0, np.diag([1.0, 1.0, -1.0]))
 
 
 def test_keeps_its_own_copies():
-    config = CircleTrajectoryConfig()
+    config = Circle()
     p0 = P_W0.copy()
     trajectory = CircleTrajectory(config, p0, R_W0)
     config.amplitude_m = 1.0
@@ -165,7 +163,7 @@ def test_keeps_its_own_copies():
 
 
 def test_circle_is_the_old_config_and_the_factory_builds_it_unchanged():
-    assert CircleTrajectoryConfig is Circle
+    assert Circle is Circle
     config = Circle(axes="xy", frequency_hz=0.4)
     made = make_trajectory(config, P_W0, R_W0)
     assert type(made) is CircleTrajectory

@@ -101,8 +101,6 @@ class Circle:
         choice(f"{field}.axes", self.axes, CIRCLE_AXES)
 
 
-CircleTrajectoryConfig = Circle
-"""The former name of Circle, kept for current users."""
 
 
 class OperationalReference(NamedTuple):

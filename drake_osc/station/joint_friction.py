@@ -6,12 +6,11 @@ wires them into the plant as a LeafSystem and holds the PUMA 560's presets.
 """
 
 import copy
-import math
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_osc.common import thesis
+from drake_osc.common import thesis, validation
 from drake_osc.math.friction import (DEFAULT_DECAY, FrictionParameters,
                                      bristle_gains, elastoplastic_friction_step,
                                      proxy_after_step)
@@ -148,23 +147,19 @@ class JointFriction(LeafSystem):
                  reflected_inertia, *, bristle_frequency_hz: float = 50.0,
                  bristle_damping_ratio: float = 1.0):
         super().__init__()
+        owner = "JointFriction"
         if not isinstance(params, FrictionParameters):
-            raise ValueError(f"params = {params!r}; allowed: a FrictionParameters")
-        params.validate()
-        n = P.NUM_JOINTS
-        if not (isinstance(time_step, (int, float)) and math.isfinite(time_step)
-                and time_step > 0.0):
-            raise ValueError(f"time_step = {time_step!r}; allowed: the plant step"
-                             " in seconds, finite and > 0")
-        m = np.asarray(reflected_inertia, dtype=float)
-        if m.shape != (n,) or not np.all(np.isfinite(m)) or np.any(m <= 0.0):
-            raise ValueError(
-                f"reflected_inertia = {reflected_inertia!r}; allowed: {n} finite"
-                " values > 0 [kg m^2], the G^2 Jm of each joint (see"
-                " puma560_reflected_inertia())")
-        if not (math.isfinite(bristle_frequency_hz) and bristle_frequency_hz > 0.0):
-            raise ValueError(f"bristle_frequency_hz = {bristle_frequency_hz!r};"
-                             " allowed: finite and > 0")
+            raise ValueError(f"{owner}.params = {params!r}: allowed a "
+                             "FrictionParameters")
+        n = len(params.viscous)  # one entry per joint; the others must match
+        params.validate(prefix=f"{owner}.params", num_joints=n)
+        m = validation.real_vector(
+            f"{owner}.reflected_inertia (G^2 Jm per joint)", reflected_inertia,
+            n, above=0.0, units="kg m^2")
+        time_step = validation.time_step(f"{owner}.time_step", time_step)
+        bristle_frequency_hz = validation.finite_real(
+            f"{owner}.bristle_frequency_hz", bristle_frequency_hz, above=0.0,
+            units="Hz")
         omega_b = 2.0 * np.pi * bristle_frequency_hz
         if time_step * omega_b > 0.5:
             max_hz = 0.5 / (2.0 * np.pi * time_step)
@@ -174,10 +169,9 @@ class JointFriction(LeafSystem):
                 f" {time_step * omega_b:.3g}; allowed: <= 0.5 for a stable explicit"
                 f" bristle force: lower bristle_frequency_hz to <= {max_hz:.3g} or"
                 " shorten the plant time_step")
-        if not (math.isfinite(bristle_damping_ratio)
-                and 0.0 < bristle_damping_ratio <= 1.0):
-            raise ValueError(f"bristle_damping_ratio = {bristle_damping_ratio!r};"
-                             " allowed: 0 < ratio <= 1 (explicit damping)")
+        bristle_damping_ratio = validation.finite_real(
+            f"{owner}.bristle_damping_ratio", bristle_damping_ratio, above=0.0,
+            at_most=1.0)
         viscous = np.asarray(params.viscous, dtype=float)
         viscous_step = viscous * time_step / m
         if np.any(viscous_step > 0.5):

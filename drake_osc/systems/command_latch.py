@@ -8,6 +8,8 @@ receive the controller's initial command instead of zero torque.
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_osc.common import validation
+
 
 class CommandLatch(LeafSystem):
     """y = u(t_latch), latched at initialization and every `period` from `offset`.
@@ -27,9 +29,9 @@ class CommandLatch(LeafSystem):
 
     def __init__(self, size, *, period, offset=0.0):
         super().__init__()
-        if not period > 0 or not 0 <= offset < period:
-            raise ValueError(f"CommandLatch period = {period}, offset = {offset}: "
-                             "need period > 0 and 0 <= offset < period")
+        period = validation.time_step("CommandLatch.period", period)
+        validation.finite_real("CommandLatch.offset", offset, at_least=0.0,
+                               below=period, units="s")
         self._u_port = self.DeclareVectorInputPort("u", size)
         self._state = self.DeclareDiscreteState(np.zeros(size))
         self.DeclareInitializationDiscreteUpdateEvent(self._Latch)

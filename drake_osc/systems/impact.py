@@ -23,6 +23,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from drake_osc.common import validation
+
 APPROACH = 0
 DAMPING = 1
 FORCE_MOTION = 2
@@ -62,28 +64,22 @@ class ImpactSwitchConfig:
     sigmoid_rate_per_s: float = 20.0
 
     def validate(self, prefix="controller.impact"):
-        for name in ("contact_threshold_N", "settle_force_N",
-                     "reimpact_threshold_N", "sigmoid_gain",
-                     "sigmoid_rate_per_s"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0
-                    and not math.isnan(value)):
-                raise ValueError(f"{prefix}.{name} = {value!r}: must be > 0")
+        """Raises ValueError naming the field, the value and what is allowed."""
         for name in ("contact_threshold_N", "settle_force_N", "sigmoid_gain",
                      "sigmoid_rate_per_s"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{prefix}.{name} = {getattr(self, name)!r}: "
-                                 "must be finite")
-        if not (isinstance(self.settle_time_s, (int, float))
-                and math.isfinite(self.settle_time_s)
-                and self.settle_time_s >= 0):
-            raise ValueError(f"{prefix}.settle_time_s = {self.settle_time_s!r}: "
-                             "must be a finite number >= 0 [s]")
-        if self.reimpact_threshold_N <= self.settle_force_N:
+            validation.finite_real(f"{prefix}.{name}", getattr(self, name),
+                                   above=0.0)
+        validation.finite_real(f"{prefix}.settle_time_s", self.settle_time_s,
+                               at_least=0.0, units="s")
+        reimpact = self.reimpact_threshold_N
+        if not (isinstance(reimpact, (int, float)) and reimpact == math.inf):
+            validation.finite_real(f"{prefix}.reimpact_threshold_N", reimpact,
+                                   above=0.0, units="N (or .inf)")
+        if reimpact <= self.settle_force_N:
             raise ValueError(
-                f"{prefix}.reimpact_threshold_N = {self.reimpact_threshold_N}: "
-                f"must exceed settle_force_N = {self.settle_force_N}, or the "
-                "switch would re-enter damping on the force that ends it")
+                f"{prefix}.reimpact_threshold_N = {reimpact}: allowed more than "
+                f"settle_force_N = {self.settle_force_N}, or the switch would "
+                "re-enter damping on the force that ends it")
 
 
 def sigmoid_weight(t, gain, rate):
@@ -169,12 +165,10 @@ class ImpactDampingSwitch(LeafSystem):
     def __init__(self, *, time_step, config=None, damping_enabled=True,
                  initial_mode=APPROACH):
         super().__init__()
-        if not (isinstance(time_step, (int, float)) and math.isfinite(time_step)
-                and time_step > 0):
-            raise ValueError(f"ImpactDampingSwitch: time_step = {time_step!r} "
-                             "must be a finite number > 0 [s]")
+        time_step = validation.time_step("ImpactDampingSwitch.time_step",
+                                         time_step)
         config = ImpactSwitchConfig() if config is None else dc.replace(config)
-        config.validate(prefix="ImpactDampingSwitch: config")
+        config.validate(prefix="ImpactDampingSwitch.config")
         if initial_mode not in MODE_NAMES or (
                 initial_mode == DAMPING and not damping_enabled):
             raise ValueError(f"ImpactDampingSwitch: initial_mode = "
