@@ -13,15 +13,17 @@ than MAX_POSITION_ERROR from its desired position, or a controller that raises
 
 import json
 import os
-import sys
 import time
+import zipfile
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import ForceMotionController, desired_force_W
-from drake_osc.loops.scenario import build_closed_loop
+from drake_osc.common.files import write_atomically, write_json_atomically
+from drake_osc.loops.scenario import ScenarioError, build_closed_loop
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
 MAX_POSITION_ERROR = 0.2  # m
@@ -62,30 +64,87 @@ def _collect_logs(loop, context):
     return logs
 
 
-def simulate(loop, duration, *, progress=None):
+# A stop requested by a signal handler (or a caller): the simulation stops at
+# the next plant step and the run is written with status "interrupted".
+_STOP = {"reason": None}
+
+
+def request_stop(reason):
+    """Asks the running simulation to stop at its next step (e.g. from a
+    SIGINT/SIGTERM handler); `reason` goes into the run's message."""
+    _STOP["reason"] = reason
+
+
+def stop_requested():
+    """The reason of a pending stop request, or None."""
+    return _STOP["reason"]
+
+
+def clear_stop():
+    _STOP["reason"] = None
+
+
+# Failures of the simulation that are the physics' (a solver that cannot step,
+# a controller at a singular configuration): "unstable". Anything else raised
+# while simulating is a failure of the code: "error". Either way the run is a
+# result with its log.
+PHYSICAL_FAILURES = (RuntimeError, ValueError, ArithmeticError)
+
+
+def _failure(error):
+    status = "unstable" if isinstance(error, PHYSICAL_FAILURES) else "error"
+    text = " ".join(str(error).split())
+    return status, f"{type(error).__name__}: {text}"
+
+
+def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
     """Advances the closed loop to `duration`; returns (status, message, t_end,
-    wall_time, context)."""
+    wall_time, context). realtime_rate > 0 paces the simulation at that
+    multiple of real time (Simulator.set_target_realtime_rate; 0: as fast as
+    it goes).
+
+    status "ok"; "unstable" (divergence, or a physical failure raised while
+    initializing or stepping); "error" (any other exception raised while
+    simulating); "interrupted" (request_stop). The context keeps the state and
+    the logs reached."""
     simulator = Simulator(loop.diagram)
+    simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
-    simulator.Initialize()
+    diagram = loop.diagram
+
+    def monitor(root_context):
+        if _STOP["reason"] is not None:
+            return EventStatus.ReachedTermination(diagram, "stop requested")
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
     status, message = "ok", ""
     wall_start = time.perf_counter()
-    next_report = 0.0
+    try:
+        simulator.Initialize()
+    except Exception as e:  # noqa: BLE001 (every failure is a result)
+        status, message = _failure(e)
+        return status, f"at initialization: {message}", context.get_time(), \
+            time.perf_counter() - wall_start, context
     t = 0.0
     while t < duration - 1e-12:
         t = min(t + CHECK_PERIOD, duration)
         try:
             simulator.AdvanceTo(t)
-        except (RuntimeError, ValueError) as e:
-            status, message = "unstable", f"{type(e).__name__}: {e}"
+        except Exception as e:  # noqa: BLE001
+            status, message = _failure(e)
+            break
+        if _STOP["reason"] is not None:
+            status = "interrupted"
+            message = (f"{_STOP['reason']} at t = {context.get_time():.3f} s "
+                       "(log and metrics up to there)")
             break
         reason = _divergence(loop, context)
         if reason is not None:
             status, message = "unstable", f"at t = {t:.3f} s: {reason}"
             break
-        if progress is not None and t >= next_report:
+        if progress is not None:
             progress(t, duration)
-            next_report += max(duration / 10.0, CHECK_PERIOD)
     return status, message, context.get_time(), time.perf_counter() - wall_start, \
         context
 
@@ -251,29 +310,86 @@ def json_ready(value):
 
 
 def write_outputs(out_dir, metrics, logs):
+    """out_dir/metrics.json and out_dir/log.npz (every logged signal NAME and
+    its sample times NAME.t), each written atomically."""
     os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "metrics.json"), "w") as f:
-        json.dump(json_ready(metrics), f, indent=2)
-        f.write("\n")
     arrays = {}
     for name, (times, data) in logs.items():
         arrays[name] = data
         arrays[name + ".t"] = times
-    np.savez_compressed(os.path.join(out_dir, "log.npz"), **arrays)
+    write_atomically(os.path.join(out_dir, "log.npz"),
+                     lambda f: np.savez_compressed(f, **arrays), mode="wb")
+    write_json_atomically(os.path.join(out_dir, "metrics.json"),
+                          json_ready(metrics))
 
 
-def print_progress(t, duration):
-    print(f"  t = {t:6.2f} / {duration:.2f} s", file=sys.stderr, flush=True)
+def read_outputs(out_dir):
+    """(metrics, logs) of a run directory written by write_outputs; ValueError
+    naming the file when one is missing or unreadable."""
+    metrics_path = os.path.join(out_dir, "metrics.json")
+    log_path = os.path.join(out_dir, "log.npz")
+    try:
+        with open(metrics_path) as f:
+            metrics = json.load(f)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"{metrics_path}: not a readable metrics file "
+                         f"({type(e).__name__}: {e})") from None
+    if not isinstance(metrics, dict):
+        raise ValueError(f"{metrics_path}: {type(metrics).__name__}: allowed a "
+                         "JSON object of metrics")
+    try:
+        with np.load(log_path) as npz:
+            files = set(npz.files)
+            logs = {name: (np.asarray(npz[name + ".t"]), np.asarray(npz[name]))
+                    for name in files
+                    if not name.endswith(".t") and name + ".t" in files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
+        raise ValueError(f"{log_path}: not a readable log ({type(e).__name__}: "
+                         f"{' '.join(str(e).split())})") from None
+    return metrics, logs
 
 
-def run(scenario, *, name, out_dir=None, progress=None):
-    """Builds, simulates, measures; writes metrics.json and log.npz if out_dir."""
-    loop = build_closed_loop(scenario)
+class RunInterrupted(Exception):
+    """A stop request ended a run (its outputs are written, status
+    "interrupted"); the work that ran it stops too."""
+
+
+def build(scenario, *, meshcat=None):
+    """The closed loop of a validated scenario (with the live view in
+    `meshcat`, if given); a component that rejects a value at build time is
+    a ScenarioError (bad input, before simulating)."""
+    try:
+        return build_closed_loop(scenario, meshcat=meshcat)
+    except ScenarioError:
+        raise
+    except (RuntimeError, ValueError, ArithmeticError) as e:
+        raise ScenarioError(" ".join(str(e).split())) from e
+
+
+def run_loop(loop, scenario, *, name, out_dir=None, progress=None,
+             realtime_rate=0.0):
+    """Simulates a built loop (build(scenario)), measures; writes
+    metrics.json and log.npz if out_dir. A run that diverges, fails or is
+    interrupted is a result (metrics["status"])."""
     status, message, sim_time, wall_time, context = simulate(
-        loop, scenario.duration_s, progress=progress)
+        loop, scenario.duration_s, progress=progress,
+        realtime_rate=realtime_rate)
     logs = _collect_logs(loop, context)
     metrics = compute_metrics(loop, logs, name=name, sim_time=sim_time,
                               wall_time=wall_time, status=status, message=message)
     if out_dir is not None:
         write_outputs(out_dir, metrics, logs)
     return RunResult(metrics, logs, loop)
+
+
+def run(scenario, *, name, out_dir=None, progress=None, meshcat=None,
+        realtime_rate=0.0):
+    """Builds, simulates, measures; writes metrics.json and log.npz if out_dir.
+    meshcat: show the run live there (loops.live_view); realtime_rate: see
+    simulate.
+
+    Bad input raises ScenarioError before anything is simulated; a run that
+    diverges, fails or is interrupted is a result (metrics["status"])."""
+    return run_loop(build(scenario, meshcat=meshcat), scenario, name=name,
+                    out_dir=out_dir, progress=progress,
+                    realtime_rate=realtime_rate)

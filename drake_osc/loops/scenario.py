@@ -19,20 +19,28 @@ import os
 
 import numpy as np
 import yaml
-from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
+from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.common import validation
 from drake_osc.common.resources import diagrams_dir
+from drake_osc.common.typed_yaml import (YamlInputError, check_schema,
+                                        parse_yaml_value, read_yaml_file)
 from drake_osc.loops.reference_ideal import ReferenceIdeal
 from drake_osc.loops.registry import CONTROLLER_KINDS, ControllerConfig
 from drake_osc.loops.wiring import LoopParts
-from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.math.opspace import (OperationalSpaceModel,
+                                    SingularConfigurationError)
 from drake_osc.math.trajectories import Circle, TrajectoryConfig, make_trajectory
 from drake_osc.station.builder import (StationConfig, make_control_plant,
                                        make_station)
 from drake_osc.station.sensors import quantize
+
+
+# The longest run a scenario may ask for [s]: 27 simulated hours, far beyond
+# any experiment here; longer values would only run for days or overflow.
+MAX_DURATION_S = 1.0e5
 
 
 class ScenarioError(ValueError):
@@ -60,9 +68,8 @@ class Scenario:
     def validate(self):
         try:
             validation.finite_real("duration_s", self.duration_s, above=0.0,
-                                   units="s")
-            validation.finite_real("log_period_s", self.log_period_s,
-                                   above=0.0, units="s")
+                                   at_most=MAX_DURATION_S, units="s")
+
             window = validation.real_vector("metrics.error_window_s",
                                             self.metrics.error_window_s, 2,
                                             units="s")
@@ -71,6 +78,10 @@ class Scenario:
                     f"metrics.error_window_s = {list(window)}: expected [t0, t1] "
                     "with t1 > t0 (or t1 < 0 for the end of the run)")
             self.station.validate()
+            validation.finite_real("log_period_s", self.log_period_s,
+                                   at_least=self.station.plant_time_step_s,
+                                   at_most=self.duration_s,
+                                   units="s, from the plant step to the duration")
             self.trajectory.validate()
             self.controller.validate()
         except ScenarioError:
@@ -112,7 +123,7 @@ def _apply_override(data, key, value_text):
         if not isinstance(child, dict):
             raise ScenarioError(f"--set {key}: {part!r} is not a mapping")
         node = child
-    node[parts[-1]] = yaml_load_data(f"value: {value_text}")["value"]
+    node[parts[-1]] = parse_yaml_value(value_text, where=key)
 
 
 class _TaggedMapping(dict):
@@ -149,20 +160,27 @@ def _dump_with_tags(data):
 def load_scenario(name_or_file, overrides=()):
     """Loads and validates a scenario; `overrides` are 'key.path=value' strings.
 
-    Errors name the file, or the first --set item that makes the load fail.
+    Every error is a ScenarioError whose one line names the file (and line) or
+    the --set item, the field, the value and what is allowed.
     """
     path = scenario_path(name_or_file)
     try:
-        data = yaml_load_file(path)
-    except RuntimeError as e:
-        raise ScenarioError(f"{path}: {_first_line(e)}") from e
-    scenario = _load_typed(data, where=path)
+        data = read_yaml_file(path)
+        check_schema(data, Scenario)
+    except YamlInputError as e:
+        raise ScenarioError(str(e) if str(e).startswith(path)
+                            else f"{path}: {e}") from None
     for item in overrides:
         if "=" not in item:
             raise ScenarioError(f"--set {item!r}: expected key=value")
-        key, value = item.split("=", 1)
-        _apply_override(data, key.strip(), value.strip())
-        scenario = _load_typed(data, where=f"--set {item}")
+        key, value = (part.strip() for part in item.split("=", 1))
+        try:
+            _apply_override(data, key, value)
+            check_schema(data, Scenario)
+        except YamlInputError as e:
+            raise ScenarioError(f"--set {item}: {e}") from None
+    scenario = _load_typed(data, where=path if not overrides else
+                           f"{path} with --set {' '.join(overrides)}")
     scenario.validate()
     return scenario
 
@@ -170,8 +188,8 @@ def load_scenario(name_or_file, overrides=()):
 def _load_typed(data, *, where):
     try:
         return yaml_load_typed(schema=Scenario, data=_dump_with_tags(data))
-    except (RuntimeError, TypeError, ValueError) as e:
-        raise ScenarioError(f"{where}: {_first_line(e)}") from e
+    except (RuntimeError, TypeError, ValueError, AssertionError) as e:
+        raise ScenarioError(f"{where}: {_first_line(e)}") from None
 
 
 def _first_line(error):
@@ -189,8 +207,29 @@ class ClosedLoop:
         self.loggers = loggers
 
 
-def build_closed_loop(scenario: Scenario) -> ClosedLoop:
-    """Station + controller + loggers, in one named Diagram."""
+def singular_start_message(model, q0):
+    """Why the start pose q0 is unusable: cond(J) there, and the joint whose
+    move of 0.2 rad lowers it most."""
+    condition = model.condition_number(q0)
+    best, best_condition = None, condition
+    for joint in range(len(q0)):
+        for step in (0.2, -0.2):
+            q = np.array(q0, dtype=float)
+            q[joint] += step
+            c = model.condition_number(q)
+            if c < best_condition:
+                best, best_condition = joint, c
+    hint = (f"; moving joint {best + 1} (now {q0[best]:.4f} rad) by 0.2 rad "
+            f"lowers it to {best_condition:.3g}" if best is not None else "")
+    return (f"station.initial_q_rad: {np.round(q0, 4).tolist()}: the start pose "
+            f"is singular, cond(J) = {condition:.3g} (allowed <= "
+            f"{model.max_condition_number:.3g}){hint}")
+
+
+def build_closed_loop(scenario: Scenario, *, meshcat=None) -> ClosedLoop:
+    """Station + controller + loggers, in one named Diagram; with a `meshcat`
+    (pydrake.geometry.Meshcat) also the live view (loops.live_view), which
+    changes no simulated number."""
     scenario.validate()
     builder = DiagramBuilder()
     station = make_station(scenario.station)
@@ -201,7 +240,10 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
     # The task starts where the encoders say the tool is, as on the hardware.
     q0_measured = quantize(np.asarray(scenario.station.initial_q_rad),
                            station.encoders.counts_per_radian())
-    start = model.evaluate(q0_measured)
+    try:
+        start = model.evaluate(q0_measured)
+    except SingularConfigurationError:
+        raise ScenarioError(singular_start_message(model, q0_measured)) from None
     trajectory = make_trajectory(scenario.trajectory, start.p_WE, start.R_WE)
     parts = LoopParts(scenario, station, control_plant, handles, model,
                       trajectory, q0_measured)
@@ -225,6 +267,10 @@ def build_closed_loop(scenario: Scenario) -> ClosedLoop:
                                      period)
             logger.set_name(f"log[{key}]")
             loggers[key] = logger
+    if meshcat is not None:
+        from drake_osc.loops.live_view import add_live_view
+
+        add_live_view(builder, parts, meshcat)
     diagram = builder.Build()
     diagram.set_name("closed_loop")
     return ClosedLoop(diagram, parts, systems, loggers)

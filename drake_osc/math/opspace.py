@@ -36,6 +36,12 @@ class SingularConfigurationError(ValueError):
     """J(q) is singular or too badly conditioned for J^-1 (2.3) to be used."""
 
 
+def _condition_number(J):
+    singular_values = np.linalg.svd(J, compute_uv=False)
+    return (singular_values[0] / singular_values[-1]
+            if singular_values[-1] > 0.0 else np.inf)
+
+
 def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
@@ -226,6 +232,20 @@ class OperationalSpaceModel:
         X_WE = self.frame_E.CalcPoseInWorld(self._kinematics_context)
         return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
 
+    def _jacobian(self, context):
+        """J = [J_v; J_w] (2.2) at the context's positions, translation first."""
+        J_spatial = self.plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+            self._frame_W, self._frame_W)
+        return np.vstack([J_spatial[3:], J_spatial[:3]])
+
+    def condition_number(self, q):
+        """The 2-norm condition number of J(q) (inf at a singularity); no
+        check."""
+        q = _as_vector(q, 6, "q")
+        self.plant.SetPositions(self._kinematics_context, q)
+        return _condition_number(self._jacobian(self._kinematics_context))
+
     def evaluate(self, q):
         """x(q), J, J^-1, A, g, Lambda = J^-T A J^-1, p = J^-T g (2.3), at q [rad].
 
@@ -238,13 +258,8 @@ class OperationalSpaceModel:
         self._next_token += 1
         self._positions_token = token
         X_WE = self.frame_E.CalcPoseInWorld(context)
-        J_spatial = plant.CalcJacobianSpatialVelocity(
-            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
-            self._frame_W, self._frame_W)
-        J = np.vstack([J_spatial[3:], J_spatial[:3]])
-        singular_values = np.linalg.svd(J, compute_uv=False)
-        condition_number = (singular_values[0] / singular_values[-1]
-                            if singular_values[-1] > 0.0 else np.inf)
+        J = self._jacobian(context)
+        condition_number = _condition_number(J)
         if not condition_number <= self.max_condition_number:
             raise SingularConfigurationError(
                 "J(q) is (near) singular at q = ["
