@@ -1,4 +1,8 @@
-"""Fixtures shared by the controller-side tests: the nominal model and the circle."""
+"""Fixtures shared by the controller-side tests: the nominal model and the
+circle; require_program for tests that need a program the system installs."""
+
+import os
+import shutil
 
 import numpy as np
 import pytest
@@ -22,3 +26,23 @@ def trajectory(model):
     """The default circle (3.51) from the tool's pose at the start pose."""
     start = model.evaluate(Q0)
     return CircleTrajectory(Circle(), start.p_WE, start.R_WE)
+
+
+
+# .ci/run installs every program the tests need and sets this, so that a
+# missing one fails the test there instead of skipping it.
+REQUIRE_PROGRAMS = "DRAKE_OSC_REQUIRE_PROGRAMS"
+
+
+def require_program(*names, install):
+    """The path of the first of `names` on PATH. Without one the test is
+    skipped (`install` says how to get it), or fails where
+    DRAKE_OSC_REQUIRE_PROGRAMS=1 (CI)."""
+    for name in names:
+        path = shutil.which(name)
+        if path:
+            return path
+    message = f"{' or '.join(names)} not on PATH ({install})"
+    if os.environ.get(REQUIRE_PROGRAMS) == "1":
+        pytest.fail(message + f"; {REQUIRE_PROGRAMS}=1 requires it")
+    pytest.skip(message)

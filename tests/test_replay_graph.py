@@ -3,13 +3,13 @@
 import base64
 import os
 import re
-import shutil
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+from conftest import require_program
 from drake_osc.viz import replay
 from drake_osc.loops.scenario import load_scenario
 
@@ -86,14 +86,31 @@ def test_contact_force_arrow_is_keyed_in_the_recording():
 
 
 def test_replay_surface_matches_the_station():
+    """The replay draws the slab where the station's contact geometry is."""
+    from pydrake.geometry import Role
+
     from drake_osc.station.builder import make_station
 
     config = load_scenario("ch3_oc", ["station.surface.enabled=true",
                                       "station.surface.height_m=0.4",
                                       "station.surface.roll_deg=5"]).station
+
+    def surface_pose(scene_graph, role):
+        inspector = scene_graph.model_inspector()
+        (g,) = [g for g in inspector.GetAllGeometryIds(role)
+                if inspector.GetName(g) == "surface"]
+        return inspector.GetPoseInFrame(g)
+
     station = make_station(config)
-    assert replay.surface_pose(config.surface).IsNearlyEqualTo(
-        station.X_W_surface, 1e-12)
+    contact = surface_pose(
+        station.diagram.GetSubsystemByName("scene_graph"), Role.kProximity)
+    diagram, _, _ = replay.build_replay_scene(config, replay.make_meshcat())
+    drawn = surface_pose(diagram.GetSubsystemByName("scene_graph"),
+                         Role.kIllustration)
+    assert drawn.IsNearlyEqualTo(contact, 1e-12)
+    # The station's X_W_surface is the top face of that slab.
+    assert station.X_W_surface.multiply([0, 0, -config.surface.size_m[2] / 2]) \
+        == pytest.approx(contact.translation(), abs=1e-12)
 
 
 def test_replay_of_a_run_directory(tmp_path):
@@ -106,9 +123,8 @@ def test_replay_of_a_run_directory(tmp_path):
     assert replay.network_resources(page) == []
 
 
-@pytest.mark.skipif(shutil.which("dot") is None,
-                    reason="Graphviz `dot` not installed (apt-get install graphviz)")
 def test_graph_writes_an_svg(tmp_path):
+    require_program("dot", install="apt-get install graphviz")
     path = tmp_path / "ch3_oc.svg"
     result = _cli("graph", "ch3_oc", "--out", str(path))
     assert result.returncode == 0, result.stderr

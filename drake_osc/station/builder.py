@@ -107,9 +107,15 @@ class ForceSensorConfig:
 
 @dc.dataclass
 class SurfaceConfig:
-    """A flat hard surface (a 1 m × 1 m slab) under the tool.
+    """A flat hard surface: the top face of a table-like slab in front of the
+    robot.
 
     height_m: height of the top face's centre in W; center_xy_m: its x, y.
+    size_m: the slab's length (along the face's x), width (y) and thickness;
+      the default 0.6 m × 0.8 m × 0.05 m slab centred under the start pose's
+      tool tip spans x = 0.30 … 0.90 m, clear of the pedestal and of every
+      link along the thesis' tasks (tests/test_scene.py).
+    legs: draw four table legs down to the floor (visual geometry only).
     roll_deg, pitch_deg: tilt of the face about W's x and y axes.
     stiffness_N_per_m: point-contact stiffness (steel on steel is 1e6–1e7).
     dissipation_s_per_m: Hunt–Crossley dissipation.
@@ -118,6 +124,8 @@ class SurfaceConfig:
     enabled: bool = False
     height_m: float = 0.0
     center_xy_m: list[float] = dc.field(default_factory=lambda: [0.596, -0.150])
+    size_m: list[float] = dc.field(default_factory=lambda: [0.6, 0.8, 0.05])
+    legs: bool = True
     roll_deg: float = 0.0
     pitch_deg: float = 0.0
     stiffness_N_per_m: float = 1.0e6
@@ -270,6 +278,9 @@ class StationConfig:
                                        getattr(surface, name))
             validation.real_vector("station.surface.center_xy_m",
                                    surface.center_xy_m, 2, units="m")
+            validation.real_vector("station.surface.size_m", surface.size_m,
+                                   3, above=0.0, units="m")
+            validation.boolean("station.surface.legs", surface.legs)
             validation.finite_real("station.surface.stiffness_N_per_m",
                                    surface.stiffness_N_per_m, above=0.0,
                                    units="N/m")
@@ -288,25 +299,56 @@ def make_control_plant(robot=PUMA560):
     return plant, handles
 
 
-def _add_surface(plant, config: SurfaceConfig):
-    thickness = 0.05
-    X_WS = RigidTransform(
+SURFACE_RGBA = [0.55, 0.56, 0.62, 0.55]  # translucent: the tool tip shows
+TABLE_LEG_RGBA = [0.30, 0.30, 0.33, 1.0]
+TABLE_LEG_SIZE_M = 0.04
+
+
+def surface_pose(config: SurfaceConfig):
+    """X_WS: the surface's top face (its centre; z its outward normal)."""
+    return RigidTransform(
         RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])),
         [config.center_xy_m[0], config.center_xy_m[1], config.height_m])
-    X_WB = X_WS.multiply(RigidTransform([0.0, 0.0, -thickness / 2]))
-    box = Box(1.0, 1.0, thickness)
-    props = ProximityProperties()
-    AddContactMaterial(
-        dissipation=config.dissipation_s_per_m,
-        point_stiffness=config.stiffness_N_per_m,
-        friction=CoulombFriction(config.friction_coefficient,
-                                 config.friction_coefficient),
-        properties=props)
-    plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box, "surface",
-                                    props)
+
+
+def surface_slab(config: SurfaceConfig):
+    """(X_WB, Box): the slab, its top face at surface_pose(config)."""
+    length, width, thickness = (float(v) for v in config.size_m)
+    X_WB = surface_pose(config).multiply(
+        RigidTransform([0.0, 0.0, -thickness / 2]))
+    return X_WB, Box(length, width, thickness)
+
+
+def add_surface(plant, config: SurfaceConfig, *, collision=True,
+                rgba=SURFACE_RGBA):
+    """Registers the slab on the world body: its collision geometry (the
+    surface's contact material; `collision`) and its visual, with table legs
+    if config.legs. Returns X_WS (surface_pose)."""
+    X_WB, box = surface_slab(config)
+    if collision:
+        props = ProximityProperties()
+        AddContactMaterial(
+            dissipation=config.dissipation_s_per_m,
+            point_stiffness=config.stiffness_N_per_m,
+            friction=CoulombFriction(config.friction_coefficient,
+                                     config.friction_coefficient),
+            properties=props)
+        plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box,
+                                        "surface", props)
     plant.RegisterVisualGeometry(plant.world_body(), X_WB, box, "surface",
-                                 [0.45, 0.45, 0.5, 1.0])
-    return X_WS
+                                 rgba)
+    if config.legs:
+        inset = TABLE_LEG_SIZE_M
+        for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+            p_BC = [sx * (box.width() / 2 - inset),
+                    sy * (box.depth() / 2 - inset), -box.height() / 2]
+            x, y, z = X_WB.multiply(np.array(p_BC, float))
+            if z > TABLE_LEG_SIZE_M:  # a leg from the floor to the corner
+                plant.RegisterVisualGeometry(
+                    plant.world_body(), RigidTransform([x, y, z / 2]),
+                    Box(TABLE_LEG_SIZE_M, TABLE_LEG_SIZE_M, z),
+                    f"surface_leg{i}", TABLE_LEG_RGBA)
+    return surface_pose(config)
 
 
 @dc.dataclass
@@ -342,7 +384,7 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     handles = add_robot(plant, robot, model_sdf_text=sdf_text,
                         payload_mass=config.payload.mass_kg,
                         payload_p_TC=config.payload.p_TC_m)
-    X_W_surface = (_add_surface(plant, config.surface)
+    X_W_surface = (add_surface(plant, config.surface)
                    if config.surface.enabled else None)
     # Drake's discrete solver clamps actuation at the actuators' effort limits
     # (from the SDF); make them the configured limits, so the Saturation below

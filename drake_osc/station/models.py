@@ -34,12 +34,99 @@ HEADER = """<?xml version="1.0"?>
            diag(0, 0.35, 0)): M(q) and g(q) unchanged.
     link3: Izz = 0.0205 (published 0.0125): changes only M[0,0], by < 0.5 %.
   No friction here: joint friction is a separate system of the simulation.
+  Visual geometry only (primitives after the Unimation PUMA 560: pedestal,
+  trunk and shoulder, upper arm, forearm, wrist, flange); no collision
+  geometry: the contact is the tool tip's (ft_sensor_tool.sdf).
 -->
 """
 
 
 def _fmt(values):
     return " ".join(f"{v:.10g}" for v in values)
+
+
+# What the arm looks like: primitives shaped after the Unimation PUMA 560 (a
+# cream arm on a cream pedestal, dark grey joint housings and flanges), in
+# each link's body frame (DH frame i-1 turned by q_i; joint i is its z axis,
+# joint i+1 sits at (a_i, 0, d_i)). Visual only: no collision geometry, no
+# effect on the dynamics (the inertial elements above are the published ones).
+CREAM = (0.90, 0.87, 0.78, 1.0)
+DARK = (0.22, 0.22, 0.24, 1.0)
+_ROLL_Y = (np.pi / 2, 0.0, 0.0)     # a cylinder's axis (z) along -y
+_ROLL_MY = (-np.pi / 2, 0.0, 0.0)   # ... along +y
+_PITCH_X = (0.0, np.pi / 2, 0.0)    # ... along +x
+_A2, _D3, _A3, _D4 = P.DH_A[1], P.DH_D[2], P.DH_A[2], P.DH_D[3]
+
+# link name -> [(visual name, "cylinder" (radius, length) | "box" (x, y, z),
+#                 xyz, rpy, rgba)]
+LINK_VISUALS = {
+    "base_link": [
+        ("floor_flange", "cylinder", (0.16, 0.03), (0, 0, 0.015), (0, 0, 0), DARK),
+        ("pedestal", "cylinder", (0.10, 0.50), (0, 0, 0.28), (0, 0, 0), CREAM),
+    ],
+    "link1": [
+        ("joint1_ring", "cylinder", (0.103, 0.015), (0, 0, 0.5375), (0, 0, 0),
+         DARK),
+        ("trunk", "cylinder", (0.10, 0.09), (0, 0, 0.59), (0, 0, 0), CREAM),
+        # Joint 2's axis is link 1's -y at the shoulder height d1.
+        ("shoulder", "cylinder", (0.105, 0.22), (0, 0, P.DH_D[0]), _ROLL_Y,
+         CREAM),
+        ("shoulder_cap", "cylinder", (0.07, 0.012), (0, 0.116, P.DH_D[0]),
+         _ROLL_Y, DARK),
+    ],
+    "link2": [
+        # The upper arm from behind the shoulder to the elbow (along x), beside
+        # the shoulder housing on joint 2's +z side.
+        ("upper_arm", "box", (_A2 + 0.10, 0.15, 0.08),
+         ((_A2 - 0.10) / 2, 0, 0.07), (0, 0, 0), CREAM),
+        ("elbow_upper", "cylinder", (0.085, 0.08), (_A2, 0, 0.07), (0, 0, 0),
+         CREAM),
+    ],
+    "link3": [
+        # The forearm: from the elbow (joint 3 on its z axis) along joint 4's
+        # axis, link 3's +y at (a3, ., d3), to just short of the wrist.
+        ("elbow", "cylinder", (0.075, 0.09), (0, 0, 0.155), (0, 0, 0), DARK),
+        ("forearm_root", "box", (0.12, 0.16, 0.10), (_A3 / 2, 0.02, _D3),
+         (0, 0, 0), CREAM),
+        ("forearm", "cylinder", (0.05, 0.30), (_A3, 0.19, _D3), _ROLL_MY,
+         CREAM),
+    ],
+    "link4": [
+        # The wrist's roll housing at the forearm's end (joint 4 is its z).
+        ("wrist_roll", "cylinder", (0.045, 0.05), (0, 0, _D4 - 0.065), (0, 0, 0),
+         CREAM),
+        # The fork that holds joint 5 (along link 4's -y at the wrist centre).
+        ("wrist_fork_a", "box", (0.06, 0.016, 0.07), (0, 0.043, _D4 - 0.025),
+         (0, 0, 0), CREAM),
+        ("wrist_fork_b", "box", (0.06, 0.016, 0.07), (0, -0.043, _D4 - 0.025),
+         (0, 0, 0), CREAM),
+    ],
+    "link5": [
+        # The wrist knuckle about joint 5 (its z), at the wrist centre.
+        ("wrist_knuckle", "cylinder", (0.027, 0.07), (0, 0, 0), (0, 0, 0),
+         DARK),
+    ],
+    "link6": [
+        # The flange (the F/T sensor's face is at z = 0, the wrist centre).
+        ("flange", "cylinder", (0.031, 0.006), (0, 0, -0.003), (0, 0, 0), DARK),
+    ],
+}
+
+
+def _visual_lines(link_name):
+    lines = []
+    for name, shape, size, xyz, rpy, rgba in LINK_VISUALS[link_name]:
+        if shape == "cylinder":
+            geometry = (f"<cylinder><radius>{size[0]:.10g}</radius>"
+                        f"<length>{size[1]:.10g}</length></cylinder>")
+        else:
+            geometry = f"<box><size>{_fmt(size)}</size></box>"
+        lines += [f'      <visual name="{name}">',
+                  f'        <pose>{_fmt(xyz)} {_fmt(rpy)}</pose>',
+                  f'        <geometry>{geometry}</geometry>',
+                  f'        <material><diffuse>{_fmt(rgba)}</diffuse></material>',
+                  '      </visual>']
+    return lines
 
 
 def puma560_sdf(mass_scale=None, com_scale=None, inertia_scale=None) -> str:
@@ -55,7 +142,8 @@ def puma560_sdf(mass_scale=None, com_scale=None, inertia_scale=None) -> str:
     inertia_scale = ones if inertia_scale is None else np.asarray(inertia_scale, float)
     lines = [HEADER.rstrip("\n"), '<sdf version="1.9" xmlns:drake="http://drake.mit.edu">',
              '  <model name="puma560">',
-             '    <link name="base_link"/>',
+             '    <link name="base_link">', *_visual_lines("base_link"),
+             '    </link>',
              '    <joint name="base_weld" type="fixed">',
              '      <parent>world</parent>',
              '      <child>base_link</child>',
@@ -81,6 +169,7 @@ def puma560_sdf(mass_scale=None, com_scale=None, inertia_scale=None) -> str:
             '          <ixy>0</ixy><ixz>0</ixz><iyz>0</iyz>',
             '        </inertia>',
             '      </inertial>',
+            *_visual_lines(f"link{n}"),
             '    </link>',
             f'    <frame name="dh{n}" attached_to="link{n}">',
             f'      <pose>{a:.10g} 0 {d:.10g} {alpha:.10g} 0 0</pose>',

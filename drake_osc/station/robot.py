@@ -18,6 +18,7 @@ import typing
 
 import numpy as np
 
+from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
@@ -104,6 +105,9 @@ def robot_description(name):
     return ROBOTS[name]
 
 
+PAYLOAD_RGBA = [0.2, 0.4, 0.8, 1.0]
+
+
 class RobotHandles:
     """Model instances, bodies and frames of the arm + F/T sensor + tool."""
 
@@ -138,7 +142,8 @@ def add_robot(plant, robot=None, *, model_sdf_text=None, payload_mass=0.0,
     `model_sdf_text` replaces the arm's model file (e.g. a perturbed truth
     model from robot.perturbed_model_sdf(...)). A payload of `payload_mass` kg, a solid sphere of
     `payload_radius` m whose centre is at `payload_p_TC` in the tool frame, is
-    welded to the tool when payload_mass > 0. Call before plant.Finalize().
+    welded to the tool when payload_mass > 0 (drawn as that sphere when the
+    plant has a SceneGraph). Call before plant.Finalize().
     """
     robot = PUMA560 if robot is None else robot
     parser = make_parser(plant)
@@ -160,4 +165,8 @@ def add_robot(plant, robot=None, *, model_sdf_text=None, payload_mass=0.0,
                                              end_effector).body_frame(),
                          payload_body.body_frame(),
                          RigidTransform(np.asarray(payload_p_TC, float)))
+        if plant.geometry_source_is_registered():  # visual only
+            plant.RegisterVisualGeometry(payload_body, RigidTransform(),
+                                         Sphere(payload_radius), "payload",
+                                         PAYLOAD_RGBA)
     return RobotHandles(plant, robot, arm, end_effector, payload_body)

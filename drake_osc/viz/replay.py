@@ -8,19 +8,20 @@ after the simulation: a visualization-only diagram (a MultibodyPlant of the same
 PUMA + F/T sensor + tool (+ payload) kinematics, the surface, SceneGraph,
 MeshcatVisualizer and a ContactForceArrow) is posed at the logged true joint
 angles (cheat.state) frame by frame inside a Meshcat recording, and
-Meshcat.StaticHtml() writes the page. Why from the log rather than a visualizer
-inside the closed loop: the simulation (and its timing, its metrics) does not
-change when it is replayed; any run directory can be replayed later; the
-closed-loop builder needs no hook. ContactForceArrow is an ordinary LeafSystem
-and also works inside a live diagram (connect the station's cheat.state and
-cheat.f_contact_W).
+Meshcat.StaticHtml() writes the page. Why from the log: any run directory can
+be replayed later, offline, without simulating again. To watch a run while it
+simulates, use the live view instead (drake_osc.loops.live_view, `drake-osc
+run --meshcat`), which puts Drake's visualizers in the closed loop.
+ContactForceArrow is an ordinary LeafSystem and also works inside a live
+diagram (connect the station's cheat.state and cheat.f_contact_W).
 
-The models/ PUMA has no visual geometry (it is a dynamics model), so the replay
-draws each link as cylinders along its DH segments (d_i along z, a_i along x of
-link i's frame), joint housings at the joint axes; the sensor and the tool use
-their own SDF visuals. The surface is drawn translucent so that the force
-arrow, which points from the tool tip along the force the tool exerts on the
-surface (into it when pressing), stays visible.
+Everything drawn is the models' own visual geometry: the PUMA 560's links
+(models/puma560.sdf), the F/T sensor and the tool (models/ft_sensor_tool.sdf),
+the payload and the table-like surface as the station adds them
+(station.robot.add_robot, station.builder.add_surface). The surface is
+translucent so that the force arrow, which points from the tool tip along the
+force the tool exerts on the surface (into it when pressing), stays visible.
+The camera is the live view's (live_view.set_camera).
 
 Offline: StaticHtml() inlines meshcat's JavaScript and the scene, so the page
 loads no network resource (`network_resources(html)` checks the HTML for
@@ -40,34 +41,27 @@ import re
 
 import numpy as np
 from pydrake.geometry import (
-    Box,
     Cylinder,
-    Meshcat,
     MeshcatCone,
-    MeshcatParams,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     Rgba,
     Role,
-    Sphere,
 )
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 
-from drake_osc.station import puma560 as P
+from drake_osc.loops.live_view import ToolTipDrawing, set_camera, start_meshcat
+from drake_osc.station.builder import add_surface
 
 FRAMES_PER_SECOND = 30.0
 ARROW_SCALE_M_PER_N = 0.004  # 10 N is a 40 mm arrow (plus its head)
 ARROW_RGBA = Rgba(0.9, 0.1, 0.1, 1.0)
-LINK_RGBA = Rgba(0.82, 0.80, 0.74, 1.0)
-JOINT_RGBA = Rgba(0.35, 0.35, 0.38, 1.0)
-SURFACE_RGBA = Rgba(0.45, 0.45, 0.55, 0.45)
-SURFACE_THICKNESS_M = 0.05  # as station._add_surface
 CONTACT_THRESHOLD_N = 0.5
 
 
-class ContactForceArrow(LeafSystem):
+class ContactForceArrow(ToolTipDrawing):
     """Draws a force as an arrow at the tool tip in Meshcat.
 
         tail = p_WT(q) (the tool tip, forward kinematics of `plant`),
@@ -86,41 +80,28 @@ class ContactForceArrow(LeafSystem):
     length and visibility at the context's time, so inside a Meshcat recording
     (Meshcat.StartRecording) it becomes part of the animation. Draws nothing
     else and has no state; `plant` (a finalized plant with the tool tip frame,
-    e.g. station.make_control_plant()) is only used for kinematics.
+    e.g. station.make_control_plant()) is only used for kinematics
+    (live_view.ToolTipDrawing).
     """
 
     def __init__(self, meshcat, plant, tool_tip_frame, *, path="/contact_force",
                  scale_m_per_N=ARROW_SCALE_M_PER_N,
                  threshold_N=CONTACT_THRESHOLD_N, radius_m=0.004,
                  publish_period=1.0 / FRAMES_PER_SECOND, rgba=ARROW_RGBA):
-        super().__init__()
         if not scale_m_per_N > 0:
             raise ValueError(f"ContactForceArrow: scale_m_per_N = {scale_m_per_N}"
                              " must be > 0 [m/N]")
-        if not publish_period > 0:
-            raise ValueError(f"ContactForceArrow: publish_period = "
-                             f"{publish_period} must be > 0 [s]")
-        self._meshcat = meshcat
-        self._plant = plant
-        self._frame = tool_tip_frame
-        self._plant_context = plant.CreateDefaultContext()
+        super().__init__(meshcat, plant, tool_tip_frame, publish_period)
         self._path = path
         self._scale = float(scale_m_per_N)
         self._threshold = float(threshold_N)
         self._head_length = 4.0 * radius_m
-        n = plant.num_positions() + plant.num_velocities()
-        self._state_port = self.DeclareVectorInputPort("state", n)
         self._force_port = self.DeclareVectorInputPort("f_contact_W", 3)
-        self.DeclarePeriodicPublishEvent(publish_period, 0.0, self._Publish)
-        self.DeclareForcedPublishEvent(self._Publish)
         meshcat.SetObject(f"{path}/shaft", Cylinder(radius_m, 1.0), rgba)
         meshcat.SetObject(f"{path}/head",
                           MeshcatCone(self._head_length, 2 * radius_m,
                                       2 * radius_m), rgba)
         meshcat.SetProperty(path, "visible", False)
-
-    def get_input_port_state(self):
-        return self._state_port
 
     def get_input_port_f_contact_W(self):
         return self._force_port
@@ -133,9 +114,7 @@ class ContactForceArrow(LeafSystem):
         self._meshcat.SetProperty(self._path, "visible", visible, t)
         if not visible:
             return
-        q = self._state_port.Eval(context)[:self._plant.num_positions()]
-        self._plant.SetPositions(self._plant_context, q)
-        p_WT = self._frame.CalcPoseInWorld(self._plant_context).translation()
+        p_WT = self.tool_tip_position(context)
         R_WA = RotationMatrix.MakeFromOneVector(f / magnitude, 2)
         length = self._scale * magnitude
         m = self._meshcat
@@ -150,64 +129,24 @@ class ContactForceArrow(LeafSystem):
             t)
 
 
-def surface_pose(surface_config):
-    """X_WS of the surface's top face, as station._add_surface places it."""
-    return RigidTransform(
-        RollPitchYaw(np.deg2rad([surface_config.roll_deg,
-                                 surface_config.pitch_deg, 0.0])),
-        [surface_config.center_xy_m[0], surface_config.center_xy_m[1],
-         surface_config.height_m])
-
-
-def _add_link_visuals(plant, puma):
-    """Cylinders along each link's DH segments and a housing at each joint."""
-    for i in range(P.NUM_JOINTS):
-        body = plant.GetBodyByName(f"link{i + 1}", puma)
-        d, a = float(P.DH_D[i]), float(P.DH_A[i])
-        radius = 0.05 if i < 3 else 0.035
-        plant.RegisterVisualGeometry(
-            body, RigidTransform(), Cylinder(radius * 1.25, radius * 2.6),
-            f"joint{i + 1}_housing", JOINT_RGBA.rgba)
-        if abs(d) > 1e-6:
-            plant.RegisterVisualGeometry(
-                body, RigidTransform([0.0, 0.0, d / 2]),
-                Cylinder(radius, abs(d)), f"link{i + 1}_d", LINK_RGBA.rgba)
-        if abs(a) > 1e-6:
-            plant.RegisterVisualGeometry(
-                body, RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0),
-                                     [a / 2, 0.0, d]),
-                Cylinder(radius, abs(a)), f"link{i + 1}_a", LINK_RGBA.rgba)
-
-
 def build_replay_scene(station_config, meshcat, *,
                        arrow_scale_m_per_N=ARROW_SCALE_M_PER_N):
     """(diagram, plant, arrow): the visualization-only diagram of a station.
 
-    Same kinematics as the truth plant (the parametric uncertainty changes
-    inertias only), the payload as a sphere, the surface if enabled."""
+    Same kinematics and visual geometry as the truth plant (the parametric
+    uncertainty changes inertias only): the robot, its payload, the surface
+    if enabled."""
     from drake_osc.station.robot import add_robot
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     plant.set_name("replay_plant")
     payload = station_config.payload
-    handles = add_robot(plant, payload_mass=payload.mass_kg,
+    handles = add_robot(plant, station_config.robot_description(),
+                        payload_mass=payload.mass_kg,
                         payload_p_TC=payload.p_TC_m)
-    _add_link_visuals(plant, handles.arm)
-    plant.RegisterVisualGeometry(
-        plant.world_body(), RigidTransform([0.0, 0.0, 0.02]), Cylinder(0.12, 0.04),
-        "pedestal_foot", JOINT_RGBA.rgba)
-    if handles.payload_body is not None:
-        plant.RegisterVisualGeometry(handles.payload_body, RigidTransform(),
-                                     Sphere(0.04), "payload",
-                                     [0.2, 0.4, 0.8, 1.0])
-    surface = station_config.surface
-    if surface.enabled:
-        X_WB = surface_pose(surface).multiply(
-            RigidTransform([0.0, 0.0, -SURFACE_THICKNESS_M / 2]))
-        plant.RegisterVisualGeometry(plant.world_body(), X_WB,
-                                     Box(1.0, 1.0, SURFACE_THICKNESS_M),
-                                     "surface", SURFACE_RGBA.rgba)
+    if station_config.surface.enabled:
+        add_surface(plant, station_config.surface, collision=False)
     plant.Finalize()
     params = MeshcatVisualizerParams()
     params.role = Role.kIllustration
@@ -293,28 +232,10 @@ def record_replay(meshcat, station_config, logs, *,
     return frame_times.size
 
 
-def _camera(meshcat):
-    """Looks at the arm and the tool's workspace from the front right."""
-    meshcat.SetCameraPose(np.array([1.2, -1.0, 0.95]),
-                          np.array([0.45, -0.12, 0.5]))
-
-
 def make_meshcat():
     """A Meshcat on an ephemeral localhost port (nothing else listens; safe
     to run several at once, and in CI)."""
-    params = MeshcatParams()
-    params.host = "localhost"
-    params.port = 0
-    params.show_stats_plot = False
-    import logging
-
-    logger = logging.getLogger("drake")  # pydrake logs through Python logging
-    previous = logger.level
-    logger.setLevel(logging.WARNING)  # not "Meshcat listening at http://…"
-    try:
-        return Meshcat(params)
-    finally:
-        logger.setLevel(previous)
+    return start_meshcat(port=0, show_stats_plot=False)
 
 
 def replay_html(source, *, frames_per_second=FRAMES_PER_SECOND,
@@ -325,7 +246,7 @@ def replay_html(source, *, frames_per_second=FRAMES_PER_SECOND,
     try:
         record_replay(meshcat, station, logs, frames_per_second=frames_per_second,
                       arrow_scale_m_per_N=arrow_scale_m_per_N)
-        _camera(meshcat)
+        set_camera(meshcat)
         page = meshcat.StaticHtml()
     finally:
         del meshcat
