@@ -2,20 +2,25 @@
 
     drake-osc list
     drake-osc run NAME|FILE.yaml [--duration S] [--out DIR] [--set key=value ...]
-                                 [--plot] [--html]
+                                 [--plot] [--html] [--meshcat] [--realtime]
+                                 [--meshcat-host HOST]
     drake-osc experiment NAME [--quick] [--out DIR] [--plot]
-    drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N]
-                        [--no-plots] [--report-only]
+    drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N] [--seeds N]
+                        [--no-plots] [--report-only] [--readme README.md]
     drake-osc graph NAME|FILE.yaml [--out FILE.svg] [--max-depth N] [--set ...]
     drake-osc plot RUN_DIR [--out DIR]
     drake-osc replay RUN_DIR [--out FILE.html]
+    drake-osc sweep NAME|FILE.yaml [--grid KEY=V1,V2,... ...] [--seeds A:B]
+                    [--seed-key KEY] [--duration S] [--set ...] [--out DIR]
+                    [--scheduler tcp://HOST:PORT] [--workers N] [--keep-logs]
 
 `run` writes DIR/metrics.json, DIR/log.npz and DIR/scenario.yaml (the resolved
 scenario, overrides applied: `run DIR/scenario.yaml` repeats the run); --plot
 adds the thesis-style figures that apply (drake_osc.viz.plotting), --html a
-self-contained 3D replay DIR/replay.html (drake_osc.viz.replay). `plot` and
-`replay` do the same for an existing run directory (e.g. an experiment's
-runs/<label>/).
+self-contained 3D replay DIR/replay.html (drake_osc.viz.replay); --meshcat
+shows the run live in Meshcat while it simulates (drake_osc.loops.live_view),
+--realtime paces it at real time. `plot` and `replay` do the same for an
+existing run directory (e.g. an experiment's runs/<label>/).
 
 Bad input (unknown scenario, missing file, unknown or mistyped key, bad value,
 `graph` without Graphviz) prints one line on stderr and exits with code 2. A run
@@ -24,8 +29,10 @@ is 0, the log is kept. `reproduce` exits with 1 if an experiment raised.
 """
 
 import argparse
+import math
 import os
 import shlex
+import signal
 import sys
 
 EXIT_BAD_INPUT = 2
@@ -59,6 +66,13 @@ def _parser():
                      help="also write the figures that apply (PNG)")
     run.add_argument("--html", action="store_true",
                      help="also write replay.html, a self-contained 3D replay")
+    run.add_argument("--meshcat", action="store_true",
+                     help="show the run live in Meshcat (its URL on stderr)")
+    run.add_argument("--meshcat-host", default=None, metavar="HOST",
+                     help="the live view's host (implies --meshcat; default "
+                          "localhost: this machine only)")
+    run.add_argument("--realtime", action="store_true",
+                     help="pace the simulation at real time")
     experiment = commands.add_parser(
         "experiment", help="reproduce one of the thesis' experiments")
     experiment.add_argument("name", help="experiment name (see `experiment --help`)")
@@ -81,8 +95,16 @@ def _parser():
     reproduce.add_argument("--jobs", type=int, default=1,
                            help="experiments run in parallel processes "
                                 "(default 1)")
+    reproduce.add_argument("--seeds", type=int, default=1, metavar="N",
+                           help="also judge the tracking and friction claims "
+                                "over N robots (uncertainty seeds 2007 ... "
+                                "2007+N-1; default 1: the experiments' own)")
     reproduce.add_argument("--no-plots", action="store_true",
                            help="skip the figures of the runs")
+    reproduce.add_argument("--readme", default=None, metavar="README.md",
+                           help="also write the results tables of this file "
+                                "(between its results markers) from "
+                                "DIR/reproduce.json")
     reproduce.add_argument("--report-only", action="store_true",
                            help="rewrite DIR/results.md from DIR's outputs, "
                                 "run nothing")
@@ -104,7 +126,78 @@ def _parser():
     replay.add_argument("run_dir", help="a directory with metrics.json and log.npz")
     replay.add_argument("--out", default=None,
                         help="output HTML file (default: RUN_DIR/replay.html)")
+    _add_sweep_parser(commands)
     return parser
+
+
+def _add_sweep_parser(commands):
+    sweep = commands.add_parser(
+        "sweep", help="one scenario over a grid of values and seeds, on Dask "
+                      "(drake_osc.loops.sweep)")
+    sweep.add_argument("scenario", help="a scenario name (see `list`) or a .yaml file")
+    sweep.add_argument("--grid", action="append", default=[],
+                       metavar="KEY=V1,V2,...",
+                       help="values of a scenario field (repeatable: the "
+                            "cartesian product)")
+    sweep.add_argument("--seeds", default=None, metavar="A:B",
+                       help="seeds A ... B-1 of --seed-key")
+    sweep.add_argument("--seed-key", default=None, metavar="KEY",
+                       help="the seeded field --seeds sets (default "
+                            "station.uncertainty.seed)")
+    sweep.add_argument("--duration", type=float, default=None,
+                       help="simulated seconds of every run (default: the "
+                            "scenario's)")
+    _add_overrides(sweep)
+    sweep.add_argument("--out", default=None,
+                       help="output directory (default: out/sweeps/NAME)")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="an existing Dask scheduler, tcp:// or tls:// "
+                            "(default: a LocalCluster on 127.0.0.1)")
+    sweep.add_argument("--workers", type=int, default=None,
+                       help="LocalCluster worker processes (default: the cores)")
+    sweep.add_argument("--keep-logs", action="store_true",
+                       help="workers write DIR/runs/<run_id>/ (log.npz, "
+                            "metrics.json, scenario.yaml) on their disk")
+
+
+def _sweep(args):
+    from drake_osc.loops.engine import Engine
+    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.loops.sweep import (DEFAULT_SEED_KEY, parse_grid, parse_seeds,
+                                       resolve_runs, run_sweep)
+
+    engine = Engine(workers=args.workers, scheduler=args.scheduler)  # checks both
+    grid = parse_grid(args.grid)
+    seeds = None if args.seeds is None else parse_seeds(args.seeds)
+    if args.seed_key is not None and seeds is None:
+        raise ScenarioError("--seed-key needs --seeds A:B")
+    runs = resolve_runs(args.scenario, grid=grid, seeds=seeds,
+                        seed_key=args.seed_key or DEFAULT_SEED_KEY,
+                        duration=args.duration, overrides=args.set)
+    name = _scenario_label(args.scenario)
+    out_dir = args.out or os.path.join("out", "sweeps", name)
+    header = {"grid": dict(grid), "overrides": list(args.set),
+              "duration_s": args.duration,
+              "seeds": None if seeds is None else [seeds.start, seeds.stop],
+              "seed_key": None if seeds is None else
+              (args.seed_key or DEFAULT_SEED_KEY)}
+    from drake_osc.common.files import claim_output_dir
+
+    try:
+        with claim_output_dir(out_dir):
+            header = run_sweep(runs, out_dir, engine=engine, name=name,
+                               keep_logs=args.keep_logs, header=header, say=_say)
+    except KeyboardInterrupt:  # the rows so far are written (run_sweep)
+        _say(f"sweep {name} interrupted; the finished runs are in {out_dir}, "
+             "run the same command again to resume")
+        return 130
+    finally:
+        engine.close()
+    _say(f"sweep {name}: {header['runs']} runs, {header['simulated']} simulated, "
+         f"{header['reused']} reused, {header['failed']} not ok, in "
+         f"{header['wall_time_s']:.1f} s")
+    print(os.path.join(out_dir, "results.csv"))
+    return 0
 
 
 def _say(text):
@@ -112,6 +205,7 @@ def _say(text):
 
 
 def _experiment(args):
+    from drake_osc.common.files import claim_output_dir
     from drake_osc.experiments.registry import EXPERIMENTS
     from drake_osc.experiments.reproduce import plot_experiment
     from drake_osc.loops.scenario import ScenarioError
@@ -120,11 +214,12 @@ def _experiment(args):
         raise ScenarioError(f"unknown experiment {args.name!r}; known: "
                             f"{', '.join(EXPERIMENTS)}")
     out_dir = args.out or os.path.join("out", "experiments", args.name)
-    EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
-    if args.plot:
-        _, notes = plot_experiment(out_dir, progress=_say)
-        for note in notes:
-            _say(note)
+    with claim_output_dir(out_dir), _StopOnSignals():
+        EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
+        if args.plot:
+            _, notes = plot_experiment(out_dir, progress=_say)
+            for note in notes:
+                _say(note)
     print(os.path.join(out_dir, "results.md"))
     return 0
 
@@ -139,62 +234,144 @@ def _scenario_label(name_or_file):
 
 def save_scenario(scenario, out_dir):
     """Writes the resolved scenario to out_dir/scenario.yaml (strict-loadable:
-    `drake-osc run out_dir/scenario.yaml` repeats the run)."""
+    `drake-osc run out_dir/scenario.yaml` repeats the run), atomically."""
     from pydrake.common.yaml import yaml_dump_typed
+
+    from drake_osc.common.files import write_atomically
 
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, "scenario.yaml")
-    with open(path, "w") as f:
-        f.write(yaml_dump_typed(scenario))
+    text = yaml_dump_typed(scenario)
+    write_atomically(path, lambda f: f.write(text))
     return path
 
 
-def _run(args):
-    from drake_osc.loops.runner import print_progress, run
-    from drake_osc.loops.scenario import ScenarioError, load_scenario
+def _duration_override(duration):
+    from drake_osc.loops.scenario import ScenarioError
 
-    overrides = list(args.set)
-    if args.duration is not None:
-        if not args.duration > 0:
-            raise ScenarioError(f"--duration {args.duration}: must be > 0")
-        overrides.append(f"duration_s={args.duration!r}")
+    if duration is None:
+        return []
+    if not (math.isfinite(duration) and duration > 0):
+        raise ScenarioError(f"--duration {duration!r}: allowed one finite number "
+                            "> 0 [s]")
+    return [f"duration_s={duration!r}"]
+
+
+class _StopOnSignals:
+    """While active, SIGINT and SIGTERM ask the running simulation to stop at
+    its next step (runner.request_stop) instead of killing the process; the
+    run is then written with status "interrupted"."""
+
+    SIGNALS = {signal.SIGINT: ("SIGINT", 130), signal.SIGTERM: ("SIGTERM", 143)}
+
+    def __enter__(self):
+        from drake_osc.loops import runner
+
+        self.received = None
+        self._previous = {}
+
+        def handler(signum, frame):
+            name, _ = self.SIGNALS[signum]
+            self.received = signum
+            runner.request_stop(f"stopped by {name}")
+
+        for signum in self.SIGNALS:
+            self._previous[signum] = signal.signal(signum, handler)
+        return self
+
+    def __exit__(self, *exc):
+        from drake_osc.loops import runner
+
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous)
+        runner.clear_stop()
+
+    def exit_code(self):
+        return self.SIGNALS.get(self.received, ("", 130))[1]
+
+
+def _run(args):
+    from drake_osc.common.files import check_output_dir, claim_output_dir
+    from drake_osc.loops import runner
+    from drake_osc.loops.progress import SimulationProgress
+    from drake_osc.loops.scenario import load_scenario
+
+    overrides = list(args.set) + _duration_override(args.duration)
     scenario = load_scenario(args.scenario, overrides)
     name = _scenario_label(args.scenario)
     out_dir = args.out or os.path.join("out", name)
-    print(f"drake-osc: running {name} for {scenario.duration_s} s -> {out_dir}",
-          file=sys.stderr)
-    result = run(scenario, name=name, out_dir=out_dir, progress=print_progress)
-    save_scenario(scenario, out_dir)
-    m = result.metrics
-    summary = f"status {m['status']}, real-time factor {m['realtime_factor']:.1f}"
-    if m.get("max_abs_position_error_mm"):
-        summary += ", max |e| [mm] " + " ".join(
-            f"{v:.3f}" for v in m["max_abs_position_error_mm"])
-    if m["status"] != "ok":
-        summary += f" ({m['message']})"
-    print(f"drake-osc: {summary}", file=sys.stderr)
-    if args.plot:
-        from drake_osc.viz.plotting import plot_run
+    check_output_dir(out_dir)
+    meshcat = None
+    if args.meshcat or args.meshcat_host is not None:
+        from drake_osc.loops.live_view import open_live_view
 
-        paths = plot_run(result, out_dir, name=name)
-        _say(f"{len(paths)} figures: "
-             + ", ".join(os.path.basename(p) for p in paths))
-    if args.html:
-        from drake_osc.viz.replay import write_replay_html
+        meshcat = open_live_view(args.meshcat_host or "localhost", say=_say)
+    # bad input found here, before any output
+    loop = runner.build(scenario, meshcat=meshcat)
+    with claim_output_dir(out_dir), _StopOnSignals() as stop:
+        _say(f"running {name} for {scenario.duration_s} s -> {out_dir}")
+        save_scenario(scenario, out_dir)
+        progress = SimulationProgress(scenario.duration_s, label=name)
+        try:
+            result = runner.run_loop(loop, scenario, name=name, out_dir=out_dir,
+                                     progress=progress,
+                                     realtime_rate=1.0 if args.realtime else 0.0)
+        finally:
+            progress.close()
+        m = result.metrics
+        summary = (f"status {m['status']}, real-time factor "
+                   f"{m['realtime_factor'] or 0:.1f}")
+        if m.get("max_abs_position_error_mm"):
+            summary += ", max |e| [mm] " + " ".join(
+                f"{v:.3f}" for v in m["max_abs_position_error_mm"])
+        if m["status"] != "ok":
+            summary += f" ({m['message']})"
+        _say(summary)
+        if m["status"] == "interrupted":
+            print(os.path.join(out_dir, "metrics.json"))
+            return stop.exit_code()
+        if args.plot:
+            from drake_osc.viz.plotting import plot_run
 
-        path, _ = write_replay_html(result, os.path.join(out_dir, "replay.html"))
-        _say(f"3D replay: {path}")
-    print(os.path.join(out_dir, "metrics.json"))
+            paths = plot_run(result, out_dir, name=name)
+            _say(f"{len(paths)} figures: "
+                 + ", ".join(os.path.basename(p) for p in paths))
+        if args.html:
+            from drake_osc.viz.replay import write_replay_html
+
+            path, _ = write_replay_html(result,
+                                        os.path.join(out_dir, "replay.html"))
+            _say(f"3D replay: {path}")
+    print(os.path.join(out_dir, "metrics.json"), flush=True)
+    if meshcat is not None:
+        from drake_osc.loops.live_view import keep_open
+
+        keep_open(meshcat, say=_say)
     return 0
 
 
 def _check_run_dir(run_dir):
+    """ScenarioError unless run_dir holds a readable run (metrics.json and a
+    non-empty log.npz)."""
+    from drake_osc.loops.runner import read_outputs
     from drake_osc.loops.scenario import ScenarioError
 
+    if not os.path.isdir(run_dir):
+        raise ScenarioError(f"{run_dir}: no such directory; allowed a run "
+                            "directory (metrics.json and log.npz, written by "
+                            "`drake-osc run` or an experiment)")
     for filename in ("metrics.json", "log.npz"):
         if not os.path.isfile(os.path.join(run_dir, filename)):
             raise ScenarioError(f"{run_dir}: no {filename} (not a run directory "
                                 "written by `drake-osc run` or an experiment)")
+    try:
+        _, logs = read_outputs(run_dir)
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
+    if not logs or all(times.size == 0 for times, _ in logs.values()):
+        raise ScenarioError(f"{os.path.join(run_dir, 'log.npz')}: the log is "
+                            "empty (the run stopped before its first sample); "
+                            "nothing to show")
 
 
 def _plot(args):
@@ -245,17 +422,44 @@ def _reproduce(args, argv):
 
     if args.jobs < 1:
         raise ScenarioError(f"--jobs {args.jobs}: must be >= 1")
+    if args.seeds < 1:
+        raise ScenarioError(f"--seeds {args.seeds}: must be >= 1")
+    if args.readme:
+        from drake_osc.experiments.reproduce import check_readme
+
+        try:
+            check_readme(args.readme)
+        except ValueError as e:
+            raise ScenarioError(f"--readme {args.readme}: {e}") from e
     out_dir = args.out or os.path.join(
         "out", "reproduce_quick" if args.quick else "reproduce")
     command = shlex.join(["drake-osc"] + list(argv))
     if args.report_only:
         if not os.path.isdir(out_dir):
-            raise ScenarioError(f"--report-only: {out_dir} does not exist")
+            raise ScenarioError(f"--report-only {out_dir}: no such directory; "
+                                "allowed the directory of a previous reproduce")
         summary = rewrite_report(out_dir, command=command)
     else:
-        summary = reproduce(out_dir, quick=args.quick, only=args.only or None,
-                            jobs=args.jobs, plots=not args.no_plots,
-                            command=command)
+        from drake_osc.common.files import claim_output_dir
+        from drake_osc.experiments.registry import EXPERIMENTS
+
+        unknown = [name for name in args.only if name not in EXPERIMENTS]
+        if unknown:
+            raise ScenarioError(f"--only {unknown[0]}: unknown experiment; "
+                                f"allowed {', '.join(EXPERIMENTS)}")
+        with claim_output_dir(out_dir), _StopOnSignals():
+            summary = reproduce(out_dir, quick=args.quick,
+                                only=args.only or None, jobs=args.jobs,
+                                plots=not args.no_plots, command=command,
+                                seeds=args.seeds)
+    if args.readme:
+        from drake_osc.experiments.reproduce import write_readme_results
+
+        try:
+            _say(f"results tables written to "
+                 f"{write_readme_results(args.readme, summary, out_dir)}")
+        except (OSError, ValueError) as e:
+            raise ScenarioError(f"--readme {args.readme}: {e}") from e
     failed = [e["name"] for e in summary["experiments"] if e["status"] != "ok"]
     wall = summary["header"].get("wall_time_s")
     _say(f"{len(summary['experiments'])} experiments"
@@ -266,10 +470,14 @@ def _reproduce(args, argv):
 
 
 COMMANDS = {"experiment": _experiment, "run": _run, "plot": _plot,
-            "replay": _replay, "graph": _graph}
+            "replay": _replay, "graph": _graph, "sweep": _sweep}
 
 
 def main(argv=None):
+    """The drake-osc command; returns the exit code: 0, 1 (an experiment of
+    `reproduce` failed, or an internal error), 2 (bad input: one line on
+    stderr, nothing written), 130/143 (stopped by SIGINT/SIGTERM, the work so
+    far written)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = _parser().parse_args(argv)
     if args.command == "list":
@@ -277,15 +485,27 @@ def main(argv=None):
 
         print("\n".join(scenario_names()))
         return 0
+    from drake_osc.common.files import OutputError
+    from drake_osc.loops.runner import RunInterrupted
     from drake_osc.loops.scenario import ScenarioError
 
     try:
         if args.command == "reproduce":
             return _reproduce(args, argv)
         return COMMANDS[args.command](args)
-    except ScenarioError as e:
-        print(f"drake-osc: error: {e}", file=sys.stderr)
+    except (ScenarioError, OutputError) as e:
+        print(f"drake-osc: error: {' '.join(str(e).split())}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RunInterrupted as e:
+        _say(f"interrupted: {e}")
+        return 130
+    except Exception as e:  # noqa: BLE001 (one line, not a traceback)
+        if os.environ.get("DRAKE_OSC_TRACEBACK"):
+            raise
+        print(f"drake-osc: internal error: {type(e).__name__}: "
+              f"{' '.join(str(e).split())} (DRAKE_OSC_TRACEBACK=1 shows where)",
+              file=sys.stderr)
+        return EXIT_EXPERIMENT_FAILED
 
 
 if __name__ == "__main__":

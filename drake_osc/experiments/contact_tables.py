@@ -38,7 +38,8 @@ def run(out_dir, *, quick=False, progress=None):
     settling within ±1 N for 0.5 s — and the max tracking errors (true pose)
     in the first 0.5 s of contact ("at impact", the thesis' tables) and over
     the last half of the run (steady state). Runs whose scenario is not
-    present (ch9_adaptive before ch. 9 lands) are listed as missing.
+    present (ch9_adaptive before ch. 9 lands) are listed as missing, and the
+    claims that need them are not confirmed (contact_claims).
     """
     names = [name for name in CONTACT_RUNS if name in scenario_names()]
     duration = 6.0 if quick else None
@@ -103,30 +104,77 @@ def run(out_dir, *, quick=False, progress=None):
             f" | {csv(np.array(impact_errors)[[0, 1]])} | "
             f"{csv(np.array(impact_errors)[3:])} | "
             f"{csv(np.array(steady_errors)[[0, 1]])} |")
-    claims = []
-    runs = summary["runs"]
-    if "ch8_oc_no_damping" in runs:
-        unstable = runs["ch8_oc_no_damping"]["status"] == "unstable"
-        claims.append(("without damping control the robot is unstable (Fig. 8.3)",
-                       unstable))
-    if "ch8_oc_damping" in runs and "ch8_bd_damping" in runs:
-        oc, bd = runs["ch8_oc_damping"], runs["ch8_bd_damping"]
-        oc_e, bd_e = np.array(oc["impact_errors_mm_deg"]), np.array(
-            bd["impact_errors_mm_deg"])
-        claims.append(("observed velocity: smaller impact errors than filtered "
-                       "(Tables 8.1 vs 8.2)",
-                       bool(np.all(oc_e[[0, 1]] < bd_e[[0, 1]]))))
-        span = lambda r: (r["force_max_N"] or 0) - (r["force_min_N"] or 0)  # noqa
-        claims.append(("observed velocity: smaller force swing than filtered",
-                       bool(span(oc) < span(bd))))
-    if "ch9_adaptive" in runs and "ch8_oc_damping" in runs:
-        ad, oc = runs["ch9_adaptive"], runs["ch8_oc_damping"]
-        claims.append(("ch. 9 adaptive: smaller impact errors than ch. 8 "
-                       "(Table 9.1 vs 8.1)", bool(np.all(
-                           np.array(ad["impact_errors_mm_deg"])[[0, 1]]
-                           < np.array(oc["impact_errors_mm_deg"])[[0, 1]]))))
-    lines += ["", "| claim | confirmed |", "|---|---|"]
-    lines += [f"| {text} | **{'yes' if ok else 'no'}** |" for text, ok in claims]
-    summary["claims"] = [{"claim": text, "confirmed": ok} for text, ok in claims]
+    claims = contact_claims(summary["runs"])
+    lines += ["", "| claim | simulation | confirmed |", "|---|---|---|"]
+    lines += [f"| {c['claim']} | {c['simulation']} | "
+              f"**{'yes' if c['confirmed'] else 'no'}** |" for c in claims]
+    summary["claims"] = claims
     write_results(out_dir, lines, summary)
     return summary
+
+
+def _needs(runs, names):
+    """The reason the runs `names` cannot be compared (a scenario or run
+    missing, a run not "ok"), or None."""
+    for name in names:
+        if name not in runs:
+            return f"{name}: scenario missing (not run)"
+        if runs[name].get("status") != "ok":
+            return f"{name}: {runs[name].get('status') or 'no status'}"
+    return None
+
+
+def _finite(values):
+    values = np.array([np.nan if v is None else v for v in values], dtype=float)
+    return values if np.all(np.isfinite(values)) else None
+
+
+def _smaller_impact_errors(runs, better, worse):
+    """(confirmed, text): e_x, e_y at impact of `better` below `worse`'s."""
+    reason = _needs(runs, (better, worse))
+    if reason:
+        return False, f"not compared: {reason}"
+    a = _finite(np.asarray(runs[better]["impact_errors_mm_deg"], dtype=float)[[0, 1]])
+    b = _finite(np.asarray(runs[worse]["impact_errors_mm_deg"], dtype=float)[[0, 1]])
+    if a is None or b is None:
+        return False, "not compared: impact errors missing (no impact)"
+    return bool(np.all(a < b)), (f"e_x, e_y at impact {csv(a)} mm ({better}) vs "
+                                 f"{csv(b)} mm ({worse})")
+
+
+def contact_claims(runs):
+    """The claims of the contact experiment from its runs' figures
+    ({scenario: {"status", "impact_errors_mm_deg", "force_max_N",
+    "force_min_N", ...}}; a scenario absent = missing). A claim whose runs are
+    missing, not "ok" (except the instability claim, which is about the
+    status) or without the values it compares is not confirmed, and says why.
+    Returns [{"claim", "simulation", "confirmed"}]."""
+    claims = []
+
+    def claim(text, confirmed, simulation):
+        claims.append({"claim": text, "simulation": simulation,
+                       "confirmed": bool(confirmed)})
+
+    name = "ch8_oc_no_damping"
+    status = runs[name].get("status") if name in runs else None
+    claim("without damping control the robot is unstable (Fig. 8.3)",
+          status == "unstable",
+          f"{name}: {status}" if status else f"{name}: scenario missing (not run)")
+    claim("observed velocity: smaller impact errors than filtered (Tables 8.1 vs "
+          "8.2)", *_smaller_impact_errors(runs, "ch8_oc_damping", "ch8_bd_damping"))
+    reason = _needs(runs, ("ch8_oc_damping", "ch8_bd_damping"))
+    swings = {}
+    for key in ("ch8_oc_damping", "ch8_bd_damping"):
+        if key in runs:
+            values = _finite([runs[key].get("force_max_N"), runs[key].get("force_min_N")])
+            swings[key] = None if values is None else float(values[0] - values[1])
+    if not reason and None in swings.values():
+        reason = "force max/min missing"
+    claim("observed velocity: smaller force swing than filtered",
+          not reason and swings["ch8_oc_damping"] < swings["ch8_bd_damping"],
+          f"not compared: {reason}" if reason else
+          f"max − min {swings['ch8_oc_damping']:.1f} N (ch8_oc_damping) vs "
+          f"{swings['ch8_bd_damping']:.1f} N (ch8_bd_damping)")
+    claim("ch. 9 adaptive: smaller impact errors than ch. 8 (Table 9.1 vs 8.1)",
+          *_smaller_impact_errors(runs, "ch9_adaptive", "ch8_oc_damping"))
+    return claims

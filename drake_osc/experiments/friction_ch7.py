@@ -27,14 +27,58 @@ from drake_osc.experiments.friction_chapters import (
     steady_smoothness,
     verdict,
 )
-from drake_osc.experiments.report import AXES, fmt, joint_table, write_results
+from drake_osc.experiments.report import (AXES, csv, fmt, joint_table,
+                                          ratio_range, write_results)
 from drake_osc.experiments.runs import RunSpec, errors_row, run_specs
+from drake_osc.experiments.verdicts import (Comparison, comparison_entry,
+                                            comparison_outcome, outcome_text)
 from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE
 
 
-def _beats(better, worse):
-    better, worse = np.asarray(better), np.asarray(worse)
-    return int(np.sum(better < worse))
+# The runs each chapter's "beats ch. 6" claim compares (labels of run()),
+# and the thesis' tables of the same rows.
+BEATS_RUNS = {"ch5": "ch5_adaptive", "ch6": "ch6_adaptive", "ch7": "adaptive"}
+BEATS_TABLES = {"ch5": "5.1", "ch6": "6.2", "ch7": "7.1"}
+BEATS_MIN_AXES = 4
+
+
+def run_list(quick):
+    """The RunSpecs of the experiment: ch. 7's "adaptive" and
+    "no_compensation", then ch5_adaptive, ch6_adaptive and the control run
+    ch7_adaptive_K_ad_500."""
+    overrides = run_overrides(quick)
+    return chapter_specs("ch7", quick) + [
+        RunSpec("ch5_adaptive", "ch5_adaptive", overrides),
+        RunSpec("ch6_adaptive", "ch6_adaptive", overrides),
+        RunSpec("ch7_adaptive_K_ad_500", "ch7_adaptive",
+                overrides + ["controller.friction.K_ad=[500]"])]
+
+
+def beats_comparisons():
+    """"ch. 5 / ch. 7 beat ch. 6" (Secs. 6.5, 7.6) as verdicts.Comparisons:
+    smaller on >= 4 of 6 axes, the range the thesis' own table ratios."""
+    return [Comparison(
+        f"{chapter}_beats_ch6", f"{chapter} beats ch6 (smaller max errors on "
+        f"≥ {BEATS_MIN_AXES}/6 axes, Secs. 6.5, 7.6)", BEATS_RUNS[chapter],
+        BEATS_RUNS["ch6"], tuple(ratio_range(
+            THESIS_FRICTION_TRACKING[BEATS_TABLES[chapter]],
+            THESIS_FRICTION_TRACKING[BEATS_TABLES["ch6"]])[:2]),
+        f"the ratios of Tables {BEATS_TABLES['ch6']} and {BEATS_TABLES[chapter]}",
+        BEATS_MIN_AXES) for chapter in ("ch5", "ch7")]
+
+
+def smoother(candidate, reference):
+    """(smoother, reason): True when every block sum of θ̂'s excess
+    variation (block_sums) of `candidate` is below `reference`'s; False,
+    with the reason, when either is missing (None, NaN) or one block is not
+    smaller."""
+    if candidate is None or reference is None:
+        return False, "a run has no θ̂ log"
+    a, b = np.asarray(candidate, dtype=float), np.asarray(reference, dtype=float)
+    if a.shape != b.shape or not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        return False, "missing values"
+    smaller = int(np.sum(a < b))
+    return smaller == a.size, f"smaller in {smaller}/{a.size} blocks"
 
 
 def run(out_dir, *, quick=False, progress=None):
@@ -42,20 +86,18 @@ def run(out_dir, *, quick=False, progress=None):
     the cross-chapter claims, with ch5_adaptive, ch6_adaptive and a control
     run ch7_adaptive at K_ad = 500 (ch. 5's gain):
 
-    * "ch. 5 and ch. 7 beat ch. 6" (Secs. 6.5, 7.6): confirmed for a chapter
-      when its max errors are smaller than ch. 6's on at least 4 of 6 axes;
+    * "ch. 5 and ch. 7 beat ch. 6" (Secs. 6.5, 7.6): the direction holds for
+      a chapter when its max errors are smaller than ch. 6's on at least 4 of
+      6 axes, and it is confirmed (experiments.verdicts) when at least 4
+      ratios also lie inside the range of the thesis' own table ratios;
     * "ch. 7 adapts more smoothly than ch. 5" (Sec. 7.6, Figs. 5.1 vs 7.1):
       the excess total variation per second of θ̂ over the first
       INITIAL_WINDOW_S, summed over the joints, smaller for ch. 7 in each
       block (viscous, Coulomb, static). The thesis' ch. 7 also has a 5x
-      smaller K_ad; the control run separates the gain from the law.
+      smaller K_ad; the control run separates the gain from the law (its
+      result is a claim of its own in the claims list).
     """
-    overrides = run_overrides(quick)
-    specs = chapter_specs("ch7", quick) + [
-        RunSpec("ch5_adaptive", "ch5_adaptive", overrides),
-        RunSpec("ch6_adaptive", "ch6_adaptive", overrides),
-        RunSpec("ch7_adaptive_K_ad_500", "ch7_adaptive",
-                overrides + ["controller.friction.K_ad=[500]"])]
+    specs = run_list(quick)
     results = run_specs(specs, out_dir, quick=quick, progress=progress)
     lines, summary = chapter_report(
         "ch7", {k: results[k] for k in ("adaptive", "no_compensation")}, quick)
@@ -85,15 +127,22 @@ def run(out_dir, *, quick=False, progress=None):
     lines += [f"| ch7 sim, K_ad = 500 (control run) | {fmt(control, 3)} |", ""]
     summary["with_compensation_simulation"] = dict(rows, ch7_K_ad_500=control)
     beats = {}
-    for chapter in ("ch5", "ch7"):
-        ours = _beats(rows[chapter], rows["ch6"])
-        thesis = _beats(thesis_rows[chapter], thesis_rows["ch6"])
-        confirmed = ours >= 4
-        beats[chapter] = {"axes_smaller_sim": ours, "axes_smaller_thesis": thesis,
-                          "confirmed": confirmed}
-        lines.append(f"Claim '{chapter} beats ch6' (smaller on ≥ 4/6 axes): "
-                     f"simulation {ours}/6, thesis' own tables {thesis}/6 → "
-                     f"{verdict(confirmed)}.")
+    metrics = {label: results[label].metrics for label in BEATS_RUNS.values()}
+    for claim in beats_comparisons():
+        chapter = claim.id.split("_")[0]
+        outcome = comparison_outcome(claim, metrics)
+        thesis = int(np.sum(np.asarray(thesis_rows[chapter])
+                            < np.asarray(thesis_rows["ch6"])))
+        beats[chapter] = {"axes_smaller_sim": outcome.axes_smaller,
+                          "axes_smaller_thesis": thesis,
+                          "verdict": outcome.level,
+                          "confirmed": outcome.confirmed}
+        lo, hi = claim.range
+        lines.append(f"Claim '{chapter} beats ch6' (smaller on ≥ "
+                     f"{claim.min_axes}/6 axes; thesis' own tables: smaller on "
+                     f"{thesis}/6, ch6 / {chapter} {lo:.2f}–{hi:.2f}×): "
+                     f"{outcome_text(outcome, lo, hi, min_axes=claim.min_axes)}.")
+        summary["claims"].append(comparison_entry(claim, outcome))
     summary["beats_ch6"] = beats
 
     # Ch. 7 adapts more smoothly than ch. 5.
@@ -119,23 +168,36 @@ def run(out_dir, *, quick=False, progress=None):
                 lines.append(f"| {name} | {K_ad} | {window_name} | "
                              f"{fmt(block_sums(values), 3)} |")
     lines.append("")
-    smoother = {}
+    smoothness, reasons = {}, {}
     for other in ("ch7_adaptive", "ch7_adaptive_K_ad_500"):
-        a, b = smooth[other]["initial"], smooth["ch5_adaptive"]["initial"]
-        smoother[other] = bool(a is not None and b is not None
-                               and np.all(np.asarray(a) < np.asarray(b)))
+        smoothness[other], reasons[other] = smoother(
+            smooth[other]["initial"], smooth["ch5_adaptive"]["initial"])
     lines += [f"Claim 'ch. 7 adapts more smoothly than ch. 5' (initial window, "
-              f"every block smaller): {verdict(smoother['ch7_adaptive'])} with "
-              "the thesis' gains (K_ad 100 vs 500); at the same K_ad = 500: "
-              f"{'smoother' if smoother['ch7_adaptive_K_ad_500'] else 'not smoother'}"
-              " (the control run: what the desired velocity in the viscous column "
-              "does by itself)."]
+              f"every block smaller): {verdict(smoothness['ch7_adaptive'])} with "
+              f"the thesis' gains (K_ad 100 vs 500; {reasons['ch7_adaptive']}); "
+              "at the same K_ad = 500: "
+              f"{'smoother' if smoothness['ch7_adaptive_K_ad_500'] else 'not smoother'}"
+              f" ({reasons['ch7_adaptive_K_ad_500']}; the control run: what the "
+              "desired velocity in the viscous column does by itself)."]
+    for other, text in (("ch7_adaptive", "ch. 7 adapts more smoothly than ch. 5 "
+                         "(Sec. 7.6, Figs. 5.1 vs 7.1; K_ad 100 vs 500)"),
+                        ("ch7_adaptive_K_ad_500", "control run: ch. 7's law alone "
+                         "(same K_ad = 500) smoother than ch. 5")):
+        summary["claims"].append({
+            "id": f"{other}_smoother_than_ch5", "claim": text, "thesis": "yes",
+            "simulation": (
+                "θ̂ excess variation per block [vis, cou, sti] "
+                f"{csv(smooth[other]['initial'] or [np.nan] * 3, 3)} vs ch5 "
+                f"{csv(smooth['ch5_adaptive']['initial'] or [np.nan] * 3, 3)}; "
+                f"{reasons[other]}"),
+            "confirmed": smoothness[other]})
+    smoother_flags = smoothness
     summary["smoothness"] = {"measure": THETA_HAT_SMOOTHNESS_MEASURE,
                              "initial_window_s": [0.0, INITIAL_WINDOW_S],
                              "block_sums": smooth,
-                             "ch7_smoother_than_ch5": smoother["ch7_adaptive"],
+                             "ch7_smoother_than_ch5": smoother_flags["ch7_adaptive"],
                              "ch7_K_ad_500_smoother_than_ch5":
-                                 smoother["ch7_adaptive_K_ad_500"]}
+                                 smoother_flags["ch7_adaptive_K_ad_500"]}
     control_theta = results["ch7_adaptive_K_ad_500"].metrics.get(
         "friction_theta_hat")
     if control_theta is not None:

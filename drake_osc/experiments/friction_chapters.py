@@ -36,6 +36,12 @@ from drake_osc.experiments.report import (
     write_results,
 )
 from drake_osc.experiments.runs import RunSpec, errors_row, quick_overrides, run_specs
+from drake_osc.experiments.verdicts import (
+    Comparison,
+    comparison_entry,
+    comparison_outcome,
+    outcome_text,
+)
 from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE, theta_hat_variation
 
 QUICK_DURATION_S = 20.0
@@ -114,7 +120,21 @@ def block_sums(values18):
     return values.sum(axis=1)
 
 
-def _tracking_section(chapter, results):
+def tracking_comparison(chapter):
+    """The chapter's claim "with compensation the max errors are lo-hi x
+    smaller" as a verdicts.Comparison between its runs "adaptive" and
+    "no_compensation" (the range: the thesis' stated one)."""
+    spec = CHAPTERS[chapter]
+    return Comparison(f"{chapter}_tracking", f"{spec['section']}: compensation "
+                      f"makes the max errors {spec['claim'][0]:g}–"
+                      f"{spec['claim'][1]:g}× smaller", "adaptive",
+                      "no_compensation", tuple(spec["claim"]), spec["section"])
+
+
+def tracking_section(chapter, results):
+    """(lines, summary) of the tables with and without compensation and
+    their claim (tracking_comparison, three levels) from results
+    {"adaptive", "no_compensation"}, each with .metrics."""
     spec = CHAPTERS[chapter]
     adaptive = results["adaptive"].metrics
     none = results["no_compensation"].metrics
@@ -136,25 +156,22 @@ def _tracking_section(chapter, results):
              f"{fmt(thesis_without)} | |",
              f"| without, sim | {fmt(ours_without, 3)} | {none['status']} |"]
     thesis_lo, thesis_hi, thesis_ratios = ratio_range(thesis_with, thesis_without)
-    lo, hi, ratios = ratio_range(ours_with, ours_without)
-    claim_lo, claim_hi = spec["claim"]
-    finite = np.isfinite(ratios)
-    confirmed = bool(np.all(finite) and np.all(ratios > 1.0))
-    in_range = int(np.sum(finite & (ratios >= claim_lo) & (ratios <= claim_hi)))
+    claim = tracking_comparison(chapter)
+    claim_lo, claim_hi = claim.range
+    outcome = comparison_outcome(claim, {"adaptive": adaptive,
+                                         "no_compensation": none})
     lines += ["", f"Claim ({spec['section']}): with compensation the max errors "
               f"are {claim_lo:g}–{claim_hi:g}× smaller (the thesis' own tables: "
               f"{thesis_lo:.2f}–{thesis_hi:.2f}×). Simulation: "
-              f"{lo:.2f}–{hi:.2f}× (per axis: "
-              f"{', '.join(f'{r:.2f}' for r in ratios)}) → {verdict(confirmed)} "
-              f"(compensation smaller on {int(np.sum(ratios > 1.0))}/6 axes; "
-              f"ratio inside {claim_lo:g}–{claim_hi:g}× on {in_range}/6 axes).",
-              ""]
+              f"{outcome_text(outcome, claim_lo, claim_hi)}.", ""]
     summary = {"thesis_with": thesis_with, "thesis_without": thesis_without,
                "simulation_with": ours_with, "simulation_without": ours_without,
                "ratio_thesis": thesis_ratios.tolist(),
-               "ratio_simulation": ratios.tolist(), "claim_range": [claim_lo,
-                                                                    claim_hi],
-               "axes_inside_claim_range": in_range, "confirmed": confirmed}
+               "ratio_simulation": outcome.ratios, "claim_range": [claim_lo,
+                                                                   claim_hi],
+               "axes_inside_claim_range": outcome.axes_inside,
+               "verdict": outcome.level, "confirmed": outcome.confirmed,
+               "claim": comparison_entry(claim, outcome)}
     return lines, summary
 
 
@@ -263,12 +280,13 @@ def chapter_report(chapter, results, quick):
                 "message": r.metrics["message"],
                 "wall_time_s": r.metrics["wall_time_s"]}
         for label, r in results.items()}}
-    for name, section in (("tracking", _tracking_section),
+    for name, section in (("tracking", tracking_section),
                           ("identification", _identification_section),
                           ("unmeasured", _unmeasurable_section)):
         section_lines, section_summary = section(chapter, results)
         lines += section_lines
         summary[name] = section_summary
+    summary["claims"] = [summary["tracking"]["claim"]]
     return lines, summary
 
 

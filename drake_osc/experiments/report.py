@@ -12,6 +12,8 @@ import os
 
 import numpy as np
 
+from drake_osc.experiments.verdicts import ratios as verdict_ratios
+
 # The columns of a max-error row (runs.errors_row), as the thesis' tables.
 AXES = ["e_x [mm]", "e_y [mm]", "e_z [mm]", "e_φx [°]", "e_φy [°]", "e_φz [°]"]
 
@@ -41,9 +43,14 @@ def csv(values, digits=2):
 
 def ratio_range(better, worse):
     """(min, max, per-axis ratios) of worse / better: how many times smaller
-    the better row is."""
-    ratios = np.asarray(worse) / np.asarray(better)
-    return float(np.min(ratios)), float(np.max(ratios)), ratios
+    the better row is. A missing value (NaN, None) or a better value <= 0
+    gives a NaN ratio (verdicts.ratios); min and max are over the finite
+    ratios (NaN if there are none)."""
+    ratios = verdict_ratios(better, worse)
+    finite = ratios[np.isfinite(ratios)]
+    if finite.size == 0:
+        return float("nan"), float("nan"), ratios
+    return float(np.min(finite)), float(np.max(finite)), ratios
 
 
 def joint_table(header, rows):

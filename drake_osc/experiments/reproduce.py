@@ -1,7 +1,7 @@
 """Reproduce every thesis experiment and write one report.
 
     drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N]
-                        [--no-plots] [--report-only]
+                        [--seeds N] [--no-plots] [--report-only]
 
 runs each experiment of drake_osc.experiments.registry.EXPERIMENTS, in its
 order, into DIR/<experiment>/, plots every run directory
@@ -11,8 +11,10 @@ log), then writes
   DIR/results.md     when (UTC), the command, quick or full, the git commit;
                      a summary (status and wall time per experiment); the
                      "Claims" table (experiment, claim, thesis, simulation,
-                     confirmed?); per experiment, its figures and its own
-                     results.md;
+                     confirmed?, verdict: the three levels of
+                     experiments.verdicts where the experiment gives them,
+                     over seeds: the statistics of --seeds N); per
+                     experiment, its figures and its own results.md;
   DIR/reproduce.json the same in machine-readable form.
 
 Claims are read from each experiment's results.json, generically: a "claims"
@@ -21,6 +23,12 @@ one (the preferred form); otherwise every boolean whose key contains
 "confirmed" (at any depth), and every top-level boolean except "quick", with
 the values of sibling keys containing "thesis" / "simulation" as the
 thesis / simulation columns.
+
+`--jobs N` runs the experiments on the sweep engine (drake_osc.loops.engine:
+a LocalCluster of N processes on 127.0.0.1). `--seeds N` (N > 1) also runs
+the tracking and friction comparison claims over N uncertainty seeds
+(experiments.seeds, into DIR/seeds/, resumable) and adds their fraction of
+seeds, Wilson interval, ratio percentiles and verdict to the claims table.
 
 An experiment that raises is reported (status "error", the traceback in
 DIR/<experiment>/error.txt) and the others still run; the command then exits
@@ -32,7 +40,6 @@ report: not the numbers to compare with the thesis).
 import datetime
 import inspect
 import json
-import multiprocessing
 import os
 import platform
 import re
@@ -41,13 +48,15 @@ import subprocess
 import sys
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+
+from drake_osc.loops.engine import Engine
 
 # The source checkout this package was imported from (no git repository when
 # drake_osc is installed from a wheel: git_commit then returns None).
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
+SEEDS_DIR = "seeds"  # reproduce --seeds N: experiments.seeds' outputs
 
 
 # ---------------------------------------------------------------------------
@@ -146,9 +155,11 @@ def _worker(arguments):
 
 
 def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
-              command=None):
+              command=None, seeds=1):
     """Runs the experiments (all, or `only`) into out_dir and writes the report.
-    Returns the summary dict (also written to out_dir/reproduce.json)."""
+    With seeds > 1, also the comparison claims over `seeds` robots
+    (experiments.seeds, into out_dir/seeds/, on `jobs` workers). Returns the
+    summary dict (also written to out_dir/reproduce.json)."""
     registry = experiments()
     names = list(registry)
     if only:
@@ -166,17 +177,31 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     if jobs > 1 and len(tasks) > 1:
         # Longest first (by the previous report's timings in out_dir, unknown
         # ones first), so that the last experiment to start is a short one.
+        # On the sweep engine (drake_osc.loops.engine): a LocalCluster of
+        # `jobs` processes on 127.0.0.1, one experiment per task.
         previous = _previous_wall_times(out_dir)
         order = sorted(tasks, key=lambda task: -previous.get(task[0], 1e9))
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = {task[0]: pool.submit(_worker, task) for task in order}
-            outcomes = [futures[name].result() for name in names]
+        by_name = {}
+        with Engine(workers=jobs) as engine:
+            for index, outcome, error in engine.map(
+                    _worker, [(task,) for task in order], key_prefix="experiment"):
+                name = order[index][0]
+                by_name[name] = outcome if error is None else {
+                    "name": name, "status": "error",
+                    "message": f"{type(error).__name__}: {error}"}
+        outcomes = [by_name[name] for name in names]
     else:
         outcomes = [_worker(task) for task in tasks]
+    if seeds > 1:
+        from drake_osc.experiments.seeds import seed_statistics
+
+        seed_statistics(os.path.join(out_dir, SEEDS_DIR), seeds=seeds, quick=quick,
+                        experiments=names, workers=jobs,
+                        say=_stderr_progress("seeds"))
     header = run_header(quick=quick, command=command or _default_command(
-        out_dir, quick, only, jobs, plots), started=started,
+        out_dir, quick, only, jobs, plots, seeds), started=started,
         wall_time_s=time.perf_counter() - start, jobs=jobs)
+    header["seeds"] = seeds
     return write_report(out_dir, outcomes, header=header)
 
 
@@ -186,7 +211,7 @@ def _previous_wall_times(out_dir):
             for e in previous.get("experiments", []) if "name" in e}
 
 
-def _default_command(out_dir, quick, only, jobs, plots):
+def _default_command(out_dir, quick, only, jobs, plots, seeds=1):
     words = ["drake-osc", "reproduce"] + (["--quick"] if quick else []) + \
         ["--out", out_dir]
     for name in only or []:
@@ -195,6 +220,8 @@ def _default_command(out_dir, quick, only, jobs, plots):
         words += ["--jobs", str(jobs)]
     if not plots:
         words.append("--no-plots")
+    if seeds != 1:
+        words += ["--seeds", str(seeds)]
     return shlex.join(words)
 
 
@@ -374,6 +401,8 @@ def extract_claims(summary, default_label="claim"):
                 "thesis": format_value(item.get("thesis")),
                 "simulation": format_value(item.get("simulation")),
                 "confirmed": _as_bool(item.get("confirmed")),
+                # the claim's id and three-level verdict, when it has them
+                **{key: item[key] for key in ("id", "verdict") if item.get(key)},
             })
         return claims
     claims = []
@@ -391,6 +420,8 @@ def extract_claims(summary, default_label="claim"):
                             "thesis": thesis,
                             "simulation": simulation,
                             "confirmed": value,
+                            **({"verdict": node["verdict"]} if isinstance(
+                                node.get("verdict"), str) else {}),
                         })
                 elif isinstance(value, (dict, list)):
                     walk(value, path + [key])
@@ -424,7 +455,9 @@ def _read_json(path):
         return None
 
 
-_VERDICT = re.compile(r"\*\*(not )?confirmed\*\*", re.IGNORECASE)
+# **confirmed**, **not confirmed**, and the three levels of
+# experiments.verdicts (**confirmed, within ...**, **direction confirmed, ...**).
+_VERDICT = re.compile(r"\*\*(not |direction )?confirmed[^*]*\*\*", re.IGNORECASE)
 
 
 def stated_verdicts(markdown):
@@ -452,6 +485,24 @@ def _cell(text):
 
 def _confirmed_text(value):
     return {True: "yes", False: "**no**", None: "?"}[value]
+
+
+def _verdict_text(claim):
+    """A claim's verdict: its three-level one (experiments.verdicts) if the
+    experiment gave it, else confirmed / not confirmed."""
+    if claim.get("verdict"):
+        return claim["verdict"]
+    return {True: "confirmed", False: "not confirmed", None: "?"}[claim["confirmed"]]
+
+
+def _seed_claims(out_dir, header):
+    """{(experiment, claim id): seed statistics} of out_dir/seeds/results.json
+    (experiments.seeds) when the header's run had --seeds > 1, else {}."""
+    if (header.get("seeds") or 1) <= 1:
+        return {}
+    results = _read_json(os.path.join(out_dir, SEEDS_DIR, "results.json")) or {}
+    return {(c.get("experiment"), c.get("id")): c
+            for c in results.get("claims", []) if isinstance(c, dict)}
 
 
 def _shorten(text, limit=100):
@@ -511,6 +562,10 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
              f"- Git commit: {commit_text}",
              (f"- drake {h.get('drake')}, Python {h.get('python')}, "
               f"{h.get('cpus')} CPUs, {h.get('jobs', 1)} job(s) in parallel"),
+             (f"- Seeds: the comparison claims also over {h['seeds']} robots "
+              f"([{SEEDS_DIR}/results.md]({SEEDS_DIR}/results.md))"
+              if (h.get("seeds") or 1) > 1 else
+              "- Seeds: one robot (uncertainty seed 2007; `--seeds N` for N)"),
              (f"- Wall time: {_seconds(h.get('wall_time_s'))}"
               + (f" (load average at the end: {h['load_average']})"
                  if h.get("load_average") else "")), ""]
@@ -519,33 +574,17 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
     if import_errors:
         lines.append("")
 
-    lines += ["## Summary", "",
-              ("| experiment | status | wall time | CPU time | plot time "
-               "| claims confirmed | report |"), "|---|---|---|---|---|---|---|"]
-    for e in experiments:
-        claims = e["claims"]
-        confirmed = sum(1 for c in claims if c["confirmed"] is True)
-        report = (f"[{e['name']}/results.md]({e['name']}/results.md)"
-                  if os.path.isfile(os.path.join(out_dir, e["name"], REPORT))
-                  else "—")
-        status = e["status"] + (f": {_cell(_shorten(e['message']))}"
-                                if e.get("message") else "")
-        lines.append(f"| {e['name']} | {status} | {_seconds(e.get('wall_time_s'))}"
-                     f" | {_seconds(e.get('cpu_time_s'))}"
-                     f" | {_seconds(e.get('plot_time_s'))} | "
-                     f"{confirmed}/{len(claims)} | {report} |")
-    lines += ["", "## Claims", "",
-              "| experiment | claim | thesis | simulation | confirmed? |",
-              "|---|---|---|---|---|"]
-    any_claim = False
+    seed_claims = _seed_claims(out_dir, header)
     for e in experiments:
         for c in e["claims"]:
-            any_claim = True
-            lines.append(f"| {e['name']} | {_cell(c['claim'])} | "
-                         f"{_cell(c['thesis'])} | {_cell(c['simulation'])} | "
-                         f"{_confirmed_text(c['confirmed'])} |")
-    if not any_claim:
-        lines.append("| — | no claims found in any results.json | | | |")
+            c["seeds"] = seed_claims.pop((e["name"], c.get("id")), None)
+    summary["seed_only_claims"] = list(seed_claims.values())  # not in the report
+    lines += ["## Summary", ""]
+    lines += summary_table(experiments, lambda name: (
+        f"{name}/{REPORT}" if os.path.isfile(os.path.join(out_dir, name, REPORT))
+        else None))
+    lines += ["", "## Claims", ""]
+    lines += claims_table(experiments, summary["seed_only_claims"])
     lines += ["", ("Each claim's measured figures and the thesis' values are in "
                    "the experiment's section below."), ""]
     verdicts = [(e["name"], line) for e in experiments
@@ -589,6 +628,96 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         json.dump(summary, f, indent=2, default=str)
         f.write("\n")
     return summary
+
+
+def summary_table(experiments, report_link):
+    """The per-experiment table (status, times, claims confirmed, report) of
+    a summary's experiments; report_link(name) is the link to its report, or
+    None."""
+    lines = [("| experiment | status | wall time | CPU time | plot time "
+              "| claims confirmed | report |"), "|---|---|---|---|---|---|---|"]
+    for e in experiments:
+        claims = e["claims"]
+        confirmed = sum(1 for c in claims if c["confirmed"] is True)
+        link = report_link(e["name"])
+        report = f"[{e['name']}/results.md]({link})" if link else "—"
+        status = e["status"] + (f": {_cell(_shorten(e['message']))}"
+                                if e.get("message") else "")
+        lines.append(f"| {e['name']} | {status} | {_seconds(e.get('wall_time_s'))}"
+                     f" | {_seconds(e.get('cpu_time_s'))}"
+                     f" | {_seconds(e.get('plot_time_s'))} | "
+                     f"{confirmed}/{len(claims)} | {report} |")
+    return lines
+
+
+def claims_table(experiments, seed_only_claims=()):
+    """The claims table: every claim of every experiment (with its seed
+    statistics, claim["seeds"], if any), then the seed claims of
+    experiments not in the summary."""
+    lines = [("| experiment | claim | thesis | simulation | confirmed? | "
+              "verdict | over seeds |"), "|---|---|---|---|---|---|---|"]
+    for e in experiments:
+        for c in e["claims"]:
+            seeds = c.get("seeds")
+            lines.append(f"| {e['name']} | {_cell(c['claim'])} | "
+                         f"{_cell(c['thesis'])} | {_cell(c['simulation'])} | "
+                         f"{_confirmed_text(c['confirmed'])} | "
+                         f"{_cell(_verdict_text(c))} | "
+                         f"{_cell(seeds['text']) if seeds else '—'} |")
+    for seeds in seed_only_claims:
+        lines.append(f"| {seeds.get('experiment')} | {_cell(seeds['claim'])} | "
+                     f"— | — | — | — | {_cell(seeds['text'])} |")
+    if len(lines) == 2:
+        lines.append("| — | no claims found in any results.json | | | | | |")
+    return lines
+
+
+README_BEGIN = "<!-- results: generated by drake-osc reproduce --readme; do not edit -->"
+README_END = "<!-- results: end -->"
+
+
+def readme_results(summary, out_dir):
+    """The generated part of README's results: the provenance line, the
+    per-experiment table and the claims table of a reproduce.json summary,
+    its links relative to the repository (out_dir as the command gave it)."""
+    h = summary["header"]
+    commit = h.get("git_commit")
+    lines = [f"Generated from `{out_dir}/{SUMMARY}`: `{h.get('command')}`, "
+             f"{h.get('mode')} mode, started {h.get('date_utc')}, "
+             f"{_seconds(h.get('wall_time_s'))} on {h.get('cpus')} CPUs "
+             f"(load average at the end: {h.get('load_average') or '—'}), "
+             f"commit {commit[:7] if commit else 'unknown'}"
+             + (" with uncommitted changes" if h.get("git_dirty") else "")
+             + f", drake {h.get('drake')}.", "", "### Per experiment", ""]
+    lines += summary_table(summary["experiments"],
+                           lambda name: f"{out_dir}/{name}/{REPORT}")
+    lines += ["", "### Claims", ""]
+    lines += claims_table(summary["experiments"],
+                          summary.get("seed_only_claims") or ())
+    return lines
+
+
+def check_readme(readme_path):
+    """The text of readme_path; ValueError if it lacks the results markers."""
+    text = _read(readme_path)
+    if text is None:
+        raise ValueError("cannot read it")
+    if README_BEGIN not in text or README_END not in text:
+        raise ValueError(f"no results markers ({README_BEGIN} ... {README_END})")
+    return text
+
+
+def write_readme_results(readme_path, summary, out_dir):
+    """Replaces what lies between README_BEGIN and README_END in readme_path
+    with readme_results(summary, out_dir); ValueError without the markers."""
+    text = check_readme(readme_path)
+    head, rest = text.split(README_BEGIN, 1)
+    _, tail = rest.split(README_END, 1)
+    block = "\n".join(readme_results(summary, out_dir))
+    new = f"{head}{README_BEGIN}\n{block}\n{README_END}{tail}"
+    with open(readme_path, "w", encoding="utf-8") as f:
+        f.write(new)
+    return readme_path
 
 
 def rewrite_report(out_dir, *, command=None):

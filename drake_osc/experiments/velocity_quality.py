@@ -92,17 +92,7 @@ def run(out_dir, *, quick=False, progress=None):
                 analysis.rms_error(pseudo, 0.0).tolist()
             figures[name]["pseudo_velocity_ripple"] = analysis.high_frequency_rms(
                 pseudo, dt, NOISE_BAND_HZ).tolist()
-        smoother = bool(np.all(np.array(figures["observed"]["ripple_rad_s"])
-                               < np.array(figures["filtered"]["ripple_rad_s"])))
-        observed_lag = np.array(figures["observed"]["lag_ms"])
-        filtered_lag = np.array(figures["filtered"]["lag_ms"])
-        moving = np.isfinite(observed_lag) & np.isfinite(filtered_lag)
-        # Remark 6: the observed velocity is not late; the filtered one is.
-        # (A negative "lag" is a lead: the f0 component of an estimate biased
-        # by the model error, e.g. the friction the ch. 3/4 model lacks.)
-        no_lag = bool(np.any(moving)
-                      and np.all(observed_lag[moving] < 0.5)
-                      and np.all(filtered_lag[moving] > 1.0))
+        smoother, no_lag = velocity_verdicts(figures)
         all_smoother &= smoother
         all_no_lag &= no_lag
         summary["runs"][spec.label] = dict(figures, smoother=smoother,
@@ -139,3 +129,36 @@ def run(out_dir, *, quick=False, progress=None):
     summary["no_lag_confirmed"] = all_no_lag
     write_results(out_dir, lines, summary)
     return summary
+
+
+OBSERVED_NOT_LATE_MS = 0.5
+FILTERED_LATE_MS = 1.0
+
+
+def velocity_verdicts(figures):
+    """(smoother, no_lag) of one run from its figures ({"observed": ...,
+    "filtered": ...}, each with per-joint "ripple_rad_s" and "lag_ms"):
+
+    smoother: the observed ripple below the filtered one on every joint
+      (Remark 5); a missing value (None, NaN) fails it;
+    no_lag: on every moving joint (both lags finite; at least one) the
+      observed velocity is not late (< 0.5 ms) and the filtered one is
+      (> 1 ms) (Remark 6). A negative "lag" is a lead: the f0 component of
+      an estimate biased by the model error (e.g. the friction the ch. 3/4
+      model lacks) is early, not late.
+    """
+    def values(name, key):
+        return np.array([np.nan if v is None else v
+                         for v in figures[name][key]], dtype=float)
+
+    observed_ripple = values("observed", "ripple_rad_s")
+    filtered_ripple = values("filtered", "ripple_rad_s")
+    smoother = bool(observed_ripple.size and np.all(np.isfinite(observed_ripple))
+                    and np.all(observed_ripple < filtered_ripple))
+    observed_lag, filtered_lag = values("observed", "lag_ms"), values("filtered",
+                                                                       "lag_ms")
+    moving = np.isfinite(observed_lag) & np.isfinite(filtered_lag)
+    no_lag = bool(np.any(moving)
+                  and np.all(observed_lag[moving] < OBSERVED_NOT_LATE_MS)
+                  and np.all(filtered_lag[moving] > FILTERED_LATE_MS))
+    return smoother, no_lag

@@ -102,11 +102,9 @@ class RunData:
 
 def load_logs(path):
     """{name: (times, data)} from a log.npz written by runner.write_outputs."""
-    with np.load(path) as npz:
-        files = set(npz.files)
-        return {name: (np.asarray(npz[name + ".t"]), np.asarray(npz[name]))
-                for name in files
-                if not name.endswith(".t") and name + ".t" in files}
+    from drake_osc.loops.runner import read_outputs
+
+    return read_outputs(os.path.dirname(path) or ".")[1]
 
 
 def _kinematics():

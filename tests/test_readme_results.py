@@ -1,0 +1,51 @@
+"""README's results tables are generated (`drake-osc reproduce --readme`),
+not typed: they match what the command writes from the committed sample of
+the full run's reproduce.json."""
+
+import json
+import os
+
+import pytest
+
+from drake_osc.experiments import reproduce
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")
+README = os.path.join(ROOT, "README.md")
+
+
+def test_readmes_results_tables_match_the_committed_sample():
+    with open(SAMPLE, encoding="utf-8") as f:
+        sample = json.load(f)
+    with open(README, encoding="utf-8") as f:
+        text = f.read()
+    block = text.split(reproduce.README_BEGIN, 1)[1].split(reproduce.README_END, 1)[0]
+    expected = "\n".join(reproduce.readme_results(sample, "out/reproduce"))
+    assert block.strip("\n") == expected, (
+        "README's results differ from tests/data/reproduce_sample.json: run "
+        "drake-osc reproduce --report-only --out out/reproduce --readme README.md "
+        "and copy out/reproduce/reproduce.json to the sample")
+
+
+def test_write_readme_results_replaces_only_the_marked_block(tmp_path):
+    summary = {"header": {"command": "drake-osc reproduce", "mode": "quick",
+                          "date_utc": "d", "wall_time_s": 1.0, "cpus": 2,
+                          "git_commit": "abcdef0123", "drake": "1.51.1"},
+               "experiments": [{"name": "fake", "status": "ok",
+                                "wall_time_s": 1.0, "claims": [
+                   {"claim": "c", "thesis": "t", "simulation": "s",
+                    "confirmed": False, "verdict": "not confirmed"}]}]}
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\nbefore\n{reproduce.README_BEGIN}\nold\n"
+                      f"{reproduce.README_END}\nafter\n")
+    reproduce.write_readme_results(str(readme), summary, "out/r")
+    text = readme.read_text()
+    assert text.startswith("# x\n\nbefore\n") and text.endswith("\nafter\n")
+    assert "old" not in text
+    assert "| fake | ok | 1.0 s | — | — | 0/1 | [fake/results.md](out/r/fake/results.md) |" \
+        in text
+    assert "| fake | c | t | s | **no** | not confirmed | — |" in text
+    assert "commit abcdef0, drake 1.51.1." in text
+    (tmp_path / "plain.md").write_text("no markers\n")
+    with pytest.raises(ValueError, match="no results markers"):
+        reproduce.write_readme_results(str(tmp_path / "plain.md"), summary, "o")
