@@ -24,6 +24,7 @@ from drake_osc.experiments import (
     friction_ch7,
     gain_vibration,
     tracking_tables,
+    velocity_estimators,
     velocity_quality,
 )
 
@@ -35,4 +36,5 @@ EXPERIMENTS = {
     "friction_ch5": friction_ch5.run,
     "friction_ch6": friction_ch6.run,
     "friction_ch7": friction_ch7.run,
+    "velocity_estimators": velocity_estimators.run,
 }

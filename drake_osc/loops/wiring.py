@@ -9,15 +9,22 @@ Each function adds systems to a DiagramBuilder that already holds the station
 
 import dataclasses
 
+import numpy as np
+
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
+from drake_osc.systems.kalman_velocity import KalmanVelocity
+from drake_osc.systems.levant_differentiator import LevantDifferentiator
+from drake_osc.systems.model_based_kalman import (ModelBasedKalmanVelocity,
+                                                  friction_acceleration_scale)
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
 from drake_osc.systems.reference_source import (TaskReferenceSource,
                                                 connect_reference)
 from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity,
                                                    VelocityObserver)
 
-VELOCITY_SOURCES = ("observer", "backward_difference")
+VELOCITY_SOURCES = ("observer", "backward_difference", "kalman", "levant",
+                    "model_kalman")
 
 # How a loop's returned dict names the logged friction estimates
 # ("<system>.<port>"), for the runner's metrics.
@@ -70,7 +77,13 @@ def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
     estimation_error, integrator (and initial_q_hat_offset_rad if the config
     has one), integrating the force of `force_port`; kind
     "backward_difference": a BackwardDifferenceVelocity at
-    config.filter_cutoff_hz. Returns (name, system, output ports to log,
+    config.filter_cutoff_hz; kind "kalman": a KalmanVelocity, its
+    measurement noise from the scenario's encoders (counts, noise); kind
+    "levant": a LevantDifferentiator (both with their default tuning rules);
+    kind "model_kalman": a ModelBasedKalmanVelocity, integrating the force of
+    `force_port`, its process noise from the Coulomb friction at the start
+    pose (friction_acceleration_scale).
+    Returns (name, system, output ports to log,
     "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
     """
     time_step = parts.control_period()
@@ -83,6 +96,24 @@ def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
             initial_q_hat_offset=getattr(config, "initial_q_hat_offset_rad",
                                          None)))
         builder.Connect(force_port, source.get_input_port_F_command())
+        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
+    elif kind in ("kalman", "levant", "model_kalman"):
+        encoders = parts.scenario.station.encoders
+        noise = dict(counts_per_radian=np.abs(encoders.counts_per_degree)
+                     * 180.0 / np.pi,
+                     noise_std_counts=encoders.noise_std_counts)
+        if kind == "kalman":
+            system = KalmanVelocity(time_step=time_step, **noise)
+        elif kind == "model_kalman":
+            system = ModelBasedKalmanVelocity(
+                time_step=time_step, **noise,
+                unmodelled_acceleration=friction_acceleration_scale(
+                    parts.model.evaluate(parts.q0_measured)))
+        else:
+            system = LevantDifferentiator(time_step=time_step)
+        source = builder.AddNamedSystem(name, system)
+        if kind == "model_kalman":
+            builder.Connect(force_port, source.get_input_port_F_command())
         logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
     else:
         source = builder.AddNamedSystem(name, BackwardDifferenceVelocity(

@@ -134,6 +134,12 @@ class OperationalSpaceState:
             self, _as_vector(qdot, 6, "qdot"))
         return Jdot_qdot
 
+    def coriolis_times_qdot(self, qdot):
+        """C(q, qdot) qdot [N m] at this state's q, qdot in rad/s (Drake's
+        CalcBiasTerm)."""
+        C_qdot, _ = self.model._velocity_products(self, _as_vector(qdot, 6, "qdot"))
+        return C_qdot
+
     def bias(self, xdot):
         """Psi(x, xdot) xdot = J^-T [C(q, qdot) qdot - A J^-1 Jdot qdot] (2.3), (B.6).
 
