@@ -303,6 +303,16 @@ def _mask(times, window):
     return (times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)
 
 
+def _masked_rms(values, mask):
+    """Per-row RMS over the masked samples (metrics.rms); NaNs when the mask
+    selects none."""
+    from drake_osc.loops import metrics as M
+
+    if not np.any(mask):
+        return np.full(values.shape[0], np.nan)
+    return np.asarray(M.rms(values, mask))
+
+
 def _fmt(values, digits=2):
     return ", ".join(f"{v:.{digits}f}" for v in values)
 
@@ -480,8 +490,7 @@ def plot_pseudo_velocity_errors(data, path):
         scaled = np.vstack([error[:3] * 1e3, np.rad2deg(error[3:])])
         window = _window(data)
         mask = _mask(times, window)
-        rms = np.sqrt(np.mean(scaled[:, mask] ** 2, axis=1)) if np.any(mask) \
-            else np.full(6, np.nan)
+        rms = _masked_rms(scaled, mask)
         summary.append(f"{label} RMS {_fmt(rms[:3], 1)} mm/s")
         for i in range(6):
             ax = axes[i % 3, i // 3]
@@ -521,8 +530,7 @@ def plot_velocity_estimate_errors(data, path):
         seen.add(label)
         error = values - _on_grid(t_x, qd_true, times)[:values.shape[0]]
         mask = _mask(times, window)
-        rms = np.sqrt(np.mean(error[:, mask] ** 2, axis=1)) if np.any(mask) \
-            else np.full(6, np.nan)
+        rms = _masked_rms(error, mask)
         summary.append(f"{label}: RMS ≤ {1e3 * np.nanmax(rms):.1f} mrad/s")
         for j in range(6):
             ax = axes[j % 3, j // 3]
