@@ -4,8 +4,10 @@
     drake-osc run NAME|FILE.yaml [--duration S] [--out DIR] [--set key=value ...]
                                  [--plot] [--html] [--meshcat] [--realtime]
                                  [--meshcat-host HOST]
-    drake-osc experiment NAME [--quick] [--out DIR] [--plot]
+    drake-osc experiment NAME [--quick] [--out DIR] [--plot] [--jobs N]
+                              [--scheduler tcp://HOST:PORT]
     drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N] [--seeds N]
+                        [--scheduler tcp://HOST:PORT]
                         [--no-plots] [--report-only] [--readme README.md]
     drake-osc graph NAME|FILE.yaml [--out FILE.svg] [--max-depth N] [--set ...]
     drake-osc plot RUN_DIR [--out DIR]
@@ -82,6 +84,8 @@ def _parser():
                             help="output directory (default: out/experiments/NAME)")
     experiment.add_argument("--plot", action="store_true",
                             help="also plot every run (runs/<label>/*.png)")
+    _add_engine_options(experiment, "its runs on a LocalCluster of N "
+                                    "processes (default 1: in this process)")
     reproduce = commands.add_parser(
         "reproduce", help="run every experiment and write one report")
     reproduce.add_argument("--quick", action="store_true",
@@ -95,6 +99,9 @@ def _parser():
     reproduce.add_argument("--jobs", type=int, default=1,
                            help="experiments run in parallel processes "
                                 "(default 1)")
+    reproduce.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                           help="an existing Dask scheduler, tcp:// or tls:// "
+                                "(default: --jobs' LocalCluster)")
     reproduce.add_argument("--seeds", type=int, default=1, metavar="N",
                            help="also judge the tracking and friction claims "
                                 "over N robots (uncertainty seeds 2007 ... "
@@ -128,6 +135,30 @@ def _parser():
                         help="output HTML file (default: RUN_DIR/replay.html)")
     _add_sweep_parser(commands)
     return parser
+
+
+def _add_engine_options(parser, jobs_help):
+    parser.add_argument("--jobs", type=int, default=1, metavar="N", help=jobs_help)
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="an existing Dask scheduler, tcp:// or tls:// "
+                             "(the sweep's engine, drake_osc.loops.engine)")
+
+
+def _engine_of(args):
+    """The Engine of --jobs / --scheduler (checked here, before anything is
+    simulated), or None for --jobs 1 without a scheduler."""
+    from drake_osc.loops.engine import Engine
+    from drake_osc.loops.scenario import ScenarioError
+
+    if args.jobs < 1:
+        raise ScenarioError(f"--jobs {args.jobs}: must be >= 1")
+    if args.scheduler is not None:
+        if args.jobs != 1:
+            raise ScenarioError("--jobs applies to the embedded LocalCluster "
+                                "only (the scheduler's cluster has its own "
+                                "workers)")
+        return Engine(scheduler=args.scheduler)
+    return Engine(workers=args.jobs) if args.jobs > 1 else None
 
 
 def _add_sweep_parser(commands):
@@ -213,9 +244,16 @@ def _experiment(args):
     if args.name not in EXPERIMENTS:
         raise ScenarioError(f"unknown experiment {args.name!r}; known: "
                             f"{', '.join(EXPERIMENTS)}")
+    engine = _engine_of(args)
     out_dir = args.out or os.path.join("out", "experiments", args.name)
     with claim_output_dir(out_dir), _StopOnSignals():
-        EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
+        if engine is None:
+            EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
+        else:
+            from drake_osc.experiments.runs import on_engine
+
+            with engine, on_engine(engine):
+                EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
         if args.plot:
             _, notes = plot_experiment(out_dir, progress=_say)
             for note in notes:
@@ -420,8 +458,7 @@ def _reproduce(args, argv):
     from drake_osc.experiments.reproduce import reproduce, rewrite_report
     from drake_osc.loops.scenario import ScenarioError
 
-    if args.jobs < 1:
-        raise ScenarioError(f"--jobs {args.jobs}: must be >= 1")
+    _engine_of(args)  # checks --jobs and --scheduler (starts nothing)
     if args.seeds < 1:
         raise ScenarioError(f"--seeds {args.seeds}: must be >= 1")
     if args.readme:
@@ -451,7 +488,7 @@ def _reproduce(args, argv):
             summary = reproduce(out_dir, quick=args.quick,
                                 only=args.only or None, jobs=args.jobs,
                                 plots=not args.no_plots, command=command,
-                                seeds=args.seeds)
+                                seeds=args.seeds, scheduler=args.scheduler)
     if args.readme:
         from drake_osc.experiments.reproduce import write_readme_results
 

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from drake_osc.experiments import velocity_estimators
+from drake_osc.experiments import velocity_estimators, verdicts
 from drake_osc.loops import runner
 from drake_osc.loops.scenario import load_scenario
 from drake_osc.loops.wiring import VELOCITY_SOURCES
@@ -32,10 +32,13 @@ def test_replay_of_the_logged_samples_is_the_closed_loop_estimate(kind):
 def test_quick_mode_reports_every_source(tmp_path):
     start = time.perf_counter()
     summary = velocity_estimators.run(str(tmp_path), quick=True)
-    assert time.perf_counter() - start < 60.0  # ~13 s here
+    assert time.perf_counter() - start < 150.0  # ~45 s here (12 runs of 3 s)
     assert summary["quick"] is True
+    assert set(summary["cases"]) == {"f0.5", "f0.5_payload"}
     case = summary["cases"]["f0.5"]
-    assert set(case["open_loop"]) == set(VELOCITY_SOURCES)
+    assert set(case["open_loop"]) == set(velocity_estimators.SOURCES)
+    # the ch. 5 observer: replayed, or its own run, and said which
+    assert case["open_loop"]["observer_ch5"]["data"] == case["ch5_data"]
     for kind, figures in case["open_loop"].items():
         for key in ("rms_error_rad_s", "bias_rad_s", "ripple_rad_s"):
             assert len(figures[key]) == 6 and np.all(np.isfinite(figures[key]))
@@ -45,10 +48,46 @@ def test_quick_mode_reports_every_source(tmp_path):
     np.testing.assert_allclose(
         case["open_loop"]["observer"]["rms_error_rad_s"],
         case["closed_loop"]["observer"]["rms_error_rad_s"], rtol=1e-12)
-    assert set(case["closed_loop"]) == set(VELOCITY_SOURCES)
+    assert set(case["closed_loop"]) == set(velocity_estimators.SOURCES)
+    assert all(e["status"] == "ok" for e in case["closed_loop"].values())
     text = (tmp_path / "results.md").read_text()
     for kind in VELOCITY_SOURCES:
         assert f"| f0.5 | {kind} |" in text
+    # Remarks 5-6: one three-level claim per thesis observer, alternative
+    claims = summary["claims"]
+    assert len(claims) == 2 * 2 * len(velocity_estimators.ALTERNATIVES)
+    assert {c["verdict"] for c in claims} <= set(verdicts.LEVELS)
+    assert all(set(c["per_case"]) == {"f0.5", "f0.5_payload"} for c in claims)
+    # README's section: a row per case and source, the figures, a paragraph
+    readme = summary["readme"]
+    rows = [line for line in readme["lines"] if line.startswith("| f0.5")]
+    assert len(rows) == 2 * len(velocity_estimators.SOURCES)
+    assert "quick runs" in readme["lines"][0]
+    assert [f["path"] for f in readme["figures"]] == [
+        "error_f0.5.png", "error_f0.5_payload.png"]
     assert os.path.isfile(tmp_path / case["figure"])
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["cases"]["f0.5"]["figure"] == case["figure"]
+
+
+def test_remark_outcomes_on_hand_made_figures():
+    def figures(ripple, lag):
+        return {"ripple_rad_s": ripple, "lag_ms": lag}
+    case = {"observer": figures([1.0] * 6, [0.1, 0.2, None, 0.3, 0.1, 0.4]),
+            "kalman": figures([2.0] * 6, [1.0, 1.0, 1.0, None, 1.0, 1.0]),
+            "levant": figures([2.0] * 5 + [0.5], [0.6, 0.7, 0.8, 0.9, 0.05, 1.0])}
+    five, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
+    assert five.level == verdicts.CONFIRMED  # lower on 6/6, no size claimed
+    assert six.level == verdicts.CONFIRMED  # 4 moving joints, all < 0.5 ms
+    assert six.axes_smaller == 4 and "2 axis value(s)" in six.reason
+    five, six = velocity_estimators.remark_outcomes(case, "observer", "levant")
+    assert five.level == verdicts.NOT_CONFIRMED and five.axes_smaller == 5
+    assert six.level == verdicts.NOT_CONFIRMED  # J5: 0.1 vs 0.05
+    case["observer"]["lag_ms"] = [0.6, 0.6, None, 0.3, 0.1, 0.4]
+    _, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
+    assert six.level == verdicts.DIRECTION  # smaller, but not < 0.5 ms
+    assert verdicts.weakest([verdicts.CONFIRMED, verdicts.DIRECTION]) == \
+        verdicts.DIRECTION
+    assert verdicts.weakest([]) == verdicts.NOT_CONFIRMED
+    assert verdicts.bound_claim([None] * 2, [1.0, 1.0], 0.5).reason == \
+        "no axis measured"

@@ -25,7 +25,9 @@ the values of sibling keys containing "thesis" / "simulation" as the
 thesis / simulation columns.
 
 `--jobs N` runs the experiments on the sweep engine (drake_osc.loops.engine:
-a LocalCluster of N processes on 127.0.0.1). `--seeds N` (N > 1) also runs
+a LocalCluster of N processes on 127.0.0.1); `--scheduler ADDRESS` on an
+existing Dask cluster (tcp:// or tls:// only), each experiment a task whose
+report files come back to DIR (its runs' logs stay on the worker's disk). `--seeds N` (N > 1) also runs
 the tracking and friction comparison claims over N uncertainty seeds
 (experiments.seeds, into DIR/seeds/, resumable) and adds their fraction of
 seeds, Wilson interval, ratio percentiles and verdict to the claims table.
@@ -149,17 +151,58 @@ def run_one(name, experiment_dir, *, quick, plots=True):
     return outcome
 
 
+RETURNED_FILE_BYTES = 50_000_000  # a worker returns its report files up to this
+
+
 def _worker(arguments):
+    """run_one on an engine's worker; the outcome also carries the
+    experiment's own top-level files (results.md, results.json, its figures,
+    error.txt; not runs/) as {"name": bytes}, so that an existing cluster
+    whose workers have their own disks still gives this process the report
+    (the runs' logs stay on the worker)."""
     name, experiment_dir, quick, plots = arguments
-    return run_one(name, experiment_dir, quick=quick, plots=plots)
+    outcome = run_one(name, experiment_dir, quick=quick, plots=plots)
+    files = {}
+    listed = os.listdir(experiment_dir) if os.path.isdir(experiment_dir) else []
+    for filename in sorted(listed):
+        path = os.path.join(experiment_dir, filename)
+        if os.path.isfile(path) and not filename.startswith(".") and \
+                os.path.getsize(path) <= RETURNED_FILE_BYTES:
+            with open(path, "rb") as f:
+                files[filename] = f.read()
+    return dict(outcome, returned_files=files)
+
+
+def _keep_returned_files(experiment_dir, outcome):
+    """Writes the files a worker returned (_worker) into experiment_dir
+    where they differ (on this machine's LocalCluster they are the same
+    files); returns the outcome without them."""
+    from drake_osc.common.files import write_atomically
+
+    files = outcome.pop("returned_files", None) or {}
+    if files:
+        os.makedirs(experiment_dir, exist_ok=True)
+    for filename, data in files.items():
+        path = os.path.join(experiment_dir, filename)
+        try:
+            with open(path, "rb") as f:
+                if f.read() == data:
+                    continue
+        except OSError:
+            pass
+        write_atomically(path, lambda f, data=data: f.write(data), mode="wb")
+    return outcome
 
 
 def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
-              command=None, seeds=1):
+              command=None, seeds=1, scheduler=None):
     """Runs the experiments (all, or `only`) into out_dir and writes the report.
     With seeds > 1, also the comparison claims over `seeds` robots
-    (experiments.seeds, into out_dir/seeds/, on `jobs` workers). Returns the
-    summary dict (also written to out_dir/reproduce.json)."""
+    (experiments.seeds, into out_dir/seeds/, on `jobs` workers). With
+    `scheduler` (tcp:// or tls://, engine.check_scheduler_address) the
+    experiments (and the seed runs) are tasks of that existing Dask cluster
+    instead of a LocalCluster of `jobs`. Returns the summary dict (also
+    written to out_dir/reproduce.json)."""
     registry = experiments()
     names = list(registry)
     if only:
@@ -174,7 +217,12 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     started = datetime.datetime.now(datetime.timezone.utc)
     start = time.perf_counter()
     tasks = [(n, os.path.join(out_dir, n), quick, plots) for n in names]
-    if jobs > 1 and len(tasks) > 1:
+    engine = None
+    if scheduler is not None:
+        engine = Engine(scheduler=scheduler)  # checks the address
+    elif jobs > 1 and len(tasks) > 1:
+        engine = Engine(workers=jobs)
+    if engine is not None:
         # Longest first (by the previous report's timings in out_dir, unknown
         # ones first), so that the last experiment to start is a short one.
         # On the sweep engine (drake_osc.loops.engine): a LocalCluster of
@@ -182,11 +230,12 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
         previous = _previous_wall_times(out_dir)
         order = sorted(tasks, key=lambda task: -previous.get(task[0], 1e9))
         by_name = {}
-        with Engine(workers=jobs) as engine:
+        with engine:
             for index, outcome, error in engine.map(
                     _worker, [(task,) for task in order], key_prefix="experiment"):
                 name = order[index][0]
-                by_name[name] = outcome if error is None else {
+                by_name[name] = _keep_returned_files(
+                    order[index][1], outcome) if error is None else {
                     "name": name, "status": "error",
                     "message": f"{type(error).__name__}: {error}"}
         outcomes = [by_name[name] for name in names]
@@ -196,12 +245,14 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
         from drake_osc.experiments.seeds import seed_statistics
 
         seed_statistics(os.path.join(out_dir, SEEDS_DIR), seeds=seeds, quick=quick,
-                        experiments=names, workers=jobs,
+                        experiments=names,
+                        workers=None if scheduler else jobs, scheduler=scheduler,
                         say=_stderr_progress("seeds"))
     header = run_header(quick=quick, command=command or _default_command(
-        out_dir, quick, only, jobs, plots, seeds), started=started,
+        out_dir, quick, only, jobs, plots, seeds, scheduler), started=started,
         wall_time_s=time.perf_counter() - start, jobs=jobs)
     header["seeds"] = seeds
+    header["scheduler"] = scheduler
     return write_report(out_dir, outcomes, header=header)
 
 
@@ -211,7 +262,8 @@ def _previous_wall_times(out_dir):
             for e in previous.get("experiments", []) if "name" in e}
 
 
-def _default_command(out_dir, quick, only, jobs, plots, seeds=1):
+def _default_command(out_dir, quick, only, jobs, plots, seeds=1,
+                     scheduler=None):
     words = ["drake-osc", "reproduce"] + (["--quick"] if quick else []) + \
         ["--out", out_dir]
     for name in only or []:
@@ -222,6 +274,8 @@ def _default_command(out_dir, quick, only, jobs, plots, seeds=1):
         words.append("--no-plots")
     if seeds != 1:
         words += ["--seeds", str(seeds)]
+    if scheduler is not None:
+        words += ["--scheduler", scheduler]
     return shlex.join(words)
 
 
@@ -543,6 +597,9 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         entry = dict(outcome, status=status,
                      claims=extract_claims(results, label) if results else [],
                      quick=(results or {}).get("quick"))
+        if isinstance((results or {}).get("readme"), dict):
+            # what README's generated results show of it (readme_results)
+            entry["readme"] = results["readme"]
         experiments.append(entry)
     summary = {"header": header, "experiments": experiments,
                "import_errors": import_errors}
@@ -582,7 +639,7 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
     lines += ["## Summary", ""]
     lines += summary_table(experiments, lambda name: (
         f"{name}/{REPORT}" if os.path.isfile(os.path.join(out_dir, name, REPORT))
-        else None))
+        else None), h.get("mode"))
     lines += ["", "## Claims", ""]
     lines += claims_table(experiments, summary["seed_only_claims"])
     lines += ["", ("Each claim's measured figures and the thesis' values are in "
@@ -630,10 +687,11 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
     return summary
 
 
-def summary_table(experiments, report_link):
+def summary_table(experiments, report_link, mode=None):
     """The per-experiment table (status, times, claims confirmed, report) of
     a summary's experiments; report_link(name) is the link to its report, or
-    None."""
+    None. An experiment whose runs were quick in a report of another `mode`
+    (a full one) is marked "(quick runs)"."""
     lines = [("| experiment | status | wall time | CPU time | plot time "
               "| claims confirmed | report |"), "|---|---|---|---|---|---|---|"]
     for e in experiments:
@@ -643,6 +701,8 @@ def summary_table(experiments, report_link):
         report = f"[{e['name']}/results.md]({link})" if link else "—"
         status = e["status"] + (f": {_cell(_shorten(e['message']))}"
                                 if e.get("message") else "")
+        if e.get("quick") and mode == "full":
+            status += " (quick runs)"
         lines.append(f"| {e['name']} | {status} | {_seconds(e.get('wall_time_s'))}"
                      f" | {_seconds(e.get('cpu_time_s'))}"
                      f" | {_seconds(e.get('plot_time_s'))} | "
@@ -689,12 +749,74 @@ def readme_results(summary, out_dir):
              f"commit {commit[:7] if commit else 'unknown'}"
              + (" with uncommitted changes" if h.get("git_dirty") else "")
              + f", drake {h.get('drake')}.", "", "### Per experiment", ""]
+    for merged in summary.get("merged") or ():
+        lines += [f"{merged['experiment']}: merged from "
+                  f"`{merged['command']}`, {merged['mode']} mode, started "
+                  f"{merged['date_utc']}, commit "
+                  f"{(merged.get('git_commit') or 'unknown')[:7]}"
+                  + (" with uncommitted changes" if merged.get("git_dirty")
+                     else "") + f" ({merged['why']}).", ""]
     lines += summary_table(summary["experiments"],
-                           lambda name: f"{out_dir}/{name}/{REPORT}")
+                           lambda name: f"{out_dir}/{name}/{REPORT}",
+                           h.get("mode"))
     lines += ["", "### Claims", ""]
     lines += claims_table(summary["experiments"],
                           summary.get("seed_only_claims") or ())
+    lines += ["", "### In short", ""] + claims_by_verdict(summary["experiments"])
+    for e in summary["experiments"]:
+        section = e.get("readme")
+        if not isinstance(section, dict):
+            continue
+        lines += ["", f"### {section.get('title') or e['name']}", ""]
+        lines += list(section.get("lines") or [])
+        for figure in section.get("figures") or ():
+            lines += ["", f"![{figure['title']}]({out_dir}/{e['name']}/"
+                          f"{figure['path']})"]
     return lines
+
+
+def claims_by_verdict(experiments):
+    """One bullet per verdict (the three levels first, then the two-level
+    ones), listing its claims by experiment: README's summary in words,
+    generated from the claims table so that it cannot disagree with it."""
+    from drake_osc.experiments.verdicts import CONFIRMED, DIRECTION, NOT_CONFIRMED
+
+    order = [CONFIRMED, "confirmed", DIRECTION, NOT_CONFIRMED, "not confirmed"]
+    groups = {}
+    for e in experiments:
+        for c in e["claims"]:
+            groups.setdefault(_verdict_text(c), []).append((e["name"], c["claim"]))
+    lines = []
+    for verdict in sorted(groups, key=lambda v: (order.index(v) if v in order
+                                                 else len(order), v)):
+        claims = groups[verdict]
+        lines.append(f"- **{verdict}** ({len(claims)}): " + "; ".join(
+            f"{_cell(claim)} ({name})" for name, claim in claims) + ".")
+    return lines or ["- no claims"]
+
+
+def merge_into_summary(summary, other, *, why):
+    """`summary` (a reproduce.json) with the experiments of `other` (another
+    reproduce.json, e.g. a --quick --only run) in place of, or after, its
+    own, each recorded in summary["merged"] with other's provenance and
+    `why`: how README's sample combines a full run with a newer experiment
+    (tests/data/merge_reproduce_sample.py)."""
+    merged = dict(summary, experiments=list(summary["experiments"]),
+                  merged=[m for m in summary.get("merged") or ()])
+    h = other["header"]
+    for entry in other["experiments"]:
+        names = [e["name"] for e in merged["experiments"]]
+        if entry["name"] in names:
+            merged["experiments"][names.index(entry["name"])] = entry
+        else:
+            merged["experiments"].append(entry)
+        merged["merged"] = [m for m in merged["merged"]
+                            if m["experiment"] != entry["name"]] + [{
+            "experiment": entry["name"], "command": h.get("command"),
+            "mode": h.get("mode"), "date_utc": h.get("date_utc"),
+            "git_commit": h.get("git_commit"), "git_dirty": h.get("git_dirty"),
+            "why": why}]
+    return merged
 
 
 def check_readme(readme_path):

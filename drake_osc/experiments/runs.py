@@ -8,8 +8,10 @@ read what every experiment reads of a run: the quick-mode overrides, a time
 window of a log, the max tracking errors of its metrics.
 """
 
+import contextlib
 import dataclasses as dc
 import os
+import tempfile
 
 import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
@@ -53,12 +55,85 @@ def previous_result(run_dir, scenario):
     return runner.RunResult(metrics, logs, runner.build(scenario))
 
 
+_ENGINE = []  # the engine of on_engine, innermost last
+
+
+@contextlib.contextmanager
+def on_engine(engine):
+    """While active, run_specs simulates the runs it does not reuse as tasks
+    of `engine` (a drake_osc.loops.engine.Engine: a LocalCluster or an
+    existing Dask scheduler, the sweep's), in parallel, instead of one after
+    the other in this process: `drake-osc experiment NAME --jobs N` or
+    `--scheduler ADDRESS`. Each task carries the resolved scenario as YAML
+    and returns the run's metrics and log (simulate_run_task); this process
+    writes them to out_dir/runs/<label>/ as a serial run does, so the
+    experiment reads the same files either way."""
+    _ENGINE.append(engine)
+    try:
+        yield engine
+    finally:
+        _ENGINE.pop()
+
+
+def simulate_run_task(scenario_yaml, name):
+    """One run on an engine's worker: {"metrics.json", "log.npz"} as bytes
+    (runner.run writing into a temporary directory of the worker)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    from drake_osc.loops.scenario import Scenario
+
+    scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
+    with tempfile.TemporaryDirectory(prefix="drake_osc_run_") as directory:
+        runner.run(scenario, name=name, out_dir=directory)
+        files = {}
+        for filename in ("metrics.json", "log.npz"):
+            with open(os.path.join(directory, filename), "rb") as f:
+                files[filename] = f.read()
+    return files
+
+
+def _run_on_engine(engine, pending, out_dir, progress):
+    """Simulates the (spec, scenario) pairs `pending` as tasks of `engine`
+    and writes each run's outputs; a task that fails raises here (a run
+    that fails while simulating is a result, status "unstable"/"error")."""
+    if progress:
+        progress(f"{len(pending)} run(s) on {engine.description}")
+    tasks = [(yaml_dump_typed(scenario), spec.scenario)
+             for spec, scenario in pending]
+    for index, files, error in engine.map(simulate_run_task, tasks,
+                                          key_prefix="experiment-run"):
+        spec, scenario = pending[index]
+        if error is not None:
+            raise RuntimeError(f"{spec.label}: the engine's task failed "
+                               f"({type(error).__name__}: {error})")
+        run_dir = os.path.join(out_dir, "runs", spec.label)
+        os.makedirs(run_dir, exist_ok=True)
+        for filename, data in files.items():
+            write_atomically(os.path.join(run_dir, filename),
+                             lambda f, data=data: f.write(data), mode="wb")
+        write_atomically(os.path.join(run_dir, "scenario.yaml"),
+                         lambda f, text=tasks[index][0]: f.write(text))
+        if progress:
+            progress(f"{spec.label}: done on the engine")
+
+
 def run_specs(specs, out_dir, *, quick, progress=None):
     """Runs each spec; returns {label: RunResult}; writes each run's outputs.
 
     A run whose directory already holds its finished results (same resolved
     scenario) is not simulated again (previous_result). A run stopped by a
-    stop request raises runner.RunInterrupted once its outputs are written."""
+    stop request raises runner.RunInterrupted once its outputs are written.
+    Inside on_engine(engine), the runs not reused are simulated as the
+    engine's tasks, then read back like reused ones."""
+    if _ENGINE:
+        pending = []
+        for spec in specs:
+            scenario = load_scenario(spec.scenario, spec.overrides)
+            if previous_result(os.path.join(out_dir, "runs", spec.label),
+                               scenario) is None:
+                pending.append((spec, scenario))
+        if pending:
+            _run_on_engine(_ENGINE[-1], pending, out_dir, progress)
     results = {}
     for spec in specs:
         scenario = load_scenario(spec.scenario, spec.overrides)

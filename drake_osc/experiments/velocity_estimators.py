@@ -8,21 +8,42 @@ steady-state Kalman filter on a constant-acceleration model
 (systems.kalman_velocity), Levant's second-order differentiator
 (systems.levant_differentiator) and the model-based Kalman filter
 (systems.model_based_kalman, nominal dynamics + applied force, friction
-unmodelled).
+unmodelled), and the ch. 5 observer ("observer_ch5": the same observer with
+the friction estimate f̂ of a FrictionAdapter, law "observed" (5.53), K_ad =
+500, θ̂(0) = 0, in (5.2); the thesis' own answer to the friction bias).
 
 Open loop: the robust observer-controller (ch4_roc) tracks the circle once
 per case; every source is then fed the SAME logged encoder samples (and the
 sources that integrate the dynamics the same logged force command) in a
 replay diagram (a zero-order hold of the logged q_measured and F_command,
 OperationalSpaceDynamics, the sources wired by wiring.add_velocity_source,
-exactly as in a loop), so every estimator sees identical data. Closed loop:
-ch4_roc with each source driving the controller, its gains unchanged. Per
+exactly as in a loop), so every estimator sees identical data; observer_ch5
+is replayed with its own adapter (fed the same q_measured, opspace and its
+own q̂̇, as loops.wiring.attach_observer_friction_adapter wires it), so its f̂
+is adapted on the same samples from θ̂(0) = 0. Closed loop: ch4_roc with each
+source driving the controller, its gains unchanged; for observer_ch5 the
+ch. 5 loop (!AdaptiveObserverController with ch4_roc's gains and trajectory:
+f̂ enters the observer (5.2) AND the controller (5.24), so its tracking
+errors also carry the friction compensation). Cases: the circle at 0.5 and
+0.1 Hz under ±10 % parametric error (seed 2007), with 1 count of encoder
+noise at 0.5 Hz, and with the 1.5 kg payload (the *_payload scenarios'
+station.payload.mass_kg) at 0.5 and 0.1 Hz. Per
 source and joint: RMS error against the true velocity, bias (mean error),
 lag at the task frequency (from the phase of its f0 component over whole
 periods; "–" for a joint moving less than 5 mrad/s at f0, or with less than
 a period), ripple (RMS of the error above 20 Hz), and the measured cost in
 µs per tick (pydrake, one system stepped alone: output + discrete update,
-the shared opspace evaluation not included).
+the shared opspace evaluation not included; observer_ch5: observer +
+adapter).
+
+The thesis' Remarks 5 ("less noisy") and 6 ("no delay") are judged for the
+thesis' observers (ch. 3/4 and ch. 5) against each alternative, open loop,
+in every case (remark_claims, experiments.verdicts' three levels, the
+weakest case deciding): Remark 5, the observer's ripple below the
+alternative's on every joint (the thesis states no size: range 1–∞);
+Remark 6, the observer's |lag| below the alternative's on every moving
+joint (direction) and below 0.5 ms (velocity_quality's "not late": the
+magnitude of "no delay").
 """
 
 import dataclasses as dc
@@ -37,18 +58,42 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_osc.experiments.report import csv, write_results
 from drake_osc.experiments.runs import RunSpec, after, errors_row, run_specs
+from drake_osc.experiments.velocity_quality import OBSERVED_NOT_LATE_MS
+from drake_osc.experiments.verdicts import (CONFIRMED, NOT_CONFIRMED,
+                                            bound_claim, ratio_claim, weakest)
+from drake_osc.loops.scenario import load_scenario
 from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_opspace,
                                     add_velocity_source)
 from drake_osc.math import signals as analysis
+from drake_osc.systems.friction_adapter import (FrictionAdapter,
+                                                thesis_adaptation_config)
 
 SCENARIO = "ch4_roc"
 NOISE_BAND_HZ = 20.0  # above the circle's harmonics: "ripple"
 MIN_LAG_AMPLITUDE = 0.005  # rad/s at f0
 TIMING_TICKS = 1000
-FORCE_KINDS = ("observer", "model_kalman")  # the sources that take F_command
-# (label, frequency [Hz], extra overrides); the quick mode runs the first.
+CH5 = "observer_ch5"  # the ch. 5 observer with its friction estimate f̂
+SOURCES = VELOCITY_SOURCES + (CH5,)
+FORCE_KINDS = ("observer", "model_kalman", CH5)  # those that take F_command
+THESIS_OBSERVERS = ("observer", CH5)  # the claimants of Remarks 5-6
+ALTERNATIVES = tuple(k for k in SOURCES if k not in THESIS_OBSERVERS)
+PAYLOAD = ["station.payload.mass_kg=1.5"]  # diagrams/*_payload.yaml
+# (label, frequency [Hz], extra overrides); the quick mode runs QUICK_CASES.
 CASES = (("f0.5", 0.5, []), ("f0.1", 0.1, []),
-         ("f0.5_noise", 0.5, ["station.encoders.noise_std_counts=1.0"]))
+         ("f0.5_noise", 0.5, ["station.encoders.noise_std_counts=1.0"]),
+         ("f0.5_payload", 0.5, PAYLOAD), ("f0.1_payload", 0.1, PAYLOAD))
+QUICK_CASES = ("f0.5", "f0.5_payload")
+CH5_GAINS = ("k_nd", "k", "k_s", "k_i", "integrator", "estimation_error")
+
+
+def ch5_controller_override():
+    """The --set of the closed-loop observer_ch5 run: the ch. 5 loop
+    (!AdaptiveObserverController, the thesis' law "observed" defaults) with
+    ch4_roc's own gains, read from the scenario (not typed here)."""
+    config = load_scenario(SCENARIO).controller
+    fields = ", ".join(f"{name}: {getattr(config, name)!r}".replace("'", "")
+                       for name in CH5_GAINS)
+    return f"controller=!AdaptiveObserverController {{{fields}}}"
 
 
 def _hold(t, values):
@@ -66,9 +111,11 @@ class _ReplayStation:
 
 
 def replay_estimates(result, kinds=VELOCITY_SOURCES):
-    """({kind: (6, n) joint-velocity estimate}, t) of each source fed the
-    logged q_measured (and, for the observer, controller.F_command) of the
-    closed-loop RunResult `result`, on the log's sample times."""
+    """({kind: (6, n) joint-velocity estimate}, t, {kind: system}) of each
+    source fed the logged q_measured (and, for those of FORCE_KINDS,
+    controller.F_command) of the closed-loop RunResult `result`, on the log's
+    sample times. observer_ch5's system is (observer, friction adapter), and
+    its f̂ is in the estimates as "observer_ch5.f_hat"."""
     t, q = result.logs["q_measured"]
     parts = result.loop.parts
     builder = DiagramBuilder()
@@ -89,10 +136,28 @@ def replay_estimates(result, kinds=VELOCITY_SOURCES):
         if kind in FORCE_KINDS and force is None:
             continue
         _, system, _, estimate = add_velocity_source(
-            builder, parts, kind, config, opspace, force, name=kind)
+            builder, parts, "observer" if kind == CH5 else kind, config,
+            opspace, force, name=kind)
         systems[kind] = system
         loggers[kind] = LogVectorOutput(
             system.GetOutputPort(estimate.split(".", 1)[1]), builder, period)
+        if kind == CH5:
+            # wiring.attach_observer_friction_adapter without a controller
+            adapter = builder.AddNamedSystem(f"{kind}_friction_adapter",
+                                             FrictionAdapter(
+                thesis_adaptation_config("observed"),
+                time_step=parts.control_period()))
+            builder.Connect(station.GetOutputPort("q_measured"),
+                            adapter.get_input_port_q_measured())
+            builder.Connect(opspace.get_output_port_opspace(),
+                            adapter.get_input_port_opspace())
+            builder.Connect(system.get_output_port_qdot_hat(),
+                            adapter.get_input_port_qdot_hat())
+            builder.Connect(adapter.get_output_port_f_hat(),
+                            system.get_input_port_f_hat())
+            systems[kind] = (system, adapter)
+            loggers[f"{kind}.f_hat"] = LogVectorOutput(
+                adapter.get_output_port_f_hat(), builder, period)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.AdvanceTo(t[-1])
@@ -104,35 +169,49 @@ def replay_estimates(result, kinds=VELOCITY_SOURCES):
     return estimates, t, systems
 
 
-def microseconds_per_tick(system, states, qs, F, ticks=TIMING_TICKS):
-    """Wall µs per tick of `system` stepped alone with its inputs fixed to
-    the logged samples: the joint-velocity output and the discrete update
+def microseconds_per_tick(system, inputs, output, ticks=TIMING_TICKS):
+    """Wall µs per tick of `system` stepped alone, its input ports fixed per
+    tick to the logged samples (inputs: {port name: sequence, one value per
+    tick}): the output port `output` and the discrete update
     (EvalUniquePeriodicDiscreteUpdate), median of 3 passes."""
     context = system.CreateDefaultContext()
-    estimate = (system.GetOutputPort("qdot_hat")
-                if system.HasOutputPort("qdot_hat")
-                else system.GetOutputPort("qdot_filtered"))
-    has_F = system.HasInputPort("F_command")
-    q_port, opspace_port = (system.get_input_port_q_measured(),
-                            system.get_input_port_opspace())
-    q_port.FixValue(context, qs[:, 0])
-    opspace_port.FixValue(context, states[0])
-    if has_F:
-        system.get_input_port_F_command().FixValue(context, F[:, 0])
+    ports = {name: system.GetInputPort(name) for name in inputs}
+    for name, port in ports.items():
+        port.FixValue(context, inputs[name][0])
+    estimate = system.GetOutputPort(output)
     system.ExecuteInitializationEvents(context)
     passes = []
     for _ in range(3):
         start = time.perf_counter()
         for k in range(ticks):
-            q_port.FixValue(context, qs[:, k])
-            opspace_port.FixValue(context, states[k])
-            if has_F:
-                system.get_input_port_F_command().FixValue(context, F[:, k])
+            for name, port in ports.items():
+                port.FixValue(context, inputs[name][k])
             estimate.Eval(context)
             context.SetDiscreteState(
                 system.EvalUniquePeriodicDiscreteUpdate(context))
         passes.append((time.perf_counter() - start) / ticks * 1e6)
     return float(np.median(passes))
+
+
+def source_cost(kind, system, states, qs, F, estimate, f_hat=None):
+    """µs per tick of a source (microseconds_per_tick) on the first ticks of
+    the logged samples; observer_ch5: its observer (f̂ fixed to the replay's)
+    plus its adapter (q̂̇ fixed to the replay's estimate)."""
+    ticks = len(states)
+    inputs = {"q_measured": qs.T[:ticks], "opspace": states}
+    if kind in FORCE_KINDS:
+        inputs["F_command"] = F.T[:ticks]
+    if kind != CH5:
+        output = ("qdot_hat" if system.HasOutputPort("qdot_hat")
+                  else "qdot_filtered")
+        return microseconds_per_tick(system, inputs, output, ticks)
+    observer, adapter = system
+    observer_cost = microseconds_per_tick(
+        observer, dict(inputs, f_hat=f_hat.T[:ticks]), "qdot_hat", ticks)
+    adapter_cost = microseconds_per_tick(adapter, {
+        "q_measured": qs.T[:ticks], "opspace": states,
+        "qdot_hat": estimate.T[:ticks]}, "f_hat", ticks)
+    return observer_cost + adapter_cost
 
 
 def estimate_figures(estimate, truth, dt, frequency, whole):
@@ -186,44 +265,67 @@ def _figure(path, t, errors, title):
     return path
 
 
+def specs(quick):
+    """The closed-loop runs: every source of SOURCES in every case (quick:
+    QUICK_CASES, 3 s, window from 1 s; full: 25 s, window from 5 s)."""
+    duration, start = (3.0, 1.0) if quick else (25.0, 5.0)
+    cases = [c for c in CASES if c[0] in QUICK_CASES] if quick else CASES
+    runs = []
+    for label, frequency, extra in cases:
+        common = [f"duration_s={duration}",
+                  f"metrics.error_window_s=[{start}, -1]",
+                  f"trajectory.frequency_hz={frequency}"] + list(extra)
+        for kind in SOURCES:
+            source = ([ch5_controller_override()] if kind == CH5 else
+                      [f"controller.velocity_source={kind}"])
+            runs.append(RunSpec(f"{kind}_{label}", SCENARIO, common + source))
+    return runs, cases, start
+
+
+def _mrad(values):
+    return 1e3 * np.array(values, dtype=float)
+
+
 def run(out_dir, *, quick=False, progress=None):
     """Every velocity source, open loop on the same logged encoder samples
     and closed loop, on ch4_roc (circle at 0.5 and 0.1 Hz, ±10 % parametric
-    error, Table 5.2 friction; encoder noise off and, at 0.5 Hz, 1 count).
-    Quick: the 0.5 Hz case only, 3 s, window from 1 s."""
-    duration, start = (3.0, 1.0) if quick else (25.0, 5.0)
-    cases = CASES[:1] if quick else CASES
-    specs = [RunSpec(f"{kind}_{label}", SCENARIO, [
-                 f"duration_s={duration}", f"metrics.error_window_s=[{start}, -1]",
-                 f"trajectory.frequency_hz={f}",
-                 f"controller.velocity_source={kind}"] + extra)
-             for label, f, extra in cases for kind in VELOCITY_SOURCES]
-    results = run_specs(specs, out_dir, quick=quick, progress=progress)
+    error, Table 5.2 friction; encoder noise off and, at 0.5 Hz, 1 count;
+    the 1.5 kg payload at 0.5 and 0.1 Hz). Quick: the 0.5 Hz cases without
+    and with payload, 3 s, window from 1 s."""
+    run_list, cases, start = specs(quick)
+    results = run_specs(run_list, out_dir, quick=quick, progress=progress)
     lines = [f"# Velocity estimators on one truth model"
              f"{' (quick runs)' if quick else ''}", "",
              f"{SCENARIO}, errors against the simulation's true joint velocity "
              f"over t ≥ {start} s, per joint J1…J6 [mrad/s; lag in ms, > 0 "
              f"late; ripple = RMS of the error above {NOISE_BAND_HZ:g} Hz; bias "
              "= mean error]. Open loop: every source fed the same logged "
-             "encoder samples of the observer-driven run. Closed loop: the "
-             "source drives the ch. 4 controller (its gains unchanged); max "
-             "tracking errors over the window. Cost: µs per tick of the "
-             "system stepped alone in pydrake (measured on this machine).", ""]
-    summary = {"quick": quick, "cases": {}}
+             "encoder samples (and force command) of the observer-driven run; "
+             f"{CH5} is the same observer with the ch. 5 friction estimate f̂ "
+             "(law (5.53), θ̂(0) = 0) adapted on those samples. Closed loop: "
+             "the source drives the ch. 4 controller (its gains unchanged; "
+             f"{CH5}: the ch. 5 loop with ch. 4's gains, f̂ also in the "
+             "controller); max tracking errors over the window. Cost: µs per "
+             "tick of the system stepped alone in pydrake (measured on this "
+             "machine).", ""]
+    summary = {"quick": quick, "window_start_s": start, "cases": {}}
     header = ("| case | source | RMS error | bias | ripple | lag [ms] | "
               "µs/tick |")
     open_rows = [header, "|---|---|---|---|---|---|---|"]
+    notes = []
     closed_rows = ["| case | source | status | RMS error | ripple | "
                    "max e_x,e_y,e_z [mm] |", "|---|---|---|---|---|---|"]
     for label, frequency, _ in cases:
         base = results[f"observer_{label}"]
-        case = {"open_loop": {}, "closed_loop": {}}
+        case = {"frequency_hz": frequency, "open_loop": {}, "closed_loop": {}}
         summary["cases"][label] = case
         if base.metrics["status"] != "ok":
             lines += [f"{label}: the observer run is "
                       f"{base.metrics['status']}; no open-loop replay.", ""]
         else:
             estimates, t, systems = replay_estimates(base)
+            ch5 = ch5_open_loop(base, results[f"{CH5}_{label}"])
+            case["ch5_data"] = ch5["data"]
             dt = t[1] - t[0]
             mask = after(t, start)
             truth = base.logs["cheat.state"][1][6:, mask]
@@ -234,25 +336,42 @@ def run(out_dir, *, quick=False, progress=None):
             states = [base.loop.parts.model.evaluate(qs[:, k])
                       for k in range(ticks)]
             errors = {}
-            for kind, estimate in estimates.items():
-                figures = estimate_figures(estimate[:, mask], truth, dt,
-                                           frequency, whole)
-                figures["us_per_tick"] = microseconds_per_tick(
-                    systems[kind], states, qs, F, ticks)
+            for kind in SOURCES:
+                if kind == CH5:
+                    if ch5["estimate"] is None:
+                        continue
+                    run_t, own_mask = ch5["t"], after(ch5["t"], start)
+                    estimate = ch5["estimate"][:, own_mask]
+                    own_truth = ch5["truth"][:, own_mask]
+                    figures = estimate_figures(
+                        estimate, own_truth, dt, frequency,
+                        _whole_periods(run_t[own_mask], dt, frequency))
+                    figures["us_per_tick"] = ch5["us_per_tick"]
+                    figures["data"] = ch5["data"]
+                    case["open_loop"][kind] = figures
+                    errors[kind] = estimate - own_truth
+                    continue
+                estimate = estimates[kind][:, mask]
+                figures = estimate_figures(estimate, truth, dt, frequency, whole)
+                figures["us_per_tick"] = source_cost(
+                    kind, systems[kind], states, qs, F, estimate)
                 case["open_loop"][kind] = figures
-                errors[kind] = estimate[:, mask] - truth
+                errors[kind] = estimate - truth
+            for kind, figures in case["open_loop"].items():
                 open_rows.append(
-                    f"| {label} | {kind} | "
-                    f"{csv(1e3 * np.array(figures['rms_error_rad_s']), 1)} | "
-                    f"{csv(1e3 * np.array(figures['bias_rad_s']), 1)} | "
-                    f"{csv(1e3 * np.array(figures['ripple_rad_s']), 1)} | "
+                    f"| {label} | {_source_label(figures, kind)} | "
+                    f"{csv(_mrad(figures['rms_error_rad_s']), 1)} | "
+                    f"{csv(_mrad(figures['bias_rad_s']), 1)} | "
+                    f"{csv(_mrad(figures['ripple_rad_s']), 1)} | "
                     f"{csv(figures['lag_ms'], 1)} | "
                     f"{figures['us_per_tick']:.0f} |")
+            if case["ch5_data"] != "replay":
+                notes.append(f"- {label}: {CH5} (own run): {case['ch5_data']}.")
             figure = _figure(os.path.join(out_dir, f"error_{label}.png"),
                              t[mask], errors,
                              f"{SCENARIO} {label}: estimate − truth, open loop")
             case["figure"] = os.path.basename(figure)
-        for kind in VELOCITY_SOURCES:
+        for kind in SOURCES:
             result = results[f"{kind}_{label}"]
             metrics = result.metrics
             entry = {"status": metrics["status"]}
@@ -269,8 +388,8 @@ def run(out_dir, *, quick=False, progress=None):
                     max_errors=errors_row(metrics))
                 closed_rows.append(
                     f"| {label} | {kind} | ok | "
-                    f"{csv(1e3 * np.array(entry['rms_error_rad_s']), 1)} | "
-                    f"{csv(1e3 * np.array(entry['ripple_rad_s']), 1)} | "
+                    f"{csv(_mrad(entry['rms_error_rad_s']), 1)} | "
+                    f"{csv(_mrad(entry['ripple_rad_s']), 1)} | "
                     f"{csv(entry['max_errors'][:3], 2)} |")
             else:
                 closed_rows.append(f"| {label} | {kind} | {metrics['status']} "
@@ -278,53 +397,245 @@ def run(out_dir, *, quick=False, progress=None):
             case["closed_loop"][kind] = entry
     lines += ["## Open loop (identical encoder samples)", "",
               "Each numeric cell: J1, …, J6.", ""] + open_rows
+    lines += [""] + notes if notes else []
     lines += [""] + ranking_and_remarks(summary)
     lines += ["", "## Closed loop (the source drives the controller)", ""]
     lines += closed_rows
     lines += [""] + [f"![{label}]({case['figure']})"
                      for label, case in summary["cases"].items()
                      if "figure" in case]
+    summary["readme"] = readme_section(summary)
     write_results(out_dir, lines, summary)
     return summary
 
 
+def ch5_open_loop(base, own):
+    """observer_ch5's "open-loop" estimate of a case: first its replay on
+    the observer-driven run `base` (the same samples as every source); if
+    that diverges (θ̂ runs away: open loop, f̂ enters the observer only; in
+    the ch. 5 loop it also enters the controller, and there θ̂ stays
+    bounded), the estimate
+    the ch. 5 closed-loop run `own` logged (observer.qdot_hat, against that
+    run's own true velocity: NOT the same samples as the others). Returns
+    {"data": what it is, "t", "estimate", "truth", "us_per_tick"}."""
+    t, truth = base.logs["q_measured"][0], base.logs["cheat.state"][1][6:]
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            estimates, t, systems = replay_estimates(base, kinds=[CH5])
+        data = "replay"
+        estimate, f_hat = estimates[CH5], estimates[f"{CH5}.f_hat"]
+        logs, model = base.logs, base.loop.parts.model
+    except (ValueError, RuntimeError) as e:
+        data = ("own closed-loop run (the replay of observer + adapter on "
+                "the shared samples diverged, θ̂ ran away: "
+                f"{type(e).__name__}: {' '.join(str(e).split())[:60]})")
+        if own.metrics["status"] != "ok":
+            return {"data": data + f"; own run {own.metrics['status']}",
+                    "t": None, "estimate": None, "truth": None,
+                    "us_per_tick": None}
+        systems = {CH5: (own.loop.systems["observer"],
+                         own.loop.systems["friction_adapter"])}
+        logs, model = own.logs, own.loop.parts.model
+        t, estimate = logs["observer.qdot_hat"]
+        truth = logs["cheat.state"][1][6:]
+        f_hat = logs["friction_adapter.f_hat"][1]
+    ticks = min(TIMING_TICKS, t.size)
+    qs, F = logs["q_measured"][1], logs["controller.F_command"][1]
+    states = [model.evaluate(qs[:, k]) for k in range(ticks)]
+    cost = source_cost(CH5, systems[CH5], states, qs, F, estimate, f_hat)
+    return {"data": data, "t": t, "estimate": estimate, "truth": truth,
+            "us_per_tick": cost}
+
+
+def _source_label(figures, kind):
+    """A source's row label; "(own run)" when its open-loop figures are not
+    from the shared samples (ch5_open_loop)."""
+    return kind + ("" if figures.get("data", "replay") == "replay"
+                   else " (own run)")
+
+
+def _floats(values):
+    return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+def ranking(figures):
+    """The sources of one case's open-loop figures, by the mean over the
+    joints of their RMS error (smallest first)."""
+    return sorted(figures, key=lambda k: np.mean(figures[k]["rms_error_rad_s"]))
+
+
+def remark_outcomes(figures, claimant, other):
+    """(Remark 5, Remark 6) RatioOutcomes of `claimant` (a thesis observer)
+    against `other` in one case's open-loop figures (module doc)."""
+    less_noisy = ratio_claim(figures[claimant]["ripple_rad_s"],
+                             figures[other]["ripple_rad_s"], 1.0, np.inf)
+    no_delay = bound_claim(_floats(figures[claimant]["lag_ms"]),
+                           _floats(figures[other]["lag_ms"]),
+                           OBSERVED_NOT_LATE_MS)
+    return less_noisy, no_delay
+
+
+def remark_claims(summary):
+    """The claims list of Remarks 5-6 for each thesis observer against each
+    alternative, over every case with an open-loop replay: the weakest
+    case's level (verdicts.weakest), per case the joints where it holds."""
+    cases = {label: case["open_loop"] for label, case in summary["cases"].items()
+             if case["open_loop"]}
+    claims = []
+    for claimant in THESIS_OBSERVERS:
+        for other in ALTERNATIVES:
+            fives, sixes = [], []
+            for label, figures in cases.items():
+                if claimant in figures and other in figures:
+                    five, six = remark_outcomes(figures, claimant, other)
+                    fives.append((label, five))
+                    sixes.append((label, six))
+            ratios5 = [r for _, o in fives for r in o.ratios if np.isfinite(r)]
+            text5 = (f"ripple {other} / {claimant} "
+                     f"{min(ratios5):.2f}–{max(ratios5):.2f}; lower on "
+                     if ratios5 else "no ripple measured; lower on ") + ", ".join(
+                f"{o.axes_smaller}/6 ({label})" for label, o in fives)
+            own = [label for label in cases
+                   if cases[label].get(CH5, {}).get("data", "replay") != "replay"]
+            if claimant == CH5 and own:
+                text5 = f"{CH5}: its own run in {', '.join(own)}; " + text5
+            text6 = f"|lag| {claimant} vs {other} [ms]: " + "; ".join(
+                f"{label} {_lag_range(summary, label, claimant)} vs "
+                f"{_lag_range(summary, label, other)}, smaller on "
+                f"{o.axes_smaller}, < {OBSERVED_NOT_LATE_MS:g} ms on "
+                f"{o.axes_inside} of {6 - _unmeasured(o)} moving joints"
+                for label, o in sixes)
+            for remark, what, thesis, text, outcomes in (
+                    (5, f"less noisy than {other} (ripple > "
+                        f"{NOISE_BAND_HZ:g} Hz lower on every joint)",
+                     "less noisy (no size stated)", text5, fives),
+                    (6, f"no delay, unlike {other} (|lag| smaller on every "
+                        f"moving joint, and < {OBSERVED_NOT_LATE_MS:g} ms)",
+                     f"no delay (read as |lag| < {OBSERVED_NOT_LATE_MS:g} ms)",
+                     text6, sixes)):
+                level = weakest(o.level for _, o in outcomes) if outcomes \
+                    else NOT_CONFIRMED
+                claims.append({
+                    "id": f"remark{remark}_{claimant}_vs_{other}",
+                    "claim": f"Remark {remark}: {_observer_name(claimant)} "
+                             f"{what}, every case",
+                    "thesis": thesis, "simulation": text,
+                    "verdict": level, "confirmed": level == CONFIRMED,
+                    "per_case": {label: o.as_dict() for label, o in outcomes}})
+    return claims
+
+
+def _unmeasured(outcome):
+    return sum(not np.isfinite(r) for r in outcome.ratios)
+
+
+def _lag_range(summary, label, kind):
+    lag = np.abs(_floats(summary["cases"][label]["open_loop"][kind]["lag_ms"]))
+    lag = lag[np.isfinite(lag)]
+    return "–" if lag.size == 0 else f"{lag.min():.2f}–{lag.max():.2f}"
+
+
+def _observer_name(kind):
+    return "the ch. 5 observer (with f̂)" if kind == CH5 else \
+        "the ch. 3/4 observer"
+
+
 def ranking_and_remarks(summary):
-    """Lines of the open-loop ranking (by the mean over the joints of the RMS
-    error) and the thesis' Remarks 5 ("less noisy": the observer's ripple
-    below the alternative's on every joint) and 6 ("no delay": the
-    observer's |lag| below the alternative's on every joint with a lag; a
-    negative lag is a lead, as far from "no delay" as a lag),
-    judged against each alternative per case; stored in summary["verdicts"]."""
+    """Lines of the open-loop ranking per case (by the mean over the joints
+    of the RMS error) and of the Remarks 5-6 claims (remark_claims), which
+    are stored in summary["claims"] (read by reproduce's claims table) and
+    the rankings in summary["rankings"]."""
     lines = ["## Ranking and the thesis' Remarks 5–6, open loop", ""]
-    verdicts = summary.setdefault("verdicts", {})
+    summary["rankings"] = {}
     for label, case in summary["cases"].items():
         figures = case["open_loop"]
-        if "observer" not in figures:
+        if not figures:
             continue
-        ranked = sorted(figures, key=lambda k: np.mean(
-            figures[k]["rms_error_rad_s"]))
-        lines.append(f"{label}: ranking by mean RMS error: " + " < ".join(
+        ranked = ranking(figures)
+        summary["rankings"][label] = ranked
+        lines.append(f"- {label}: ranking by mean RMS error: " + " < ".join(
             f"{k} ({1e3 * np.mean(figures[k]['rms_error_rad_s']):.1f} mrad/s)"
             for k in ranked) + ".")
-        observer = figures["observer"]
-        per_case = verdicts.setdefault(label, {"ranking": ranked})
-        for other in ranked:
-            if other == "observer":
-                continue
-            ripple = np.array(observer["ripple_rad_s"]) < np.array(
-                figures[other]["ripple_rad_s"])
-            lag_o = np.array(observer["lag_ms"], dtype=float)
-            lag_a = np.array(figures[other]["lag_ms"], dtype=float)
-            moving = np.isfinite(lag_o) & np.isfinite(lag_a)
-            less_lag = bool(np.any(moving) and np.all(
-                np.abs(lag_o[moving]) < np.abs(lag_a[moving])))
-            per_case[other] = {"observer_less_noisy": bool(np.all(ripple)),
-                               "observer_less_lag": less_lag}
-            lines.append(
-                f"- vs {other}: Remark 5 (observer less noisy) "
-                f"**{'yes' if np.all(ripple) else 'no'}** (observer ripple "
-                f"lower on {int(ripple.sum())}/6 joints); Remark 6 (observer "
-                f"|lag| smaller) **{'yes' if less_lag else 'no'}** (lags "
-                f"observer {csv(lag_o, 1)} ms vs {csv(lag_a, 1)} ms).")
-        lines.append("")
+    summary["claims"] = remark_claims(summary)
+    lines += ["", "| claim | thesis | simulation | verdict |", "|---|---|---|---|"]
+    lines += ["| " + " | ".join(str(c[key]).replace("|", "\\|") for key in
+                                ("claim", "thesis", "simulation"))
+              + f" | **{c['verdict']}** |" for c in summary["claims"]]
     return lines
+
+
+def readme_section(summary):
+    """What README's generated results show of this experiment
+    (reproduce.readme_results): a title, Markdown lines (a table per case
+    and source: mean RMS error, max |bias|, mean ripple, |lag| range, cost,
+    closed-loop max position error; then a paragraph of the ranking and the
+    Remarks' verdicts, every number from `summary`) and the figures
+    (relative to the experiment's directory)."""
+    quick = summary.get("quick")
+    lines = [f"Every velocity source on the same simulated PUMA 560 (`{SCENARIO}`,"
+             " ±10 % parametric error or the 1.5 kg payload, Table 5.2 "
+             "friction), against the true joint velocity"
+             + (" — **quick runs** (3 s, window from 1 s: a smoke test, not "
+                "the numbers to quote)" if quick else "") + ". Open loop: "
+             "every source fed the same logged encoder samples; closed loop: "
+             "the source drives the ch. 4 controller. Means over the six "
+             "joints [mrad/s]; |lag| over the joints that move at the task "
+             "frequency; cost per 1 ms tick in pydrake.", "",
+             "| case | source | RMS error | max \\|bias\\| | ripple > "
+             f"{NOISE_BAND_HZ:g} Hz | \\|lag\\| [ms] | µs/tick | closed loop: "
+             "max e_x, e_y, e_z [mm] |", "|---|---|---|---|---|---|---|---|"]
+    for label, case in summary["cases"].items():
+        for kind in ranking(case["open_loop"]) if case["open_loop"] else SOURCES:
+            f = case["open_loop"].get(kind)
+            closed = case["closed_loop"].get(kind, {})
+            closed_text = (csv(closed["max_errors"][:3], 2)
+                           if closed.get("status") == "ok"
+                           else closed.get("status", "—"))
+            if f is None:
+                lines.append(f"| {label} | {kind} | | | | | | {closed_text} |")
+                continue
+            lines.append(
+                f"| {label} | {_source_label(f, kind)} | "
+                f"{np.mean(_mrad(f['rms_error_rad_s'])):.1f} | "
+                f"{np.max(np.abs(_mrad(f['bias_rad_s']))):.1f} | "
+                f"{np.mean(_mrad(f['ripple_rad_s'])):.2f} | "
+                f"{_lag_range(summary, label, kind)} | "
+                f"{f['us_per_tick']:.0f} | {closed_text} |")
+    lines += ["", _paragraph(summary)]
+    figures = [{"title": f"estimate − truth per source, {label}",
+                "path": case["figure"]}
+               for label, case in summary["cases"].items() if "figure" in case]
+    return {"title": "Velocity estimators (issue 15)", "lines": lines,
+            "figures": figures}
+
+
+def _paragraph(summary):
+    """The quotable paragraph: the ranking per case and the Remarks'
+    verdicts, with the numbers."""
+    parts = []
+    for label, ranked in summary.get("rankings", {}).items():
+        figures = summary["cases"][label]["open_loop"]
+        parts.append(f"{label}: " + " < ".join(
+            f"{k} {1e3 * np.mean(figures[k]['rms_error_rad_s']):.1f}"
+            for k in ranked))
+    own = [label for label, case in summary["cases"].items()
+           if case.get("ch5_data", "replay") != "replay"]
+    text = ("On identical encoder samples, the sources rank by mean RMS "
+            "velocity error [mrad/s] as " + "; ".join(parts) + "."
+            + (f" ({CH5} in {', '.join(own)}: its own ch. 5 closed-loop run's "
+               "samples, because its observer + adapter replayed on the shared "
+               "samples diverged (θ̂ ran away; in the closed ch. 5 loop it "
+               "does not).)" if own else ""))
+    for remark, name in ((5, "less noisy"), (6, "no delay")):
+        for claimant in THESIS_OBSERVERS:
+            by_level = {}
+            for c in summary.get("claims", []):
+                if c["id"].startswith(f"remark{remark}_{claimant}_vs_"):
+                    other = c["id"].split("_vs_", 1)[1]
+                    by_level.setdefault(c["verdict"], []).append(other)
+            if by_level:
+                text += (f" Remark {remark} (\"{name}\") for "
+                         f"{_observer_name(claimant)}: " + "; ".join(
+                             f"{level} against {', '.join(others)}"
+                             for level, others in by_level.items()) + ".")
+    return text + (" (Quick runs.)" if summary.get("quick") else "")

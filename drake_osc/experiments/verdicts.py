@@ -142,6 +142,42 @@ def ratio_claim(better, worse, lo, hi, *, min_axes=6, better_status="ok",
                         level, reason)
 
 
+def bound_claim(better, worse, bound, *, min_axes=None):
+    """The outcome of "better's |value| is smaller than worse's, and at most
+    `bound` (the thesis' absolute claim, e.g. "no delay": |lag| < 0.5 ms)"
+    on one robot, per axis; three levels as ratio_claim: CONFIRMED when both
+    hold on >= min_axes axes, DIRECTION when only the first does. An axis
+    where either value is missing (NaN, None: e.g. a lag of a joint that does
+    not move) is not measured; min_axes None needs every measured axis (and
+    at least one). ratios: |worse| / |better| per axis (NaN where not
+    measured)."""
+    b, w = np.abs(_floats(better)), np.abs(_floats(worse))
+    measured = np.isfinite(b) & np.isfinite(w)
+    n_measured = int(np.sum(measured))
+    need = n_measured if min_axes is None else min_axes
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(measured, w / b, np.nan)
+    smaller = measured & (b < w)
+    within = smaller & (b <= bound)
+    direction = n_measured > 0 and int(smaller.sum()) >= max(need, 1)
+    magnitude = direction and int(within.sum()) >= max(need, 1)
+    missing = len(b) - n_measured
+    reason = ("no axis measured" if n_measured == 0 else
+              f"{missing} axis value(s) not measured" if missing else "")
+    level = CONFIRMED if magnitude else DIRECTION if direction else NOT_CONFIRMED
+    return RatioOutcome(r.tolist(), int(smaller.sum()), int(within.sum()),
+                        bool(direction), bool(magnitude), level, reason)
+
+
+def weakest(levels):
+    """The weakest of three-level verdicts (a claim that must hold in every
+    case holds as well as in its worst one); NOT_CONFIRMED for none."""
+    levels = list(levels)
+    if not levels:
+        return NOT_CONFIRMED
+    return max(levels, key=LEVELS.index)
+
+
 def percentiles(samples):
     """Per axis (columns of samples: seeds x axes), the median, 5th and
     95th percentiles over the finite values (None for an axis without)."""

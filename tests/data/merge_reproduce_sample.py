@@ -1,0 +1,51 @@
+"""Adds an experiment's newer results to README's sample of reproduce.json.
+
+    drake-osc reproduce --quick --only velocity_estimators --no-plots \
+        --out /tmp/ve_reproduce
+    .venv/bin/python tests/data/merge_reproduce_sample.py \
+        /tmp/ve_reproduce/reproduce.json --why "..."
+
+tests/data/reproduce_sample.json is a copy of the last full run's
+out/reproduce/reproduce.json (README, "Results"). An experiment added since
+(velocity_estimators, issue 15) is merged into it from another reproduce
+run's reproduce.json (reproduce.merge_into_summary: it replaces or appends
+that run's experiments and records its command, mode, date and commit under
+"merged", which README's generated block states); then README's results
+block is rewritten from the merged sample (reproduce.write_readme_results,
+links to out/reproduce as the full run's), so that
+tests/test_readme_results.py holds. A full `drake-osc reproduce --out
+out/reproduce --readme README.md` replaces all of it.
+"""
+
+import argparse
+import json
+import os
+
+from drake_osc.experiments import reproduce
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")
+README = os.path.join(ROOT, "README.md")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("other", help="the reproduce.json to merge in")
+    parser.add_argument("--why", required=True,
+                        help="why these results are merged, for README")
+    args = parser.parse_args()
+    with open(SAMPLE, encoding="utf-8") as f:
+        sample = json.load(f)
+    with open(args.other, encoding="utf-8") as f:
+        other = json.load(f)
+    merged = reproduce.merge_into_summary(sample, other, why=args.why)
+    with open(SAMPLE, "w", encoding="utf-8") as f:
+        json.dump(merged, f, indent=2, default=str)
+        f.write("\n")
+    reproduce.write_readme_results(README, merged, "out/reproduce")
+    print(SAMPLE)
+    print(README)
+
+
+if __name__ == "__main__":
+    main()
