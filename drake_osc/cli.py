@@ -12,6 +12,8 @@
     drake-osc graph NAME|FILE.yaml [--out FILE.svg] [--max-depth N] [--set ...]
     drake-osc plot RUN_DIR [--out DIR]
     drake-osc replay RUN_DIR [--out FILE.html]
+    drake-osc bench [--quick] [--repeats N] [--duration S] [--only LABEL ...]
+                    [--out DIR]
     drake-osc sweep NAME|FILE.yaml [--grid KEY=V1,V2,... ...] [--seeds A:B]
                     [--seed-key KEY] [--duration S] [--set ...] [--out DIR]
                     [--scheduler tcp://HOST:PORT] [--workers N] [--keep-logs]
@@ -162,6 +164,20 @@ def _engine_of(args):
 
 
 def _add_sweep_parser(commands):
+    bench = commands.add_parser(
+        "bench", help="wall time per control tick of every loop, against "
+                      "Drake's C++ inverse-dynamics loop (drake_osc.loops.benchmark)")
+    bench.add_argument("--quick", action="store_true",
+                       help="0.2 s, one repeat: a smoke run, no timing claims")
+    bench.add_argument("--repeats", type=int, default=None,
+                       help="interleaved repeats (>= 3; default 3)")
+    bench.add_argument("--duration", type=float, default=None,
+                       help="simulated seconds per repeat (default 3)")
+    bench.add_argument("--only", action="append", default=[], metavar="LABEL",
+                       help="benchmark only these stacks (repeatable; their "
+                            "references are added)")
+    bench.add_argument("--out", default=None,
+                       help="output directory (default: out/bench)")
     sweep = commands.add_parser(
         "sweep", help="one scenario over a grid of values and seeds, on Dask "
                       "(drake_osc.loops.sweep)")
@@ -506,8 +522,42 @@ def _reproduce(args, argv):
     return EXIT_EXPERIMENT_FAILED if failed else 0
 
 
+def _bench(args):
+    from drake_osc.common.files import claim_output_dir, write_json_atomically
+    from drake_osc.loops.benchmark import (bench_options, format_breakdown,
+                                           format_table, run_bench,
+                                           select_stacks)
+    from drake_osc.loops.engine import progress_bar
+
+    stacks = select_stacks(args.only)  # checks the labels
+    bench_options(args.quick, args.repeats, args.duration)  # and the options
+    out_dir = args.out or os.path.join("out", "bench")
+    bar = []
+
+    def progress(done, total):
+        if not bar:
+            bar.append(progress_bar(total, description="bench"))
+        bar[0].update(done - bar[0].n)
+
+    with claim_output_dir(out_dir):
+        try:
+            result = run_bench(quick=args.quick, repeats=args.repeats,
+                               duration=args.duration, stacks=stacks,
+                               progress=progress,
+                               command=shlex.join(["drake-osc"] + args.argv))
+        finally:
+            if bar:
+                bar[0].close()
+        path = os.path.join(out_dir, "bench.json")
+        write_json_atomically(path, result)
+    print("\n".join(format_table(result) + [""] + format_breakdown(result)))
+    _say(f"bench: {path}")
+    return 0
+
+
 COMMANDS = {"experiment": _experiment, "run": _run, "plot": _plot,
-            "replay": _replay, "graph": _graph, "sweep": _sweep}
+            "replay": _replay, "graph": _graph, "sweep": _sweep,
+            "bench": _bench}
 
 
 def main(argv=None):
@@ -517,6 +567,7 @@ def main(argv=None):
     far written)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = _parser().parse_args(argv)
+    args.argv = argv
     if args.command == "list":
         from drake_osc.loops.scenario import scenario_names
 

@@ -18,7 +18,6 @@ import zipfile
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import ForceMotionController, desired_force_W
@@ -65,13 +64,15 @@ def _collect_logs(loop, context):
 
 
 # A stop requested by a signal handler (or a caller): the simulation stops at
-# the next plant step and the run is written with status "interrupted".
+# the end of the current CHECK_PERIOD chunk and the run is written with status
+# "interrupted".
 _STOP = {"reason": None}
 
 
 def request_stop(reason):
-    """Asks the running simulation to stop at its next step (e.g. from a
-    SIGINT/SIGTERM handler); `reason` goes into the run's message."""
+    """Asks the running simulation to stop at the end of its current
+    CHECK_PERIOD chunk (e.g. from a SIGINT/SIGTERM handler); `reason` goes
+    into the run's message."""
     _STOP["reason"] = reason
 
 
@@ -110,14 +111,8 @@ def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
     simulator = Simulator(loop.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
-    diagram = loop.diagram
-
-    def monitor(root_context):
-        if _STOP["reason"] is not None:
-            return EventStatus.ReachedTermination(diagram, "stop requested")
-        return EventStatus.Succeeded()
-
-    simulator.set_monitor(monitor)
+    # A stop request is seen between the CHECK_PERIOD chunks below (no
+    # simulator monitor: that would be a Python call at every plant step).
     status, message = "ok", ""
     wall_start = time.perf_counter()
     try:

@@ -25,6 +25,7 @@ Conventions
 """
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
@@ -42,6 +43,18 @@ def _condition_number(J):
             if singular_values[-1] > 0.0 else np.inf)
 
 
+def _frobenius_condition_bound(J, J_inv):
+    """κ_F = ‖J‖_F ‖J⁻¹‖_F, an upper bound of the 2-norm condition number:
+    κ₂ ≤ κ_F ≤ n κ₂ for n × n (‖·‖₂ ≤ ‖·‖_F ≤ √n ‖·‖₂). Two dot products
+    instead of an SVD."""
+    a, b = J.ravel(), J_inv.ravel()
+    return math.sqrt((a @ a) * (b @ b))
+
+
+# [ω; v] (Drake's spatial rows) to [v; ω] (translation first).
+_LINEAR_FIRST = np.array([3, 4, 5, 0, 1, 2])
+
+
 def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
@@ -51,7 +64,9 @@ def _as_vector(value, size, name):
     if vector.shape != (size,):
         raise ValueError(
             f"{name} must have shape ({size},), got shape {vector.shape}")
-    if not np.all(np.isfinite(vector)):
+    # v·v is finite for every finite v below 1e154; the elementwise test only
+    # runs when it is not (a 1 ms loop calls this thousands of times a second).
+    if not math.isfinite(vector @ vector) and not np.all(np.isfinite(vector)):
         raise ValueError(f"{name} must be finite, got {vector}")
     return vector
 
@@ -80,7 +95,10 @@ def orientation_error(R_WE, R_WEd):
     """
     R = _as_rotation(R_WE, "R_WE")
     R_d = _as_rotation(R_WEd, "R_WEd")
-    return 0.5 * np.cross(R.T, R_d.T).sum(axis=0)
+    # Σᵢ rᵢ × dᵢ = vee(R_d Rᵀ − R R_dᵀ), since a × b = vee(b aᵀ − a bᵀ).
+    M = R_d @ R.T
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0],
+                           M[1, 0] - M[0, 1]])
 
 
 def pose_error(p_WE, R_WE, p_WEd, R_WEd):
@@ -99,8 +117,9 @@ class OperationalSpaceState:
     methods, so they cost nothing unless called.
 
     Fields: q [rad]; p_WE [m]; R_WE (3x3); J, J_inv (6x6, rows [linear; angular]);
-    A (6x6) [kg m^2]; g (6) [N m]; Lambda = J^-T A J^-1 (6x6); p = J^-T g (6);
-    condition_number: the 2-norm condition number of J (mixed units m, rad).
+    A (6x6) [kg m^2]; g (6) [N m]; Lambda = J^-T A J^-1 (6x6); p = J^-T g (6).
+    Computed on first use and kept: condition_number (the 2-norm condition
+    number of J, mixed units m, rad) and Lambda_inv = J A^-1 J^T.
     """
 
     model: "OperationalSpaceModel" = dataclasses.field(repr=False)
@@ -113,8 +132,23 @@ class OperationalSpaceState:
     g: np.ndarray
     Lambda: np.ndarray
     p: np.ndarray
-    condition_number: float
     _token: int = dataclasses.field(repr=False, default=-1)
+    _cache: dict = dataclasses.field(repr=False, default_factory=dict)
+
+    @property
+    def condition_number(self):
+        """The 2-norm condition number of J (an SVD, on first use)."""
+        if "condition_number" not in self._cache:
+            self._cache["condition_number"] = _condition_number(self.J)
+        return self._cache["condition_number"]
+
+    def Lambda_inv(self):
+        """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ; computed once per state."""
+        if "Lambda_inv" not in self._cache:
+            value = self.J @ np.linalg.solve(self.A, self.J.T)
+            value.setflags(write=False)
+            self._cache["Lambda_inv"] = value
+        return self._cache["Lambda_inv"]
 
     def to_joint_velocity(self, xdot):
         """qdot = J^-1 xdot (3.45), (3.46)."""
@@ -146,7 +180,7 @@ class OperationalSpaceState:
         qdot = J^-1 xdot. [N, N m]. Quadratic in xdot.
         """
         C_qdot, Jdot_qdot = self.model._velocity_products(
-            self, self.to_joint_velocity(xdot))
+            self, self.J_inv @ _as_vector(xdot, 6, "xdot"))
         return self.J_inv.T @ (C_qdot - self.A @ (self.J_inv @ Jdot_qdot))
 
     def psi_times(self, a, b):
@@ -171,7 +205,7 @@ class OperationalSpaceState:
         """
         a = _as_vector(a, 6, "a")
         b = _as_vector(b, 6, "b")
-        if np.array_equal(a, b):
+        if a is b or (a == b).all():
             return self.bias(a)
         return 0.25 * (self.bias(a + b) - self.bias(a - b))
 
@@ -243,7 +277,7 @@ class OperationalSpaceModel:
         J_spatial = self.plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
             self._frame_W, self._frame_W)
-        return np.vstack([J_spatial[3:], J_spatial[:3]])
+        return J_spatial[_LINEAR_FIRST]
 
     def condition_number(self, q):
         """The 2-norm condition number of J(q) (inf at a singularity); no
@@ -265,7 +299,14 @@ class OperationalSpaceModel:
         self._positions_token = token
         X_WE = self.frame_E.CalcPoseInWorld(context)
         J = self._jacobian(context)
-        condition_number = _condition_number(J)
+        try:
+            J_inv = np.linalg.inv(J)
+            bound = _frobenius_condition_bound(J, J_inv)
+        except np.linalg.LinAlgError:
+            J_inv, bound = None, np.inf
+        # The SVD only where the cheap bound κ_F ≥ κ₂ does not settle it.
+        condition_number = (bound if bound <= self.max_condition_number
+                            else _condition_number(J))
         if not condition_number <= self.max_condition_number:
             raise SingularConfigurationError(
                 "J(q) is (near) singular at q = ["
@@ -275,7 +316,8 @@ class OperationalSpaceModel:
                 f"{self.max_condition_number:.4g}. Keep the task away from the "
                 "wrist (q5 = 0), elbow and shoulder singularities, or raise "
                 "max_condition_number.")
-        J_inv = np.linalg.inv(J)
+        if bound > self.max_condition_number:
+            J_inv = np.linalg.inv(J)
         A = plant.CalcMassMatrix(context)
         g = -plant.CalcGravityGeneralizedForces(context)
         Lambda = J_inv.T @ A @ J_inv
@@ -286,8 +328,7 @@ class OperationalSpaceModel:
                       g=g, Lambda=Lambda, p=p)
         for array in arrays.values():
             array.setflags(write=False)
-        return OperationalSpaceState(model=self, condition_number=condition_number,
-                                     _token=token, **arrays)
+        return OperationalSpaceState(model=self, _token=token, **arrays)
 
     def _velocity_products(self, state, qdot):
         """(C(q, qdot) qdot, Jdot qdot as [linear; angular]) at state.q."""
@@ -303,8 +344,7 @@ class OperationalSpaceModel:
         bias_E = plant.CalcBiasSpatialAcceleration(
             context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
             self._frame_W, self._frame_W)
-        Jdot_qdot = np.concatenate([bias_E.translational(), bias_E.rotational()])
-        return C_qdot, Jdot_qdot
+        return C_qdot, bias_E.get_coeffs()[_LINEAR_FIRST]
 
 
 def estimation_error(state, q_hat):

@@ -47,10 +47,18 @@ def _block_diagonal(A, B):
     return out
 
 
+def _is_sigma_vector(values):
+    return (type(values) is np.ndarray and values.shape == (3,)
+            and values.dtype == np.float64
+            and 0.0 <= values.min() and values.max() <= 1.0)  # NaN: False
+
+
 def check_sigmas(sigma_F, sigma_M, *, prefix=None):
     """(σ_F, σ_M) as float arrays, 3 values [x y z] of the tool frame T, each
     in [0, 1] (1 = motion control, 0 = force control); ValueError naming the
     field ("{prefix}.sigma_F") otherwise."""
+    if all(_is_sigma_vector(values) for values in (sigma_F, sigma_M)):
+        return sigma_F, sigma_M  # already checked (the 1 ms loop's case)
     head = f"{prefix}." if prefix else ""
     return tuple(validation.real_vector(f"{head}{name}", values, 3, at_least=0.0,
                                         at_most=1.0)
@@ -59,27 +67,32 @@ def check_sigmas(sigma_F, sigma_M, *, prefix=None):
 
 def motion_selection(sigma_F, sigma_M, R_WT):
     """Ω = blockdiag(R_WT Σ_F R_TW, R_WT Σ_M R_TW) (2.21)/(8.6), W → W."""
-    sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
-    R = _rotation(R_WT)
-    return _block_diagonal(R @ np.diag(sigma_F) @ R.T,
-                           R @ np.diag(sigma_M) @ R.T)
+    # R diag(σ) = R * σ (column scaling), the same numbers without np.diag.
+    return motion_and_force_selection(sigma_F, sigma_M, R_WT)[0]
 
 
 def force_selection(sigma_F, sigma_M, R_WT):
     """Ω̄ = blockdiag(R_WT Σ̄_F, R_WT Σ̄_M) (8.9): takes a T-frame wrench (the
     thesis' f*_force and f_sensor) to the W frame, keeping its force-controlled
     part."""
-    sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
-    R = _rotation(R_WT)
-    return _block_diagonal(R @ np.diag(1.0 - sigma_F), R @ np.diag(1.0 - sigma_M))
+    return motion_and_force_selection(sigma_F, sigma_M, R_WT)[1]
 
 
 def force_selection_world(sigma_F, sigma_M, R_WT):
     """Ω̄_W = Ω̄ blockdiag(R_TW, R_TW) = I − Ω: (8.9) for W-frame input."""
     sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
     R = _rotation(R_WT)
-    return _block_diagonal(R @ np.diag(1.0 - sigma_F) @ R.T,
-                           R @ np.diag(1.0 - sigma_M) @ R.T)
+    return _block_diagonal((R * (1.0 - sigma_F)) @ R.T,
+                           (R * (1.0 - sigma_M)) @ R.T)
+
+
+def motion_and_force_selection(sigma_F, sigma_M, R_WT):
+    """(Ω, Ω̄) of (8.6), (8.9) at R_WT: motion_selection and force_selection
+    with one check of the arguments (the force/motion law's per-tick call)."""
+    sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M)
+    R = _rotation(R_WT)
+    return (_block_diagonal((R * sigma_F) @ R.T, (R * sigma_M) @ R.T),
+            _block_diagonal(R * (1.0 - sigma_F), R * (1.0 - sigma_M)))
 
 
 def selection_matrices(sigma_F, sigma_M, R_WT):
@@ -93,7 +106,7 @@ def rotate_wrench(R_AB, wrench_B):
     """[R_AB f; R_AB τ]: a 6-vector [force; moment] re-expressed from B to A."""
     R = _rotation(R_AB)
     w = np.asarray(wrench_B, dtype=float)
-    return np.concatenate([R @ w[:3], R @ w[3:]])
+    return (w.reshape(2, 3) @ R.T).ravel()
 
 
 def shift_wrench(wrench, p_from_to):
@@ -103,4 +116,10 @@ def shift_wrench(wrench, p_from_to):
     one (both expressed in the wrench's frame).
     """
     w = np.asarray(wrench, dtype=float)
-    return np.concatenate([w[:3], w[3:] - np.cross(p_from_to, w[:3])])
+    return np.concatenate([w[:3], w[3:] - _cross(p_from_to, w[:3])])
+
+
+def _cross(a, b):
+    """a × b of two 3-vectors (np.cross costs ~20 µs of dispatch here)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])

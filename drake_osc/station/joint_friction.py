@@ -8,12 +8,12 @@ wires them into the plant as a LeafSystem and holds the PUMA 560's presets.
 import copy
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_osc.common import thesis, validation
 from drake_osc.math.friction import (DEFAULT_DECAY, FrictionParameters,
-                                     bristle_gains, elastoplastic_friction_step,
-                                     proxy_after_step)
+                                     bristle_gains, elastoplastic_friction_step)
 from drake_osc.station import puma560 as P
 
 # The valid names of friction_preset().
@@ -198,7 +198,15 @@ class JointFriction(LeafSystem):
 
         self._state_port = self.DeclareVectorInputPort("state", 2 * n)
         self._proxy_index = self.DeclareDiscreteState(n)
-        prerequisites = {self._state_port.ticket(), self.xd_ticket()}
+        # One proxy step per plant step, (τ_f, p_next), shared by both outputs
+        # and the update.
+        self._step = self.DeclareCacheEntry(
+            "friction step (tau_f, p_next)", ValueProducer(
+                allocate=lambda: AbstractValue.Make(None),
+                calc=lambda context, value: value.set_value(
+                    self._Step(context))),
+            {self._state_port.ticket(), self.xd_ticket()})
+        prerequisites = {self._step.ticket()}
         self._friction_torque_port = self.DeclareVectorOutputPort(
             "friction_torque", n, self._CalcFrictionTorque,
             prerequisites_of_calc=prerequisites)
@@ -254,21 +262,13 @@ class JointFriction(LeafSystem):
         return elastoplastic_friction_step(x[:n], x[n:], proxy, **self._model)
 
     def _CalcFrictionTorque(self, context, output: BasicVector):
-        tau_f, _ = self._Step(context)
-        output.SetFromVector(tau_f)
+        output.SetFromVector(self._step.Eval(context)[0])
 
     def _CalcGeneralizedForce(self, context, output: BasicVector):
-        output.SetFromVector(-self._friction_torque_port.Eval(context))
+        output.SetFromVector(-self._step.Eval(context)[0])
 
     def _Update(self, context, discrete_state):
-        # Reuse the (cached) friction torque of this step instead of recomputing.
-        x = self._state_port.Eval(context)
-        n = self._n
-        q, qdot = x[:n], x[n:]
-        tau_dry = (self._friction_torque_port.Eval(context)
-                   - self._model["viscous"] * qdot)
-        discrete_state.set_value(self._proxy_index, proxy_after_step(
-            q, qdot, tau_dry, self._model["stiffness"], self._model["damping"]))
+        discrete_state.set_value(self._proxy_index, self._step.Eval(context)[1])
 
     def _Initialize(self, context, discrete_state):
         x = self._state_port.Eval(context)

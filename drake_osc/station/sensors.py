@@ -21,6 +21,9 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 
+_FORCE_FIRST = np.array([3, 4, 5, 0, 1, 2])
+
+
 def quantize(q, counts_per_radian):
     """q_measured = round(q · c) / c: an encoder of c counts per radian.
 
@@ -68,6 +71,7 @@ class Encoders(LeafSystem):
         self._n = counts_per_degree.size
         self._counts_per_radian = np.abs(counts_per_degree) * 180.0 / np.pi
         self._noise_std = noise_std_counts / self._counts_per_radian
+        self._noisy = bool(np.any(self._noise_std > 0))
         self._seed = seed
         self._noise_period = noise_period
         self._state_port = self.DeclareVectorInputPort("state", 2 * self._n)
@@ -85,7 +89,7 @@ class Encoders(LeafSystem):
 
     def _CalcMeasured(self, context, output):
         q = self._state_port.Eval(context)[: self._n]
-        if np.any(self._noise_std > 0):
+        if self._noisy:
             tick = int(np.floor(context.get_time() / self._noise_period + 1e-9))
             q = q + self._noise_std * _tick_rng(self._seed, tick).standard_normal(
                 self._n)
@@ -135,6 +139,7 @@ class ForceTorqueSensor(LeafSystem):
                       else np.asarray(tare_wrench, dtype=float))
         self._noise_std = np.r_[np.full(3, noise_std_force),
                                 np.full(3, noise_std_torque)]
+        self._noisy = bool(np.any(self._noise_std > 0))
         self._seed = seed
         self._time_step = time_step
         self._reaction_port = self.DeclareAbstractInputPort(
@@ -162,8 +167,10 @@ class ForceTorqueSensor(LeafSystem):
 
     def _reading(self, context):
         F_C = self._reaction_port.Eval(context)[self._joint]
-        wrench = -np.concatenate([F_C.translational(), F_C.rotational()]) - self._tare
-        if np.any(self._noise_std > 0):
+        # SpatialForce coefficients are [τ; f]: the wrench [f; τ] reversed
+        # in halves.
+        wrench = -F_C.get_coeffs()[_FORCE_FIRST] - self._tare
+        if self._noisy:
             tick = int(np.floor(context.get_time() / self._time_step + 1e-9))
             wrench = wrench + self._noise_std * _tick_rng(
                 self._seed, tick).standard_normal(6)

@@ -25,8 +25,7 @@ from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.task_space_controller import TaskSpaceController
 from drake_osc.math.task_specification import (
     check_sigmas,
-    force_selection,
-    motion_selection,
+    motion_and_force_selection,
     rotate_wrench,
     shift_wrench,
 )
@@ -235,8 +234,8 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
     F_m, _, e = observer_based_control_law(
         state, ref, xdot_hat, x_tilde, f_hat, params.k_s, params.k_nd,
         params.k_i)
-    Omega = motion_selection(params.sigma_F, params.sigma_M, R_WT)
-    Omega_bar = force_selection(params.sigma_F, params.sigma_M, R_WT)
+    Omega, Omega_bar = motion_and_force_selection(params.sigma_F,
+                                                  params.sigma_M, R_WT)
     if params.gravity_compensation == "selected":
         f_motion = Omega @ F_m
     else:

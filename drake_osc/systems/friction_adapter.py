@@ -569,7 +569,7 @@ class FrictionAdapter(LeafSystem):
     def _measurement(self, context):
         state = self._opspace(context)
         q = self._q_port.Eval(context)
-        if not np.array_equal(state.q, q):
+        if not (state.q == q).all():
             raise ValueError(
                 "FrictionAdapter: the `opspace` input must be the "
                 "OperationalSpaceState of the `q_measured` input (connect "

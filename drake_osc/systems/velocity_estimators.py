@@ -14,7 +14,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_osc.common import validation
 from drake_osc.math.opspace import estimation_error, estimation_error_linearized
-from drake_osc.systems.opspace_dynamics import opspace_value
+from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
 INTEGRATORS = ("rk4", "euler")
 ESTIMATION_ERRORS = ("linearized", "exact")
@@ -24,7 +24,7 @@ def _measurement(q_port, opspace_port, context, owner):
     """(OperationalSpaceState, q) of this tick; they must be the same sample."""
     state = opspace_port.Eval(context)
     q = q_port.Eval(context)
-    if state is None or not np.array_equal(state.q, q):
+    if state is None or not (state.q == q).all():
         raise ValueError(
             f"{owner}: the `opspace` input must be the OperationalSpaceState of "
             "the `q_measured` input (connect OperationalSpaceDynamics to the same "
@@ -37,8 +37,9 @@ def _measurement(q_port, opspace_port, context, owner):
 # ---------------------------------------------------------------------------
 
 def inverse_operational_inertia(state):
-    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ."""
-    return state.J @ np.linalg.solve(state.A, state.J.T)
+    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ (state.Lambda_inv(): once per
+    state)."""
+    return state.Lambda_inv()
 
 
 def observer_estimation_error(state, q_hat, kind="linearized"):
@@ -86,19 +87,27 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
     Lambda_inv = inverse_operational_inertia(state)
     if x_tilde is None:
         x_tilde = observer_estimation_error(state, q_hat, kind)
-
-    def f(y_):
-        return observer_derivatives(state, y_, x_tilde, F, f_hat, k, k_i,
-                                    Lambda_inv)
-
+    # What (3.4) holds over the tick, F − p + k_i x̃ − f̂, and the part of
+    # x̂̇ = y + k x̃ that does not move, are formed once; the stages differ in y.
+    held_force = F - state.p + k_i * x_tilde - f_hat
+    k_x_tilde = k * x_tilde
     T = time_step
-    dq1, dy1 = f(y)
+
+    def y_dot(y_):
+        return Lambda_inv @ (held_force - state.bias(y_ + k_x_tilde))
+
+    dy1 = y_dot(y)
     if integrator == "euler":
-        return q_hat + T * dq1, y + T * dy1
-    dq2, dy2 = f(y + 0.5 * T * dy1)
-    dq3, dy3 = f(y + 0.5 * T * dy2)
-    dq4, dy4 = f(y + T * dy3)
-    return (q_hat + T / 6.0 * (dq1 + 2.0 * dq2 + 2.0 * dq3 + dq4),
+        return q_hat + T * (state.J_inv @ (y + k_x_tilde)), y + T * dy1
+    y2 = y + 0.5 * T * dy1
+    dy2 = y_dot(y2)
+    y3 = y + 0.5 * T * dy2
+    dy3 = y_dot(y3)
+    y4 = y + T * dy3
+    dy4 = y_dot(y4)
+    # q̂̇ = J⁻¹(y + k x̃) is affine in y: one J⁻¹ product for the four stages.
+    xdot_hat_mean = (y + 2.0 * y2 + 2.0 * y3 + y4) / 6.0 + k_x_tilde
+    return (q_hat + T * (state.J_inv @ xdot_hat_mean),
             y + T / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))
 
 
@@ -251,8 +260,10 @@ class VelocityObserver(LeafSystem):
         return _measurement(self._q_port, self._opspace_port, context,
                             "VelocityObserver")
 
+    # The outputs read the measurement from `opspace` (its q is q_measured's
+    # sample: checked by every update, _measurement).
     def _CalcXTilde(self, context, output):
-        state, _ = self._measurement(context)
+        state = eval_opspace(self._opspace_port, context, "VelocityObserver")
         q_hat = context.get_discrete_state(self._q_hat_index).value()
         output.SetFromVector(observer_estimation_error(state, q_hat, self._kind))
 
@@ -261,7 +272,7 @@ class VelocityObserver(LeafSystem):
         output.SetFromVector(y + self._k * self._x_tilde_port.Eval(context))
 
     def _CalcQdotHat(self, context, output):
-        state, _ = self._measurement(context)
+        state = eval_opspace(self._opspace_port, context, "VelocityObserver")
         output.SetFromVector(state.J_inv @ self._xdot_hat_port.Eval(context))
 
     def _Initialize(self, context, state):

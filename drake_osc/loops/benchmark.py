@@ -1,0 +1,321 @@
+"""How fast the closed loops run: wall time per 1 ms control tick, against
+Drake's C++ inverse-dynamics loop on the same station.
+
+    µs per tick = wall time of Simulator.AdvanceTo(t_end) / (t_end / T),  T = 1 ms
+    ratio       = µs per tick of a stack / µs per tick of `reference_ideal`
+                  at the same plant step, in the same process and repeat
+
+Every stack is built from its scenario as `drake-osc run` builds it (loggers
+included) and simulated by runner.simulate. The repeats are interleaved (all
+stacks once, then all again, ...), so that a machine that slows down for a
+while slows every stack alike; each figure is the median over the repeats with
+its spread (min, max).
+
+The per-system breakdown is measured in a separate, instrumented run of each
+stack: every callback (Calc*/Update/Initialize/Eval*/CalcLaw) of every
+drake_osc LeafSystem is wrapped, while the loop is built, in a timer that
+charges its *exclusive* wall time (its nested callbacks of other systems
+excepted) to the system that owns it. What no Python callback accounts for (the
+MultibodyPlant, Drake's C++ systems, the simulator's event dispatch) is the
+rest: the uninstrumented median minus the instrumented Python total. The
+wrappers cost about a microsecond per call, so the instrumented total is an
+upper bound of what the callbacks cost unwrapped.
+"""
+
+import contextlib
+import dataclasses as dc
+import datetime
+import inspect
+import os
+import platform
+import re
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_osc.loops import runner
+from drake_osc.common import validation
+from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.station.builder import make_station
+
+
+@dc.dataclass(frozen=True)
+class Stack:
+    """One benchmarked loop: a scenario (None: the station alone, zero torque)
+    at a plant step [s]."""
+    label: str
+    scenario: str
+    plant_time_step_s: float
+    overrides: tuple = ()
+
+    def reference_label(self):
+        return f"reference_ideal@{self.plant_time_step_s * 1e3:g}ms"
+
+
+STACKS = (
+    Stack("station@1ms", None, 1e-3),
+    Stack("reference_ideal@1ms", "reference_ideal", 1e-3),
+    Stack("ch3_oc", "ch3_oc", 1e-3),
+    Stack("ch3_bd", "ch3_bd", 1e-3),
+    Stack("ch4_roc", "ch4_roc", 1e-3),
+    Stack("ch5_adaptive", "ch5_adaptive", 1e-3),
+    Stack("ch6_adaptive", "ch6_adaptive", 1e-3),
+    Stack("ch7_adaptive", "ch7_adaptive", 1e-3),
+    Stack("station@0.25ms", None, 2.5e-4),
+    Stack("reference_ideal@0.25ms", "reference_ideal", 2.5e-4),
+    Stack("ch8_oc_damping", "ch8_oc_damping", 2.5e-4),
+    Stack("ch8_bd_damping", "ch8_bd_damping", 2.5e-4),
+    Stack("ch9_adaptive", "ch9_adaptive", 2.5e-4),
+)
+
+# Names of the LeafSystem methods that Drake calls back (or that a callback's
+# cache entry calls): the instrumented run times these.
+CALLBACK_NAME = re.compile(r"^_?(Calc|Update|Initialize|Eval|Do)[A-Za-z_]*$")
+
+
+def select_stacks(labels):
+    """The STACKS named by `labels` (all when empty) plus the references they
+    are divided by, in STACKS order; ScenarioError for an unknown label."""
+    if not labels:
+        return STACKS
+    known = {stack.label: stack for stack in STACKS}
+    for label in labels:
+        if label not in known:
+            raise ScenarioError(f"--only {label!r}: allowed one of "
+                                f"{', '.join(known)}")
+    wanted = set(labels) | {known[label].reference_label() for label in labels}
+    return tuple(stack for stack in STACKS if stack.label in wanted)
+
+
+def _scenario(stack, duration):
+    name = stack.scenario or "reference_ideal"
+    scenario = load_scenario(name, stack.overrides)
+    scenario.duration_s = duration
+    scenario.station.plant_time_step_s = stack.plant_time_step_s
+    if scenario.station.command_delay_s < stack.plant_time_step_s:
+        scenario.station.command_delay_s = stack.plant_time_step_s
+    scenario.validate()
+    return scenario
+
+
+def _station_alone(scenario):
+    """The station with zero actuation: the plant and the truth-side systems."""
+    builder = DiagramBuilder()
+    station = make_station(scenario.station)
+    builder.AddNamedSystem("station", station.diagram)
+    zero = builder.AddNamedSystem("zero_torque", ConstantVectorSource(
+        np.zeros(station.diagram.get_input_port(0).size())))
+    builder.Connect(zero.get_output_port(),
+                    station.diagram.GetInputPort("actuation"))
+    return builder.Build()
+
+
+def time_per_tick_us(stack, duration):
+    """(µs per control tick, real-time factor, status) of one simulation of
+    `stack` over `duration` simulated seconds (building excluded)."""
+    scenario = _scenario(stack, duration)
+    period = scenario.station.control_period_s
+    if stack.scenario is None:
+        simulator = Simulator(_station_alone(scenario))
+        simulator.Initialize()
+        start = time.perf_counter()
+        simulator.AdvanceTo(duration)
+        wall, status = time.perf_counter() - start, "ok"
+    else:
+        loop = runner.build(scenario)
+        status, _, t_end, wall, _ = runner.simulate(loop, duration)
+        duration = max(t_end, period)
+    return 1e6 * wall / (duration / period), duration / wall, status
+
+
+class CallbackTimer:
+    """Exclusive wall time per LeafSystem of the wrapped callbacks
+    (see the module docstring): totals_s[system name], calls[system name].
+    clock: a function returning seconds (time.perf_counter)."""
+
+    def __init__(self, clock=time.perf_counter):
+        self.totals_s = {}
+        self.calls = {}
+        self._clock = clock
+        self._stack = []  # [name, start, time of nested callbacks]
+
+    def wrap(self, function):
+        """`function(system, ...)` timed, charged to system.get_name()."""
+        timer = self
+
+        def timed(system, *args, **kwargs):
+            name = system.get_name()
+            frame = [name, timer._clock(), 0.0]
+            timer._stack.append(frame)
+            try:
+                return function(system, *args, **kwargs)
+            finally:
+                elapsed = timer._clock() - frame[1]
+                timer._stack.pop()
+                if timer._stack:
+                    timer._stack[-1][2] += elapsed
+                exclusive = elapsed - frame[2]
+                timer.totals_s[name] = timer.totals_s.get(name, 0.0) + exclusive
+                timer.calls[name] = timer.calls.get(name, 0) + 1
+
+        timed.__name__ = function.__name__
+        timed.__wrapped__ = function
+        return timed
+
+
+def _drake_osc_leaf_systems():
+    """Every LeafSystem subclass defined in the drake_osc package (imported)."""
+    found, pending = set(), [LeafSystem]
+    while pending:
+        for subclass in pending.pop().__subclasses__():
+            if subclass not in found:
+                found.add(subclass)
+                pending.append(subclass)
+    return [cls for cls in found if cls.__module__.startswith("drake_osc.")]
+
+
+@contextlib.contextmanager
+def timed_callbacks(timer):
+    """Wraps the callbacks of every drake_osc LeafSystem class in `timer` while
+    the block runs (systems built inside the block keep the wrapped
+    callbacks)."""
+    patched = []
+    try:
+        for cls in _drake_osc_leaf_systems():
+            for name, member in list(vars(cls).items()):
+                if inspect.isfunction(member) and CALLBACK_NAME.match(name):
+                    patched.append((cls, name, member))
+                    setattr(cls, name, timer.wrap(member))
+        yield timer
+    finally:
+        for cls, name, member in patched:
+            setattr(cls, name, member)
+
+
+def breakdown_us(stack, duration):
+    """{system name: µs per tick} of the Python callbacks in an instrumented
+    run, and their total."""
+    scenario = _scenario(stack, duration)
+    timer = CallbackTimer()
+    with timed_callbacks(timer):
+        loop = runner.build(scenario)
+    with timed_callbacks(timer):
+        _, _, t_end, _, _ = runner.simulate(loop, duration)
+    ticks = max(t_end, 1e-9) / scenario.station.control_period_s
+    per_system = {name: 1e6 * total / ticks
+                  for name, total in sorted(timer.totals_s.items(),
+                                            key=lambda item: -item[1])}
+    return per_system, sum(per_system.values())
+
+
+def _spread(values):
+    values = np.asarray(values, dtype=float)
+    return {"median": float(np.median(values)), "min": float(values.min()),
+            "max": float(values.max()), "values": values.tolist()}
+
+
+def machine():
+    import pydrake
+    return {"cores": os.cpu_count(), "python": platform.python_version(),
+            "drake": getattr(pydrake, "__version__", "unknown"),
+            "platform": platform.platform()}
+
+
+def bench_options(quick, repeats, duration):
+    """(repeats, duration) with their defaults; ScenarioError naming the
+    option otherwise."""
+    try:
+        if repeats is not None:
+            validation.integer("--repeats", repeats,
+                               at_least=1 if quick else 3)
+        if duration is not None:
+            validation.finite_real("--duration", duration, above=0.0,
+                                   at_most=60.0, units="s")
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
+    return (repeats or (1 if quick else 3)), (duration or (0.2 if quick else 3.0))
+
+
+def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
+              progress=None, command="drake-osc bench"):
+    """The benchmark as a JSON-ready dict (see the module docstring).
+
+    quick: 0.2 simulated seconds, one repeat, no timing claims (CI's smoke
+    form). Otherwise `repeats` (>= 3) interleaved repeats of `duration`
+    simulated seconds each (default 3 s). progress(done, total): called after
+    each simulation. ScenarioError for a bad repeats or duration."""
+    repeats, duration = bench_options(quick, repeats, duration)
+    samples = {stack.label: [] for stack in stacks}
+    rtf = {stack.label: [] for stack in stacks}
+    status = {}
+    total = repeats * len(stacks) * 2
+    done = 0
+    for _ in range(repeats):
+        for stack in stacks:
+            us, factor, status[stack.label] = time_per_tick_us(stack, duration)
+            samples[stack.label].append(us)
+            rtf[stack.label].append(factor)
+            done += 1
+            if progress is not None:
+                progress(done, total)
+    rows = []
+    for stack in stacks:
+        row = {"label": stack.label, "scenario": stack.scenario,
+               "plant_time_step_s": stack.plant_time_step_s,
+               "status": status[stack.label],
+               "us_per_tick": _spread(samples[stack.label]),
+               "real_time_factor": _spread(rtf[stack.label])}
+        reference = samples.get(stack.reference_label())
+        if reference:
+            ratios = np.divide(samples[stack.label], reference)
+            row["ratio_to_reference"] = _spread(ratios)
+        if stack.scenario is not None:
+            per_system, python_total = breakdown_us(stack, duration)
+            row["breakdown_us_per_tick"] = per_system
+            row["python_callbacks_us_per_tick"] = python_total
+            row["rest_us_per_tick"] = max(
+                0.0, row["us_per_tick"]["median"] - python_total)
+        done += repeats
+        if progress is not None:
+            progress(min(done, total), total)
+        rows.append(row)
+    return {"date": datetime.date.today().isoformat(), "command": command,
+            "quick": quick, "repeats": repeats, "duration_s": duration,
+            "control_period_s": 1e-3, "machine": machine(), "stacks": rows}
+
+
+def format_table(result):
+    """The benchmark as a Markdown table (µs per tick and ratio, median [min–max])."""
+    def cell(spread, digits):
+        return (f"{spread['median']:.{digits}f} "
+                f"[{spread['min']:.{digits}f}–{spread['max']:.{digits}f}]")
+
+    lines = ["| loop | plant step | µs per tick | ratio to reference_ideal | "
+             "real-time factor | Python callbacks µs/tick |",
+             "|---|---|---|---|---|---|"]
+    for row in result["stacks"]:
+        ratio = row.get("ratio_to_reference")
+        python = row.get("python_callbacks_us_per_tick")
+        lines.append(
+            f"| {row['label']} | {row['plant_time_step_s'] * 1e3:g} ms | "
+            f"{cell(row['us_per_tick'], 0)} | "
+            f"{cell(ratio, 2) if ratio else '—'} | "
+            f"{cell(row['real_time_factor'], 2)} | "
+            f"{f'{python:.0f}' if python is not None else '—'} |")
+    return lines
+
+
+def format_breakdown(result):
+    """Per stack, the Python callbacks' µs per tick by system, and the rest."""
+    lines = []
+    for row in result["stacks"]:
+        if "breakdown_us_per_tick" not in row:
+            continue
+        parts = ", ".join(f"{name} {us:.0f}"
+                          for name, us in row["breakdown_us_per_tick"].items())
+        lines.append(f"- {row['label']}: {parts}; rest (plant, C++ systems, "
+                     f"simulator) {row['rest_us_per_tick']:.0f}")
+    return lines

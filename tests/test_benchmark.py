@@ -1,0 +1,121 @@
+"""`drake-osc bench`: the per-system accounting, the stack selection, and a
+quick run through the command (no timing is asserted: speed is measured by
+the benchmark itself, README's table)."""
+
+import json
+import os
+
+import pytest
+
+from drake_osc.cli import main
+from drake_osc.loops import benchmark as B
+from drake_osc.loops.scenario import ScenarioError
+from drake_osc.systems.velocity_estimators import VelocityObserver
+
+
+class _FakeClock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+class _System:
+    def __init__(self, name):
+        self._name = name
+
+    def get_name(self):
+        return self._name
+
+
+def test_callback_timer_charges_exclusive_time_to_each_system():
+    clock = _FakeClock()
+    timer = B.CallbackTimer(clock=clock)
+
+    def inner(system):
+        clock.now += 3.0
+
+    timed_inner = timer.wrap(inner)
+
+    def outer(system, other):
+        clock.now += 2.0
+        timed_inner(other)  # a nested callback of another system
+        clock.now += 1.0
+
+    timer.wrap(outer)(_System("controller"), _System("opspace"))
+    timed_inner(_System("opspace"))
+    assert timer.totals_s == {"controller": 3.0, "opspace": 6.0}
+    assert timer.calls == {"controller": 1, "opspace": 2}
+
+
+def test_callback_timer_keeps_accounting_when_a_callback_raises():
+    clock = _FakeClock()
+    timer = B.CallbackTimer(clock=clock)
+
+    def failing(system):
+        clock.now += 1.0
+        raise ValueError("singular")
+
+    with pytest.raises(ValueError):
+        timer.wrap(failing)(_System("observer"))
+    assert timer.totals_s == {"observer": 1.0}
+    assert timer._stack == []
+
+
+def test_timed_callbacks_restores_the_classes():
+    before = VelocityObserver.__dict__["_Update"]
+    with B.timed_callbacks(B.CallbackTimer()):
+        assert VelocityObserver.__dict__["_Update"] is not before
+        assert VelocityObserver.__dict__["_Update"].__wrapped__ is before
+    assert VelocityObserver.__dict__["_Update"] is before
+
+
+def test_select_stacks_adds_the_reference_and_rejects_unknown_labels():
+    labels = [stack.label for stack in B.select_stacks(["ch9_adaptive"])]
+    assert labels == ["reference_ideal@0.25ms", "ch9_adaptive"]
+    assert B.select_stacks([]) == B.STACKS
+    with pytest.raises(ScenarioError, match="ch10"):
+        B.select_stacks(["ch10"])
+
+
+def test_every_stack_but_the_station_names_a_reference_in_stacks():
+    labels = {stack.label for stack in B.STACKS}
+    for stack in B.STACKS:
+        assert stack.reference_label() in labels
+
+
+def test_quick_bench_writes_ratios_and_a_measured_breakdown(tmp_path, capsys):
+    out = tmp_path / "bench"
+    assert main(["bench", "--quick", "--only", "ch4_roc", "--only",
+                 "station@1ms", "--out", str(out)]) == 0
+    result = json.loads((out / "bench.json").read_text())
+    rows = {row["label"]: row for row in result["stacks"]}
+    assert set(rows) == {"station@1ms", "reference_ideal@1ms", "ch4_roc"}
+    assert result["machine"]["cores"] == os.cpu_count()
+    assert result["command"].startswith("drake-osc bench --quick")
+    roc = rows["ch4_roc"]
+    assert roc["status"] == "ok"
+    ratio = roc["ratio_to_reference"]["median"]
+    assert ratio == pytest.approx(roc["us_per_tick"]["median"]
+                                  / rows["reference_ideal@1ms"]["us_per_tick"]
+                                  ["median"])
+    # The loop's own systems appear in the breakdown, each with a time.
+    for name in ("observer", "controller", "opspace", "task_reference",
+                 "joint_friction", "encoders"):
+        assert roc["breakdown_us_per_tick"][name] > 0.0
+    assert "breakdown_us_per_tick" not in rows["station@1ms"]
+    table = capsys.readouterr().out
+    assert "| ch4_roc | 1 ms |" in table and "rest (plant" in table
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["--repeats", "2"], "--repeats"),
+    (["--duration", "-1"], "--duration"),
+    (["--only", "nope"], "--only"),
+])
+def test_bad_bench_arguments_are_one_line_errors(tmp_path, capsys, argv, field):
+    assert main(["bench", "--out", str(tmp_path / "b")] + argv) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and field in error
+    assert not (tmp_path / "b").exists()
