@@ -13,7 +13,7 @@
     drake-osc plot RUN_DIR [--out DIR]
     drake-osc replay RUN_DIR [--out FILE.html]
     drake-osc bench [--quick] [--repeats N] [--duration S] [--only LABEL ...]
-                    [--out DIR]
+                    [--out DIR] [--readme README.md] [--from bench.json]
     drake-osc sweep NAME|FILE.yaml [--grid KEY=V1,V2,... ...] [--seeds A:B]
                     [--seed-key KEY] [--duration S] [--set ...] [--out DIR]
                     [--scheduler tcp://HOST:PORT] [--workers N] [--keep-logs]
@@ -178,6 +178,13 @@ def _add_sweep_parser(commands):
                             "references are added)")
     bench.add_argument("--out", default=None,
                        help="output directory (default: out/bench)")
+    bench.add_argument("--readme", default=None, metavar="README.md",
+                       help="also write the table into README.md's bench "
+                            "section (between its markers)")
+    bench.add_argument("--from", dest="from_json", default=None,
+                       metavar="bench.json",
+                       help="run nothing: print (and with --readme write) an "
+                            "existing result")
     sweep = commands.add_parser(
         "sweep", help="one scenario over a grid of values and seeds, on Dask "
                       "(drake_osc.loops.sweep)")
@@ -523,35 +530,56 @@ def _reproduce(args, argv):
 
 
 def _bench(args):
-    from drake_osc.common.files import claim_output_dir, write_json_atomically
-    from drake_osc.loops.benchmark import (bench_options, format_breakdown,
-                                           format_table, run_bench,
-                                           select_stacks)
+    import json
+
+    from drake_osc.common.files import (claim_output_dir, marked_block,
+                                        replace_marked_block,
+                                        write_json_atomically)
+    from drake_osc.loops import benchmark
     from drake_osc.loops.engine import progress_bar
+    from drake_osc.loops.scenario import ScenarioError
 
-    stacks = select_stacks(args.only)  # checks the labels
-    bench_options(args.quick, args.repeats, args.duration)  # and the options
-    out_dir = args.out or os.path.join("out", "bench")
-    bar = []
-
-    def progress(done, total):
-        if not bar:
-            bar.append(progress_bar(total, description="bench"))
-        bar[0].update(done - bar[0].n)
-
-    with claim_output_dir(out_dir):
+    if args.readme:  # checked before anything runs
         try:
-            result = run_bench(quick=args.quick, repeats=args.repeats,
-                               duration=args.duration, stacks=stacks,
-                               progress=progress,
-                               command=shlex.join(["drake-osc"] + args.argv))
-        finally:
-            if bar:
-                bar[0].close()
-        path = os.path.join(out_dir, "bench.json")
-        write_json_atomically(path, result)
-    print("\n".join(format_table(result) + [""] + format_breakdown(result)))
-    _say(f"bench: {path}")
+            with open(args.readme, encoding="utf-8") as f:
+                marked_block(f.read(), benchmark.README_BEGIN,
+                             benchmark.README_END, what="bench")
+        except (OSError, ValueError) as e:
+            raise ScenarioError(f"--readme {args.readme}: {e}") from None
+    if args.from_json:
+        try:
+            with open(args.from_json, encoding="utf-8") as f:
+                result = json.load(f)
+        except (OSError, ValueError) as e:
+            raise ScenarioError(f"--from {args.from_json}: {e}") from None
+    else:
+        stacks = benchmark.select_stacks(args.only)  # checks the labels
+        benchmark.bench_options(args.quick, args.repeats, args.duration)
+        out_dir = args.out or os.path.join("out", "bench")
+        bar = []
+
+        def progress(done, total):
+            if not bar:
+                bar.append(progress_bar(total, description="bench"))
+            bar[0].update(done - bar[0].n)
+
+        with claim_output_dir(out_dir):
+            try:
+                result = benchmark.run_bench(
+                    quick=args.quick, repeats=args.repeats,
+                    duration=args.duration, stacks=stacks, progress=progress,
+                    command=shlex.join(["drake-osc"] + args.argv))
+            finally:
+                if bar:
+                    bar[0].close()
+            path = os.path.join(out_dir, "bench.json")
+            write_json_atomically(path, result)
+        _say(f"bench: {path}")
+    print("\n".join(benchmark.readme_lines(result)))
+    if args.readme:
+        replace_marked_block(args.readme, benchmark.README_BEGIN,
+                             benchmark.README_END, benchmark.readme_lines(result))
+        _say(f"bench: wrote its section of {args.readme}")
     return 0
 
 

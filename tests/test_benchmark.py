@@ -8,6 +8,7 @@ import os
 import pytest
 
 from drake_osc.cli import main
+from drake_osc.common.files import marked_block
 from drake_osc.loops import benchmark as B
 from drake_osc.loops.scenario import ScenarioError
 from drake_osc.systems.velocity_estimators import VelocityObserver
@@ -119,3 +120,49 @@ def test_bad_bench_arguments_are_one_line_errors(tmp_path, capsys, argv, field):
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1 and field in error
     assert not (tmp_path / "b").exists()
+
+
+SAMPLE = os.path.join(os.path.dirname(__file__), "data", "bench_sample.json")
+README = os.path.join(os.path.dirname(__file__), os.pardir, "README.md")
+
+
+def test_readme_bench_section_is_what_the_command_writes_from_the_sample():
+    with open(SAMPLE) as f:
+        sample = json.load(f)
+    assert not sample["quick"] and sample["repeats"] >= 3
+    with open(README, encoding="utf-8") as f:
+        _, block, _ = marked_block(f.read(), B.README_BEGIN, B.README_END)
+    assert block.strip("\n").splitlines() == B.readme_lines(sample)
+
+
+def test_bench_readme_from_an_existing_result(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{B.README_BEGIN}\nold\n{B.README_END}\nafter\n")
+    assert main(["bench", "--from", SAMPLE, "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "old" not in text and text.endswith(f"{B.README_END}\nafter\n")
+    assert "| ch9_adaptive | 0.25 ms |" in text and "Targets (issue 11)" in text
+    plain = tmp_path / "plain.md"
+    plain.write_text("no markers\n")
+    assert main(["bench", "--from", SAMPLE, "--readme", str(plain)]) == 2
+    assert "no bench markers" in capsys.readouterr().err
+
+
+def test_targets_are_judged_from_the_numbers():
+    def row(label, ratio, breakdown=None):
+        row = {"label": label, "ratio_to_reference": {"median": ratio}}
+        if breakdown is not None:
+            row["breakdown_us_per_tick"] = breakdown
+        return row
+
+    result = {"stacks": [
+        row("ch3_oc", 1.5), row("ch4_roc", 1.51),
+        row("ch9_adaptive", 1.2, {"observer": 20.0, "controller": 30.0,
+                                  "opspace": 10.0, "joint_friction": 99.0})]}
+    lines = B.target_lines(result)
+    assert lines[0].startswith("- free-motion stacks (ch. 3-7) ≤ 1.5×")
+    assert "1/2 met" in lines[0] and "ch4_roc 1.51" in lines[0]
+    assert "1/1 met" in lines[1]
+    # 20 + 30 + 10 = 60 µs: at the bound is met; the station's systems do not
+    # count.
+    assert lines[2].endswith(": met (60 µs, instrumented)")

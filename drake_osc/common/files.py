@@ -10,6 +10,9 @@
                                     file holding the pid); a live holder is a
                                     clear error, a dead one's claim is taken
                                     over; release() when done
+    replace_marked_block(path, begin,   rewrites the lines between two marker
+                         end, lines)    lines of a text file (README's
+                                        generated sections), atomically
 
 Both raise OutputError (a ValueError) with one line naming the path and why.
 """
@@ -52,6 +55,26 @@ def write_atomically(path, write, *, mode="w"):
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
+
+
+def marked_block(text, begin, end, *, what="generated-section"):
+    """(head, block, tail) of `text` around the lines `begin` ... `end`;
+    ValueError naming the markers when either is missing."""
+    if begin not in text or end not in text.split(begin, 1)[1]:
+        raise ValueError(f"no {what} markers ({begin} ... {end})")
+    head, rest = text.split(begin, 1)
+    block, tail = rest.split(end, 1)
+    return head, block, tail
+
+
+def replace_marked_block(path, begin, end, lines):
+    """Writes `lines` between the marker lines `begin` and `end` of the text
+    file `path` (atomically); ValueError if the markers are missing."""
+    with open(path, encoding="utf-8") as f:
+        head, _, tail = marked_block(f.read(), begin, end)
+    text = "\n".join([f"{head}{begin}", *lines, f"{end}{tail}"])
+    write_atomically(path, lambda f: f.write(text))
+    return path
 
 
 def write_json_atomically(path, data):

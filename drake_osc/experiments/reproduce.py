@@ -51,6 +51,7 @@ import sys
 import time
 import traceback
 
+from drake_osc.common.files import marked_block, replace_marked_block
 from drake_osc.loops.engine import Engine
 
 # The source checkout this package was imported from (no git repository when
@@ -824,22 +825,16 @@ def check_readme(readme_path):
     text = _read(readme_path)
     if text is None:
         raise ValueError("cannot read it")
-    if README_BEGIN not in text or README_END not in text:
-        raise ValueError(f"no results markers ({README_BEGIN} ... {README_END})")
+    marked_block(text, README_BEGIN, README_END, what="results")
     return text
 
 
 def write_readme_results(readme_path, summary, out_dir):
     """Replaces what lies between README_BEGIN and README_END in readme_path
     with readme_results(summary, out_dir); ValueError without the markers."""
-    text = check_readme(readme_path)
-    head, rest = text.split(README_BEGIN, 1)
-    _, tail = rest.split(README_END, 1)
-    block = "\n".join(readme_results(summary, out_dir))
-    new = f"{head}{README_BEGIN}\n{block}\n{README_END}{tail}"
-    with open(readme_path, "w", encoding="utf-8") as f:
-        f.write(new)
-    return readme_path
+    check_readme(readme_path)
+    return replace_marked_block(readme_path, README_BEGIN, README_END,
+                                readme_results(summary, out_dir))
 
 
 def rewrite_report(out_dir, *, command=None):

@@ -17,9 +17,12 @@ drake_osc LeafSystem is wrapped, while the loop is built, in a timer that
 charges its *exclusive* wall time (its nested callbacks of other systems
 excepted) to the system that owns it. What no Python callback accounts for (the
 MultibodyPlant, Drake's C++ systems, the simulator's event dispatch) is the
-rest: the uninstrumented median minus the instrumented Python total. The
-wrappers cost about a microsecond per call, so the instrumented total is an
-upper bound of what the callbacks cost unwrapped.
+rest: the instrumented run's time per tick minus its callbacks' time. The
+wrappers cost about two microseconds per call (the instrumented run is slower
+than the median by that much per callback), so a system's figure is an upper
+bound of what its callbacks cost unwrapped. C++ work that a callback triggers
+through a port (e.g. the plant's reaction forces, computed when the F/T
+sensor first reads them in a step) is charged to that callback.
 """
 
 import contextlib
@@ -140,6 +143,7 @@ class CallbackTimer:
         self.totals_s = {}
         self.calls = {}
         self._clock = clock
+        self._names = {}  # id(system) -> (system, its name): get_name() once
         self._stack = []  # [name, start, time of nested callbacks]
 
     def wrap(self, function):
@@ -147,7 +151,10 @@ class CallbackTimer:
         timer = self
 
         def timed(system, *args, **kwargs):
-            name = system.get_name()
+            known = timer._names.get(id(system))
+            if known is None:  # keeps `system` alive: its id is not reused
+                known = timer._names[id(system)] = (system, system.get_name())
+            name = known[1]
             frame = [name, timer._clock(), 0.0]
             timer._stack.append(frame)
             try:
@@ -196,19 +203,21 @@ def timed_callbacks(timer):
 
 
 def breakdown_us(stack, duration):
-    """{system name: µs per tick} of the Python callbacks in an instrumented
-    run, and their total."""
+    """({system name: µs per tick} of the Python callbacks in an instrumented
+    run, their total, the instrumented run's µs per tick)."""
     scenario = _scenario(stack, duration)
     timer = CallbackTimer()
     with timed_callbacks(timer):
         loop = runner.build(scenario)
     with timed_callbacks(timer):
-        _, _, t_end, _, _ = runner.simulate(loop, duration)
+        timer.totals_s.clear()
+        timer.calls.clear()  # the initialization's callbacks count below
+        _, _, t_end, wall, _ = runner.simulate(loop, duration)
     ticks = max(t_end, 1e-9) / scenario.station.control_period_s
     per_system = {name: 1e6 * total / ticks
                   for name, total in sorted(timer.totals_s.items(),
                                             key=lambda item: -item[1])}
-    return per_system, sum(per_system.values())
+    return per_system, sum(per_system.values()), 1e6 * wall / ticks
 
 
 def _spread(values):
@@ -273,11 +282,12 @@ def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
             ratios = np.divide(samples[stack.label], reference)
             row["ratio_to_reference"] = _spread(ratios)
         if stack.scenario is not None:
-            per_system, python_total = breakdown_us(stack, duration)
+            per_system, python_total, instrumented = breakdown_us(stack,
+                                                                  duration)
             row["breakdown_us_per_tick"] = per_system
             row["python_callbacks_us_per_tick"] = python_total
-            row["rest_us_per_tick"] = max(
-                0.0, row["us_per_tick"]["median"] - python_total)
+            row["instrumented_us_per_tick"] = instrumented
+            row["rest_us_per_tick"] = instrumented - python_total
         done += repeats
         if progress is not None:
             progress(min(done, total), total)
@@ -317,5 +327,65 @@ def format_breakdown(result):
         parts = ", ".join(f"{name} {us:.0f}"
                           for name, us in row["breakdown_us_per_tick"].items())
         lines.append(f"- {row['label']}: {parts}; rest (plant, C++ systems, "
-                     f"simulator) {row['rest_us_per_tick']:.0f}")
+                     f"simulator) {row['rest_us_per_tick']:.0f}; instrumented "
+                     f"run {row['instrumented_us_per_tick']:.0f} µs per tick")
     return lines
+
+
+# Issue 11's targets, judged on a bench result (ratios from the same run).
+FREE_MOTION = ("ch3_oc", "ch3_bd", "ch4_roc", "ch5_adaptive", "ch6_adaptive",
+               "ch7_adaptive")
+CONTACT = ("ch8_oc_damping", "ch8_bd_damping", "ch9_adaptive")
+MAX_RATIO = 1.5
+CH9_CONTROLLER_SYSTEMS = ("observer", "friction_adapter", "impact_switch",
+                          "controller", "opspace")
+MAX_CH9_CONTROLLER_US = 60.0
+
+
+def target_lines(result):
+    """Each target of issue 11 with the measured numbers and met / not met."""
+    rows = {row["label"]: row for row in result["stacks"]}
+    lines = []
+    for group, labels in (("free-motion stacks (ch. 3-7)", FREE_MOTION),
+                          ("contact stacks (ch. 8-9)", CONTACT)):
+        ratios = {label: rows[label]["ratio_to_reference"]["median"]
+                  for label in labels if label in rows}
+        if not ratios:
+            continue
+        met = [label for label, ratio in ratios.items() if ratio <= MAX_RATIO]
+        lines.append(
+            f"- {group} ≤ {MAX_RATIO}× reference_ideal at the same plant step: "
+            f"{len(met)}/{len(ratios)} met (median ratios "
+            + ", ".join(f"{label} {ratio:.2f}" for label, ratio in ratios.items())
+            + ")")
+    ch9 = rows.get("ch9_adaptive", {}).get("breakdown_us_per_tick")
+    if ch9:
+        side = sum(ch9.get(name, 0.0) for name in CH9_CONTROLLER_SYSTEMS)
+        lines.append(
+            f"- ch9 controller side ({', '.join(CH9_CONTROLLER_SYSTEMS)}) ≤ "
+            f"{MAX_CH9_CONTROLLER_US:.0f} µs per tick: "
+            f"{'met' if side <= MAX_CH9_CONTROLLER_US else 'not met'} "
+            f"({side:.0f} µs, instrumented)")
+    return lines
+
+
+README_BEGIN = "<!-- bench: generated by drake-osc bench --readme; do not edit -->"
+README_END = "<!-- bench: end -->"
+
+
+def readme_lines(result):
+    """README's performance block: where the numbers come from, the table,
+    the breakdown and the targets."""
+    machine = result["machine"]
+    mode = "quick (no timing claims)" if result["quick"] else (
+        f"{result['repeats']} interleaved repeats of {result['duration_s']:g} "
+        "simulated seconds")
+    return ([f"`{result['command']}` on {result['date']}: {mode}; "
+             f"{machine['cores']} cores, Python {machine['python']}, Drake "
+             f"{machine['drake']}. Median [min–max] over the repeats.", ""]
+            + format_table(result)
+            + ["", "µs per tick in each system's Python callbacks "
+               "(instrumented run; exclusive time):", ""]
+            + format_breakdown(result)
+            + ["", "Targets (issue 11):", ""]
+            + target_lines(result))
