@@ -14,7 +14,7 @@ from drake_osc.common.resources import models_dir
 from drake_osc.loops.reference_ideal import solve_ik
 from drake_osc.loops.scenario import (build_closed_loop, load_scenario,
                                       scenario_names)
-from drake_osc.station.builder import StationConfig, make_station
+from drake_osc.station.builder import StationConfig, make_station, surface_pose
 from drake_osc.station.models import LINK_VISUALS, make_parser
 from drake_osc.viz.replay import make_meshcat
 
@@ -140,17 +140,20 @@ def _clearance(plant, context, inspector, robot, surface):
 
 def _task_configurations(loop, *, period=0.25, span=5.5):
     """Joint angles along the task: IK of the desired tool pose, and of it
-    pressed onto the surface (1 mm into it), every `period` over the first
-    `span` seconds (the approach and one period of the 0.2 Hz circle, which
-    then repeats)."""
+    pressed onto the surface (1 mm into it along its normal n, which may be
+    tilted), every `period` over the first `span` seconds (the approach and
+    one period of the 0.2 Hz circle, which then repeats)."""
     parts = loop.parts
-    surface_z = parts.scenario.station.surface.height_m
+    X_W_surface = surface_pose(parts.scenario.station.surface)
+    n = X_W_surface.rotation().matrix()[:, 2]
+    centre = X_W_surface.translation()
     q = np.asarray(parts.q0_measured, float)
     configurations = [np.asarray(parts.scenario.station.initial_q_rad)]
     end = min(span, parts.scenario.duration_s)
     for t in np.arange(0.0, end + 1e-9, period):
         p_d, R_d = parts.trajectory.pose_and_derivatives(t)[:2]
-        for p in (p_d, np.r_[p_d[:2], min(p_d[2], surface_z - 1e-3)]):
+        depth = max(n @ (p_d - centre) + 1e-3, 0.0)
+        for p in (p_d, p_d - depth * n):
             q = solve_ik(parts.model, q, p, R_d)
             configurations.append(q)
     return configurations

@@ -2,10 +2,19 @@
 
     q_measured ─► OperationalSpaceDynamics ─► opspace ─┬─► VelocityObserver ──┐ x̂̇, x̃
                                                         │  (or BackwardDifference)
-    F_S ─────────► ImpactDampingSwitch ── mode, blend ──┤                     │
+    F_S ─(ToolWeightCompensation)─► ImpactDampingSwitch ── mode, blend ──┤   │
         └──────────────────────────────────────────────►└─► ParallelForceMotion ◄┘
     task_reference ── X_WEd, xdot_d, xddot_d ─────────────────►│ F_observer (this tick) ─► observer
     desired_force (force_profile) ── f_d_W ───────────────────►└ Γ = Jᵀf ─► station actuation
+
+The task frame P (the scenario's `task_frame`, drake_osc.math.trajectories.
+TaskFrame; W by default) turns the whole task: the reference (trajectory
+read in P, tool turned to R_WP R_W0), the desired force f_d_W = R_WP f_d_P
+(constant or profile), hence the approach along f_d_W; Σ_F, Σ_M are in the
+tool frame T (R_WT = R_WE), which the turned reference aligns with P up to
+the tool's start orientation. With tool_weight_compensation the switch and
+the controller read F_S − (W_S(R_WS(q)) − W_S(R_WS(q0))) instead of F_S
+(drake_osc.math.tool_weight).
 """
 
 import dataclasses as dc
@@ -20,12 +29,52 @@ from drake_osc.loops.observer_based import (check_filter_cutoff,
 from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
+from drake_osc.math.tool_weight import nominal_tool_weight
 from drake_osc.math.trajectories import ForceProfile, force_profile_trajectory
 from drake_osc.systems.force_motion import (ForceMotionParameters,
                                             ParallelForceMotionController,
                                             sensor_pose_in_tool_frame)
 from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
 from drake_osc.systems.impact import ImpactDampingSwitch, ImpactSwitchConfig
+from drake_osc.systems.tool_weight_compensation import ToolWeightCompensation
+
+# The heaviest payload a compensation may declare [kg] (the PUMA 560 carries
+# 2.5 kg; 10 kg is far beyond any task here).
+MAX_PAYLOAD_KG = 10.0
+# The farthest payload centre from the sensor frame [m].
+MAX_PAYLOAD_OFFSET_M = 1.0
+
+
+@dc.dataclass
+class ToolWeightCompensationConfig:
+    """The load the controller removes from the F/T reading at every
+    orientation (YAML: `tool_weight_compensation: {}` turns it on with the
+    nominal tool alone; drake_osc.math.tool_weight):
+
+        F_S,comp = F_S − (W_S(R_WS(q)) − W_S(R_WS(q0))),
+        W_S(R) = [Rᵀ m g_W; p_SC × Rᵀ m g_W]
+
+    m, p_SC: the control plant's nominal tool (make_control_plant: the 0.50 kg
+    probe, its centre 50 mm beyond S) plus the payload declared here (what
+    the user tells the controller, as an industrial arm's "tool load"; the
+    station's true payload, station.payload, is never read). q0: the first
+    encoder sample (the station tares at the start pose).
+
+    payload_mass_kg: the declared payload [kg], in [0, 10].
+    payload_p_TC_m: its centre in the tool body's frame (= the F/T frame S,
+      as station.payload.p_TC_m) [m], each component in [-1, 1].
+    """
+    payload_mass_kg: float = 0.0
+    payload_p_TC_m: list[float] = dc.field(
+        default_factory=lambda: [0.0, 0.0, 0.06])
+
+    def validate(self, prefix="controller.tool_weight_compensation"):
+        """Raises ValueError naming the field, its value and what is allowed."""
+        validation.finite_real(f"{prefix}.payload_mass_kg", self.payload_mass_kg,
+                               at_least=0.0, at_most=MAX_PAYLOAD_KG, units="kg")
+        validation.real_vector(f"{prefix}.payload_p_TC_m", self.payload_p_TC_m, 3,
+                               at_least=-MAX_PAYLOAD_OFFSET_M,
+                               at_most=MAX_PAYLOAD_OFFSET_M, units="m")
 
 
 @dc.dataclass
@@ -38,12 +87,14 @@ class ForceMotionController:
       controller; its x̃ ≡ 0, so k_i has no effect there).
     k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
     integrator, estimation_error: the observer's, as in ObserverController.
-    desired_force_N: f_d in W [N], the force the tool exerts on the surface
-      (pressing down: z < 0); the desired moment is zero. A constant: the
+    desired_force_N: f_d in the scenario's task frame P (task_frame; W by
+      default) [N], the force the tool exerts on the surface (pressing down,
+      or into a surface whose outward normal is P's z: z < 0); the desired
+      moment is zero. The controller gets f_d_W = R_WP f_d. A constant: the
       controller's f_d_W input is left unconnected.
     force_profile: instead of the constant, f_d(t) piecewise linear through
-      {times_s, values_N} (held before the first and after the last time),
-      fed to the controller's f_d_W input by a TrajectorySource.
+      {times_s, values_N} (in P; held before the first and after the last
+      time), fed to the controller's f_d_W input by a TrajectorySource.
     sigma_F, sigma_M: Σ_F, Σ_M (8.43)–(8.44), σ in [0, 1], 1 = motion control.
     force_k_p [1/kg], force_k_i [1/(kg s)]: K_pf, K_if of (8.4).
     force_integral_limit_Ns: anti-windup clamp on each component of ∫e_force.
@@ -71,6 +122,12 @@ class ForceMotionController:
     impact: the switch's thresholds, settling rule and sigmoid (8.51).
     friction: ch. 9 — the ch. 5 friction adaptation (5.53) feeding f̂ into the
       observer (9.2) and the motion law (none: ch. 8).
+    tool_weight_compensation: None (the default: the thesis' tared reading,
+      exact only at the tare pose) or the ToolWeightCompensationConfig of the
+      load removed from F_S at every orientation (for the switch and the
+      force law). Off by default: on, it changes the thesis runs' F_S by the
+      weight change of their small orientation errors (~0.01 N), beyond the
+      1e-9 of tests/test_results_unchanged.py.
     """
     velocity_source: str = "observer"
     k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_ND))
@@ -99,6 +156,7 @@ class ForceMotionController:
     observer_force: str = "motion"
     friction: typing.Optional[FrictionAdaptationConfig] = None
     impact: ImpactSwitchConfig = dc.field(default_factory=ImpactSwitchConfig)
+    tool_weight_compensation: typing.Optional[ToolWeightCompensationConfig] = None
 
     def validate(self):
         """Raises ValueError naming the field (controller.<field>); the law's
@@ -112,6 +170,8 @@ class ForceMotionController:
         if self.force_profile is not None:
             self.force_profile.validate("controller.force_profile")
         self.impact.validate(prefix="controller.impact")
+        if self.tool_weight_compensation is not None:
+            self.tool_weight_compensation.validate()
         if self.friction is not None:
             if self.velocity_source != "observer":
                 raise ValueError(
@@ -121,11 +181,16 @@ class ForceMotionController:
             check_friction_config(self.friction, ("observed", "desired"),
                                   "ForceMotionController")
 
-    def law_parameters(self):
-        """The ForceMotionParameters of this configuration."""
+    def law_parameters(self, R_WP=None):
+        """The ForceMotionParameters of this configuration, its desired force
+        R_WP desired_force_N (R_WP: the task frame's rotation, 3x3; None: W)."""
+        desired_force = validation.real_vector(
+            "controller.desired_force_N", self.desired_force_N, 3, units="N")
+        if R_WP is not None:
+            desired_force = np.asarray(R_WP, dtype=float) @ desired_force
         return ForceMotionParameters.make(
             k_s=self.k_s, k_nd=self.k_nd, k_i=self.k_i, sigma_F=self.sigma_F,
-            sigma_M=self.sigma_M, desired_force_W=self.desired_force_N,
+            sigma_M=self.sigma_M, desired_force_W=desired_force,
             force_k_p=self.force_k_p, force_k_i=self.force_k_i,
             force_integral_limit_Ns=self.force_integral_limit_Ns,
             damping_gain_per_s=self.damping_gain_per_s,
@@ -156,10 +221,11 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     station = parts.station.diagram
     time_step = parts.control_period()
     F_S = station.GetOutputPort("F_S")
+    R_WP = task_frame_rotation(parts.scenario)
+    X_TS = sensor_pose_in_tool_frame(parts.handles)
 
     controller = ParallelForceMotionController(
-        time_step=time_step, parameters=config.law_parameters(),
-        X_TS=sensor_pose_in_tool_frame(parts.handles))
+        time_step=time_step, parameters=config.law_parameters(R_WP), X_TS=X_TS)
     systems = add_task_space_controller(
         builder, parts, controller, velocity_source=config.velocity_source,
         config=config, observer_force="F_observer",
@@ -168,6 +234,14 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=time_step, config=config.impact,
         damping_enabled=config.damping_enabled))
+    if config.tool_weight_compensation is not None:
+        compensation = add_tool_weight_compensation(
+            builder, parts, config.tool_weight_compensation,
+            systems["opspace"], X_TS)
+        systems["tool_weight_compensation"] = compensation
+        systems["logged_outputs"]["tool_weight_compensation"] = [
+            "F_S_compensated"]
+        F_S = compensation.get_output_port_F_S_compensated()
     builder.Connect(F_S, switch.get_input_port_F_S())
     builder.Connect(F_S, controller.get_input_port_F_S())
     builder.Connect(switch.get_output_port_mode(),
@@ -178,7 +252,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     systems["logged_outputs"]["impact_switch"] = ["mode", "blend"]
     if config.force_profile is not None:
         systems["desired_force"] = add_force_profile(
-            builder, config.force_profile, controller)
+            builder, config.force_profile, controller, R_WP)
     if config.friction is not None:
         # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
         systems = attach_observer_friction_adapter(builder, parts, systems,
@@ -186,22 +260,55 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     return systems
 
 
-def add_force_profile(builder, profile, controller):
+def task_frame_rotation(scenario):
+    """R_WP of the scenario's task frame, or None when P = W (so the thesis'
+    numbers are used exactly as configured)."""
+    task_frame = getattr(scenario, "task_frame", None)
+    if task_frame is None or task_frame.is_identity():
+        return None
+    return task_frame.rotation()
+
+
+def add_tool_weight_compensation(builder, parts, config, opspace, X_TS):
+    """Adds "tool_weight_compensation" (a ToolWeightCompensation of the
+    control plant's nominal tool plus config's declared payload, tared at
+    the first encoder sample parts.q0_measured) fed by the station's F_S and
+    `opspace`; returns it (its output replaces F_S for the loop)."""
+    weight = nominal_tool_weight(
+        parts.control_plant, parts.handles,
+        payload_mass_kg=config.payload_mass_kg,
+        payload_p_SC_m=config.payload_p_TC_m)
+    R_WE_tare = parts.model.evaluate(parts.q0_measured).R_WE
+    compensation = builder.AddNamedSystem(
+        "tool_weight_compensation",
+        ToolWeightCompensation(weight=weight, X_TS=X_TS, R_WE_tare=R_WE_tare))
+    builder.Connect(parts.station.diagram.GetOutputPort("F_S"),
+                    compensation.get_input_port_F_S())
+    builder.Connect(opspace.get_output_port_opspace(),
+                    compensation.get_input_port_opspace())
+    return compensation
+
+
+def add_force_profile(builder, profile, controller, R_WP=None):
     """Adds "desired_force", a TrajectorySource of the piecewise-linear desired
-    wrench [f_d(t); 0] of `profile`, feeding controller.f_d_W."""
+    wrench [f_d(t); 0] of `profile` (its values read in the task frame R_WP:
+    f_d_W = R_WP f_i; None: W), feeding controller.f_d_W."""
     source = builder.AddNamedSystem("desired_force", TrajectorySource(
-        force_profile_trajectory(profile)))
+        force_profile_trajectory(profile, R_WP=R_WP)))
     builder.Connect(source.get_output_port(), controller.get_input_port_f_d_W())
     return source
 
 
-def desired_force_W(config, times):
+def desired_force_W(config, times, R_WP=None):
     """f_d [N] in W at `times` (3 x N) of a ForceMotionController config: its
-    force profile, or the constant desired_force_N."""
+    force profile, or the constant desired_force_N, read in the task frame
+    R_WP (3x3; None: W, task_frame_rotation(scenario) gives it)."""
     times = np.asarray(times, dtype=float)
     if config.force_profile is None:
-        return np.tile(np.asarray(config.desired_force_N, dtype=float)[:, None],
-                       (1, times.size))
-    profile = force_profile_trajectory(config.force_profile)
+        f_d = np.asarray(config.desired_force_N, dtype=float)
+        if R_WP is not None:
+            f_d = np.asarray(R_WP, dtype=float) @ f_d
+        return np.tile(f_d[:, None], (1, times.size))
+    profile = force_profile_trajectory(config.force_profile, R_WP=R_WP)
     return np.array([profile.value(t)[:3, 0] for t in times]).reshape(
         times.size, 3).T

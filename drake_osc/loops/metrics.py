@@ -89,3 +89,20 @@ def contact_force_figures(times, f_contact_z, desired_z, *, settle_band=1.0):
                        force_max_N=float(np.max(after)),
                        force_std_N=float(np.std(after)))
     return figures
+
+
+def contact_episode_figures(times, f_contact_z, t_from, *, threshold=0.5):
+    """Contact and its losses along z (N) over the samples with t >= t_from:
+    time_in_contact_s (samples with |f_z| > threshold, times the sample
+    period), fraction_in_contact, and contact_losses (in-contact samples
+    followed by an out-of-contact one: the tool leaving the surface). Empty
+    window: zeros."""
+    window = times >= t_from - 1e-9
+    inside = np.abs(np.asarray(f_contact_z)[window]) > threshold
+    if inside.size == 0:
+        return {"time_in_contact_s": 0.0, "fraction_in_contact": 0.0,
+                "contact_losses": 0}
+    dt = times[1] - times[0] if times.size > 1 else 0.0
+    return {"time_in_contact_s": float(inside.sum() * dt),
+            "fraction_in_contact": float(inside.mean()),
+            "contact_losses": int(np.sum(inside[:-1] & ~inside[1:]))}

@@ -10,7 +10,9 @@ loggers in one DiagramBuilder and returns the diagram with its handles.
 The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc., one
 of the kinds of drake_osc.loops.registry; the trajectory too:
 `trajectory: !Circle {...}` (the default for an untagged mapping),
-`!Waypoints {...}`, `!Hold {}` (drake_osc.math.trajectories).
+`!Waypoints {...}`, `!Hold {}` (drake_osc.math.trajectories), read in the
+scenario's `task_frame` (W by default; TaskFrame: e.g. a tilted surface's
+frame, in which a force/motion controller's desired force is given too).
 """
 
 import dataclasses as dc
@@ -32,7 +34,8 @@ from drake_osc.loops.registry import CONTROLLER_KINDS, ControllerConfig
 from drake_osc.loops.wiring import LoopParts
 from drake_osc.math.opspace import (OperationalSpaceModel,
                                     SingularConfigurationError)
-from drake_osc.math.trajectories import Circle, TrajectoryConfig, make_trajectory
+from drake_osc.math.trajectories import (Circle, TaskFrame, TrajectoryConfig,
+                                         make_task_trajectory, make_trajectory)
 from drake_osc.station.builder import (StationConfig, make_control_plant,
                                        make_station)
 from drake_osc.station.sensors import quantize
@@ -56,11 +59,16 @@ class MetricsConfig:
 
 @dc.dataclass
 class Scenario:
-    """One experiment: the simulated robot, the task, the controller."""
+    """One experiment: the simulated robot, the task, the controller.
+
+    task_frame: the frame P the trajectory (and a force/motion controller's
+    desired force) is given in, and the reference's turn into it
+    (drake_osc.math.trajectories.TaskFrame); W by default."""
     description: str = ""
     duration_s: float = 10.0
     station: StationConfig = dc.field(default_factory=StationConfig)
     trajectory: TrajectoryConfig = dc.field(default_factory=Circle)
+    task_frame: TaskFrame = dc.field(default_factory=TaskFrame)
     controller: ControllerConfig = dc.field(default_factory=ReferenceIdeal)
     metrics: MetricsConfig = dc.field(default_factory=MetricsConfig)
     log_period_s: float = 1e-3
@@ -83,6 +91,7 @@ class Scenario:
                                    at_most=self.duration_s,
                                    units="s, from the plant step to the duration")
             self.trajectory.validate()
+            self.task_frame.validate()
             self.controller.validate()
         except ScenarioError:
             raise
@@ -244,7 +253,9 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None) -> ClosedLoop:
         start = model.evaluate(q0_measured)
     except SingularConfigurationError:
         raise ScenarioError(singular_start_message(model, q0_measured)) from None
-    trajectory = make_trajectory(scenario.trajectory, start.p_WE, start.R_WE)
+    trajectory = make_task_trajectory(
+        make_trajectory(scenario.trajectory, start.p_WE, start.R_WE),
+        scenario.task_frame, start.p_WE)
     parts = LoopParts(scenario, station, control_plant, handles, model,
                       trajectory, q0_measured)
     add_controller = CONTROLLER_KINDS[type(scenario.controller)]

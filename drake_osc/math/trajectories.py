@@ -51,9 +51,36 @@ CubicWithContinuousSecondDerivatives). Both sides of a knot share (y, y', y''),
 so y is C^2 everywhere, through every waypoint, at rest (zero velocity and
 acceleration) at the first and last knot; after t_N it holds y_N.
 
+Task frame (TaskFrame, TaskFrameTrajectory): a scenario's `task_frame:
+{rpy_deg: [r, p, y], turn_s: T}` is the frame P = (R_WP, p_0) in which the
+task is given, R_WP = Rz(y) Ry(p) Rx(r) (Drake's RollPitchYaw, as
+station.surface's roll_deg/pitch_deg: the same angles make P's z the
+surface's outward normal and P's xy its plane). Any trajectory above
+(p_i, R_i, [v_i; w_i], [a_i; alpha_i]) is read in P and turned about its start
+point p_0, smoothly over [0, T]:
+
+    R(t) = exp(theta(t) [k]x),  theta(t) = theta_P s(t / T),  k theta_P the
+           axis-angle of R_WP,  s(u) = 10u^3 - 15u^4 + 6u^5 (u in [0, 1]),
+           s = 0 before, 1 after (C^2, at rest at both ends),
+    w_r = k theta',  alpha_r = k theta''   (R(t) k = k: k is fixed in W),
+    r   = R (p_i - p_0),
+    p_d = p_0 + r,                         R_d = R R_i,
+    v_d = R v_i + w_r x r,                 w_d = R w_i + w_r,
+    a_d = R a_i + 2 w_r x (R v_i) + alpha_r x r + w_r x (w_r x r),
+    alpha_d = R alpha_i + alpha_r + w_r x (R w_i)
+
+(exact: differentiate p_d and w_d with R' = [w_r]x R). After T, R = R_WP: the
+circle "xy" lies in P's xy plane and the tool's orientation is R_WP R_W0, so
+a tool that points down along -z_W at the start points along -z_P, into the
+surface. The desired force of a force/motion controller is given in P too
+(f_d_W = R_WP f_d_P: drake_osc.loops.force_motion). rpy_deg = [0, 0, 0] (the
+default) leaves every trajectory exactly as it is (make_task_trajectory
+returns it unwrapped).
+
 Force profile (force_profile_trajectory -> PiecewisePolynomial, 3 rows):
 f_d(t) = piecewise linear through (t_i, f_i) [N], f_d = f_0 for t <= t_0 and
-f_N for t >= t_N (Drake's value() clamps t to [start_time, end_time]).
+f_N for t >= t_N (Drake's value() clamps t to [start_time, end_time]); with
+R_WP, f_d_W(t) = R_WP f_i interpolated (the values read in P).
 """
 
 import copy
@@ -63,7 +90,7 @@ import typing
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.math import RollPitchYaw
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_osc.common.validation import choice, finite_real, real_vector
@@ -472,6 +499,138 @@ def make_trajectory(config, p_W0, R_W0):
 
 
 # --------------------------------------------------------------------------
+# The task frame: any trajectory read in a frame P (e.g. a tilted surface's).
+
+
+TASK_FRAME_MAX_TURN_S = 60.0  # a longer turn is no task a scenario runs
+
+
+@dataclasses.dataclass
+class TaskFrame:
+    """The task frame P of a scenario (module docstring). YAML:
+    `task_frame: {rpy_deg: [10, 0, 0]}` for a surface with roll_deg: 10."""
+
+    rpy_deg: list[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.0, 0.0])
+    """[roll, pitch, yaw] of R_WP = Rz(yaw) Ry(pitch) Rx(roll) [deg], each in
+    [-180, 180]; station.surface's [roll_deg, pitch_deg, 0] aligns P's z with
+    the surface's outward normal."""
+
+    turn_s: float = 0.4
+    """T [s], > 0 and <= 60: the reference turns from the start orientation
+    to R_WP R_W0 over [0, T] (s(t/T) of the module docstring). 0.4 s: a 20°
+    turn at 1.6 rad/s peak, done before the ch. 8 approach (10 mm/s from
+    5 mm above the surface) touches it."""
+
+    def validate(self, field="task_frame"):
+        """Raises ValueError naming the field (`field`.rpy_deg[1], ...), its
+        value and what is allowed."""
+        real_vector(f"{field}.rpy_deg", self.rpy_deg, 3, at_least=-180.0,
+                    at_most=180.0, units="deg")
+        finite_real(f"{field}.turn_s", self.turn_s, above=0.0,
+                    at_most=TASK_FRAME_MAX_TURN_S, units="s")
+
+    def is_identity(self):
+        """True when P = W (rpy_deg all zero): nothing is turned."""
+        return all(float(angle) == 0.0 for angle in self.rpy_deg)
+
+    def rotation(self):
+        """R_WP (3x3 array)."""
+        return RollPitchYaw(np.radians(np.asarray(
+            self.rpy_deg, dtype=float))).ToRotationMatrix().matrix()
+
+
+def smooth_step(u):
+    """(s, ds/du, d2s/du2) of s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1], s = 0
+    below and 1 above (zero derivatives outside)."""
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= 1.0:
+        return 1.0, 0.0, 0.0
+    u2 = u * u
+    return (u2 * u * (10.0 + u * (-15.0 + 6.0 * u)),
+            30.0 * u2 * (1.0 - u) ** 2,
+            60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
+
+
+def _cross(a, b):
+    """a x b of two 3-vectors, written out (np.cross costs ~20 us here)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+class TaskFrameTrajectory:
+    """x_d(t) of `trajectory` read in the task frame P = (R_WP, p_W0) and
+    turned into it over [0, turn_s] (the module docstring's equations)."""
+
+    def __init__(self, trajectory, R_WP, p_W0, turn_s):
+        if not callable(getattr(trajectory, "pose_and_derivatives", None)):
+            raise ValueError(
+                "TaskFrameTrajectory: trajectory must have a method "
+                "pose_and_derivatives(t), got " + type(trajectory).__name__)
+        self.trajectory = trajectory
+        self.R_WP = _as_rotation(R_WP, "R_WP")
+        self.p_W0 = _as_vector3(p_W0, "p_W0")
+        self.turn_s = finite_real("TaskFrameTrajectory.turn_s", turn_s,
+                                  above=0.0, units="s")
+        angle_axis = RotationMatrix(self.R_WP).ToAngleAxis()
+        self.angle_rad = float(angle_axis.angle())
+        self.axis_W = np.array(angle_axis.axis(), dtype=float)
+        k = self.axis_W
+        K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]],
+                      [-k[1], k[0], 0.0]])
+        self._K, self._K2 = K, K @ K
+        for array in (self.R_WP, self.p_W0, self.axis_W, self._K, self._K2):
+            array.setflags(write=False)
+
+    def turn(self, t):
+        """(R(t), w_r(t), alpha_r(t)): the turn's rotation, angular velocity
+        and acceleration in W at time t [s]."""
+        s, s_u, s_uu = smooth_step(float(t) / self.turn_s)
+        if s == 1.0:
+            return self.R_WP, np.zeros(3), np.zeros(3)
+        theta = self.angle_rad * s
+        R = (np.eye(3) + math.sin(theta) * self._K
+             + (1.0 - math.cos(theta)) * self._K2)
+        rate = self.angle_rad / self.turn_s
+        return (R, (rate * s_u) * self.axis_W,
+                (rate / self.turn_s * s_uu) * self.axis_W)
+
+    def pose_and_derivatives(self, t):
+        """OperationalReference(p_d, R_d, [v_d; w_d], [a_d; alpha_d]) at t [s],
+        in W."""
+        p_i, R_i, xdot_i, xddot_i = self.trajectory.pose_and_derivatives(t)
+        R, w_r, alpha_r = self.turn(t)
+        r = R @ (np.asarray(p_i) - self.p_W0)
+        v = R @ xdot_i[:3]
+        w = R @ xdot_i[3:]
+        a = R @ xddot_i[:3]
+        alpha = R @ xddot_i[3:]
+        if w_r.any() or alpha_r.any():
+            w_r_x_r = _cross(w_r, r)
+            v_d = v + w_r_x_r
+            w_d = w + w_r
+            a_d = (a + 2.0 * _cross(w_r, v) + _cross(alpha_r, r)
+                   + _cross(w_r, w_r_x_r))
+            alpha_d = alpha + alpha_r + _cross(w_r, w)
+        else:
+            v_d, w_d, a_d, alpha_d = v, w, a, alpha
+        return OperationalReference(self.p_W0 + r, R @ R_i,
+                                    np.concatenate([v_d, w_d]),
+                                    np.concatenate([a_d, alpha_d]))
+
+
+def make_task_trajectory(trajectory, task_frame, p_W0):
+    """`trajectory` read in the TaskFrame `task_frame` about p_W0 (its start
+    point): a TaskFrameTrajectory, or `trajectory` itself when P = W."""
+    task_frame.validate()
+    if task_frame.is_identity():
+        return trajectory
+    return TaskFrameTrajectory(trajectory, task_frame.rotation(), p_W0,
+                               task_frame.turn_s)
+
+
+# --------------------------------------------------------------------------
 # Force profiles, for Drake's TrajectorySource.
 
 
@@ -500,7 +659,7 @@ class ForceProfile:
         return times, values
 
 
-def force_profile_trajectory(profile, field="force_profile"):
+def force_profile_trajectory(profile, field="force_profile", R_WP=None):
     """The desired wrench [f_d(t); 0] [N, N m] in W as a 6-row
     PiecewisePolynomial (FirstOrderHold: f_d piecewise linear, zero moment),
     for a TrajectorySource feeding ParallelForceMotionController.f_d_W.
@@ -511,8 +670,11 @@ def force_profile_trajectory(profile, field="force_profile"):
     derivative outside is the edge segment's slope, which TrajectorySource's
     default zero_derivatives_beyond_limits=True zeroes on its derivative
     ports). A single point gives a constant: it is duplicated 1 s later, as
-    FirstOrderHold needs two breaks."""
+    FirstOrderHold needs two breaks. With R_WP (a 3x3 rotation: the task
+    frame's) the profile's values are read in P: f_d_W = R_WP f_i."""
     times, values = profile._points(field)
+    if R_WP is not None:
+        values = values @ _as_rotation(R_WP, "R_WP").T
     if len(times) == 1:
         times = np.array([times[0], times[0] + 1.0])
         values = np.vstack([values, values])
