@@ -55,6 +55,8 @@ RUN_CASES = [
     ("bad integrator", _run(*_set("controller.integrator=rk5")), ["controller.integrator", "'rk5'", "'rk4'"]),
     ("bad estimation error", _run(*_set("controller.estimation_error=approx")), ["controller.estimation_error", "approx"]),
     ("bad velocity source", _run(*_set("controller.velocity_source=radar")), ["controller.velocity_source", "radar"]),
+    ("zero estimator time", _run(*_set("controller.velocity_source_tuning.acceleration_time_s=0")), ["controller.velocity_source_tuning.acceleration_time_s", "0"]),
+    ("NaN estimator scale", _run(*_set("controller.velocity_source_tuning.acceleration_scale_rad_s2=.nan"), scenario="ch8_oc_damping"), ["controller.velocity_source_tuning.acceleration_scale_rad_s2", "nan"]),
     ("cutoff at Nyquist", _run(*_set("controller.filter_cutoff_hz=500")), ["controller.filter_cutoff_hz", "500"]),
     ("negative cutoff", _run(*_set("controller.filter_cutoff_hz=-5")), ["controller.filter_cutoff_hz", "-5"]),
     ("q_hat offset length", _run(*_set("controller.initial_q_hat_offset_rad=[0,0]")), ["controller.initial_q_hat_offset_rad", "2 values"]),

@@ -395,3 +395,24 @@ def test_model_kalman_on_a_quantized_sinusoid_is_within_its_bound():
         # and the rounding's worst case dominates, as for KalmanVelocity:
         assert np.abs(d[n_ticks // 2:]).max() < 1e-5
         assert bound < 0.2 * AMPLITUDE * w  # 10-16 % here
+
+
+def test_the_scenario_tuning_reaches_the_kalman_and_levant_sources():
+    """controller.velocity_source_tuning sets the rule a, τ of both sources:
+    Levant's L = a/τ, and a Kalman gain different from the default's."""
+    from drake_osc.loops.scenario import build_closed_loop, load_scenario
+
+    def source(kind, *settings):
+        scenario = load_scenario("ch4_roc", [
+            f"controller.velocity_source={kind}", "duration_s=0.1", *settings])
+        return build_closed_loop(scenario).systems[kind]
+
+    tuned = ("controller.velocity_source_tuning.acceleration_scale_rad_s2=4.0",
+             "controller.velocity_source_tuning.acceleration_time_s=0.02")
+    np.testing.assert_allclose(source("levant", *tuned).lipschitz(),
+                               np.full(6, 4.0 / 0.02))
+    np.testing.assert_allclose(source("levant").lipschitz(),
+                               np.full(6, 2.0 / 0.01))
+    default, retuned = source("kalman").gain(), source("kalman", *tuned).gain()
+    assert default.shape == retuned.shape == (3, 6)
+    assert not np.allclose(default, retuned)

@@ -26,7 +26,8 @@ from pydrake.systems.primitives import TrajectorySource
 from drake_osc.common import thesis, validation
 from drake_osc.loops.observer_based import (check_filter_cutoff,
                                             check_observer_options)
-from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_task_space_controller,
+from drake_osc.loops.wiring import (VELOCITY_SOURCES, VelocitySourceTuning,
+                                    add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
 from drake_osc.math.tool_weight import nominal_tool_weight
@@ -87,6 +88,8 @@ class ForceMotionController:
       controller; its x̃ ≡ 0, so k_i has no effect there).
     k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
     integrator, estimation_error: the observer's, as in ObserverController.
+    velocity_source_tuning: the "kalman"/"levant"/"model_kalman" sources'
+      tuning rule (wiring.VelocitySourceTuning), as in ObserverController.
     desired_force_N: f_d in the scenario's task frame P (task_frame; W by
       default) [N], the force the tool exerts on the surface (pressing down,
       or into a surface whose outward normal is P's z: z < 0); the desired
@@ -137,6 +140,8 @@ class ForceMotionController:
     integrator: str = "rk4"
     estimation_error: str = "linearized"
     filter_cutoff_hz: float = thesis.BD_CUTOFF_HZ
+    velocity_source_tuning: VelocitySourceTuning = dc.field(
+        default_factory=VelocitySourceTuning)
     desired_force_N: list[float] = dc.field(
         default_factory=lambda: list(thesis.CH8_DESIRED_FORCE_N))
     force_profile: typing.Optional[ForceProfile] = None
@@ -165,6 +170,7 @@ class ForceMotionController:
         check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
                           VELOCITY_SOURCES)
+        self.velocity_source_tuning.validate()
         check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.damping_enabled", self.damping_enabled)
         if self.force_profile is not None:

@@ -10,7 +10,8 @@
 import dataclasses as dc
 
 from drake_osc.common import thesis, validation
-from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_task_space_controller,
+from drake_osc.loops.wiring import (VELOCITY_SOURCES, VelocitySourceTuning,
+                                    add_task_space_controller,
                                     add_velocity_source)
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.systems.velocity_estimators import (ESTIMATION_ERRORS,
@@ -56,6 +57,8 @@ class ObserverController:
     initial_q_hat_offset_rad: q̂(0) − q_measured(0) [rad] per joint (zeros: the
       observer starts at the measurement; non-zero to test convergence from a
       wrong initial estimate). Observer only.
+    velocity_source_tuning: the tuning rule of the "kalman", "levant" and
+      "model_kalman" sources (wiring.VelocitySourceTuning).
     """
     velocity_source: str = "observer"
     k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_ND))
@@ -68,6 +71,8 @@ class ObserverController:
     monitor_backward_difference: bool = False
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
+    velocity_source_tuning: VelocitySourceTuning = dc.field(
+        default_factory=VelocitySourceTuning)
 
     def validate(self):
         for name in ("k_nd", "k_s"):
@@ -75,6 +80,7 @@ class ObserverController:
         check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
                           VELOCITY_SOURCES)
+        self.velocity_source_tuning.validate()
         check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.monitor_backward_difference",
                            self.monitor_backward_difference)

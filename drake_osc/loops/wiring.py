@@ -11,8 +11,11 @@ import dataclasses
 
 import numpy as np
 
+from drake_osc.common import validation
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
+from drake_osc.systems.joint_velocity_source import (ACCELERATION_SCALE_RAD_S2,
+                                                     ACCELERATION_TIME_S)
 from drake_osc.systems.kalman_velocity import KalmanVelocity
 from drake_osc.systems.levant_differentiator import LevantDifferentiator
 from drake_osc.systems.model_based_kalman import (ModelBasedKalmanVelocity,
@@ -25,6 +28,30 @@ from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity,
 
 VELOCITY_SOURCES = ("observer", "backward_difference", "kalman", "levant",
                     "model_kalman")
+
+
+@dataclasses.dataclass
+class VelocitySourceTuning:
+    """The tuning rule of the "kalman", "levant" and "model_kalman" velocity
+    sources (YAML `controller.velocity_source_tuning`): a joint may gain or
+    lose acceleration_scale_rad_s2 within acceleration_time_s.
+
+    kalman: white jerk of PSD (a/τ)² τ (KalmanVelocity); levant: Lipschitz
+    constant L = a/τ of the second derivative (LevantDifferentiator);
+    model_kalman: the unmodelled acceleration's correlation time τ (its size
+    comes from the Coulomb friction at the start pose). The defaults are
+    joint_velocity_source's (200 rad/s³): see there for why.
+    """
+    acceleration_scale_rad_s2: float = ACCELERATION_SCALE_RAD_S2
+    acceleration_time_s: float = ACCELERATION_TIME_S
+
+    def validate(self, prefix="controller.velocity_source_tuning"):
+        validation.finite_real(f"{prefix}.acceleration_scale_rad_s2",
+                               self.acceleration_scale_rad_s2, above=0.0,
+                               at_most=1e4, units="rad/s^2")
+        validation.finite_real(f"{prefix}.acceleration_time_s",
+                               self.acceleration_time_s, above=0.0,
+                               at_most=10.0, units="s")
 
 # How a loop's returned dict names the logged friction estimates
 # ("<system>.<port>"), for the runner's metrics.
@@ -79,10 +106,12 @@ def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
     "backward_difference": a BackwardDifferenceVelocity at
     config.filter_cutoff_hz; kind "kalman": a KalmanVelocity, its
     measurement noise from the scenario's encoders (counts, noise); kind
-    "levant": a LevantDifferentiator (both with their default tuning rules);
-    kind "model_kalman": a ModelBasedKalmanVelocity, integrating the force of
-    `force_port`, its process noise from the Coulomb friction at the start
-    pose (friction_acceleration_scale).
+    "levant": a LevantDifferentiator; kind "model_kalman": a
+    ModelBasedKalmanVelocity, integrating the force of `force_port`, its
+    process noise from the Coulomb friction at the start pose
+    (friction_acceleration_scale). The three take their tuning from
+    config.velocity_source_tuning (a VelocitySourceTuning; its defaults when
+    the config has none).
     Returns (name, system, output ports to log,
     "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
     """
@@ -102,15 +131,23 @@ def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
         noise = dict(counts_per_radian=np.abs(encoders.counts_per_degree)
                      * 180.0 / np.pi,
                      noise_std_counts=encoders.noise_std_counts)
+        tuning = (getattr(config, "velocity_source_tuning", None)
+                  or VelocitySourceTuning())
+        scale, tau = (tuning.acceleration_scale_rad_s2,
+                      tuning.acceleration_time_s)
         if kind == "kalman":
-            system = KalmanVelocity(time_step=time_step, **noise)
+            system = KalmanVelocity(time_step=time_step, **noise,
+                                    acceleration_scale=scale,
+                                    acceleration_time=tau)
         elif kind == "model_kalman":
             system = ModelBasedKalmanVelocity(
                 time_step=time_step, **noise,
                 unmodelled_acceleration=friction_acceleration_scale(
-                    parts.model.evaluate(parts.q0_measured)))
+                    parts.model.evaluate(parts.q0_measured)),
+                acceleration_time=tau)
         else:
-            system = LevantDifferentiator(time_step=time_step)
+            system = LevantDifferentiator(time_step=time_step,
+                                          lipschitz=scale / tau)
         source = builder.AddNamedSystem(name, system)
         if kind == "model_kalman":
             builder.Connect(force_port, source.get_input_port_F_command())
