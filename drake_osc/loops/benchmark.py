@@ -230,7 +230,8 @@ def machine():
     import pydrake
     return {"cores": os.cpu_count(), "python": platform.python_version(),
             "drake": getattr(pydrake, "__version__", "unknown"),
-            "platform": platform.platform()}
+            "platform": platform.platform(),
+            "load_average": [round(x, 2) for x in os.getloadavg()]}
 
 
 def bench_options(quick, repeats, duration):
@@ -257,6 +258,7 @@ def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
     simulated seconds each (default 3 s). progress(done, total): called after
     each simulation. ScenarioError for a bad repeats or duration."""
     repeats, duration = bench_options(quick, repeats, duration)
+    start_machine = machine()
     samples = {stack.label: [] for stack in stacks}
     rtf = {stack.label: [] for stack in stacks}
     status = {}
@@ -294,7 +296,8 @@ def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
         rows.append(row)
     return {"date": datetime.date.today().isoformat(), "command": command,
             "quick": quick, "repeats": repeats, "duration_s": duration,
-            "control_period_s": 1e-3, "machine": machine(), "stacks": rows}
+            "control_period_s": 1e-3, "machine": start_machine,
+            "load_average_at_end": machine()["load_average"], "stacks": rows}
 
 
 def format_table(result):
@@ -380,9 +383,15 @@ def readme_lines(result):
     mode = "quick (no timing claims)" if result["quick"] else (
         f"{result['repeats']} interleaved repeats of {result['duration_s']:g} "
         "simulated seconds")
+    load = machine.get("load_average")
+    busy = (f" (load average {load[0]:.2f} at the start, "
+            f"{result['load_average_at_end'][0]:.2f} at the end: other work "
+            "shared the cores)" if load and max(
+                load[0], result["load_average_at_end"][0]) > 0.5 else "")
     return ([f"`{result['command']}` on {result['date']}: {mode}; "
-             f"{machine['cores']} cores, Python {machine['python']}, Drake "
-             f"{machine['drake']}. Median [min–max] over the repeats.", ""]
+             f"{machine['cores']} cores{busy}, Python {machine['python']}, "
+             f"Drake {machine['drake']}. Median [min–max] over the repeats.",
+             ""]
             + format_table(result)
             + ["", "µs per tick in each system's Python callbacks "
                "(instrumented run; exclusive time):", ""]
