@@ -18,11 +18,13 @@ A new experiment is a new module and a new line here.
 """
 
 from drake_osc.experiments import (
+    contact_convergence,
     contact_tables,
     friction_ch5,
     friction_ch6,
     friction_ch7,
     gain_vibration,
+    impact_map,
     tracking_tables,
     velocity_estimators,
     velocity_quality,
@@ -33,6 +35,8 @@ EXPERIMENTS = {
     "velocity_quality": velocity_quality.run,
     "gain_vibration": gain_vibration.run,
     "contact_tables": contact_tables.run,
+    "contact_convergence": contact_convergence.run,
+    "impact_map": impact_map.run,
     "friction_ch5": friction_ch5.run,
     "friction_ch6": friction_ch6.run,
     "friction_ch7": friction_ch7.run,

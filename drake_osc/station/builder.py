@@ -35,7 +35,10 @@ import dataclasses as dc
 from typing import Optional
 
 import numpy as np
-from pydrake.geometry import (AddContactMaterial, Box, ProximityProperties)
+from pydrake.geometry import (AddCompliantHydroelasticProperties,
+                              AddContactMaterial,
+                              AddRigidHydroelasticProperties, Box,
+                              HalfSpace, ProximityProperties, RoleAssign)
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (AddMultibodyPlant, CoulombFriction,
                                      MultibodyPlant, MultibodyPlantConfig)
@@ -54,6 +57,10 @@ from drake_osc.station.sensors import (Encoders, ForceTorqueSensor, ToolContactF
 DEFAULT_INITIAL_Q = list(PUMA560.initial_q_rad)
 
 CONTACT_APPROXIMATIONS = ("sap", "tamsi", "similar", "lagged")
+SURFACE_CONTACT_MODELS = ("point", "hydroelastic")
+# station.surface.contact_model -> MultibodyPlantConfig.contact_model
+PLANT_CONTACT_MODELS = {"point": "point",
+                        "hydroelastic": "hydroelastic_with_fallback"}
 
 
 @dc.dataclass
@@ -118,8 +125,32 @@ class SurfaceConfig:
     legs: draw four table legs down to the floor (visual geometry only).
     roll_deg, pitch_deg: tilt of the face about W's x and y axes.
     stiffness_N_per_m: point-contact stiffness (steel on steel is 1e6–1e7).
-    dissipation_s_per_m: Hunt–Crossley dissipation.
-    friction_coefficient: Coulomb friction between tool tip and surface.
+    dissipation_s_per_m: Hunt–Crossley dissipation, of the point contact and
+      (contact_model "hydroelastic") of the tip's compliant hydroelastic
+      representation.
+    friction_coefficient: Coulomb friction of the surface. The tip's own
+      coefficient is 1.0 (the SDF's default), and Drake combines the two as
+      2 μ_s μ_t / (μ_s + μ_t): 0.2 here gives μ = 1/3 at the contact.
+    contact_model: "point" (the default: a point contact of stiffness_N_per_m)
+      or "hydroelastic": the plant's contact model becomes Drake's
+      "hydroelastic_with_fallback", the tip sphere a compliant hydroelastic
+      body (hydroelastic_modulus_Pa, tessellated at
+      hydroelastic_resolution_hint_m) and the slab a rigid hydroelastic one.
+    hydroelastic_modulus_Pa: the tip's hydroelastic modulus E. Drake's
+      sphere field p = E (1 − r/R) pressed δ into a rigid plane gives
+      f = π E δ² (stiffness 2 √(π E f)). 5.8e10 Pa is the Hertz effective
+      modulus E* = [(1 − ν₁²)/E₁ + (1 − ν₂²)/E₂]⁻¹ of a steel tip (E = 200
+      GPa, ν = 0.30) on aluminium (E = 69 GPa, ν = 0.33; handbook values,
+      e.g. ASM, MatWeb): at 10 N, δ = 7.4 µm and 2.7e6 N/m (Hertz for the
+      same 5 mm ball: 1.5 µm, 1.0e7 N/m; the pressure field is softer).
+    hydroelastic_resolution_hint_m: the tip sphere's mesh edge length. The
+      10 N patch has radius √(2Rδ) ≈ 0.27 mm; 0.2 mm resolves it (f within
+      ~12 % of π E δ² at 8 µm; 1 mm gives 30× less force at the same δ).
+    tip_point_stiffness_N_per_m: the tip sphere's own point-contact stiffness
+      (contact_model "point"), with dissipation_s_per_m. None (the default):
+      the tip has none and Drake gives it its default stiffness, which acts
+      in series with stiffness_N_per_m (k = k₁k₂/(k₁ + k₂)); a large value
+      (1e9) makes the contact's stiffness that of the surface.
     """
     enabled: bool = False
     height_m: float = 0.0
@@ -131,6 +162,10 @@ class SurfaceConfig:
     stiffness_N_per_m: float = 1.0e6
     dissipation_s_per_m: float = 5.0
     friction_coefficient: float = 0.2
+    contact_model: str = "point"
+    hydroelastic_modulus_Pa: float = 5.8e10
+    hydroelastic_resolution_hint_m: float = 2.0e-4
+    tip_point_stiffness_N_per_m: Optional[float] = None
 
 
 @dc.dataclass
@@ -287,6 +322,20 @@ class StationConfig:
             for name in ("dissipation_s_per_m", "friction_coefficient"):
                 validation.finite_real(f"station.surface.{name}",
                                        getattr(surface, name), at_least=0.0)
+            validation.choice("station.surface.contact_model",
+                              surface.contact_model, SURFACE_CONTACT_MODELS)
+            validation.finite_real("station.surface.hydroelastic_modulus_Pa",
+                                   surface.hydroelastic_modulus_Pa, above=0.0,
+                                   units="Pa")
+            validation.finite_real(
+                "station.surface.hydroelastic_resolution_hint_m",
+                surface.hydroelastic_resolution_hint_m, above=0.0,
+                at_most=0.005, units="m")
+            if surface.tip_point_stiffness_N_per_m is not None:
+                validation.finite_real(
+                    "station.surface.tip_point_stiffness_N_per_m",
+                    surface.tip_point_stiffness_N_per_m, above=0.0,
+                    units="N/m")
 
 
 def make_control_plant(robot=PUMA560):
@@ -333,8 +382,18 @@ def add_surface(plant, config: SurfaceConfig, *, collision=True,
             friction=CoulombFriction(config.friction_coefficient,
                                      config.friction_coefficient),
             properties=props)
-        plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box,
-                                        "surface", props)
+        if config.contact_model == "hydroelastic":
+            # A rigid half space at the top face: Drake intersects a compliant
+            # mesh with it on a fast path (only the tip's tetrahedra that
+            # cross the plane), ~100× faster than against the rigid box's
+            # mesh; the tip never reaches the slab's edges.
+            AddRigidHydroelasticProperties(properties=props)
+            plant.RegisterCollisionGeometry(plant.world_body(),
+                                            surface_pose(config), HalfSpace(),
+                                            "surface", props)
+        else:
+            plant.RegisterCollisionGeometry(plant.world_body(), X_WB, box,
+                                            "surface", props)
     plant.RegisterVisualGeometry(plant.world_body(), X_WB, box, "surface",
                                  rgba)
     if config.legs:
@@ -349,6 +408,61 @@ def add_surface(plant, config: SurfaceConfig, *, collision=True,
                     Box(TABLE_LEG_SIZE_M, TABLE_LEG_SIZE_M, z),
                     f"surface_leg{i}", TABLE_LEG_RGBA)
     return surface_pose(config)
+
+
+def _replace_tip_properties(plant, scene_graph, tool_body, config, **material):
+    """Replaces the proximity properties of `tool_body`'s collision geometry
+    (the tip sphere) by a contact material of Hunt–Crossley dissipation
+    config.dissipation_s_per_m and the tip's own Coulomb friction (kept, so μ
+    combines as before) plus `material` (AddContactMaterial's other
+    arguments); returns them per geometry id for further properties. Call
+    before plant.Finalize()."""
+    inspector = scene_graph.model_inspector()
+    replaced = {}
+    for geometry_id in plant.GetCollisionGeometriesForBody(tool_body):
+        old = inspector.GetProximityProperties(geometry_id)
+        props = ProximityProperties()
+        AddContactMaterial(
+            dissipation=config.dissipation_s_per_m,
+            friction=old.GetPropertyOrDefault(
+                "material", "coulomb_friction", CoulombFriction(1.0, 1.0)),
+            properties=props, **material)
+        replaced[geometry_id] = props
+    return replaced
+
+
+def _assign(plant, scene_graph, replaced):
+    for geometry_id, props in replaced.items():
+        scene_graph.AssignRole(plant.get_source_id(), geometry_id, props,
+                               RoleAssign.kReplace)
+
+
+def set_tip_point_stiffness(plant, scene_graph, tool_body,
+                            config: SurfaceConfig):
+    """Gives `tool_body`'s collision geometry (the tip sphere) the point
+    stiffness config.tip_point_stiffness_N_per_m and the dissipation
+    config.dissipation_s_per_m, its Coulomb friction kept. Call before
+    plant.Finalize()."""
+    _assign(plant, scene_graph, _replace_tip_properties(
+        plant, scene_graph, tool_body, config,
+        point_stiffness=config.tip_point_stiffness_N_per_m))
+
+
+def make_tip_hydroelastic(plant, scene_graph, tool_body,
+                          config: SurfaceConfig):
+    """Replaces the proximity properties of `tool_body`'s collision geometry
+    (the tip sphere) by a compliant hydroelastic representation of modulus
+    config.hydroelastic_modulus_Pa at config.hydroelastic_resolution_hint_m,
+    with Hunt–Crossley dissipation config.dissipation_s_per_m and the tip's
+    own Coulomb friction kept (so μ combines as in the point contact).
+    Call before plant.Finalize()."""
+    replaced = _replace_tip_properties(plant, scene_graph, tool_body, config)
+    for props in replaced.values():
+        AddCompliantHydroelasticProperties(
+            resolution_hint=config.hydroelastic_resolution_hint_m,
+            hydroelastic_modulus=config.hydroelastic_modulus_Pa,
+            properties=props)
+    _assign(plant, scene_graph, replaced)
 
 
 @dc.dataclass
@@ -370,7 +484,8 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     h = config.plant_time_step_s
     station_builder = DiagramBuilder()
     plant_config = MultibodyPlantConfig(
-        time_step=h, contact_model="point",
+        time_step=h,
+        contact_model=PLANT_CONTACT_MODELS[config.surface.contact_model],
         discrete_contact_approximation=config.discrete_contact_approximation,
         # The plant steps in a discrete update, so a controller updating at t_k
         # reads q(t_k), the state before that step (tests/test_controllers.py).
@@ -386,6 +501,13 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
                         payload_p_TC=config.payload.p_TC_m)
     X_W_surface = (add_surface(plant, config.surface)
                    if config.surface.enabled else None)
+    if config.surface.enabled and config.surface.contact_model == "hydroelastic":
+        make_tip_hydroelastic(plant, scene_graph, handles.tool_body,
+                              config.surface)
+    elif (config.surface.enabled
+          and config.surface.tip_point_stiffness_N_per_m is not None):
+        set_tip_point_stiffness(plant, scene_graph, handles.tool_body,
+                                config.surface)
     # Drake's discrete solver clamps actuation at the actuators' effort limits
     # (from the SDF); make them the configured limits, so the Saturation below
     # (whose output is the cheat.actuation_applied port) is the one that acts.
@@ -448,7 +570,10 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     station_builder.Connect(plant.get_reaction_forces_output_port(),
                             ft_sensor.get_input_port_reaction_forces())
     contact_force = station_builder.AddNamedSystem(
-        "tool_contact_force", ToolContactForce(handles.tool_body.index()))
+        "tool_contact_force", ToolContactForce(
+            handles.tool_body.index(),
+            tool_geometry_ids=plant.GetCollisionGeometriesForBody(
+                handles.tool_body)))
     station_builder.Connect(plant.get_contact_results_output_port(),
                             contact_force.get_input_port_contact_results())
 

@@ -209,8 +209,11 @@ class ToolContactForce(LeafSystem):
 
         f_contact_W = −Σ (contact forces on the tool body)
 
-    Summed over the point contacts in the plant's ContactResults; for metrics and
-    plots only (the controllers see the F/T sensor, never this).
+    Summed over the point contacts in the plant's ContactResults and over its
+    hydroelastic contacts with one of `tool_geometry_ids` (the tool's
+    collision geometries; F_Ac_W acts on the body of the surface's geometry
+    M); for metrics and plots only (the controllers see the F/T sensor, never
+    this).
 
     .. pydrake_system::
         name: ToolContactForce
@@ -220,9 +223,10 @@ class ToolContactForce(LeafSystem):
         - f_contact_W
     """
 
-    def __init__(self, tool_body_index):
+    def __init__(self, tool_body_index, tool_geometry_ids=()):
         super().__init__()
         self._tool = tool_body_index
+        self._tool_geometries = set(tool_geometry_ids)
         self._results_port = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._force_port = self.DeclareVectorOutputPort(
@@ -243,4 +247,11 @@ class ToolContactForce(LeafSystem):
                 f_on_tool += info.contact_force()
             elif info.bodyA_index() == self._tool:
                 f_on_tool -= info.contact_force()
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            surface = info.contact_surface()
+            if surface.id_M() in self._tool_geometries:
+                f_on_tool += info.F_Ac_W().translational()
+            elif surface.id_N() in self._tool_geometries:
+                f_on_tool -= info.F_Ac_W().translational()
         output.SetFromVector(-f_on_tool)
