@@ -173,6 +173,14 @@ def test_quick_run(tmp_path):
         pytest.approx(1 / 3, abs=0.01)
     for name in summary["figures"].values():
         assert os.path.isfile(tmp_path / name)
+    # README's section: a row per convergence pair, the sweep, the figures
+    section = saved["readme"]
+    rows = [line for line in section["lines"]
+            if line.startswith("| ch8_oc_damping |")]
+    assert len(rows) == 2 and "quick runs" in section["lines"][0]
+    assert any(line.startswith("| 0 | 0.00 | 1 |") for line in section["lines"])
+    assert {f["path"] for f in section["figures"]} == set(
+        summary["figures"].values())
 
 
 # -- Fig. 8.3's map (experiments.impact_map) ----------------------------------

@@ -318,8 +318,58 @@ def run(out_dir, *, quick=False, progress=None):
     figure_files = _figures(out_dir, figures, runs)
     summary["figures"] = figure_files
     lines = _report(summary, figures, runs, figure_files, quick)
+    summary["readme"] = readme_section(summary)
     write_results(out_dir, lines, summary)
     return summary
+
+
+def readme_section(summary):
+    """What README's generated results show of this experiment
+    (reproduce.readme_results): the convergence of every configuration
+    (h → h/2, the figures outside the rule), the μ sweep and the chatter's
+    cause, every number from `summary`, and the two figures."""
+    quick = summary.get("quick")
+    lines = [f"Runs of {summary['duration_s']:g} s (the impact and one "
+             "circle)" + (" — **quick runs**: a smoke test" if quick else "")
+             + ". A configuration is converged at h when halving h changes "
+             "force mean, std, min, max, time in contact, contact losses, "
+             "settle time and the impact errors each by less than 10 % (or "
+             "0.5 N, 1 ms, 0.1 mm, one loss). Cost: wall s per simulated s "
+             "at h (this machine, loaded).", "",
+             "| scenario | contact | approximation | h → h/2 [ms] | converged "
+             "| outside the rule | cost |", "|---|---|---|---|---|---|---|"]
+    for row in summary["convergence"]:
+        if row.get("mu", DEFAULT_MU) != DEFAULT_MU:
+            continue
+        lines.append(
+            f"| {row['scenario']} | {row['contact_model']} | "
+            f"{row['approximation']} | {row['step_ms']:g} → "
+            f"{row['half_ms']:g} | {'yes' if row['converged'] else '**no**'} "
+            f"| {', '.join(row['failed']) or '—'} | "
+            f"{_n(row.get('wall_s_per_sim_s'), 2)} |")
+    lines += ["", "Tip–surface friction (ch8_oc_damping, point contact; μ "
+              "the surface's, μ_eff what Drake applies with the tip's 1.0):",
+              "", "| μ | μ_eff | step [ms] | force std [N] | force min [N] | "
+              "out of contact | contact losses |", "|---|---|---|---|---|---|---|"]
+    for r in summary["friction_sweep"]:
+        if r.get("control") or r.get("status") != "ok":
+            continue
+        out = (None if r.get("fraction_in_contact") is None
+               else 1.0 - r["fraction_in_contact"])
+        lines.append(f"| {r['mu']:g} | {r['mu_effective']:.2f} | "
+                     f"{r['step_ms']:g} | {_n(r.get('force_std_N'))} | "
+                     f"{_n(r.get('force_min_N'))} | "
+                     f"{'–' if out is None else f'{100 * out:.0f} %'} | "
+                     f"{_n(r.get('contact_losses'))} |")
+    lines += ["", chatter_cause(summary, quick)]
+    return {"title": "Contact convergence and the chatter (issue 12)",
+            "lines": lines,
+            "figures": [{"title": title, "path": summary["figures"][key]}
+                        for key, title in (
+                            ("convergence", "force figures against the plant step"),
+                            ("force_vs_direction",
+                             "force against the sliding direction, per μ"))
+                        if key in (summary.get("figures") or {})]}
 
 
 DEFAULT_STEP_MS = 0.25  # the contact scenarios' station.plant_time_step_s
