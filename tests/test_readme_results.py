@@ -49,3 +49,29 @@ def test_write_readme_results_replaces_only_the_marked_block(tmp_path):
     (tmp_path / "plain.md").write_text("no markers\n")
     with pytest.raises(ValueError, match="no results markers"):
         reproduce.write_readme_results(str(tmp_path / "plain.md"), summary, "o")
+
+
+def test_seed_statistics_merge_onto_the_matching_claims_only():
+    with open(SAMPLE, encoding="utf-8") as f:
+        summary = json.load(f)
+    first = summary["experiments"][0]
+    claim_id = first["claims"][0]["id"]
+    stats = {"text": "holds on 12/30 seeds (40 %, 95 % CI 25–58 %)",
+             "verdict": "not confirmed"}
+    other = {"header": {"seeds": 30, "command": "drake-osc reproduce --seeds 30",
+                        "mode": "quick", "date_utc": "d", "git_commit": "abc"},
+             "experiments": [{"name": first["name"], "claims": [
+                 dict(first["claims"][0], claim="(quick)", seeds=stats),
+                 {"id": "no such claim", "claim": "c", "seeds": {"text": "x"}}]}]}
+    merged = reproduce.merge_seed_statistics(summary, other, why="w")
+    claims = merged["experiments"][0]["claims"]
+    assert claims[0]["seeds"] == stats and claims[0]["id"] == claim_id
+    assert claims[0]["claim"] == first["claims"][0]["claim"]  # the sample's
+    assert all(c.get("seeds") is None for c in claims[1:])
+    assert summary["experiments"][0]["claims"][0].get("seeds") is None  # copied
+    lines = reproduce.readme_results(merged, "out/r")
+    assert any(line.startswith("Over seeds: the statistics of 1 comparison "
+                               "claims over 30 robots") for line in lines)
+    assert any(stats["text"] in line for line in lines)
+    with pytest.raises(ValueError, match="no seed statistics"):
+        reproduce.merge_seed_statistics(summary, summary, why="w")

@@ -757,6 +757,15 @@ def readme_results(summary, out_dir):
                   f"{(merged.get('git_commit') or 'unknown')[:7]}"
                   + (" with uncommitted changes" if merged.get("git_dirty")
                      else "") + f" ({merged['why']}).", ""]
+    seeds = summary.get("merged_seeds")
+    if seeds:
+        lines += [f"Over seeds: the statistics of {seeds['claims']} comparison "
+                  f"claims over {seeds['seeds']} robots are merged from "
+                  f"`{seeds['command']}`, {seeds['mode']} mode, started "
+                  f"{seeds['date_utc']}, commit "
+                  f"{(seeds.get('git_commit') or 'unknown')[:7]}"
+                  + (" with uncommitted changes" if seeds.get("git_dirty")
+                     else "") + f" ({seeds['why']}).", ""]
     lines += summary_table(summary["experiments"],
                            lambda name: f"{out_dir}/{name}/{REPORT}",
                            h.get("mode"))
@@ -817,6 +826,34 @@ def merge_into_summary(summary, other, *, why):
             "mode": h.get("mode"), "date_utc": h.get("date_utc"),
             "git_commit": h.get("git_commit"), "git_dirty": h.get("git_dirty"),
             "why": why}]
+    return merged
+
+
+def merge_seed_statistics(summary, other, *, why):
+    """`summary` with the seed statistics of `other` (a reproduce.json of a
+    `--seeds N` run) on its claims of the same experiment and id, recorded in
+    summary["merged_seeds"] with other's provenance and `why`; the claims
+    themselves (one robot's verdicts) stay summary's. ValueError when other
+    has no seed statistics."""
+    h = other["header"]
+    if (h.get("seeds") or 1) <= 1:
+        raise ValueError("the run to merge has no seed statistics "
+                         f"(its --seeds is {h.get('seeds') or 1})")
+    statistics = {(e["name"], c.get("id")): c["seeds"]
+                  for e in other["experiments"] for c in e["claims"]
+                  if c.get("seeds")}
+    merged = dict(summary, experiments=[
+        dict(e, claims=[dict(c, seeds=statistics.get((e["name"], c.get("id")),
+                                                     c.get("seeds")))
+                        for c in e["claims"]])
+        for e in summary["experiments"]])
+    merged["merged_seeds"] = {
+        "seeds": h.get("seeds"), "command": h.get("command"),
+        "mode": h.get("mode"), "date_utc": h.get("date_utc"),
+        "git_commit": h.get("git_commit"), "git_dirty": h.get("git_dirty"),
+        "claims": sum(1 for e in summary["experiments"] for c in e["claims"]
+                      if (e["name"], c.get("id")) in statistics),
+        "why": why}
     return merged
 
 

@@ -5,6 +5,10 @@
     .venv/bin/python tests/data/merge_reproduce_sample.py \
         /tmp/ve_reproduce/reproduce.json --why "..."
 
+With --seeds-only, `other` is a `reproduce --seeds N` run's reproduce.json
+and only its seed statistics are put on the sample's claims of the same
+experiment and id (reproduce.merge_seed_statistics).
+
 tests/data/reproduce_sample.json is a copy of the last full run's
 out/reproduce/reproduce.json (README, "Results"). An experiment added since
 (velocity_estimators, issue 15) is merged into it from another reproduce
@@ -33,12 +37,17 @@ def main():
     parser.add_argument("other", help="the reproduce.json to merge in")
     parser.add_argument("--why", required=True,
                         help="why these results are merged, for README")
+    parser.add_argument("--seeds-only", action="store_true",
+                        help="merge only the seed statistics of a --seeds N "
+                             "run onto the sample's claims")
     args = parser.parse_args()
     with open(SAMPLE, encoding="utf-8") as f:
         sample = json.load(f)
     with open(args.other, encoding="utf-8") as f:
         other = json.load(f)
-    merged = reproduce.merge_into_summary(sample, other, why=args.why)
+    merge = (reproduce.merge_seed_statistics if args.seeds_only
+             else reproduce.merge_into_summary)
+    merged = merge(sample, other, why=args.why)
     with open(SAMPLE, "w", encoding="utf-8") as f:
         json.dump(merged, f, indent=2, default=str)
         f.write("\n")
