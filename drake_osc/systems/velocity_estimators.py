@@ -2,7 +2,7 @@
 of chapters 3–5 and 7–9, and the backward difference + Butterworth low-pass (3.64)
 it is compared with.
 
-Math in functions (observer_derivatives, observer_step,
+Math in functions (observer_step, observer_estimation_error,
 butterworth2_coefficients, ...), wiring in the two LeafSystems. Equation numbers
 are those of Xia (2007); SI units (m, rad, s, N, N m).
 """
@@ -49,31 +49,19 @@ def observer_estimation_error(state, q_hat, kind="linearized"):
     return estimation_error(state, q_hat)
 
 
-def observer_derivatives(state, y, x_tilde, F, f_hat, k, k_i, Lambda_inv):
-    """(q̂̇, ẏ) of the observer at y, with the innovation x̃ and the measurement
-    (`state`) held.
+def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
+                  integrator="rk4", kind="linearized", x_tilde=None):
+    """(q̂, y) at t_k + T from (q̂, y) at t_k: one tick of the observer
 
         x̂̇ = y + k x̃ (3.3),   q̂̇ = J⁻¹(q) x̂̇ (3.45)
         ẏ = Λ⁻¹[F − Ψ(x, x̂̇)x̂̇ − p + k_i x̃ − f̂] (3.4)/(4.2)/(5.2)
 
-    k, k_i: 6-vectors (diagonal gains); Lambda_inv = inverse_operational_inertia.
-    """
-    xdot_hat = y + k * x_tilde
-    y_dot = Lambda_inv @ (F - state.bias(xdot_hat) - state.p + k_i * x_tilde
-                          - f_hat)
-    return state.J_inv @ xdot_hat, y_dot
-
-
-def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
-                  integrator="rk4", kind="linearized", x_tilde=None):
-    """(q̂, y) at t_k + T from (q̂, y) at t_k: one tick of the observer.
-
-    The measurement enters through x̃_k = x̃(q_k, q̂_k) (observer_estimation_error)
+    (k, k_i: 6-vectors, diagonal gains). The measurement enters through x̃_k = x̃(q_k, q̂_k) (observer_estimation_error)
     and J, J⁻¹, Λ, p, the q of Ψ, all taken at t_k and held over the tick with
     the inputs F, f̂ (the hardware's sample-and-hold). "euler":
     q̂ + T q̂̇, y + T ẏ. "rk4" (Remarks 8, 10): the classical 4th-order
-    Runge–Kutta step of observer_derivatives in y (q̂ accumulates the stages'
-    q̂̇), with the innovation x̃_k held.
+    Runge–Kutta step of ẏ in y (q̂ accumulates the stages' q̂̇), with the
+    innovation x̃_k held.
 
     Why x̃ and not q is held inside the RK4 step: with q held, x̃ = J(q_k − q̂(τ))
     would shrink during the step as q̂ moves on towards a measurement that in
