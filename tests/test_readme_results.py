@@ -54,6 +54,10 @@ def test_write_readme_results_replaces_only_the_marked_block(tmp_path):
 def test_seed_statistics_merge_onto_the_matching_claims_only():
     with open(SAMPLE, encoding="utf-8") as f:
         summary = json.load(f)
+    summary.pop("merged_seeds", None)
+    for e in summary["experiments"]:  # the sample's own statistics removed
+        for c in e["claims"]:
+            c["seeds"] = None
     first = summary["experiments"][0]
     claim_id = first["claims"][0]["id"]
     stats = {"text": "holds on 12/30 seeds (40 %, 95 % CI 25–58 %)",
