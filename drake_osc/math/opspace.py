@@ -316,7 +316,7 @@ class OperationalSpaceModel:
                 f"{self.max_condition_number:.4g}. Keep the task away from the "
                 "wrist (q5 = 0), elbow and shoulder singularities, or raise "
                 "max_condition_number.")
-        if bound > self.max_condition_number:
+        if J_inv is None:  # inv failed, yet the SVD passed: let inv say why
             J_inv = np.linalg.inv(J)
         A = plant.CalcMassMatrix(context)
         g = -plant.CalcGravityGeneralizedForces(context)

@@ -29,6 +29,7 @@ complement of (2.21): Ω + Ω̄_W = I for any σ, both are symmetric, and for bi
 import numpy as np
 
 from drake_osc.common import validation
+from drake_osc.math.vectors import cross3
 
 
 def _rotation(R_WT):
@@ -116,10 +117,4 @@ def shift_wrench(wrench, p_from_to):
     one (both expressed in the wrench's frame).
     """
     w = np.asarray(wrench, dtype=float)
-    return np.concatenate([w[:3], w[3:] - _cross(p_from_to, w[:3])])
-
-
-def _cross(a, b):
-    """a × b of two 3-vectors (np.cross costs ~20 µs of dispatch here)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+    return np.concatenate([w[:3], w[3:] - cross3(p_from_to, w[:3])])

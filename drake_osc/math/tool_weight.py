@@ -24,6 +24,7 @@ import dataclasses as dc
 import numpy as np
 
 from drake_osc.common import validation
+from drake_osc.math.vectors import cross3
 
 
 @dc.dataclass(frozen=True, eq=False)
@@ -52,11 +53,7 @@ def static_weight_wrench(R_WS, weight):
     """W_S(R_WS) = [f_S; p_SC × f_S], f_S = R_WSᵀ m g_W: what the untared
     sensor reads of the tool held still with orientation R_WS (3x3)."""
     f = R_WS.T @ weight.mg_W
-    c = weight.p_SC
-    return np.array([f[0], f[1], f[2],
-                     c[1] * f[2] - c[2] * f[1],
-                     c[2] * f[0] - c[0] * f[2],
-                     c[0] * f[1] - c[1] * f[0]])
+    return np.concatenate([f, cross3(weight.p_SC, f)])
 
 
 def weight_compensated_wrench(F_S, R_WS, weight, tare_wrench_S):

@@ -94,6 +94,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_osc.common.validation import choice, finite_real, real_vector
+from drake_osc.math.vectors import cross3
 
 CIRCLE_AXES = ("xyz", "xy")
 
@@ -553,12 +554,6 @@ def smooth_step(u):
             60.0 * u * (1.0 - u) * (1.0 - 2.0 * u))
 
 
-def _cross(a, b):
-    """a x b of two 3-vectors, written out (np.cross costs ~20 us here)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
 class TaskFrameTrajectory:
     """x_d(t) of `trajectory` read in the task frame P = (R_WP, p_W0) and
     turned into it over [0, turn_s] (the module docstring's equations)."""
@@ -607,12 +602,12 @@ class TaskFrameTrajectory:
         a = R @ xddot_i[:3]
         alpha = R @ xddot_i[3:]
         if w_r.any() or alpha_r.any():
-            w_r_x_r = _cross(w_r, r)
+            w_r_x_r = cross3(w_r, r)
             v_d = v + w_r_x_r
             w_d = w + w_r
-            a_d = (a + 2.0 * _cross(w_r, v) + _cross(alpha_r, r)
-                   + _cross(w_r, w_r_x_r))
-            alpha_d = alpha + alpha_r + _cross(w_r, w)
+            a_d = (a + 2.0 * cross3(w_r, v) + cross3(alpha_r, r)
+                   + cross3(w_r, w_r_x_r))
+            alpha_d = alpha + alpha_r + cross3(w_r, w)
         else:
             v_d, w_d, a_d, alpha_d = v, w, a, alpha
         return OperationalReference(self.p_W0 + r, R @ R_i,

@@ -36,12 +36,6 @@ def _measurement(q_port, opspace_port, context, owner):
 # The velocity observer (3.3)-(3.4), (4.1)-(4.2), (5.1)-(5.2), in joint form.
 # ---------------------------------------------------------------------------
 
-def inverse_operational_inertia(state):
-    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ (state.Lambda_inv(): once per
-    state)."""
-    return state.Lambda_inv()
-
-
 def observer_estimation_error(state, q_hat, kind="linearized"):
     """x̃ = J(q)(q − q̂) (3.49) for "linearized", x(q) − x̂(q̂) for "exact". [m; rad]"""
     if kind == "linearized":
@@ -72,7 +66,7 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
     x_tilde: x̃_k if already computed (the system's x_tilde output), else it is
     computed here from `kind`.
     """
-    Lambda_inv = inverse_operational_inertia(state)
+    Lambda_inv = state.Lambda_inv()  # Λ⁻¹ = J A⁻¹ Jᵀ (2.3), once per state
     if x_tilde is None:
         x_tilde = observer_estimation_error(state, q_hat, kind)
     # What (3.4) holds over the tick, F − p + k_i x̃ − f̂, and the part of
