@@ -51,4 +51,3 @@ controller: !ForceMotionController
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: false
-  observer_force: motion

@@ -56,6 +56,5 @@ controller: !ForceMotionController
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: true
-  observer_force: motion
   tool_weight_compensation:
     payload_mass_kg: 0.0

@@ -54,7 +54,6 @@ controller: !ForceMotionController
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: true
-  observer_force: motion
   friction:
     law: observed
     K_ad: [500.0]

@@ -32,7 +32,6 @@ from drake_osc.loops.runner import run as run_scenario
 from drake_osc.loops.scenario import load_scenario
 
 SCENARIO = "ch8_oc_tilted10"
-CONTACT_THRESHOLD_N = 0.5  # as metrics.contact_episode_figures
 
 
 def tilt_overrides(tilt_deg):
@@ -68,9 +67,7 @@ def normal_force_figures(scenario, logs):
                     for key, value in force.items()})
     if not force.get("contact"):
         return figures
-    t_from = force["impact_time_s"] + 1.0
-    figures.update(M.contact_episode_figures(times, f_n, t_from,
-                                             threshold=CONTACT_THRESHOLD_N))
+    t_from = force["impact_time_s"] + M.SETTLED_AFTER_IMPACT_S
     after = times >= t_from
     tangential = f_W[:, after] - np.outer(n, f_n[after])
     figures["tangential_force_rms_N"] = float(np.sqrt(np.mean(

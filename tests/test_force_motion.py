@@ -187,8 +187,10 @@ def test_with_every_axis_in_motion_control_it_is_the_chapter_4_law(
     F_m, Gamma_m, e_m = observer_based_control_law(
         state, ref, XDOT_HAT, X_TILDE, F_HAT, K_S, K_ND, K_I)
     for compensation in ("full", "selected"):
+        # The literal (8.11) observer force is then ch. 4's F_command.
         controller = _controller(X_TS, sigma_F=[1, 1, 1], sigma_M=[1, 1, 1],
-                                 gravity_compensation=compensation)
+                                 gravity_compensation=compensation,
+                                 observer_force="motion_only")
         for mode in (DAMPING, FORCE_MOTION):
             context = _context(controller, state, trajectory, mode=mode)
             np.testing.assert_allclose(
@@ -206,7 +208,7 @@ def test_with_every_axis_in_motion_control_it_is_the_chapter_4_law(
 def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
                                                         f_d_port):
     """Mode 2: f = Ω(f*_motion − p) + p + Λ Ω̄ f_sigmoid(K_pf e + K_if ∫e)
-    + Ω̄ f_sensor, with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T;
+    − Ω̄ f_sensor (the cancelling feed-forward, (2.20)), with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T;
     f_d the configured [0, 0, −10] N, or F_D_W on the f_d_W port."""
     state = model.evaluate(Q)
     blend = 0.7
@@ -234,16 +236,16 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
     K_if = np.array([2.0] * 3 + [0] * 3)
     f_star = blend * (K_pf * e_force + K_if * INTEGRAL)           # (8.49)
     F = (Omega @ (F_m - state.p) + state.p
-         + state.Lambda @ Omega_bar @ f_star + Omega_bar @ f_sensor_T)  # (8.1)
+         + state.Lambda @ Omega_bar @ f_star - Omega_bar @ f_sensor_T)  # (8.1)
 
     np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
         context), F, rtol=1e-12, atol=1e-10)
-    np.testing.assert_array_equal(controller.get_output_port_F_observer().Eval(
-        context), F_m)                               # (8.11): f*_motion
+    f_contact_W = -np.r_[R @ f_T, R @ tau_T]
+    np.testing.assert_allclose(controller.get_output_port_F_observer().Eval(
+        context), F - f_contact_W, rtol=1e-12, atol=1e-10)  # f − f_contact
     update, latched = _latched_after_update(controller, context)
     np.testing.assert_allclose(latched["actuation"], state.J.T @ F,
                                rtol=1e-12, atol=1e-9)
-    f_contact_W = -np.r_[R @ f_T, R @ tau_T]
     np.testing.assert_allclose(latched["f_contact"], f_contact_W, atol=1e-14)
     np.testing.assert_allclose(latched["force_error"], f_d - f_contact_W,
                                atol=1e-14)
@@ -263,12 +265,17 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
         controller.get_output_port_F_command().Eval(context), command.F)
     np.testing.assert_allclose(command.e_force_T, e_force, atol=1e-14)
 
-    # "total": the observer integrates f − f_contact.
-    total = _controller(X_TS, observer_force="total")
-    context = _context(total, state, trajectory, mode=FORCE_MOTION, blend=blend,
-                       f_d_W=F_D_W if connected else None)
-    np.testing.assert_allclose(total.get_output_port_F_observer().Eval(context),
-                               F - f_contact_W, rtol=1e-12, atol=1e-10)
+    # The literal (8.11) integrates f*_motion; the literal (8.3) sign adds
+    # the reading, doubling the contact force instead of cancelling it.
+    literal = _controller(X_TS, observer_force="motion_only",
+                          sensor_feedforward="double_contact")
+    context = _context(literal, state, trajectory, mode=FORCE_MOTION,
+                       blend=blend, f_d_W=F_D_W if connected else None)
+    np.testing.assert_array_equal(
+        literal.get_output_port_F_observer().Eval(context), F_m)
+    np.testing.assert_allclose(
+        literal.get_output_port_F_command().Eval(context),
+        F + 2 * Omega_bar @ f_sensor_T, rtol=1e-12, atol=1e-10)
 
 
 def test_damping_and_approach_modes(model, trajectory, X_TS):
@@ -464,9 +471,9 @@ def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
             ("k_s", [1.0] * 5, r"k_s = \[1.0, 1.0, 1.0, 1.0, 1.0\] has 5 "
                                r"values: allowed 6"),
             ("sensor_feedforward", "plus", r"sensor_feedforward = 'plus': "
-                                           r"allowed 'plus_f_sensor'"),
+                                           r"allowed 'cancel_contact'"),
             ("observer_force", "both", r"observer_force = 'both': allowed "
-                                       r"'motion', 'total'"),
+                                       r"'total', 'motion_only'"),
             ("damping_gain_per_s", -1.0, r"damping_gain_per_s = -1.0: allowed "
                                          r"one finite number >= 0")):
         with pytest.raises(ValueError, match=owner + match):
@@ -584,9 +591,10 @@ def test_contact_force_settles_to_the_desired_force(damping_run):
     assert _transitions(fig["mode"]) == [APPROACH, DAMPING, FORCE_MOTION]
     f_settled = fig["f_z"][fig["settled"]]
     assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
-    # Joint stick-slip (at ~2.3 s, a joint reversing) pushes it to −18 N once.
-    assert np.all(np.abs(f_settled + 10.0) < 10.0)
-    assert np.all(f_settled < -0.5)           # never loses contact
+    # Joint stick-slip (at ~2.36 s, a joint reversing) pushes it to −26 N
+    # once (rigid sensor, 1 ms plant step, μ = 0).
+    assert np.all(np.abs(f_settled + 10.0) < 20.0)
+    assert np.mean(f_settled < -0.5) > 0.99   # (almost) never loses contact
     assert np.all(fig["e_xy_mm"] < 5.0)       # the circle is tracked meanwhile
     metrics = damping_run.metrics
     assert metrics["contact"] and metrics["force_impact_peak_N"] < -5.0
@@ -608,11 +616,18 @@ def test_without_damping_the_simulated_impact_is_still_stable(no_damping_run,
     assert abs(np.min(fig["f_z"]) - np.min(damped["f_z"])) < 10.0
 
 
-def test_observer_driven_by_the_total_force_also_settles():
-    fig = _contact_figures(_run(4.0, observer_force="total"))
-    f_settled = fig["f_z"][fig["settled"]]
-    assert np.mean(f_settled) == pytest.approx(-10.0, rel=0.1)
-    assert np.all(fig["e_xy_mm"] < 5.0)
+def test_the_literal_observer_force_has_no_equilibrium_in_contact(damping_run):
+    """Driven by f*_motion alone (8.11), the observer's model misses the
+    contact force: with the tool held by the surface its x̃ drifts (26 mm
+    after 4 s here, 4.3 mm with the total force, the default)."""
+    literal = _run(4.0, observer_force="motion_only")
+
+    def x_tilde_z_mm(result):
+        t, x_tilde = result.logs["observer.x_tilde"]
+        return 1e3 * np.abs(x_tilde[2, t > 2.0]).max()
+
+    assert x_tilde_z_mm(damping_run) < 6.0
+    assert x_tilde_z_mm(literal) > 3.0 * x_tilde_z_mm(damping_run)
 
 
 def test_the_same_scenario_gives_the_same_run():

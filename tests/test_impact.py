@@ -11,6 +11,7 @@ from drake_osc.systems.impact import (
     FORCE_MOTION,
     ImpactDampingSwitch,
     ImpactSwitchConfig,
+    SwitchMemory,
     impact_switch_step,
     sigmoid_weight,
 )
@@ -42,7 +43,7 @@ def _run(switch, forces):
 def test_ports_and_no_direct_feedthrough():
     switch = ImpactDampingSwitch(time_step=T)
     assert [switch.get_input_port(i).get_name()
-            for i in range(switch.num_input_ports())] == ["F_S"]
+            for i in range(switch.num_input_ports())] == ["F_S", "f_d_W"]
     assert [switch.get_output_port(i).get_name()
             for i in range(switch.num_output_ports())] == ["mode", "blend"]
     assert switch.get_input_port_F_S().size() == 6
@@ -63,38 +64,87 @@ def test_sigmoid_is_8_51():
 
 
 def test_mode_sequence_on_a_scripted_impact():
-    """approach → impact → bounces → quiet → force/motion (sigmoid) → re-impact."""
-    config = ImpactSwitchConfig()  # 5 N, 15 N for 30 ms, 40 N, K = 1, a = 20
+    """approach → impact → bounces → rest → force/motion (sigmoid); ripple
+    and short hops stay in force/motion; a lost contact → approach → a new
+    impact → damping again."""
+    # 5 N; rest in (2, 15] N for 30 ms; lost after 0.1 s (raw |f|: no filter)
+    config = ImpactSwitchConfig(contact_filter_time_s=0.0)
     forces = ([0.0] * 50               # ticks 0-49: approach, no contact
               + [2.0, 4.9]             # 50-51: touching, below the threshold
               + [60.0, 35.0]           # 52-53: the impact
-              + [0.0, 25.0] * 10       # 54-73: bounces above 15 N
-              + [8.0] * 29             # 74-102: quiet for 29 ms
+              + [0.0, 25.0] * 10       # 54-73: bounces (off, above 15 N)
+              + [8.0] * 29             # 74-102: at rest for 29 ms
               + [16.0]                 # 103: one more bounce resets the count
-              + [10.0] * 100           # 104-203: quiet: back to force control
-              + [45.0]                 # 204: a new impact
-              + [0.0] * 40)            # 205-244: quiet (out of contact)
+              + [10.0] * 100           # 104-203: at rest: force control
+              + [0.0, 45.0] * 20       # 204-243: hops and ripple: no re-entry
+              + [0.0] * 99             # 244-342: off the surface 99 ms
+              + [10.0]                 # 343: back in contact: still force
+              + [0.0] * 100            # 344-443: off for 100 ms: lost
+              + [0.0] * 10             # 444-453: approaching
+              + [30.0]                 # 454: the new impact
+              + [12.0] * 40)           # 455-494: at rest
     modes, blends = _run(ImpactDampingSwitch(time_step=T, config=config), forces)
     expected = np.full(len(forces), APPROACH)
     expected[52:] = DAMPING               # 60 N > 5 N at tick 52
-    expected[133:] = FORCE_MOTION         # ticks 104..133: 30 quiet samples
-    expected[204:] = DAMPING              # 45 N > 40 N
-    expected[234:] = FORCE_MOTION         # ticks 205..234
+    expected[133:] = FORCE_MOTION         # ticks 104..133: 30 rest samples
+    expected[443:] = APPROACH             # ticks 344..443: 100 ms out of contact
+    expected[454:] = DAMPING              # 30 N > 5 N
+    expected[484:] = FORCE_MOTION         # ticks 455..484
     np.testing.assert_array_equal(modes, expected)
     # The pure function gives the same sequence.
-    state = (APPROACH, 0.0, 0.0)
+    mode, memory = APPROACH, SwitchMemory()
     for k, force in enumerate(forces):
-        mode, time_in_mode, quiet, blend = impact_switch_step(
-            *state, force, config, damping_enabled=True, time_step=T)
+        mode, memory, blend = impact_switch_step(
+            mode, memory, force, 10.0, config, damping_enabled=True,
+            time_step=T)
         assert mode == modes[k] and blend == pytest.approx(blends[k], abs=1e-15)
-        state = (mode, time_in_mode, quiet)
     # The blend is 0 outside force/motion control and the sigmoid of the time
     # since the return inside it: 0 on the tick it is entered.
     assert np.all(blends[expected != FORCE_MOTION] == 0.0)
-    for k in range(133, 204):
+    for k in range(133, 443):
         assert blends[k] == pytest.approx(sigmoid_weight((k - 133) * T, 1.0, 20.0),
                                           rel=1e-9, abs=1e-15)
     assert blends[133] == 0.0 and blends[203] > 0.6  # tanh(0.7) after 70 ms
+
+
+def test_damping_does_not_end_in_the_air_and_a_lost_contact_approaches():
+    """The tool bounced off and hovering (|f| ≈ 0): damping never hands over
+    to force control; after lost_contact_time_s it is the approach again."""
+    modes, _ = _run(ImpactDampingSwitch(time_step=T),
+                    [0.0] * 5 + [50.0] + [0.3] * 150)
+    assert np.all(modes[5:105] == DAMPING)
+    assert modes[-1] == APPROACH
+    # The level of the 50 N tick decays below 2 N in 4 ticks, then 100 ms.
+    assert np.flatnonzero(modes[5:] == APPROACH)[0] == 4 + 100
+
+
+def test_a_lost_contact_is_seen_through_the_tool_vibrating_in_the_air():
+    """Off the surface the arm vibrates and the tool's inertia makes the
+    sensor read ~1.1 N on average with 2.9 N peaks (as measured after a
+    bounce-off): the raw reading keeps crossing 2 N, its low-pass (τ = 20 ms)
+    does not, so the contact is still seen as lost."""
+    vibration = list(2.9 * np.sin(np.pi * 25.0 * T * np.arange(300)) ** 4)
+    modes, _ = _run(ImpactDampingSwitch(time_step=T),
+                    [0.0] * 5 + [50.0] + vibration)
+    assert modes[-1] == APPROACH
+    raw = ImpactSwitchConfig(contact_filter_time_s=0.0)
+    modes, _ = _run(ImpactDampingSwitch(time_step=T, config=raw),
+                    [0.0] * 5 + [50.0] + vibration)
+    assert np.all(modes[5:] == DAMPING)
+
+
+def test_rest_is_judged_against_the_desired_force():
+    """|f_d| = 20 N (the f_d_W port): resting at 22 N ends damping (within
+    |f_d| + 5 N), which would be a bounce for the default 10 N."""
+    switch = ImpactDampingSwitch(time_step=T)
+    context = switch.CreateDefaultContext()
+    switch.get_input_port_f_d_W().FixValue(context, [0, 0, -20.0, 0, 0, 0])
+    for force in [50.0] + [22.0] * 31:
+        switch.get_input_port_F_S().FixValue(context, _wrench(force))
+        context.SetDiscreteState(switch.EvalUniquePeriodicDiscreteUpdate(context))
+    assert switch.get_output_port_mode().Eval(context)[0] == FORCE_MOTION
+    modes, _ = _run(ImpactDampingSwitch(time_step=T), [50.0] + [22.0] * 31)
+    assert modes[-1] == DAMPING
 
 
 def test_without_damping_contact_goes_straight_to_force_motion():
@@ -121,8 +171,10 @@ def test_modes_are_state_not_attributes():
 @pytest.mark.parametrize("field, value, match", [
     ("contact_threshold_N", -1.0, "contact_threshold_N"),
     ("settle_time_s", -0.01, "settle_time_s"),
+    ("lost_contact_time_s", float("nan"), "lost_contact_time_s"),
     ("sigmoid_rate_per_s", 0.0, "sigmoid_rate_per_s"),
-    ("reimpact_threshold_N", 10.0, "reimpact_threshold_N.*settle_force_N"),
+    ("in_contact_force_N", 6.0, "in_contact_force_N.*contact_threshold_N"),
+    ("contact_filter_time_s", -1.0, "contact_filter_time_s"),
 ])
 def test_bad_config_is_named(field, value, match):
     config = ImpactSwitchConfig()
@@ -133,10 +185,8 @@ def test_bad_config_is_named(field, value, match):
         ImpactDampingSwitch(time_step=T, config=config)
 
 
-def test_reimpact_can_be_disabled_and_bad_initial_mode_is_named():
-    config = ImpactSwitchConfig(reimpact_threshold_N=math.inf)
-    modes, _ = _run(ImpactDampingSwitch(time_step=T, config=config,
-                                        initial_mode=FORCE_MOTION),
+def test_force_ripple_never_re_enters_damping_and_bad_initial_mode_is_named():
+    modes, _ = _run(ImpactDampingSwitch(time_step=T, initial_mode=FORCE_MOTION),
                     [500.0] * 5)
     assert np.all(modes == FORCE_MOTION)
     with pytest.raises(ValueError, match="initial_mode"):

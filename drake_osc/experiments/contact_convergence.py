@@ -63,7 +63,6 @@ DURATION_S = 6.6
 QUICK_DURATION_S = 2.0
 IMPACT_ERROR_WINDOW_S = 0.5  # as contact_tables
 DIRECTION_BINS = 12  # 30° sectors of the sliding direction
-CONTACT_THRESHOLD_N = 0.5  # as metrics.contact_force_figures
 
 RELATIVE_TOLERANCE = 0.10
 # figure -> absolute floor of the convergence rule (the issue's 0.5 N, 1 ms,
@@ -111,8 +110,7 @@ def sliding_direction_deg(trajectory, times):
     return angle
 
 
-def direction_bins(direction_deg, f_W, mu_eff, bins=DIRECTION_BINS,
-                   threshold=CONTACT_THRESHOLD_N):
+def direction_bins(direction_deg, f_W, mu_eff, bins=DIRECTION_BINS):
     """Per sector of the sliding direction (bins equal sectors from −180°):
     the samples' fraction out of contact, force std and min along z [N], the
     median tangential/normal ratio |f_t|/|f_z| in contact and the fraction of
@@ -125,14 +123,14 @@ def direction_bins(direction_deg, f_W, mu_eff, bins=DIRECTION_BINS,
         row = {"from_deg": float(lo), "to_deg": float(hi),
                "samples": int(mask.sum())}
         if mask.any():
-            row.update(_force_ratio_figures(f_W[:, mask], mu_eff, threshold))
+            row.update(_force_ratio_figures(f_W[:, mask], mu_eff))
         rows.append(row)
     return rows
 
 
-def _force_ratio_figures(f_W, mu_eff, threshold):
+def _force_ratio_figures(f_W, mu_eff):
     fz = f_W[2]
-    inside = np.abs(fz) > threshold
+    inside = M.in_contact(fz)
     figures = {"fraction_out_of_contact": float(1.0 - inside.mean()),
                "force_std_N": float(np.std(fz)),
                "force_min_N": float(np.min(fz))}
@@ -173,8 +171,7 @@ def run_figures(result):
         impact_errors_mm(result, t_impact)
     steady = t >= t_impact + 1.0
     direction = sliding_direction_deg(result.loop.parts.trajectory, t[steady])
-    figures["sliding"] = _force_ratio_figures(f_W[:, steady], mu_eff,
-                                              CONTACT_THRESHOLD_N)
+    figures["sliding"] = _force_ratio_figures(f_W[:, steady], mu_eff)
     figures["direction_bins"] = direction_bins(direction, f_W[:, steady],
                                                mu_eff)
     dt = t[1] - t[0]

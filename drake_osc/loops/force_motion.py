@@ -119,9 +119,13 @@ class ForceMotionController:
       (1.9 + 0.6)/(0.9·14·2) ≈ 0.1 s.
     gravity_compensation: "full" (p̂ once, outside Ω) or "selected" (the
       literal Ω f*_motion of (8.2)).
-    sensor_feedforward: "plus_f_sensor" (8.3), "minus_f_sensor" (2.20), "none".
-    observer_force: "motion": the observer integrates f*_motion (8.11);
-      "total": the total command minus the measured contact wrench.
+    sensor_feedforward: "cancel_contact" (the default: (2.20), and (8.3) read
+      with ch. 8's sign of the reading), "none", or "double_contact" (the
+      literal (8.3) with f_sensor the force on the tool: unstable; for the
+      study). drake_osc.systems.force_motion's docstring derives the sign.
+    observer_force: "total" (the default): the observer integrates the total
+      command plus the measured contact wrench; "motion_only": f*_motion
+      alone, the literal (8.11), which has no equilibrium in contact.
     impact: the switch's thresholds, settling rule and sigmoid (8.51).
     friction: ch. 9 — the ch. 5 friction adaptation (5.53) feeding f̂ into the
       observer (9.2) and the motion law (none: ch. 8).
@@ -157,8 +161,8 @@ class ForceMotionController:
     approach_speed_m_per_s: float = 0.01
     approach_max_travel_m: float = 0.05
     gravity_compensation: str = "full"
-    sensor_feedforward: str = "plus_f_sensor"
-    observer_force: str = "motion"
+    sensor_feedforward: str = "cancel_contact"
+    observer_force: str = "total"
     friction: typing.Optional[FrictionAdaptationConfig] = None
     impact: ImpactSwitchConfig = dc.field(default_factory=ImpactSwitchConfig)
     tool_weight_compensation: typing.Optional[ToolWeightCompensationConfig] = None
@@ -239,7 +243,8 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
                 "f_contact"])
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=time_step, config=config.impact,
-        damping_enabled=config.damping_enabled))
+        damping_enabled=config.damping_enabled,
+        desired_wrench_W=controller.parameters().desired_wrench_W()))
     if config.tool_weight_compensation is not None:
         compensation = add_tool_weight_compensation(
             builder, parts, config.tool_weight_compensation,
@@ -258,7 +263,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     systems["logged_outputs"]["impact_switch"] = ["mode", "blend"]
     if config.force_profile is not None:
         systems["desired_force"] = add_force_profile(
-            builder, config.force_profile, controller, R_WP)
+            builder, config.force_profile, [controller, switch], R_WP)
     if config.friction is not None:
         # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
         systems = attach_observer_friction_adapter(builder, parts, systems,
@@ -295,13 +300,16 @@ def add_tool_weight_compensation(builder, parts, config, opspace, X_TS):
     return compensation
 
 
-def add_force_profile(builder, profile, controller, R_WP=None):
+def add_force_profile(builder, profile, consumers, R_WP=None):
     """Adds "desired_force", a TrajectorySource of the piecewise-linear desired
     wrench [f_d(t); 0] of `profile` (its values read in the task frame R_WP:
-    f_d_W = R_WP f_i; None: W), feeding controller.f_d_W."""
+    f_d_W = R_WP f_i; None: W), feeding the f_d_W input of each of
+    `consumers` (the controller and the impact switch)."""
     source = builder.AddNamedSystem("desired_force", TrajectorySource(
         force_profile_trajectory(profile, R_WP=R_WP)))
-    builder.Connect(source.get_output_port(), controller.get_input_port_f_d_W())
+    for consumer in consumers:
+        builder.Connect(source.get_output_port(),
+                        consumer.get_input_port_f_d_W())
     return source
 
 

@@ -50,21 +50,46 @@ def rms(values, mask, axis=1):
 
 IMPACT_WINDOW_S = 0.1  # the impact: the first 100 ms of contact
 SETTLE_HOLD_S = 0.5  # "settled": within the band for this long
+# In contact: the true normal contact force exceeds this [N]. The one
+# definition of "in contact"/"out of contact" of every result (run metrics,
+# experiments, plots, examples): far above the solver's residual forces in free
+# flight (0) and far below the task's 10 N.
+CONTACT_THRESHOLD_N = 0.5
+# The contact figures are judged from this long after the impact [s] (the
+# thesis' "maintained around" figures).
+SETTLED_AFTER_IMPACT_S = 1.0
+# The log of the true contact force at every plant step (a run with a
+# surface has it): what the contact figures are computed from.
+PLANT_RATE_CONTACT_LOG = "cheat.f_contact_W.plant_rate"
+
+
+def contact_force_log(logs):
+    """(times, f_contact_W 6 × N) at the plant rate when logged, else the
+    control-rate log cheat.f_contact_W."""
+    return logs.get(PLANT_RATE_CONTACT_LOG, logs.get("cheat.f_contact_W"))
+
+
+def in_contact(f_normal):
+    """True where |f_n| > CONTACT_THRESHOLD_N (f_n: the true contact force
+    along the surface normal, any sign convention)."""
+    return np.abs(np.asarray(f_normal)) > CONTACT_THRESHOLD_N
 
 
 def contact_force_figures(times, f_contact_z, desired_z, *, settle_band=1.0):
     """Contact force summary along z (N): impact peak, settling, mean/min/max.
 
-    impact: the first sample with |f_z| > 0.5 N; impact peak: the force of
-    largest magnitude in the IMPACT_WINDOW_S after it; settle time: from the
-    impact to the first time the force stays within `settle_band` of f_d for
-    SETTLE_HOLD_S (None if it never does); mean/min/max: over the samples from
-    1 s after the impact (the thesis' "maintained around" figures).
+    impact: the first sample in contact (in_contact); impact peak: the force
+    of largest magnitude in the IMPACT_WINDOW_S after it; settle time: from
+    the impact to the first time the force stays within `settle_band` of f_d
+    for SETTLE_HOLD_S (None if it never does); mean/min/max/std: over the
+    samples from SETTLED_AFTER_IMPACT_S after the impact (the thesis'
+    "maintained around" figures), with contact_episode_figures over them.
+    desired_z: f_d along the same axis, a number or one per sample.
     """
-    in_contact = np.flatnonzero(np.abs(f_contact_z) > 0.5)
-    if in_contact.size == 0:
+    touching = np.flatnonzero(in_contact(f_contact_z))
+    if touching.size == 0:
         return {"contact": False}
-    k_impact = in_contact[0]
+    k_impact = touching[0]
     t_impact = times[k_impact]
     impact = (times >= t_impact) & (times <= t_impact + IMPACT_WINDOW_S)
     peak = f_contact_z[impact][np.argmax(np.abs(f_contact_z[impact]))]
@@ -78,27 +103,32 @@ def contact_force_figures(times, f_contact_z, desired_z, *, settle_band=1.0):
         if run >= hold:
             settle_time = float(times[k - hold + 1] - t_impact)
             break
-    after = f_contact_z[times >= t_impact + 1.0]
+    t_from = t_impact + SETTLED_AFTER_IMPACT_S
+    after_mask = times >= t_from - 1e-9
+    after = f_contact_z[after_mask]
     figures = {"contact": True, "impact_time_s": float(t_impact),
                "force_impact_peak_N": float(peak), "settle_time_s": settle_time,
                "fraction_within_1N_after_impact": float(np.mean(
                    inside[k_impact:]))}
     if after.size:
+        error = after - np.broadcast_to(desired_z, f_contact_z.shape)[after_mask]
         figures.update(force_mean_N=float(np.mean(after)),
                        force_min_N=float(np.min(after)),
                        force_max_N=float(np.max(after)),
-                       force_std_N=float(np.std(after)))
+                       force_std_N=float(np.std(after)),
+                       force_mean_error_N=float(np.mean(error)))
+        figures.update(contact_episode_figures(times, f_contact_z, t_from))
     return figures
 
 
-def contact_episode_figures(times, f_contact_z, t_from, *, threshold=0.5):
+def contact_episode_figures(times, f_contact_z, t_from):
     """Contact and its losses along z (N) over the samples with t >= t_from:
-    time_in_contact_s (samples with |f_z| > threshold, times the sample
-    period), fraction_in_contact, and contact_losses (in-contact samples
-    followed by an out-of-contact one: the tool leaving the surface). Empty
-    window: zeros."""
+    time_in_contact_s (samples in_contact, times the sample period),
+    fraction_in_contact, and contact_losses (in-contact samples followed by
+    an out-of-contact one: the tool leaving the surface). Empty window:
+    zeros."""
     window = times >= t_from - 1e-9
-    inside = np.abs(np.asarray(f_contact_z)[window]) > threshold
+    inside = in_contact(np.asarray(f_contact_z)[window])
     if inside.size == 0:
         return {"time_in_contact_s": 0.0, "fraction_in_contact": 0.0,
                 "contact_losses": 0}

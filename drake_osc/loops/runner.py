@@ -286,7 +286,7 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     if scenario.station.surface.enabled:
         # Along the surface's outward normal n (W's z on a flat surface):
         # f_n = n · f_contact and the desired force's n component.
-        t_c, f_c = logs["cheat.f_contact_W"]
+        t_c, f_c = M.contact_force_log(logs)
         n = surface_pose(scenario.station.surface).rotation().matrix()[:, 2]
         desired_n = (n @ desired_force_W(scenario.controller, t_c,
                                          task_frame_rotation(scenario))

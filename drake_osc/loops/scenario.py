@@ -29,6 +29,7 @@ from drake_osc.common import validation
 from drake_osc.common.resources import diagrams_dir
 from drake_osc.common.typed_yaml import (YamlInputError, check_schema,
                                         parse_yaml_value, read_yaml_file)
+from drake_osc.loops.metrics import PLANT_RATE_CONTACT_LOG
 from drake_osc.loops.reference_ideal import ReferenceIdeal
 from drake_osc.loops.registry import CONTROLLER_KINDS, ControllerConfig
 from drake_osc.loops.wiring import LoopParts
@@ -270,6 +271,15 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None) -> ClosedLoop:
                                  period)
         logger.set_name(f"log[{port_name}]")
         loggers[port_name] = logger
+    if scenario.station.surface.enabled:
+        # The true contact force at every plant step: the contact figures
+        # (in contact, losses, std, min) are judged at the plant rate, where
+        # a lift-off shorter than the log period is seen.
+        key = PLANT_RATE_CONTACT_LOG
+        logger = LogVectorOutput(station_system.GetOutputPort(
+            "cheat.f_contact_W"), builder, scenario.station.plant_time_step_s)
+        logger.set_name(f"log[{key}]")
+        loggers[key] = logger
     for system_name, port_names in systems.get("logged_outputs", {}).items():
         system = systems[system_name]
         for port_name in port_names:

@@ -265,6 +265,16 @@ class StationConfig:
     robot: the RobotDescription's name (drake_osc.station.robot.ROBOTS); the
       per-joint defaults below (start pose, torque limits, encoder counts) are
       the PUMA 560's: another robot sets its own.
+    discrete_contact_approximation: Drake's discrete contact approximation
+      ("lagged", "similar", "sap", "tamsi"). "lagged" by default: Drake's
+      `similar` and `sap` approximations lift a sliding contact by about
+      μ h v_t (their documented "gliding", proportional to the step h),
+      which for the sliding steel tip (μ 0.2, h 0.25 ms, v_t 40 mm/s: 1.9
+      µm) exceeds the tip's 1 µm indentation at 10 N, so the tool leaves the
+      surface some 700 times a second (measured at the plant rate: the
+      ch. 8 circle spends ~64 % of its time out of contact with `similar`,
+      ~2 % with `lagged`); `lagged` has no such lift. Without contact the
+      choice does not matter (the same SAP problem).
     """
     plant_time_step_s: float = 1e-3
     control_period_s: float = 1e-3
@@ -274,7 +284,7 @@ class StationConfig:
         default_factory=lambda: list(PUMA560.initial_q_rad))
     torque_limit_Nm: list[float] = dc.field(
         default_factory=lambda: list(PUMA560.torque_limits_Nm))
-    discrete_contact_approximation: str = "similar"
+    discrete_contact_approximation: str = "lagged"
     friction: FrictionConfig = dc.field(default_factory=FrictionConfig)
     encoders: EncoderConfig = dc.field(default_factory=EncoderConfig)
     force_sensor: ForceSensorConfig = dc.field(default_factory=ForceSensorConfig)

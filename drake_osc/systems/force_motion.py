@@ -11,6 +11,37 @@ Sign convention (drake_osc.station.sensors, thesis (2.16)): f_sensor is the wren
 environment exerts on the tool (the tared F/T reading F_S), f_contact = −f_sensor
 the wrench the robot exerts on the environment. Pressing down on the table gives
 f_contact_z < 0: the task's f_d = [0, 0, −10] N presses with 10 N.
+
+The sensor feed-forward, derived. With contact the arm's operational-space
+dynamics are (2.17)
+
+    Λ ẍ + μ + p = f − f_contact = f + f_sensor,
+
+so a command f = Ω f*_motion + Λ̂ Ω̄ f*_force + f_ff gives, along the
+force-controlled axes (Ω̄ projects on them, Ω̄ f*_motion's share aside),
+
+    Λ ẍ = Λ̂ Ω̄ f*_force + (f_ff + Ω̄ f_sensor) + ...
+
+The contact force is cancelled, and the force axis obeys the designed
+Λ ẍ = Λ̂ Ω̄ f*_force, only for f_ff = −Ω̄ f_sensor = +Ω̄ f_contact: Khatib's
+(2.14)/(2.20), "cancel_contact", the default. Ch. 8 prints (8.3), (8.48) with
++Ω̄ f_sensor, but writes its task with the reading of the force ON the
+environment (f_d = −10 N presses, the force was "maintained around −8.6 N", a
+rebound is "a positive sensor reading"), and with that reading (8.4) is
+negative feedback for positive gains: ch. 8's f_sensor is our f_contact and
+(8.3) is (2.20). Read with the code's f_sensor, +Ω̄ f_sensor doubles the
+contact force instead ("double_contact", kept only to show that it fails: the
+force loop's spectral radius exceeds 1 for every K_pf ≥ 0,
+drake_osc.analysis.force_loop).
+
+The observer's force, derived. The observer (8.10)–(8.11) integrates a model
+Λ̂ d/dt x̂̇ = F_obs − μ̂ − p̂ + ..., which must be driven by the force that
+accelerates the arm, f + f_sensor (the command and the measured contact
+wrench): "total", the default. The literal (8.11) drives it with f*_motion
+alone ("motion_only"): in contact the surface blocks the tool while the
+frozen approach reference stays below it, so that model has no equilibrium:
+its velocity is biased and x̃ grows without bound (measured: x̃_z 53 mm after
+6.6 s).
 """
 
 import dataclasses as dc
@@ -32,9 +63,11 @@ from drake_osc.math.task_specification import (
 from drake_osc.math.trajectories import OperationalReference
 
 GRAVITY_COMPENSATIONS = ("full", "selected")
-SENSOR_FEEDFORWARDS = ("plus_f_sensor", "minus_f_sensor", "none")
-OBSERVER_FORCES = ("motion", "total")
-_SENSOR_SIGN = {"plus_f_sensor": 1.0, "minus_f_sensor": -1.0, "none": 0.0}
+# The sign s of the feed-forward s Ω̄ f_sensor (the module docstring derives it).
+SENSOR_FEEDFORWARD_SIGNS = {"cancel_contact": -1.0, "none": 0.0,
+                            "double_contact": 1.0}
+SENSOR_FEEDFORWARDS = tuple(SENSOR_FEEDFORWARD_SIGNS)
+OBSERVER_FORCES = ("total", "motion_only")
 
 
 @dc.dataclass(frozen=True, eq=False)
@@ -56,12 +89,14 @@ class ForceMotionParameters:
     gravity_compensation: "full": p̂ is compensated once, outside Ω; "selected":
       the literal Ω f*_motion of (8.2), which also scales p̂ (inside f*_motion)
       by σ.
-    sensor_feedforward: "plus_f_sensor": +Ω̄ f_sensor, the literal (8.3);
-      "minus_f_sensor": −Ω̄ f_sensor = +Ω̄ f_contact, Khatib's (2.14)/(2.20);
-      "none".
-    observer_force: "motion": the observer is driven by f*_motion, (8.11);
-      "total": by the total command minus the measured contact wrench, f −
-      f_contact = f + f_sensor (the force that really accelerates the model).
+    sensor_feedforward: "cancel_contact": −Ω̄ f_sensor = +Ω̄ f_contact, (2.20)
+      and ch. 8's (8.3) read with its own sign of the reading (the module
+      docstring); "none"; "double_contact": +Ω̄ f_sensor with f_sensor the
+      force on the tool, which doubles the contact force (unstable).
+    observer_force: "total": the observer is driven by the total command
+      minus the measured contact wrench, f − f_contact = f + f_sensor (the
+      force that really accelerates the arm); "motion_only": by f*_motion
+      alone, the literal (8.11), which has no equilibrium in contact.
     """
     k_s: np.ndarray
     k_nd: np.ndarray
@@ -76,8 +111,8 @@ class ForceMotionParameters:
     approach_speed_m_per_s: float
     approach_max_travel_m: float
     gravity_compensation: str = "full"
-    sensor_feedforward: str = "plus_f_sensor"
-    observer_force: str = "motion"
+    sensor_feedforward: str = "cancel_contact"
+    observer_force: str = "total"
 
     @classmethod
     def make(cls, *, k_s, k_nd, k_i=None, sigma_F=(1.0, 1.0, 0.1),
@@ -85,7 +120,7 @@ class ForceMotionParameters:
              force_k_p=None, force_k_i=None, force_integral_limit_Ns=2.0,
              damping_gain_per_s=100.0, approach_speed_m_per_s=0.01,
              approach_max_travel_m=0.05, gravity_compensation="full",
-             sensor_feedforward="plus_f_sensor", observer_force="motion",
+             sensor_feedforward="cancel_contact", observer_force="total",
              owner="ParallelForceMotionController"):
         """Validated parameters; ValueError naming the field ("{owner}.{name}")
         otherwise."""
@@ -151,11 +186,12 @@ class ForceMotionCommand(NamedTuple):
     Gamma: np.ndarray           # Γ = Jᵀ f [N m]
     e: np.ndarray               # x_d − x against the reference used [m, rad]
     F_motion_star: np.ndarray   # f*_motion (8.12) (W)
-    F_observer: np.ndarray      # what the observer integrates (8.11) with (W)
+    F_observer: np.ndarray      # what the observer integrates with (W)
     e_force_T: np.ndarray       # f_d − f_contact in T (8.5)
     f_contact_W: np.ndarray     # −f_sensor, at E, in W
     f_sensor_T: np.ndarray      # the environment's wrench on the tool, at E, in T
     e_force_W: np.ndarray       # f_d − f_contact in W
+    approach_offset: float      # the approach offset d used [m]
 
 
 def sensor_wrench_at_tool(F_S, R_WT, X_TS):
@@ -189,6 +225,17 @@ def approach_reference(reference, params, mode, approach_offset, F_d_W):
                                 np.asarray(xddot, dtype=float))
 
 
+def approach_restart_offset(state, reference, F_d_W):
+    """d = n · (p_WE − p_d): the approach offset that puts the approach
+    reference where the tool is along n = approach_direction_W(F_d_W). A
+    lost contact restarts the guarded move from there (at the approach speed)
+    instead of from the reference frozen at the last impact, which lies below
+    the surface and would drive the tool back into it at full motion-control
+    stiffness."""
+    n = approach_direction_W(F_d_W)
+    return float(n @ (np.asarray(state.p_WE) - np.asarray(reference[0])))
+
+
 def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
                               mode, blend, force_integral_T, approach_offset,
                               params, X_TS, F_d_W):
@@ -206,15 +253,17 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
         e_force   = f_d − f_contact  (in T, f_d = R_TW F_d_W)          (8.5)
       mode 2, force/motion control:
         f*_force  = f_sigmoid (K_pf e_force + K_if ∫e_force dt)  (8.4), (8.49)
-        f_force   = Λ̂ Ω̄ f*_force ± Ω̄ f_sensor               (8.3)/(8.48)
+        f_force   = Λ̂ Ω̄ f*_force + s Ω̄ f_sensor    (8.3)/(8.48), (2.20)
+                    s = −1 ("cancel_contact"), 0 ("none"), +1 ("double_contact")
       mode 1, damping control (8.46)–(8.47), along the force-controlled axes:
         f_force   = Λ̂ Ω̄ f*_damp,   f*_damp = −K_d x̂̇_T
         f = f_motion + f_force,   Γ = Jᵀ f                             (8.1)
       mode 0, approach (free motion): the chapter 4 law on every axis, toward
         x_d moving at ḋ along n:  f = f*_motion,  Γ = Jᵀ f
 
-    The observer's force: f*_motion ("motion", (8.11)) or f − f_contact
-    ("total"). f_sigmoid = `blend` (the ImpactDampingSwitch's output).
+    The observer's force: f − f_contact = f + f_sensor ("total") or f*_motion
+    ("motion_only", the literal (8.11)). f_sigmoid = `blend` (the
+    ImpactDampingSwitch's output).
 
     Why "full" is the default: f*_motion contains p̂ (8.15), so (8.2) read
     literally compensates only σ_FZ = 10 % of the arm's weight along the tool's
@@ -254,12 +303,13 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
         f_star = blend * (params.force_k_p * e_force_T
                           + params.force_k_i * force_integral_T)
         F = (f_motion + state.Lambda @ (Omega_bar @ f_star)
-             + _SENSOR_SIGN[params.sensor_feedforward] * (Omega_bar @ f_sensor_T))
-    F_observer = F_m if params.observer_force == "motion" else F + f_sensor_W
+             + SENSOR_FEEDFORWARD_SIGNS[params.sensor_feedforward]
+             * (Omega_bar @ f_sensor_T))
+    F_observer = F + f_sensor_W if params.observer_force == "total" else F_m
     return ForceMotionCommand(
         F=F, Gamma=state.J.T @ F, e=e, F_motion_star=F_m, F_observer=F_observer,
         e_force_T=e_force_T, f_contact_W=-f_sensor_W, f_sensor_T=f_sensor_T,
-        e_force_W=F_d_W + f_sensor_W)
+        e_force_W=F_d_W + f_sensor_W, approach_offset=approach_offset)
 
 
 def force_integral_step(integral_T, e_force_T, mode, params, time_step):
@@ -281,7 +331,8 @@ def force_integral_step(integral_T, e_force_T, mode, params, time_step):
 
 def approach_offset_step(offset, mode, params, time_step):
     """d at t_k + T: d + T ḋ while approaching, capped at approach_max_travel_m;
-    held from the first contact on."""
+    held in contact (damping, force/motion control). (A return to the approach
+    restarts d at approach_restart_offset.)"""
     if mode != APPROACH:
         return offset
     return min(offset + time_step * params.approach_speed_m_per_s,
@@ -303,7 +354,9 @@ class ParallelForceMotionController(TaskSpaceController):
     The thesis' command (8.1)–(8.3), (8.12), for the task of Sec. 8.4 (force
     control along Z, σ of (8.43)–(8.44)):
 
-        Γ = Jᵀ [Ω f*_motion + Λ̂(x) Ω̄ f*_force + Ω̄ f_sensor]
+        Γ = Jᵀ [Ω f*_motion + Λ̂(x) Ω̄ f*_force + Ω̄ f_contact]   (8.1)–(8.3)
+        (ch. 8's f_sensor is the force on the environment, our f_contact =
+        −f_sensor: the module docstring derives the cancelling sign)
         Ω  = blockdiag(R_WT Σ_F R_TW, R_WT Σ_M R_TW),  Ω̄ = blockdiag(R_WT Σ̄_F,
              R_WT Σ̄_M),  Σ_F = diag(1, 1, 0.1), Σ_M = I: Σ̄_F = diag(0, 0, 0.9)
         f*_motion = (k_s + k_nd)η_p + w_e − k_i x̃                     (8.12)
@@ -318,9 +371,9 @@ class ParallelForceMotionController(TaskSpaceController):
     (8.46)–(8.47) along the force-controlled axes, motion control on the
     others, 2 force/motion control with f*_force multiplied by the switch's
     sigmoid `blend` (8.49). Sign convention: the module docstring's (f_contact =
-    −f_sensor, pressing down is f_contact_z < 0). parallel_force_motion_law writes out every mode and the two
-    places where the thesis is ambiguous (gravity_compensation,
-    sensor_feedforward: (8.3)'s +Ω̄ f_sensor against (2.20)'s −f_sensor).
+    −f_sensor, pressing down is f_contact_z < 0). parallel_force_motion_law
+    writes out every mode and the places where the thesis is ambiguous
+    (gravity_compensation, sensor_feedforward, observer_force).
     With σ = 1 on every axis (Ω = I, Ω̄ = 0) it is the chapter 4 law
     observer_based_control_law exactly.
 
@@ -345,14 +398,16 @@ class ParallelForceMotionController(TaskSpaceController):
     force profile); unconnected, f_d_W is parameters.desired_wrench_W(), the
     configured constant. The approach direction follows the current f_d.
 
-    Outputs: F_command = f and F_observer (f*_motion or f − f_contact, per
+    Outputs: F_command = f and F_observer (f − f_contact, or f*_motion, per
     observer_force) of the current tick; actuation = Γ, tracking_error = e
     (against the approach-shifted reference), force_error = f_d − f_contact and
     f_contact (both in W, at E), latched.
 
     State: Γ, e, the force error and contact wrench (latched outputs), ∫e_force
     (in T, force_integral_step: integrates in mode 2 only, clamped, reset in
-    modes 0 and 1) and the approach offset d (approach_offset_step).
+    modes 0 and 1), the approach offset d (approach_offset_step; restarted at
+    approach_restart_offset on a return to the approach after a lost contact)
+    and the previous tick's mode.
 
     Timing: as ObserverBasedController (ports, latch and law cache are
     TaskSpaceController's). Updates every `time_step` (1 ms); the
@@ -391,6 +446,8 @@ class ParallelForceMotionController(TaskSpaceController):
         self._f_contact_index = self.DeclareDiscreteState(6)
         self._integral_index = self.DeclareDiscreteState(6)
         self._offset_index = self.DeclareDiscreteState(1)
+        self._previous_mode_index = self.DeclareDiscreteState(
+            np.array([float(APPROACH)]))
 
         self.DeclareCommonOutputPorts()
         self._F_observer_port = self.DeclareVectorOutputPort(
@@ -455,15 +512,22 @@ class ParallelForceMotionController(TaskSpaceController):
                 else self._default_F_d_W)
 
     def CalcLaw(self, context):
+        state, reference = self.EvalOpspace(context), self.EvalReference(context)
+        mode, F_d_W = self._mode(context), self._desired_wrench(context)
+        offset = float(context.get_discrete_state(
+            self._offset_index).get_value()[0])
+        previous = context.get_discrete_state(
+            self._previous_mode_index).get_value()[0]
+        if mode == APPROACH and previous != APPROACH:
+            offset = min(approach_restart_offset(state, reference, F_d_W),
+                         self._params.approach_max_travel_m)
         return parallel_force_motion_law(
-            self.EvalOpspace(context), self.EvalReference(context),
-            self.get_input_port_xdot_hat().Eval(context),
+            state, reference, self.get_input_port_xdot_hat().Eval(context),
             self._x_tilde_port.Eval(context), self.EvalFHat(context),
-            self._F_S_port.Eval(context), self._mode(context),
+            self._F_S_port.Eval(context), mode,
             float(self._blend_port.Eval(context)[0]),
             context.get_discrete_state(self._integral_index).get_value(),
-            float(context.get_discrete_state(self._offset_index).get_value()[0]),
-            self._params, self._X_TS, self._desired_wrench(context))
+            offset, self._params, self._X_TS, F_d_W)
 
     def DoLatch(self, context, discrete_state, command, *, initializing):
         discrete_state.set_value(self._force_error_index, command.e_force_W)
@@ -474,7 +538,6 @@ class ParallelForceMotionController(TaskSpaceController):
         discrete_state.set_value(self._integral_index, force_integral_step(
             context.get_discrete_state(self._integral_index).get_value(),
             command.e_force_T, mode, self._params, self.time_step()))
-        offset = float(context.get_discrete_state(
-            self._offset_index).get_value()[0])
         discrete_state.set_value(self._offset_index, [approach_offset_step(
-            offset, mode, self._params, self.time_step())])
+            command.approach_offset, mode, self._params, self.time_step())])
+        discrete_state.set_value(self._previous_mode_index, [float(mode)])

@@ -14,11 +14,25 @@ What the thesis fixes and what it leaves open (Sec. 8.4.1):
     (8.49), (8.51), t counted from the return, K and a positive scalars.
   * open, chosen here (ImpactSwitchConfig documents each default's reason):
     the threshold; when damping ends; what happens before the first contact
-    (the approach); whether a later impact re-enters damping; K and a.
+    (the approach) and after a lost contact; K and a.
+
+The rule, one switch per impact: damping starts on an impact, ends only while
+the tool rests on the surface (the F/T reading continuously above
+in_contact_force_N and no higher than |f_d| + settle_band_N for
+settle_time_s), and the force law then comes in once through the sigmoid.
+Ordinary force ripple in force/motion control never re-enters damping; a
+contact lost for lost_contact_time_s (in damping or in force/motion control:
+the low-passed reading below in_contact_force_N) returns to the approach,
+whose next impact starts damping again. A rule that
+ended damping on a low force alone also ends it while the tool hovers above
+the surface (measured before this rule: every one of 35 exits of a 6.6 s run
+happened in the air), and a re-entry threshold on the force then chatters
+between the modes.
 """
 
 import dataclasses as dc
 import math
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
@@ -36,20 +50,36 @@ MODE_NAMES = {APPROACH: "approach", DAMPING: "damping",
 class ImpactSwitchConfig:
     """Parameters of ImpactDampingSwitch (forces are magnitudes |f|, in N).
 
-    contact_threshold_N: approach → damping (or → force/motion control when
-      damping is disabled) when |f_contact| exceeds it. 5 N: half the task's
-      10 N, far above the F/T noise of a JR3 (~0.1 N) and the tool's inertial
-      reading during the circle (~0.05 N), and, on a 1e6 N/m surface, reached
-      5 µm into the surface, i.e. within a tick at the approach speed.
-    settle_force_N, settle_time_s: damping → force/motion control once |f_contact|
-      has stayed at or below settle_force_N for settle_time_s (consecutive
-      ticks): the impact's bounces are over. 15 N (1.5 |f_d|: above the
-      resting force, below the bounce peaks) for 30 ms (longer than one period of
-      the tool's contact oscillation, 15–25 ms on a 1e6 N/m surface, so a single
-      quiet half-period between two bounces does not end damping).
-    reimpact_threshold_N: force/motion control → damping again when |f_contact|
-      exceeds it (a new impact after a bounce-off). 40 N = 4 |f_d|, well outside
-      the regulation range; .inf disables re-entry. Only with damping enabled.
+    contact_threshold_N: the impact: approach → damping (or → force/motion
+      control when damping is disabled) when |f_S| exceeds it. 5 N: half the
+      task's 10 N, far above the F/T noise of a JR3 (~0.1 N) and the tool's
+      inertial reading during the circle (~0.05 N), and reached within a
+      tick of touching a 1e7 N/m surface at the approach speed.
+    in_contact_force_N: the tool rests on the surface while |f_S| exceeds it,
+      and has lost the contact while the low-passed |f_S| stays at or below
+      it. 2 N: a fifth of the task's force, 20× the JR3's noise, and above
+      what the tool's own inertia makes the sensor read while the arm
+      vibrates off the surface (measured in damping control after a
+      bounce-off: |f_S| 0.6–1.1 N on average, peaks of 2.9 N, hence the
+      low-pass for the lost contact).
+    contact_filter_time_s: τ of the first-order low-pass of |f_S| that
+      decides a lost contact: level += (1 − e^{−T/τ})(|f_S| − level). 20 ms
+      attenuates the arm's ~25 Hz wrist mode 3×, and lets a 10 N contact's
+      level fall below 2 N within 32 ms of leaving.
+    settle_band_N, settle_time_s: damping → force/motion control once
+      in_contact_force_N < |f_S| ≤ |f_d| + settle_band_N on every tick for
+      settle_time_s: the tool rests on the surface and the impact's bounces
+      (peaks far above |f_d|) are over. 5 N (half the task's force) for
+      30 ms (longer than a period of the tool's contact oscillation, so a
+      quiet half-period between two bounces does not end damping). Below
+      |f_d| is allowed: the force law brings the force to f_d through the
+      sigmoid, and damping control (8.46) itself presses with only the motion
+      part's σ share.
+    lost_contact_time_s: damping or force/motion control → approach once
+      the low-passed |f_S| ≤ in_contact_force_N on every tick for this long. 0.1 s, the
+      force loop's time constant (K_pf, K_if of ForceMotionController): a
+      shorter hop off the surface is the force loop's to correct, a longer
+      one is a lost contact (the surface ended, or the tool was lifted).
     sigmoid_gain: K of (8.51); 1 keeps the force law's gains K_pf, K_if as
       designed once the transition is over (K ≠ 1 would rescale them).
     sigmoid_rate_per_s: a of (8.51) [1/s]. f_sigmoid = K tanh(a t / 2); 20 /s
@@ -57,29 +87,44 @@ class ImpactSwitchConfig:
       over a few contact-force time constants, not in one step.
     """
     contact_threshold_N: float = 5.0
-    settle_force_N: float = 15.0
+    in_contact_force_N: float = 2.0
+    contact_filter_time_s: float = 0.02
+    settle_band_N: float = 5.0
     settle_time_s: float = 0.03
-    reimpact_threshold_N: float = 40.0
+    lost_contact_time_s: float = 0.1
     sigmoid_gain: float = 1.0
     sigmoid_rate_per_s: float = 20.0
 
     def validate(self, prefix="controller.impact"):
         """Raises ValueError naming the field, the value and what is allowed."""
-        for name in ("contact_threshold_N", "settle_force_N", "sigmoid_gain",
-                     "sigmoid_rate_per_s"):
+        for name in ("contact_threshold_N", "in_contact_force_N",
+                     "settle_band_N", "sigmoid_gain", "sigmoid_rate_per_s"):
             validation.finite_real(f"{prefix}.{name}", getattr(self, name),
                                    above=0.0)
-        validation.finite_real(f"{prefix}.settle_time_s", self.settle_time_s,
-                               at_least=0.0, units="s")
-        reimpact = self.reimpact_threshold_N
-        if not (isinstance(reimpact, (int, float)) and reimpact == math.inf):
-            validation.finite_real(f"{prefix}.reimpact_threshold_N", reimpact,
-                                   above=0.0, units="N (or .inf)")
-        if reimpact <= self.settle_force_N:
+        for name in ("settle_time_s", "lost_contact_time_s",
+                     "contact_filter_time_s"):
+            validation.finite_real(f"{prefix}.{name}", getattr(self, name),
+                                   at_least=0.0, units="s")
+        if self.in_contact_force_N >= self.contact_threshold_N:
             raise ValueError(
-                f"{prefix}.reimpact_threshold_N = {reimpact}: allowed more than "
-                f"settle_force_N = {self.settle_force_N}, or the switch would "
-                "re-enter damping on the force that ends it")
+                f"{prefix}.in_contact_force_N = {self.in_contact_force_N}: "
+                "allowed less than contact_threshold_N = "
+                f"{self.contact_threshold_N}, or an impact could be detected "
+                "on a force that does not count as contact")
+
+    def settled(self, force_magnitude, desired_magnitude):
+        """One tick of the rest that ends damping: in contact, no bounce."""
+        return (self.in_contact_force_N < force_magnitude
+                <= desired_magnitude + self.settle_band_N)
+
+    def in_contact(self, force_magnitude):
+        return force_magnitude > self.in_contact_force_N
+
+    def filtered_level(self, level, force_magnitude, time_step):
+        """The low-passed |f_S| one tick later (contact_filter_time_s)."""
+        tau = self.contact_filter_time_s
+        alpha = 1.0 if tau == 0.0 else -math.expm1(-time_step / tau)
+        return level + alpha * (force_magnitude - level)
 
 
 def sigmoid_weight(t, gain, rate):
@@ -90,44 +135,57 @@ def sigmoid_weight(t, gain, rate):
     return gain * math.tanh(0.5 * rate * t)
 
 
-def impact_switch_step(mode, time_in_mode, quiet_time, force_magnitude, config,
+class SwitchMemory(NamedTuple):
+    """What the switch remembers from tick to tick (its discrete state)."""
+    time_in_mode: float = 0.0     # [s] since the mode was entered (0 then)
+    rest_time: float = 0.0        # [s] consecutive ticks settled (in DAMPING)
+    air_time: float = 0.0         # [s] consecutive ticks out of contact
+    contact_level_N: float = 0.0  # the low-passed |f_S|
+
+
+def impact_switch_step(mode, memory, force_magnitude, desired_magnitude, config,
                        *, damping_enabled, time_step):
-    """(mode, time_in_mode, quiet_time, blend) at t_k + T from those at t_k and
-    |f_contact(t_k)|: one tick of the switch.
+    """(mode, memory, blend) at t_k + T from the mode and SwitchMemory at t_k,
+    |f_S(t_k)| and |f_d(t_k)|: one tick of the switch.
 
-        APPROACH:     |f| > contact_threshold  → DAMPING (FORCE_MOTION if damping
-                                                 is disabled)
-        DAMPING:      quiet_time ≥ settle_time → FORCE_MOTION, where quiet_time
-                      counts the consecutive ticks with |f| ≤ settle_force
-        FORCE_MOTION: |f| > reimpact_threshold → DAMPING (damping enabled only)
+        APPROACH:     |f| > contact_threshold                → DAMPING
+                                         (FORCE_MOTION if damping is disabled)
+        DAMPING:      settled for settle_time                 → FORCE_MOTION
+                      level ≤ in_contact for lost_contact_time → APPROACH
+        FORCE_MOTION: level ≤ in_contact for lost_contact_time → APPROACH
+        settled: in_contact < |f| ≤ |f_d| + settle_band
+        level: |f| low-passed (ImpactSwitchConfig.filtered_level)
 
-    time_in_mode is the time spent in the mode at t_k + T (0 on the tick a mode
-    is entered); blend = sigmoid_weight(time_in_mode) in FORCE_MOTION, else 0.
+    Entering a mode zeroes the timers (not the level, a measurement); blend =
+    sigmoid_weight(time_in_mode) in FORCE_MOTION, else 0.
     """
     mode = int(mode)
     if mode not in MODE_NAMES:
         raise ValueError(f"impact switch: mode = {mode}: allowed "
                          f"{sorted(MODE_NAMES)}")
-    quiet = force_magnitude <= config.settle_force_N
+    memory = SwitchMemory(*memory)
+    level = config.filtered_level(memory.contact_level_N, force_magnitude,
+                                  time_step)
+    tolerance = 1e-6 * time_step
+    rest = (memory.rest_time + time_step
+            if mode == DAMPING and config.settled(force_magnitude,
+                                                  desired_magnitude) else 0.0)
+    air = (memory.air_time + time_step
+           if mode != APPROACH and not config.in_contact(level) else 0.0)
     new_mode = mode
     if mode == APPROACH:
         if force_magnitude > config.contact_threshold_N:
             new_mode = DAMPING if damping_enabled else FORCE_MOTION
-        quiet_time = 0.0
-    elif mode == DAMPING:
-        quiet_time = quiet_time + time_step if quiet else 0.0
-        if quiet_time >= config.settle_time_s - 1e-6 * time_step:
-            new_mode = FORCE_MOTION
-    elif damping_enabled and force_magnitude > config.reimpact_threshold_N:
-        new_mode = DAMPING
-    if new_mode != mode:
-        time_in_mode, quiet_time = 0.0, 0.0
-    else:
-        time_in_mode = time_in_mode + time_step
-    blend = (sigmoid_weight(time_in_mode, config.sigmoid_gain,
+    elif air >= config.lost_contact_time_s - tolerance:
+        new_mode = APPROACH
+    elif mode == DAMPING and rest >= config.settle_time_s - tolerance:
+        new_mode = FORCE_MOTION
+    memory = (SwitchMemory(contact_level_N=level) if new_mode != mode else
+              SwitchMemory(memory.time_in_mode + time_step, rest, air, level))
+    blend = (sigmoid_weight(memory.time_in_mode, config.sigmoid_gain,
                             config.sigmoid_rate_per_s)
              if new_mode == FORCE_MOTION else 0.0)
-    return new_mode, time_in_mode, quiet_time, blend
+    return new_mode, memory, blend
 
 
 class ImpactDampingSwitch(LeafSystem):
@@ -135,25 +193,33 @@ class ImpactDampingSwitch(LeafSystem):
 
         |f| = |f_S| = |f_contact|   (the norm does not depend on the frame)
         APPROACH (0) → DAMPING (1)      when |f| > contact_threshold_N
-        DAMPING (1)  → FORCE_MOTION (2) when |f| ≤ settle_force_N for
-                                         settle_time_s
-        FORCE_MOTION (2) → DAMPING (1)  when |f| > reimpact_threshold_N
+        DAMPING (1)  → FORCE_MOTION (2) when in_contact_force_N < |f| ≤
+                                         |f_d| + settle_band_N for settle_time_s
+        DAMPING, FORCE_MOTION → APPROACH when |f| low-passed (τ =
+                                         contact_filter_time_s) ≤
+                                         in_contact_force_N for
+                                         lost_contact_time_s
         blend = f_sigmoid(t − t_2) = K(1 − e^{−a(t−t_2)})/(1 + e^{−a(t−t_2)})
                 in FORCE_MOTION entered at t_2 (8.49), (8.51); 0 otherwise
 
-    With damping_enabled = False there is no DAMPING mode: APPROACH goes straight
-    to FORCE_MOTION on contact (with the same sigmoid), and stays there. The
-    transitions are impact_switch_step; ImpactSwitchConfig gives the reasons for
-    each parameter. The mode, the time in the mode, the quiet time and the blend
-    are discrete state (never Python attributes).
+    With damping_enabled = False there is no DAMPING mode: APPROACH goes
+    straight to FORCE_MOTION on contact (with the same sigmoid). The
+    transitions are impact_switch_step; ImpactSwitchConfig gives the reasons
+    for each parameter. The mode, its SwitchMemory and the blend are discrete
+    state (never Python attributes).
 
     .. pydrake_system::
         name: ImpactDampingSwitch
         input_ports:
         - F_S
+        - f_d_W (optional)
         output_ports:
         - mode
         - blend
+
+    F_S: the F/T reading (its force's norm is used); f_d_W: the desired wrench
+    [f_d; τ_d] in W (its force's norm is |f_d|), unconnected: the constructor's
+    `desired_wrench_W`, as ParallelForceMotionController's port of that name.
 
     Timing: updates every `time_step` (1 ms); both outputs are state, so the mode
     decided from the F/T sample at t_k is the controller's mode from t_k + T on
@@ -163,7 +229,7 @@ class ImpactDampingSwitch(LeafSystem):
     """
 
     def __init__(self, *, time_step, config=None, damping_enabled=True,
-                 initial_mode=APPROACH):
+                 initial_mode=APPROACH, desired_wrench_W=(0, 0, -10, 0, 0, 0)):
         super().__init__()
         time_step = validation.time_step("ImpactDampingSwitch.time_step",
                                          time_step)
@@ -177,12 +243,16 @@ class ImpactDampingSwitch(LeafSystem):
         self._time_step = float(time_step)
         self._config = config
         self._damping_enabled = bool(damping_enabled)
+        self._default_F_d_W = validation.real_vector(
+            "ImpactDampingSwitch.desired_wrench_W", desired_wrench_W, 6,
+            units="N, N m")
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
+        self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
         self._mode_index = self.DeclareDiscreteState(
             np.array([float(initial_mode)]))
         self._blend_index = self.DeclareDiscreteState(1)
-        # [time in the current mode, quiet time] [s]
-        self._timers_index = self.DeclareDiscreteState(2)
+        # SwitchMemory
+        self._memory_index = self.DeclareDiscreteState(len(SwitchMemory._fields))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._time_step, offset_sec=0.0, update=self._Update)
         self._mode_port = self.DeclareStateOutputPort("mode", self._mode_index)
@@ -201,6 +271,10 @@ class ImpactDampingSwitch(LeafSystem):
     def get_input_port_F_S(self):
         return self._F_S_port
 
+    def get_input_port_f_d_W(self):
+        """The desired wrench [f_d; τ_d] in W (optional)."""
+        return self._F_d_port
+
     def get_output_port_mode(self):
         return self._mode_port
 
@@ -213,18 +287,20 @@ class ImpactDampingSwitch(LeafSystem):
     def blend_state_index(self):
         return self._blend_index
 
-    def timers_state_index(self):
-        """Discrete-state group [time in mode, quiet time] [s]."""
-        return self._timers_index
+    def memory_state_index(self):
+        """Discrete-state group of the SwitchMemory."""
+        return self._memory_index
 
     def _Update(self, context, discrete_state):
         mode = context.get_discrete_state(self._mode_index).get_value()[0]
-        time_in_mode, quiet_time = context.get_discrete_state(
-            self._timers_index).get_value()
+        memory = context.get_discrete_state(self._memory_index).get_value()
         force = float(np.linalg.norm(self._F_S_port.Eval(context)[:3]))
-        mode, time_in_mode, quiet_time, blend = impact_switch_step(
-            round(mode), time_in_mode, quiet_time, force, self._config,
+        F_d_W = (self._F_d_port.Eval(context) if self._F_d_port.HasValue(context)
+                 else self._default_F_d_W)
+        mode, memory, blend = impact_switch_step(
+            round(mode), memory, force,
+            float(np.linalg.norm(F_d_W[:3])), self._config,
             damping_enabled=self._damping_enabled, time_step=self._time_step)
         discrete_state.set_value(self._mode_index, [float(mode)])
         discrete_state.set_value(self._blend_index, [blend])
-        discrete_state.set_value(self._timers_index, [time_in_mode, quiet_time])
+        discrete_state.set_value(self._memory_index, list(memory))

@@ -56,7 +56,6 @@ POSE_AXES = ("e_x", "e_y", "e_z", "e_φx", "e_φy", "e_φz")
 VELOCITY_AXES = ("v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z")
 JOINTS = tuple(f"joint {i}" for i in range(1, 7))
 RIPPLE_BAND_HZ = 20.0  # as experiments.velocity_quality
-CONTACT_THRESHOLD_N = 0.5  # as metrics.contact_force_figures
 FRICTION_GROUPS = (("viscous", "viscous_Nms_per_rad", "N·m·s/rad"),
                    ("Coulomb", "coulomb_Nm", "N·m"),
                    ("static", "static_Nm", "N·m"))
@@ -630,8 +629,10 @@ def plot_contact_force(data, path, *, zoom_before_s=0.02, zoom_after_s=0.15):
     the true contact force and the F/T sensor's estimate of it."""
     if not data.has("cheat.f_contact_W"):
         return None
+    from drake_osc.loops.metrics import in_contact as touching
+
     times, f = data.logs["cheat.f_contact_W"]
-    in_contact = np.flatnonzero(np.abs(f[2]) > CONTACT_THRESHOLD_N)
+    in_contact = np.flatnonzero(touching(f[2]))
     if in_contact.size == 0:
         return None
     t_impact = float(data.metrics.get("impact_time_s") or times[in_contact[0]])
