@@ -17,6 +17,9 @@
     drake-osc sweep NAME|FILE.yaml [--grid KEY=V1,V2,... ...] [--seeds A:B]
                     [--seed-key KEY] [--duration S] [--set ...] [--out DIR]
                     [--scheduler tcp://HOST:PORT] [--workers N] [--keep-logs]
+    drake-osc stability NAME|FILE.yaml [--set ...] [--arm-axes AXES]
+                        [--observer-model MODEL] [--plant exact|drake]
+                        [--sliding-direction DEG] [--recommend] [--margin M]
 
 `run` writes DIR/metrics.json, DIR/log.npz and DIR/scenario.yaml (the resolved
 scenario, overrides applied: `run DIR/scenario.yaml` repeats the run); --plot
@@ -24,7 +27,11 @@ adds the thesis-style figures that apply (drake_osc.viz.plotting), --html a
 self-contained 3D replay DIR/replay.html (drake_osc.viz.replay); --meshcat
 shows the run live in Meshcat while it simulates (drake_osc.loops.live_view),
 --realtime paces it at real time. `plot` and `replay` do the same for an
-existing run directory (e.g. an experiment's runs/<label>/).
+existing run directory (e.g. an experiment's runs/<label>/). `stability`
+prints the linear analysis of a ch. 8/9 scenario's force loop
+(drake_osc.analysis.force_loop): spectral radius per tick, dominant mode and
+gain margins in force/motion and damping control, and a line `unstable:
+spectral radius X > 1 in <mode>` per unstable mode (exit code 0 either way).
 
 Bad input (unknown scenario, missing file, unknown or mistyped key, bad value,
 `graph` without Graphviz) prints one line on stderr and exits with code 2. A run
@@ -136,7 +143,36 @@ def _parser():
     replay.add_argument("--out", default=None,
                         help="output HTML file (default: RUN_DIR/replay.html)")
     _add_sweep_parser(commands)
+    _add_stability_parser(commands)
     return parser
+
+
+def _add_stability_parser(commands):
+    stability = commands.add_parser(
+        "stability", help="the linear stability analysis of a ch. 8/9 "
+                          "scenario's force loop (drake_osc.analysis.force_loop)")
+    stability.add_argument("scenario",
+                           help="a scenario name (see `list`) or a .yaml file")
+    _add_overrides(stability)
+    stability.add_argument("--arm-axes", default="translation",
+                           choices=("translation", "force_axis", "all"),
+                           help="the arm's modelled axes (default translation: "
+                                "the three translations, orientation held)")
+    stability.add_argument("--observer-model", default="dynamic",
+                           choices=("dynamic", "ideal"),
+                           help="the observer's own dynamics (default), or its "
+                                "velocity taken as the true one")
+    stability.add_argument("--plant", default="exact", choices=("exact", "drake"),
+                           help="the plant between ticks: exact (default) or "
+                                "as Drake's discrete solver steps it")
+    stability.add_argument("--sliding-direction", type=float, default=None,
+                           metavar="DEG",
+                           help="add the tip's sliding friction, the tool "
+                                "sliding along this direction in W's xy plane")
+    stability.add_argument("--recommend", action="store_true",
+                           help="also print the gains with --margin on each")
+    stability.add_argument("--margin", type=float, default=2.0,
+                           help="the margin --recommend asks for (default 2)")
 
 
 def _add_engine_options(parser, jobs_help):
@@ -477,6 +513,35 @@ def _graph(args):
     return 0
 
 
+def _stability(args):
+    from drake_osc.analysis import force_loop
+    from drake_osc.loops.scenario import ScenarioError, load_scenario
+
+    if not (math.isfinite(args.margin) and args.margin > 1.0):
+        raise ScenarioError(f"--margin {args.margin!r}: allowed one finite "
+                            "number > 1")
+    scenario = load_scenario(args.scenario, args.set)
+    try:
+        params = force_loop.force_loop_parameters(
+            scenario, arm_axes=args.arm_axes,
+            observer_model=args.observer_model,
+            plant_discretization=args.plant,
+            sliding_direction_deg=args.sliding_direction)
+    except ValueError as e:
+        raise ScenarioError(f"{args.scenario}: {e}") from None
+    analysis = force_loop.analyse_force_loop(params)
+    lines = force_loop.report_lines(analysis,
+                                    name=_scenario_label(args.scenario))
+    lines += force_loop.cross_check_lines(params)
+    if args.recommend:
+        lines += force_loop.recommendation_lines(
+            force_loop.recommend_force_gains(params, margin=args.margin),
+            margin=args.margin)
+    lines += force_loop.unstable_lines(analysis)
+    print("\n".join(lines), flush=True)
+    return 0
+
+
 def _reproduce(args, argv):
     from drake_osc.experiments.reproduce import reproduce, rewrite_report
     from drake_osc.loops.scenario import ScenarioError
@@ -585,7 +650,7 @@ def _bench(args):
 
 COMMANDS = {"experiment": _experiment, "run": _run, "plot": _plot,
             "replay": _replay, "graph": _graph, "sweep": _sweep,
-            "bench": _bench}
+            "bench": _bench, "stability": _stability}
 
 
 def main(argv=None):
