@@ -9,6 +9,13 @@
 #   sigma_F, in the tool frame) is the surface's inward normal, and
 #   desired_force_N = [0, 0, -10] is read in P: 10 N along the normal, the
 #   approach along it too (drake_osc/math/trajectories.py, TaskFrame).
+# - no damping control on impact (damping_enabled: false): the sampled
+#   damping loop is unstable in contact (`drake-osc stability
+#   ch8_oc_tilted10`: spectral radius 1.0085 per tick in damping), and on
+#   this surface its rebound leaves the tool off the surface: 49-57 % in
+#   contact with damping, 98 % without (from 1 s after the impact of
+#   `drake-osc run ch8_oc_tilted10 --duration 8`, and with
+#   `--set controller.damping_enabled=true`).
 # - tool_weight_compensation: the F/T reading used by the switch and the
 #   force law has the tool's weight change since the tare pose removed, with
 #   the control plant's nominal tool (0.50 kg; no payload here)
@@ -17,7 +24,7 @@
 # W's z, 4.92 mm along the normal), as in ch8_oc_damping.
 # tests/test_tilted_surface.py runs it and checks the force along the normal.
 description: >-
-  Ch. 8 parallel force/motion control on a surface tilted by 10 deg, task frame aligned with the surface, tool weight compensated.
+  Ch. 8 parallel force/motion control on a surface tilted by 10 deg, task frame aligned with the surface, tool weight compensated, no damping control.
 duration_s: 10.0
 station:
   plant_time_step_s: 0.00025
@@ -55,6 +62,6 @@ controller: !ForceMotionController
   desired_force_N: [0.0, 0.0, -10.0]
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
-  damping_enabled: true
+  damping_enabled: false
   tool_weight_compensation:
     payload_mass_kg: 0.0

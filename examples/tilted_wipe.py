@@ -9,6 +9,7 @@ with the reference ports that any planner could drive,
     TrajectorySource(force profile) ─────────── f_d_W ────────────────────┤
     station ── q_measured ─► OperationalSpaceDynamics ─► VelocityObserver ┤
             ── F_S ────────► ImpactDampingSwitch ── mode, blend ──────────┤
+                             (f_d_W too: |f_d| for the switch's rest test)
                                         ParallelForceMotionController ◄───┘
                                           └ actuation ─► station
 
@@ -17,11 +18,14 @@ axis (so the wipe along x stays in the surface). Over the first 0.5 s the
 tool turns by the tilt, so its z axis (the force-controlled axis, σ_F =
 diag(1, 1, 0.1) in the tool frame) is the surface's inward normal; the
 controller's approach moves it along f_d until the F/T sensor feels the
-surface; damping control takes the impact; then it presses with
+surface; force/motion control takes over through the sigmoid (8.49)–(8.51)
+(no damping control: ForceMotionController's default); then it presses with
 f_d = −F(t) n, F ramping from 5 N to 15 N while the tip wipes 100 mm.
 
 It prints the contact figures along the normal (impact, settling, force
-error during the ramp, out-of-contact fraction) and the wipe's tracking.
+error during the ramp, out-of-contact fraction, and over the last second the
+mean force error and the fraction in contact, at the plant step) and the
+wipe's tracking.
 
 Run:  python examples/tilted_wipe.py --tilt-deg 10 --duration 5
 """
@@ -35,7 +39,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from drake_osc.common import thesis
 from drake_osc.loops.force_motion import ForceMotionController
-from drake_osc.loops.metrics import contact_force_figures
+from drake_osc.loops.metrics import contact_force_figures, in_contact
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.trajectories import (ForceProfile, Waypoints,
                                          WaypointsTrajectory,
@@ -70,6 +74,9 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     plant, handles = make_control_plant()
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
     station_config = StationConfig(plant_time_step_s=0.00025)
+    # The JR3's axial compliance, as in the shipped contact scenarios.
+    station_config.force_sensor.axial_stiffness_N_per_m = 2.0e7
+    station_config.force_sensor.axial_damping_N_s_per_m = 126.0
     station_config.validate()
     # The task starts where the encoders say the tool is, as on the hardware.
     counts = Encoders(station_config.encoders.counts_per_degree)
@@ -90,6 +97,9 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     force = ForceProfile(
         times_s=[WIPE_START_S, WIPE_END_S],
         values_N=[(-FORCE_START_N * n).tolist(), (-FORCE_END_N * n).tolist()])
+    # No damping control on impact (ForceMotionController's default; its
+    # docstring gives the evidence): the approach hands over to force/motion
+    # control through the sigmoid.
     config = ForceMotionController(
         desired_force_N=(-FORCE_START_N * n).tolist(), integrator="euler")
     config.validate()
@@ -102,7 +112,8 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
         time_step=TIME_STEP, k=thesis.CH8_OC_K, k_i=thesis.CH8_OC_K_I,
         integrator="euler"))
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
-        time_step=TIME_STEP, config=config.impact))
+        time_step=TIME_STEP, config=config.impact,
+        damping_enabled=config.damping_enabled))
     controller = builder.AddNamedSystem(
         "controller", ParallelForceMotionController(
             time_step=TIME_STEP, parameters=config.law_parameters(),
@@ -120,8 +131,9 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
         builder.Connect(opspace.get_output_port_opspace(),
                         system.get_input_port_opspace())
     connect_reference(builder, reference, controller)
-    builder.Connect(desired_force.get_output_port(),
-                    controller.get_input_port_f_d_W())
+    for system in (controller, switch):  # both follow the force profile
+        builder.Connect(desired_force.get_output_port(),
+                        system.get_input_port_f_d_W())
     builder.Connect(F_S, switch.get_input_port_F_S())
     builder.Connect(F_S, controller.get_input_port_F_S())
     builder.Connect(switch.get_output_port_mode(), controller.get_input_port_mode())
@@ -139,7 +151,7 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     loggers = {
         "f_contact_W": LogVectorOutput(
             station.diagram.GetOutputPort("cheat.f_contact_W"), builder,
-            TIME_STEP),
+            station_config.plant_time_step_s),
         "tracking_error": LogVectorOutput(
             controller.get_output_port_tracking_error(), builder, TIME_STEP),
         "mode": LogVectorOutput(switch.get_output_port_mode(), builder,
@@ -149,7 +161,7 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     }
     diagram = builder.Build()
     diagram.set_name("tilted_wipe")
-    return diagram, loggers, {"normal": n}
+    return diagram, loggers, {"normal": n, "force": force}
 
 
 def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0):
@@ -159,24 +171,34 @@ def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0):
     simulator.AdvanceTo(duration)
     context = simulator.get_context()
     logs = {name: logger.FindLog(context) for name, logger in loggers.items()}
-    times = logs["f_contact_W"].sample_times()
+    times = logs["f_contact_W"].sample_times()  # at the plant step
     n = task["normal"]
     # Along the inward normal: pressing is positive, like F(t).
     pressing = -n @ logs["f_contact_W"].data()[:3]
-    desired = -n @ logs["f_d_W"].data()[:3]
+    desired = -n @ np.array([force_profile_trajectory(task["force"]).value(t)[
+        :3, 0] for t in times]).T
     figures = {key.replace("force_", "normal_force_"): value for key, value
                in contact_force_figures(times, pressing, desired).items()}
-    ramp = (times >= WIPE_START_S) & (times <= min(WIPE_END_S, duration))
-    error = logs["tracking_error"].data()
+    def during_ramp(t):
+        return (t >= WIPE_START_S) & (t <= min(WIPE_END_S, duration))
+
+    ramp = during_ramp(times)
+    error_times = logs["tracking_error"].sample_times()
+    error = logs["tracking_error"].data()[:, during_ramp(error_times)]
     if np.any(ramp):
         figures["normal_force_rms_error_during_ramp_N"] = float(np.sqrt(
             np.mean((pressing[ramp] - desired[ramp]) ** 2)))
         figures["out_of_contact_fraction_during_ramp"] = float(np.mean(
-            pressing[ramp] < 0.5))
+            ~in_contact(pressing[ramp])))
         figures["wipe_max_abs_error_along_x_mm"] = float(
-            1e3 * np.max(np.abs(error[0, ramp])))
+            1e3 * np.max(np.abs(error[0])))
         figures["orientation_max_abs_error_deg"] = float(
-            np.rad2deg(np.max(np.abs(error[3:, ramp]))))
+            np.rad2deg(np.max(np.abs(error[3:]))))
+    last = times >= duration - 1.0 - 1e-9
+    figures["last_second_normal_force_mean_error_N"] = float(
+        np.mean(pressing[last] - desired[last]))
+    figures["last_second_fraction_in_contact"] = float(
+        np.mean(in_contact(pressing[last])))
     figures["final_mode"] = int(logs["mode"].data()[0, -1])
     return figures
 

@@ -110,14 +110,16 @@ def test_swap_velocity_source_example():
 
 def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
     """A user's own task through the reference ports: contact is made, the
-    controller ends in force/motion control, the wipe and the turn to the
-    normal are tracked (the force figures are printed, not asserted: the
-    rigid contact chatters, see the issue on contact)."""
+    controller ends in force/motion control pressing at the profile over
+    the last second, the wipe and the turn to the normal are tracked."""
     example = _load("tilted_wipe.py")
     figures = example.run(duration=5.0)
     assert figures["contact"]
     assert 0.3 < figures["impact_time_s"] < 1.5  # 5 mm at 10 mm/s, after the turn
     assert figures["final_mode"] == 2
+    # issue 20's target: it presses at the profile over its last second
+    assert figures["last_second_fraction_in_contact"] >= 0.95
+    assert abs(figures["last_second_normal_force_mean_error_N"]) <= 1.5
     assert figures["wipe_max_abs_error_along_x_mm"] < 10.0
     assert figures["orientation_max_abs_error_deg"] < 1.0
     normal = example.surface_normal(10.0)

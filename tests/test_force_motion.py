@@ -576,12 +576,12 @@ def _transitions(mode):
 
 @pytest.fixture(scope="module")
 def damping_run():
-    return _run(4.0)
+    return _run(4.0, damping_enabled=True)
 
 
 @pytest.fixture(scope="module")
 def no_damping_run():
-    return _run(4.0, damping_enabled=False)
+    return _run(4.0)  # ForceMotionController's default: no damping control
 
 
 def test_contact_force_settles_to_the_desired_force(damping_run):
@@ -620,7 +620,7 @@ def test_the_literal_observer_force_has_no_equilibrium_in_contact(damping_run):
     """Driven by f*_motion alone (8.11), the observer's model misses the
     contact force: with the tool held by the surface its x̃ drifts (26 mm
     after 4 s here, 4.3 mm with the total force, the default)."""
-    literal = _run(4.0, observer_force="motion_only")
+    literal = _run(4.0, observer_force="motion_only", damping_enabled=True)
 
     def x_tilde_z_mm(result):
         t, x_tilde = result.logs["observer.x_tilde"]

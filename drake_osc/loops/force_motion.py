@@ -101,12 +101,20 @@ class ForceMotionController:
     sigma_F, sigma_M: Σ_F, Σ_M (8.43)–(8.44), σ in [0, 1], 1 = motion control.
     force_k_p [1/kg], force_k_i [1/(kg s)]: K_pf, K_if of (8.4).
     force_integral_limit_Ns: anti-windup clamp on each component of ∫e_force.
-    damping_enabled: damping control (8.46)–(8.47) on impact (False: the
-      thesis' "no damping control" run, Fig. 8.3).
+    damping_enabled: damping control (8.46)–(8.47) on impact (the thesis'
+      ch. 8 and 9 runs: their scenarios set it), or straight from the
+      approach to force/motion control through the sigmoid (False, the
+      default). Why off by default: the sampled damping loop is unstable in
+      contact (`drake-osc stability ch8_oc_damping`: spectral radius 1.0085
+      per tick, a 148 Hz contact mode that 1.5 ticks of lag leave undamped,
+      at any K_d; with the backward difference even at K_d = 0), and, having
+      no force feedback, it cannot bring back a tool that the impact's
+      rebound left a few µm above the surface, held there by the joints'
+      friction: the tilted ch8_oc_tilted10 task was in contact 49–57 % of
+      the time with damping, 98 % without (8 s runs).
     damping_gain_per_s: K_d of (8.47) [1/s]. 100 /s: Λ̂ K_d ≈ 1.4 kN s/m along
-      the PUMA's Z at the start pose, a damping ratio ≈ 0.2 of the tool's
-      ~56 Hz contact mode on a 1e6 N/m surface, while K_d T = 0.1 keeps the
-      sampled damping loop far from its stability limit.
+      the PUMA's Z at the start pose (no K_d stabilizes the sampled damping
+      loop in contact: drake_osc.analysis.force_loop).
     approach_speed_m_per_s, approach_max_travel_m: the approach before contact
       (mode 0, free motion: the ch. 4 law on every axis): the reference descends
       along f_d at this speed, at most this far. 10 mm/s: a guarded move whose
@@ -156,7 +164,7 @@ class ForceMotionController:
     force_k_i: list[float] = dc.field(
         default_factory=lambda: [2.0, 2.0, 2.0, 0.0, 0.0, 0.0])
     force_integral_limit_Ns: float = 2.0
-    damping_enabled: bool = True
+    damping_enabled: bool = False
     damping_gain_per_s: float = 100.0
     approach_speed_m_per_s: float = 0.01
     approach_max_travel_m: float = 0.05
