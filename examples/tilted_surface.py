@@ -55,7 +55,7 @@ def normal_force_figures(scenario, logs):
     normal_force_impact_peak_N, impact_time_s, settle_time_s,
     time_in_contact_s / fraction_in_contact / contact_losses (from 1 s after
     the impact), tangential_force_rms_N, set-point normal_force_desired_N."""
-    times, f_W = logs["cheat.f_contact_W"]
+    times, f_W = M.contact_force_log(logs)  # at the plant step
     n = surface_normal(scenario)
     f_n = n @ f_W
     desired = n @ desired_force_W(scenario.controller, times,
