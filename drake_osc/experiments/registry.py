@@ -20,6 +20,7 @@ A new experiment is a new module and a new line here.
 from drake_osc.experiments import (
     contact_compliance,
     contact_convergence,
+    contact_modes,
     contact_tables,
     friction_ch5,
     friction_ch6,
@@ -39,6 +40,7 @@ EXPERIMENTS = {
     "contact_convergence": contact_convergence.run,
     "contact_compliance": contact_compliance.run,
     "impact_map": impact_map.run,
+    "contact_modes": contact_modes.run,
     "friction_ch5": friction_ch5.run,
     "friction_ch6": friction_ch6.run,
     "friction_ch7": friction_ch7.run,

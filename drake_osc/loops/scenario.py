@@ -236,10 +236,13 @@ def singular_start_message(model, q0):
             f"{model.max_condition_number:.3g}){hint}")
 
 
-def build_closed_loop(scenario: Scenario, *, meshcat=None) -> ClosedLoop:
+def build_closed_loop(scenario: Scenario, *, meshcat=None,
+                      add_probes=None) -> ClosedLoop:
     """Station + controller + loggers, in one named Diagram; with a `meshcat`
     (pydrake.geometry.Meshcat) also the live view (loops.live_view), which
-    changes no simulated number."""
+    changes no simulated number. add_probes(builder, parts, systems) -> {log
+    key: logger}, if given, adds what a study measures besides (systems that
+    only read the loop, and their loggers), before the diagram is built."""
     scenario.validate()
     builder = DiagramBuilder()
     station = make_station(scenario.station)
@@ -288,6 +291,8 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None) -> ClosedLoop:
                                      period)
             logger.set_name(f"log[{key}]")
             loggers[key] = logger
+    if add_probes is not None:
+        loggers.update(add_probes(builder, parts, systems))
     if meshcat is not None:
         from drake_osc.loops.live_view import add_live_view
 
