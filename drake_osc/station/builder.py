@@ -269,12 +269,11 @@ class StationConfig:
       ("lagged", "similar", "sap", "tamsi"). "lagged" by default: Drake's
       `similar` and `sap` approximations lift a sliding contact by about
       μ h v_t (their documented "gliding", proportional to the step h),
-      which for the sliding steel tip (μ 0.2, h 0.25 ms, v_t 40 mm/s: 1.9
-      µm) exceeds the tip's 1 µm indentation at 10 N, so the tool leaves the
-      surface some 700 times a second (measured at the plant rate: the
-      ch. 8 circle spends ~64 % of its time out of contact with `similar`,
-      ~2 % with `lagged`); `lagged` has no such lift. Without contact the
-      choice does not matter (the same SAP problem).
+      which for the sliding steel tip (μ 0.2, h 0.25 ms, v_t 40 mm/s: 2 µm)
+      exceeds the tip's 1 µm indentation at 10 N; `lagged` has no such lift
+      (experiment contact_modes, study A: `similar`'s lift measured at
+      1.04–1.12 × μ h v_t at every μ, h; contact losses up to 500 a second).
+      Without contact the choice does not matter (the same SAP problem).
     """
     plant_time_step_s: float = 1e-3
     control_period_s: float = 1e-3
