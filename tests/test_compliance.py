@@ -166,39 +166,5 @@ def test_bad_drive_settings_are_refused_naming_the_field():
 
 
 # -- the contact_compliance experiment ----------------------------------------
-
-def test_compliance_claims_judge_the_finest_step():
-    from drake_osc.experiments.contact_compliance import compliance_claims
-
-    def rows(fractions, step):
-        return [{"variant": v, "step_ms": step, "fraction_out_of_contact": f}
-                for v, f in fractions.items()]
-    bouncing = {"defaults": 0.8, "pre_issue12": 0.5, "mu0": 0.02,
-                "drives_30000": 0.6}
-    calm = dict(bouncing, drives_30000=0.03)
-    claims = compliance_claims(rows(bouncing, 0.25) + rows(calm, 0.0625))
-    assert [c["confirmed"] for c in claims] == [True, True]
-    assert "0.0625 ms" in claims[1]["simulation"]
-    claims = compliance_claims(rows(calm, 0.25) + rows(bouncing, 0.0625))
-    assert [c["confirmed"] for c in claims] == [True, False]
-    claims = compliance_claims(rows(dict(calm, defaults=0.05), 0.0625))
-    assert not claims[0]["confirmed"]  # a rigid-drive variant in contact
-    # the other scenarios' drives, each judged at its own finest step
-    other = [{"scenario": "ch9_adaptive", "variant": "drives_30000",
-              "step_ms": h, "fraction_out_of_contact": f}
-             for h, f in ((0.25, 0.05), (0.03125, 0.3))]
-    claims = compliance_claims(rows(calm, 0.0625) + other)
-    assert len(claims) == 3 and claims[2]["confirmed"] is False
-    assert "ch9_adaptive drives_30000: 30 % at 0.03125 ms" in \
-        claims[2]["simulation"]
-
-
-def test_contact_compliance_quick_run(tmp_path):
-    import json
-    from drake_osc.experiments import contact_compliance
-
-    summary = contact_compliance.run(str(tmp_path), quick=True)
-    saved = json.loads((tmp_path / "results.json").read_text())
-    assert [r["variant"] for r in saved["rows"]] == ["defaults", "pre_issue12"]
-    assert all(r["status"] == "ok" for r in summary["rows"])
-    assert saved["readme"]["lines"][0].startswith("Point contact")
+# Its rules (every variant judged at the scenario's plant step), sentences and
+# quick run: tests/test_contact_convergence.py.

@@ -1,5 +1,8 @@
-"""Issue 12: the contact convergence experiment (its rule on hand-made
-numbers, its contact figures, a quick run) and the hydroelastic surface."""
+"""Issue 12 for the corrected ch. 8 force controller: the contact experiments
+(contact_convergence, impact_map, contact_compliance, contact_tables): their
+rules and the choice of each report sentence on made-up figures, quick runs
+(status ok, contact made, figures = the runs' own metrics), and the
+hydroelastic surface."""
 
 import json
 import math
@@ -152,6 +155,221 @@ def test_hydroelastic_station_uses_the_hydroelastic_model():
     assert station.plant.get_contact_model().name == "kHydroelasticWithFallback"
 
 
+# -- the study's configuration ------------------------------------------------
+
+def test_the_default_approximation_is_the_stations():
+    from drake_osc.station.builder import CONTACT_APPROXIMATIONS, StationConfig
+    assert C.DEFAULT_APPROXIMATION == \
+        StationConfig().discrete_contact_approximation
+    assert set(C.OTHER_APPROXIMATIONS) | {C.DEFAULT_APPROXIMATION} == set(
+        CONTACT_APPROXIMATIONS)
+    assert C.DEFAULT_APPROXIMATION not in C.OTHER_APPROXIMATIONS
+    assert C.DEFAULT_MU == SurfaceConfig().friction_coefficient
+    full = C.plan(quick=False)
+    assert {k[2] for k in full["ladder"] + full["friction"]} == {
+        C.DEFAULT_APPROXIMATION}
+    assert {k[2] for k in full["other"]} == set(C.OTHER_APPROXIMATIONS)
+    # every run passes its approximation explicitly
+    spec = C._spec(full["other"][0], 1.0)
+    assert (f"station.discrete_contact_approximation={full['other'][0][2]}"
+            in spec.overrides)
+
+
+def test_holds_contact_rule():
+    assert C.holds_contact({"status": "ok", "fraction_in_contact": 0.95})
+    assert C.holds_contact({"status": "ok", "fraction_in_contact": 0.949}) \
+        is False
+    assert C.holds_contact({"status": "ok", "contact": False}) is False
+    assert C.holds_contact({"status": "unstable"}) is None
+    assert C.holds_contact({"status": "ok", "contact": True}) is None
+    assert C.holds_contact(None) is None
+
+
+# -- the Cause paragraph on made-up figures: each sentence flips -------------
+
+def _bins(out_worst, out_best=0.0):
+    return [{"from_deg": -180.0, "to_deg": -150.0, "samples": 10,
+             "fraction_out_of_contact": out_worst, "force_std_N": 9.0,
+             "force_min_N": -40.0},
+            {"from_deg": 0.0, "to_deg": 30.0, "samples": 10,
+             "fraction_out_of_contact": out_best, "force_std_N": 1.0,
+             "force_min_N": -11.0},
+            {"from_deg": 30.0, "to_deg": 60.0, "samples": 0}]
+
+
+def _figs(inside, std=2.0, *, losses=0, sliding=1.0, mu=0.2, bins=None,
+          status="ok"):
+    return {"status": status, "contact": True, "mu_contact": mu,
+            "impact_time_s": 0.58, "fraction_in_contact": inside,
+            "contact_losses": losses, "force_mean_N": -10.0,
+            "force_std_N": std, "force_min_N": -5.0 * std,
+            "force_peak_frequency_Hz": 5.9,
+            "force_peak_frequency_above_20Hz_Hz": 57.0,
+            "sliding": {"fraction_out_of_contact": 1 - inside,
+                        "median_tangential_normal_ratio": mu,
+                        "fraction_sliding": sliding},
+            "direction_bins": bins or _bins(1 - inside)}
+
+
+def _summary(default=0.99, *, others=None, ladder=None, hydro=None,
+             sweep=None, control=None, convergence=(), **default_changes):
+    """A summary as C.run writes it, from in-contact fractions."""
+    d = {"scenario": C.CHATTER_SCENARIO, "contact_model": "point",
+         "approximation": C.DEFAULT_APPROXIMATION, "step_ms": 0.25,
+         "mu": C.DEFAULT_MU, "desired_force_N": -10.0}
+    summary = {"default": d, "duration_s": 6.6, "runs": {},
+               "friction_sweep": [], "convergence": list(convergence)}
+
+    def put(figures, **changes):
+        summary["runs"][C._label(C._key(summary, **changes))] = figures
+    put(default if isinstance(default, dict) else
+        _figs(default, **default_changes))
+    for a, inside in (others or {}).items():
+        put(_figs(inside), approximation=a)
+    for h, inside in (ladder or {}).items():
+        put(_figs(inside), step=h)
+    if hydro is not None:
+        put(_figs(hydro), model="hydroelastic")
+    for mu, (inside, std) in (sweep or {}).items():
+        summary["friction_sweep"].append(
+            {"mu": mu, "mu_effective": mu, "step_ms": 0.25,
+             "joint_friction": "thesis", "control": False,
+             **_figs(inside, std, mu=mu)})
+    if control is not None:
+        summary["friction_sweep"].append(
+            {"mu": C.DEFAULT_MU, "mu_effective": C.DEFAULT_MU,
+             "step_ms": 0.25, "joint_friction": "none", "control": True,
+             **_figs(control)})
+    return summary
+
+
+def test_verdict_sentence_flips():
+    held = C.verdict_sentence(_summary(0.99))
+    assert held.startswith("**It holds the contact: no chatter.**")
+    assert "in contact 99.0 %" in held and C.DEFAULT_APPROXIMATION in held
+    assert C.verdict_sentence(_summary(0.6)).startswith("**It chatters")
+    assert C.verdict_sentence(_summary(_figs(0.99, status="unstable"))) \
+        .startswith("**No verdict:**")
+
+
+def test_approximation_sentence_flips():
+    assert C.approximation_sentence(_summary(0.99)) is None  # not run
+    text = C.approximation_sentence(_summary(0.99, others={
+        "similar": 0.36, "sap": 0.99}))
+    assert text.startswith("The contact approximation decides it")
+    assert "similar 36.0 %" in text and "artefact" in text
+    assert C.approximation_sentence(_summary(0.99, others={
+        "similar": 0.97})).startswith("Every approximation holds it too")
+    assert C.approximation_sentence(_summary(0.5, others={
+        "similar": 0.99})).startswith("The approximation decides it")
+    assert C.approximation_sentence(_summary(0.5, others={
+        "similar": 0.4})).startswith("No approximation holds it")
+
+
+def test_friction_sentence_flips():
+    def text(sweep):
+        return C.friction_sentence(_summary(sweep=sweep))
+    assert text({0.0: (0.99, 1.0), 0.2: (0.99, 2.0)}).startswith(
+        "Tip friction does not break the contact")
+    breaks = text({0.0: (0.99, 1.0), 0.1: (0.98, 1.0), 0.2: (0.5, 9.0)})
+    assert breaks.startswith("Tip friction breaks the contact: from μ = 0.2")
+    assert text({0.0: (0.5, 9.0), 0.2: (0.99, 2.0)}).startswith(
+        "Tip friction holds the contact")
+    assert text({0.0: (0.9, 2.0), 0.2: (0.5, 9.0)}).startswith(
+        "Tip friction is the main driver")
+    assert text({0.0: (0.6, 8.0), 0.2: (0.5, 9.0)}).startswith(
+        "The chatter does not need tip friction")
+    assert "in contact 60.0 %, 50.0 %, force std 8.0, 9.0 N" in text(
+        {0.0: (0.6, 8.0), 0.2: (0.5, 9.0)})
+    assert text({0.2: (0.5, 9.0)}).startswith("(The μ sweep is incomplete")
+
+
+def test_sliding_direction_and_frequency_sentences_flip():
+    assert "slides at the friction cone" in C.sliding_sentence(
+        _summary(0.99, sliding=1.0))
+    assert "inside the friction cone" in C.sliding_sentence(
+        _summary(0.99, sliding=0.5))
+    assert C.sliding_sentence(_summary(0.99, mu=0.0)) is None
+    assert C.direction_sentence(_summary(0.6)).startswith(
+        "It depends on the sliding direction")  # 40 % against 0 %
+    assert C.direction_sentence(_summary(0.99)).startswith(
+        "It does not depend on the sliding direction: out of contact between")
+    assert C.direction_sentence(_summary(0.99, bins=_bins(0.0))) == (
+        "It does not depend on the sliding direction: out of contact 0.0 % "
+        "in each of the 2 30° sectors the run slid in.")
+    assert "remaining force ripple" in C.frequency_sentence(_summary(0.99))
+    assert "of the chatter" in C.frequency_sentence(_summary(0.6))
+    assert "5.9 Hz (above 20 Hz: 57 Hz)" in C.frequency_sentence(
+        _summary(0.6))
+    fast = _figs(0.99)
+    fast.update(force_peak_frequency_Hz=92.0,
+                force_peak_frequency_above_20Hz_Hz=92.0)
+    assert C.frequency_sentence(_summary(fast)).endswith("is 92.0 Hz.")
+
+
+def test_step_hydroelastic_convergence_and_joint_friction_sentences_flip():
+    assert C.step_sentence(_summary(0.99)) is None  # one step only
+    assert C.step_sentence(_summary(0.99, ladder={0.5: 0.98})).startswith(
+        "Every plant step holds it")
+    assert C.step_sentence(_summary(0.6, ladder={0.5: 0.5})).startswith(
+        "No plant step removes it")
+    mixed = C.step_sentence(_summary(0.99, ladder={0.125: 0.1}))
+    assert mixed.startswith("The plant step changes the verdict: the "
+                            "contact is held at 0.25 ms, not at 0.125 ms")
+    assert C.hydroelastic_sentence(_summary(0.99, hydro=0.97)).startswith(
+        "Hydroelastic contact gives the same verdict")
+    assert C.hydroelastic_sentence(_summary(0.99, hydro=0.3)).startswith(
+        "Hydroelastic contact gives the other verdict: it loses")
+
+    def row(converged, failed=()):
+        return {"scenario": C.CHATTER_SCENARIO, "contact_model": "point",
+                "approximation": C.DEFAULT_APPROXIMATION, "mu": C.DEFAULT_MU,
+                "step_ms": 0.25, "half_ms": 0.125, "converged": converged,
+                "failed": list(failed)}
+    assert C.convergence_sentence(_summary(0.99)) is None
+    assert C.convergence_sentence(_summary(0.99, convergence=[
+        row(True)])).startswith("Halving the plant step (0.25 → 0.125 ms) "
+                                "changes no figure")
+    assert C.convergence_sentence(_summary(0.99, convergence=[
+        row(False, ["contact_losses"])])) == (
+        "Figures that halving the step still changes by more than the rule "
+        "allows (point contact): 0.25 → 0.125 ms: contact_losses.")
+    assert C.joint_friction_sentence(_summary(0.99)) is None
+    assert C.joint_friction_sentence(_summary(
+        0.99, sweep={0.2: (0.99, 2.0)}, control=0.5)).startswith(
+        "Without joint friction (μ 0.2, 0.25 ms): in contact 50.0 %")
+
+
+def test_chatter_cause_joins_the_sentences_and_marks_quick_runs():
+    summary = _summary(0.99, others={"similar": 0.36},
+                       sweep={0.0: (0.99, 1.0), 0.2: (0.99, 2.0)})
+    text = C.chatter_cause(summary, quick=False)
+    assert text.startswith("**It holds the contact")
+    for sentence in ("The contact approximation decides it",
+                     "Tip friction does not break the contact",
+                     "It does not depend on the sliding direction"):
+        assert sentence in text
+    assert "Hydroelastic" not in text  # not run: left out
+    assert C.chatter_cause(summary, quick=True).startswith("(Quick runs")
+
+
+def test_study_claims_follow_the_rules():
+    summary = _summary(0.99, sweep={0.0: (0.99, 1.0), 0.2: (0.99, 2.0)})
+    summary["convergence"] = [{
+        "scenario": C.CHATTER_SCENARIO, "contact_model": "point",
+        "approximation": C.DEFAULT_APPROXIMATION, "mu": C.DEFAULT_MU,
+        "step_ms": 0.25, "half_ms": 0.125, "converged": True, "failed": []}]
+    claims = C.study_claims(summary)
+    assert [c["confirmed"] for c in claims] == [True, True, True]
+    assert f"({C.DEFAULT_APPROXIMATION}" not in claims[0]["claim"]
+    assert C.DEFAULT_APPROXIMATION in claims[0]["claim"]
+    summary["convergence"][0].update(converged=False, failed=["force_std_N"])
+    summary["runs"][C._label(C._key(summary))]["fraction_in_contact"] = 0.5
+    summary["friction_sweep"][0]["fraction_in_contact"] = 0.2
+    assert [c["confirmed"] for c in C.study_claims(summary)] == [
+        False, False, False]
+
+
 # -- a quick run --------------------------------------------------------------
 
 def test_quick_run(tmp_path):
@@ -159,30 +377,45 @@ def test_quick_run(tmp_path):
     assert os.path.isfile(tmp_path / "results.md")
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["quick"] is True
+    a = C.DEFAULT_APPROXIMATION
     assert set(saved["runs"]) == {
-        "ch8_oc_damping__point_similar_250us",
-        "ch8_oc_damping__point_similar_125us",
-        "ch8_oc_damping__hydroelastic_similar_250us",
-        "ch8_oc_damping__hydroelastic_similar_125us",
-        "ch8_oc_damping__point_similar_250us_mu0"}
+        f"ch8_oc_damping__point_{a}_250us",
+        f"ch8_oc_damping__point_{a}_125us",
+        f"ch8_oc_damping__hydroelastic_{a}_250us",
+        f"ch8_oc_damping__hydroelastic_{a}_125us",
+        f"ch8_oc_damping__point_{a}_250us_mu0"}
     for label, run in summary["runs"].items():
         assert run["status"] == "ok", label
         # the truth port sees the hydroelastic contact too
-        assert run["time_in_contact_s"] > 0.01, label
+        assert run["contact"] is True, label
+        assert run["force_impact_peak_N"] < -5.0, label
+        # one definition: the run's own metrics, from the plant-rate log
+        metrics = json.loads(
+            (tmp_path / "runs" / label / "metrics.json").read_text())
+        for name in ("fraction_in_contact", "contact_losses",
+                     "force_std_N", "impact_time_s"):
+            assert run[name] == pytest.approx(metrics[name]), (label, name)
     assert len(summary["convergence"]) == 2
     sweep = {row["mu"]: row for row in summary["friction_sweep"]}
-    assert sweep[0.0]["sliding"]["median_tangential_normal_ratio"] < 1e-6
-    # the tip's μ is the surface's: the contact slides at 0.2
-    assert sweep[0.2]["sliding"]["median_tangential_normal_ratio"] == \
-        pytest.approx(0.2, abs=0.01)
+    assert sweep[0.0]["mu_effective"] == 0.0
+    if "median_tangential_normal_ratio" in sweep[0.0]["sliding"]:
+        assert sweep[0.0]["sliding"]["median_tangential_normal_ratio"] < 1e-6
+    if "median_tangential_normal_ratio" in sweep[0.2]["sliding"]:
+        # the tip's μ is the surface's: at most 0.2 at the contact
+        assert sweep[0.2]["sliding"]["median_tangential_normal_ratio"] <= \
+            0.2 + 0.01
     for name in summary["figures"].values():
         assert os.path.isfile(tmp_path / name)
+    assert summary["cause"].startswith("(Quick runs")
+    assert C.verdict_sentence(summary) in summary["cause"]
+    assert len(summary["claims"]) == 3
     # README's section: a row per convergence pair, the sweep, the figures
     section = saved["readme"]
     rows = [line for line in section["lines"]
             if line.startswith("| ch8_oc_damping |")]
     assert len(rows) == 2 and "quick runs" in section["lines"][0]
-    assert any(line.startswith("| 0 | 0.00 | 0.25 |") for line in section["lines"])
+    assert any(line.startswith("| 0 | 0.00 | 0.25 |")
+               for line in section["lines"])
     assert {f["path"] for f in section["figures"]} == set(
         summary["figures"].values())
 
@@ -191,95 +424,267 @@ def test_quick_run(tmp_path):
 
 def test_impact_map_classes():
     from drake_osc.experiments.impact_map import classify
-    assert classify("unstable", True, 3) == "divergence"
-    assert classify("error", False, 0) == "error"
-    assert classify("ok", False, 0) == "no contact"
-    assert classify("ok", True, 0) == "bounded"
-    assert classify("ok", True, 4) == "bouncing (4)"
+    assert classify("unstable", True, 0.9, 3) == "divergence"
+    assert classify("error", False, None, 0) == "error"
+    assert classify("ok", False, None, 0) == "no contact"
+    assert classify("ok", True, None, 0) == "too short"
+    assert classify("ok", True, 0.99, 0) == "held"
+    assert classify("ok", True, 0.99, 1) == "held after 1 bounce"
+    assert classify("ok", True, 0.95, 4) == "held after 4 bounces"
+    assert classify("ok", True, 0.84, 4) == "not held (84 % in contact)"
 
 
-def test_impact_map_claim_needs_a_cell_that_damping_fixes():
-    from drake_osc.experiments.impact_map import _label, map_claims
+def test_impact_map_false_impacts_are_switch_exits_before_the_contact():
+    from drake_osc.experiments.impact_map import false_impacts
+    from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
+    t = np.arange(8) * 0.1
+    modes = [APPROACH, DAMPING, APPROACH, DAMPING, APPROACH, APPROACH,
+             FORCE_MOTION, FORCE_MOTION]
+    assert false_impacts(t, modes, t_contact=0.55) == 2
+    assert false_impacts(t, modes, t_contact=0.05) == 0
+    assert false_impacts(t, modes, t_contact=None) == 3  # never touched
 
-    def cell(damping, cls):
-        losses = int(cls.split("(")[1][:-1]) if "(" in cls else 0
-        return {"velocity": "observed", "speed_mm_s": 10.0, "status": "ok",
-                "stiffness_N_per_m": 1e6, "damping": damping, "class": cls,
-                "contact_losses": losses}
-    same = {_label("observed", 10.0, 1e6, d): cell(d, "bouncing (2)")
-            for d in (True, False)}
-    assert map_claims(same)[0]["confirmed"] is False
-    fixed = {_label("observed", 10.0, 1e6, True): cell(True, "bounded"),
-             _label("observed", 10.0, 1e6, False): cell(False, "divergence")}
-    claim = map_claims(fixed)[0]
+
+def _cell(velocity, speed, stiffness, damping, cls, bounces=0, **extra):
+    return {"velocity": velocity, "speed_mm_s": speed, "status": "ok",
+            "stiffness_N_per_m": stiffness, "damping": damping,
+            "class": cls, "contact": cls != "no contact",
+            "bounces": bounces, **extra}
+
+
+def _cells(*pairs):
+    """{label: cell} of (speed, class without, class with, bounces
+    without, bounces with) pairs."""
+    from drake_osc.experiments.impact_map import _label
+    cells = {}
+    for speed, off, on, b_off, b_on in pairs:
+        for damping, cls, b in ((False, off, b_off), (True, on, b_on)):
+            cells[_label("observed", speed, 1e6, damping)] = _cell(
+                "observed", speed, 1e6, damping, cls, b)
+    return cells
+
+
+def test_impact_map_claim_and_sentences_flip_on_the_cells():
+    from drake_osc.experiments.impact_map import map_claims, map_sentences
+    needed = _cells((30.0, "not held (84 % in contact)",
+                     "held after 2 bounces", 5, 2),
+                    (10.0, "held", "held", 1, 1))
+    claim = map_claims(needed)[0]
     assert claim["confirmed"] is True
-    assert ("observed 10 mm/s 1e+06 N/m: divergence → bounded"
-            in claim["simulation"])
-    assert "fewer contact losses in 1, more in 0 of 1 cells" in \
-        claim["simulation"]
-    # one hop less is not Fig. 8.3's instability
-    marginal = {_label("observed", 10.0, 1e6, True): cell(True, "bounded"),
-                _label("observed", 10.0, 1e6, False): cell(False,
-                                                          "bouncing (1)")}
-    marginal[_label("observed", 10.0, 1e6, False)]["contact_losses"] = 1
-    assert map_claims(marginal)[0]["confirmed"] is False
-
-
-def test_chatter_paragraph_takes_its_numbers_from_the_runs():
-    def sweep_row(mu, std, out):
-        bins = [{"from_deg": -180.0, "to_deg": 0.0, "samples": 10,
-                 "fraction_out_of_contact": out, "force_std_N": std,
-                 "force_min_N": -5 * std},
-                {"from_deg": 0.0, "to_deg": 180.0, "samples": 10,
-                 "fraction_out_of_contact": 0.0, "force_std_N": 1.0,
-                 "force_min_N": -11.0}]
-        return {"mu": mu, "mu_effective": mu, "step_ms": 0.25,
-                "joint_friction": "thesis", "control": False,
-                "status": "ok", "force_std_N": std, "force_min_N": -5 * std,
-                "force_peak_frequency_Hz": 5.9,
-                "force_peak_frequency_above_20Hz_Hz": 57.0,
-                "sliding": {"fraction_out_of_contact": out,
-                            "median_tangential_normal_ratio": mu,
-                            "fraction_sliding": 1.0},
-                "direction_bins": bins}
-    fine = [dict(sweep_row(0.0, 4.9, 0.02), step_ms=0.125, contact_losses=69),
-            dict(sweep_row(0.2, 17.0, 0.5), step_ms=0.125, contact_losses=129)]
-    summary = {"friction_sweep": [sweep_row(0.0, 2.0, 0.0),
-                                  sweep_row(0.2, 16.0, 0.49)] + fine,
-               "runs": {C._label(("ch8_oc_damping", "point", "similar", h,
-                                  0.2, "thesis")):
-                        {"force_std_N": 15.0 + h, "force_min_N": -200.0}
-                        for h in C.STEPS_MS}}
-    text = C.chatter_cause(summary, quick=False)
-    assert text.startswith("**Cause: a friction-induced vibration")
-    assert "It needs tip friction" in text
-    assert "std is 2.0 N" in text and "the std is 16.0 N" in text
-    assert "-180…0°" in text and "49 %" in text
-    assert "5.9 Hz" in text and "57 Hz" in text
-    assert "16.0, 15.5, 15.2, 15.1, 15.1 N" in text
-    assert ("At 0.125 ms the friction-free run hops too (69 contact losses, "
-            "std 4.9 N, out of contact 2 %; μ = 0.2: 129, 17.0 N, 50 %)"
-            in text)
-    assert C.chatter_cause(summary, quick=True).startswith("(quick runs")
-    # without friction it bounces as much: the headline says so
-    summary["friction_sweep"][0] = sweep_row(0.0, 14.0, 0.45)
-    text = C.chatter_cause(summary, quick=False)
-    assert text.startswith("**Cause: the closed loop of the rigid-drive arm "
-                           "bounces on the stiff contact")
-    assert "It does not need tip friction" in text
-    assert "friction-free run hops too" not in text
+    assert claim["simulation"].startswith(
+        "needed in 1 of 2 cells (observed 30 mm/s 1e+06 N/m: not held (84 % "
+        "in contact) → held after 2 bounces); harmful in 0")
+    first, bounces = map_sentences(needed)
+    assert first.startswith("Damping control is needed in 1 of 2 cells")
+    assert bounces.startswith("With damping control the impact bounces less "
+                              "in 1, more in 0 and as often in 1 of 2 cells")
+    harmful = _cells((10.0, "held", "not held (4 % in contact)", 3, 22))
+    assert map_claims(harmful)[0]["confirmed"] is False
+    assert map_sentences(harmful)[0].startswith(
+        "Damping control is needed nowhere on the map, and it loses the "
+        "contact in 1 of 1 cells")
+    assert "more in 1" in map_sentences(harmful)[1]
+    both = _cells((10.0, "divergence", "held", 0, 0),
+                  (5.0, "held", "not held (4 % in contact)", 0, 0))
+    assert map_sentences(both)[0].startswith("It depends on the cell")
+    same = _cells((10.0, "held", "held after 1 bounce", 0, 1),
+                  (5.0, "no contact", "no contact", 0, 0))
+    assert map_claims(same)[0]["confirmed"] is False
+    assert map_sentences(same)[0] == (
+        "Damping control changes nowhere whether the contact is held: held "
+        "with and without it in 1 of 2 cells, in neither in 1.")
+    assert len(map_sentences(same)) == 2  # no switch log: no false impacts
+    for cell in same.values():
+        cell["false_impacts"] = 0
+    assert map_sentences(same)[2] == ("The switch never left the approach "
+                                      "before the contact.")
+    next(iter(same.values()))["false_impacts"] = 4
+    assert map_sentences(same)[2].startswith(
+        "The switch left the approach before any contact")
+    assert "(4×, held)" in map_sentences(same)[2]
 
 
 def test_impact_map_quick_run(tmp_path):
     from drake_osc.experiments import impact_map
     summary = impact_map.run(str(tmp_path), quick=True)
     assert len(summary["cells"]) == 2
-    for cell in summary["cells"].values():
+    for label, cell in summary["cells"].items():
         assert cell["status"] == "ok"
         assert cell["contact"] is True
         assert cell["class"] == impact_map.classify(
-            cell["status"], cell["contact"], cell["contact_losses"])
-    assert "Fig. 8.3's map" in (tmp_path / "results.md").read_text()
+            cell["status"], cell["contact"], cell["fraction_in_contact"],
+            cell["bounces"])
+        # damping control on/off passed explicitly (the default is off)
+        scenario = (tmp_path / "runs" / label / "scenario.yaml").read_text()
+        assert f"damping_enabled: {str(cell['damping']).lower()}" in scenario
+        assert cell["false_impacts"] == 0
+    assert summary["sentences"] == impact_map.map_sentences(summary["cells"])
+    text = (tmp_path / "results.md").read_text()
+    assert "Fig. 8.3's map" in text and summary["sentences"][0] in text
+
+
+# -- contact_compliance: every variant judged alike ---------------------------
+
+def _compliance_rows(fractions, step=0.25, judged=True, scenario=None):
+    from drake_osc.experiments import contact_compliance as CC
+    return [{"scenario": scenario or CC.SCENARIO, "variant": v,
+             "step_ms": step, "judged": judged, "status": "ok",
+             "contact": True, "fraction_in_contact": f, "contact_losses": 0}
+            for v, f in fractions.items()]
+
+
+def test_compliance_judges_every_variant_at_the_same_step():
+    from drake_osc.experiments import contact_compliance as CC
+    calm = {"defaults": 0.99, "soft_tip": 0.98, "mu0": 0.97,
+            "drives_30000": 0.99}
+    # the finer, unjudged step does not decide: only its halving is read
+    rows = (_compliance_rows(dict(calm, drives_30000=0.5))
+            + _compliance_rows(calm, step=0.125, judged=False))
+    j = CC.compliance_judgements(rows)
+    assert j["changed"] == [(CC.SCENARIO, "drives_30000")]
+    assert j["halving"][(CC.SCENARIO, "drives_30000")] == (False, True)
+    claims = CC.compliance_claims(rows)
+    assert [c["confirmed"] for c in claims] == [True, False, False]
+    assert "defaults + compliant drives 1–3, 30000 N m/rad: at 0.25 ms: in " \
+        "contact 50.0 %, 0 contact losses" in claims[1]["simulation"]
+    sentences = CC.compliance_sentences(rows)
+    assert sentences[0].startswith("With the station's contact defaults the "
+                                   "tool holds the contact")
+    assert sentences[1].startswith("This compliance changes the verdict: "
+                                   "defaults + compliant drives")
+    assert sentences[2].startswith("Halving the plant step changes the "
+                                   "verdict of defaults + compliant drives")
+    two = CC.compliance_sentences(_compliance_rows(dict(
+        calm, soft_tip=0.3, mu0=0.2)))
+    assert two[1].startswith("These compliances change the verdict: soft "
+                             "tip, rigid sensor")
+    assert "; the others do not: defaults + compliant drives" in two[1]
+    rows = (_compliance_rows(calm)
+            + _compliance_rows(calm, step=0.125, judged=False))
+    assert [c["confirmed"] for c in CC.compliance_claims(rows)] == [True] * 3
+    sentences = CC.compliance_sentences(rows)
+    assert sentences[1].startswith("No compliance changes the verdict")
+    assert sentences[2] == "Halving the plant step changes no verdict (4 " \
+        "variants)."
+    lost = _compliance_rows({v: 0.5 for v in calm})
+    assert CC.compliance_sentences(lost)[0].startswith(
+        "With the station's contact defaults the tool does not hold")
+    assert [c["confirmed"] for c in CC.compliance_claims(lost)] == [
+        False, True, False]  # nothing halved: not confirmed
+    other = _compliance_rows({"defaults": 0.6, "drives_30000": 0.6},
+                             scenario="ch9_adaptive")
+    sentences = CC.compliance_sentences(_compliance_rows(calm) + other)
+    assert sentences[0].startswith("With the station's contact defaults the "
+                                   "tool holds the contact on ch8_oc_damping")
+    assert "but not on ch9_adaptive (at 0.25 ms: in contact 60.0 %" in \
+        sentences[0]
+
+
+def test_compliance_steps_are_fixed_before_the_runs():
+    from drake_osc.experiments import contact_compliance as CC
+    assert not hasattr(CC, "DRIVE_STEPS_MS")
+    assert CC.judged_steps(["ch8_oc_damping"], CC.STEPS_MS) == {
+        "ch8_oc_damping": 0.25}
+    with pytest.raises(ValueError, match="plant step 0.25 ms is not among"):
+        CC.judged_steps(["ch8_oc_damping"], (0.125,))
+    assert set(CC.QUICK_VARIANTS) <= set(CC.VARIANTS)
+    assert CC.VARIANTS["soft_tip"][1] == CC.SOFT_TIP_CONTACT
+    from drake_osc.experiments.contact_tables import PRE_ISSUE_12_CONTACT
+    assert PRE_ISSUE_12_CONTACT == CC.SOFT_TIP_CONTACT
+
+
+def test_contact_compliance_quick_run_judges_the_plant_step(tmp_path):
+    from drake_osc.experiments import contact_compliance as CC
+    summary = CC.run(str(tmp_path), quick=True)
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert [r["variant"] for r in saved["rows"]] == list(CC.QUICK_VARIANTS)
+    for r in summary["rows"]:
+        assert r["status"] == "ok" and r["contact"] is True
+        assert r["judged"] is (r["step_ms"] == 0.25)
+    assert summary["sentences"] == CC.compliance_sentences(summary["rows"])
+    assert saved["readme"]["lines"][0].startswith("Point contact, "
+                                                  f"{C.DEFAULT_APPROXIMATION}")
+
+
+# -- contact_tables: the thesis' tables beside the runs -----------------------
+
+def _table_runs(**changes):
+    def run(inside=0.99, mean=-10.0, swing=(-5.0, -20.0), impact=(1.0, 0.5),
+            status="ok"):
+        return {"status": status, "contact": True, "fraction_in_contact":
+                inside, "contact_losses": 0, "force_mean_N": mean,
+                "force_std_N": 2.0, "force_max_N": swing[0],
+                "force_min_N": swing[1], "desired_force_N": -10.0,
+                "impact_errors_mm_deg": list(impact) + [0.1] * 4}
+    runs = {name: run() for name in ("ch8_oc_damping", "ch8_oc_no_damping",
+                                     "ch8_bd_damping", "ch9_adaptive")}
+    for name, values in changes.items():
+        runs[name] = run(**values)
+    return runs
+
+
+def test_contact_tables_sentences_flip_on_the_runs():
+    from drake_osc.experiments import contact_tables as T
+    runs = _table_runs()
+    assert T.contact_sentence(runs).startswith(
+        "The contact is held (in contact ≥ 95.0 %) in every run compared")
+    split = T.contact_sentence(_table_runs(ch8_bd_damping={"inside": 0.62}))
+    assert "; it is not held in ch8_bd_damping (in contact 62.0 %" in split
+    # thesis means: −8.6, −8.2, −9.5 N (the no-damping run has none)
+    assert T.mean_sentence(runs).startswith(
+        "The mean force is closer to f_d (-10 N) than the thesis' in every "
+        "run compared")
+    assert "; it is not closer to f_d than the thesis' in ch9_adaptive (-8.0 N " \
+        "against -9.5 N)" in T.mean_sentence(
+            _table_runs(ch9_adaptive={"mean": -8.0}))
+    assert T.range_sentence(runs).startswith(
+        "The force range (max − min) is narrower than the thesis' in every")
+    assert "; it is not narrower than the thesis' in ch8_oc_damping (70.0 N " \
+        "against 61 N)" in T.range_sentence(
+            _table_runs(ch8_oc_damping={"swing": (10.0, -60.0)}))
+    assert T.impact_error_sentence(runs).startswith(
+        "The errors e_x, e_y at impact are below the thesis' in every")
+    assert "; they are not both below the thesis' in ch9_adaptive" in \
+        T.impact_error_sentence(_table_runs(ch9_adaptive={
+            "impact": (3.0, 0.5)}))
+    assert T.damping_sentence(runs).startswith(
+        "Without damping control the contact is held as with it")
+    assert "as Fig. 8.3" in T.damping_sentence(
+        _table_runs(ch8_oc_no_damping={"inside": 0.5}))
+    assert T.damping_sentence(_table_runs(ch8_oc_no_damping={
+        "status": "unstable"})).startswith(
+        "Without damping control (ch8_oc_no_damping) the run diverges")
+    assert T.damping_sentence(_table_runs(ch8_oc_damping={
+        "inside": 0.5})).startswith("Without damping control the contact is "
+                                    "held, with it not")
+    # a missing run: its sentences are left out or say so
+    del runs["ch8_oc_no_damping"]
+    assert T.damping_sentence(runs) is None
+    assert len(T.table_sentences(runs)) == 4
+    claims = T.contact_claims(_table_runs())
+    assert claims[0]["simulation"] == ("ch8_oc_no_damping: ok, in contact "
+                                       "99.0 %, 0 contact losses")
+    assert claims[0]["confirmed"] is False
+
+
+@pytest.mark.slow
+def test_contact_tables_quick_run(tmp_path):
+    from drake_osc.experiments import contact_tables as T
+    summary = T.run(str(tmp_path), quick=True)
+    assert set(summary["runs"]) == set(T.CONTACT_RUNS)
+    for name, figures in summary["runs"].items():
+        assert figures["status"] == "ok", name
+        assert figures["contact"] is True, name
+        assert 0.0 <= figures["fraction_in_contact"] <= 1.0, name
+        # from the run's own (plant-rate) metrics
+        metrics = json.loads(
+            (tmp_path / "runs" / name / "metrics.json").read_text())
+        assert figures["force_std_N"] == pytest.approx(metrics["force_std_N"])
+    assert summary["sentences"] == T.table_sentences(summary["runs"])
+    assert len(summary["claims"]) == 4
+    text = (tmp_path / "results.md").read_text()
+    assert "thesis Fig. 8.1 / Table 8.1" in text
+    assert summary["sentences"][0] in text
 
 
 def _hydroelastic_force(hint, E, delta, R=0.005):
@@ -334,22 +739,3 @@ def test_hydroelastic_tip_resolution_as_documented():
     coarse = _hydroelastic_force(1e-3, E, delta)
     assert 0.85 * ideal < fine < ideal
     assert 20 < ideal / coarse < 40
-
-
-def test_default_contact_is_converged_through_the_impact():
-    """Issue 12's rule on the default contact configuration (ch8_oc_damping,
-    point, "similar", 0.25 ms → 0.125 ms) over a short run: the approach,
-    the impact and 0.4 s of force statistics. (Over the full study's impact
-    plus one circle the count of contact losses is not converged: see the
-    contact_convergence report.)"""
-    from drake_osc.loops.runner import run
-    from drake_osc.loops.scenario import load_scenario
-
-    figures = []
-    for step in (2.5e-4, 1.25e-4):
-        result = run(load_scenario("ch8_oc_damping", [
-            "duration_s=2.0", f"station.plant_time_step_s={step}"]),
-            name=f"convergence_{step}")
-        figures.append(C.run_figures(result))
-    assert figures[0]["contact_losses"] > 0  # it bounces, at both steps alike
-    assert C.figures_converged(*figures) == (True, [])

@@ -119,7 +119,7 @@ def test_the_registry_lists_every_experiment_module():
     assert list(registry.EXPERIMENTS) == [
         "tracking_tables", "velocity_quality", "gain_vibration",
         "contact_tables", "contact_convergence", "contact_compliance",
-        "impact_map", "friction_ch5",
+        "impact_map", "contact_modes", "friction_ch5",
         "friction_ch6", "friction_ch7", "velocity_estimators"]
     assert set(registry.EXPERIMENTS) == set(modules)
     for name, function in registry.EXPERIMENTS.items():

@@ -1,5 +1,5 @@
-"""Issue 12, items 1–2: is the contact simulation converged, and why does the
-force chatter?
+"""Issue 12, items 1–2, for the corrected ch. 8 force controller: is the
+contact simulation converged, and does the force chatter (and why)?
 
     drake-osc experiment contact_convergence [--quick] [--out DIR]
 
@@ -7,26 +7,36 @@ Convergence study. The contact scenarios ch8_oc_damping, ch8_bd_damping and
 ch9_adaptive, each run for the impact plus one full circle (DURATION_S), at
 the plant steps STEPS_MS (station.plant_time_step_s; each divides the 1 ms
 control period) for point and for hydroelastic contact
-(station.surface.contact_model) with Drake's default discrete approximation
-here ("similar"), and each other approximation (OTHER_APPROXIMATIONS) at
-OTHER_STEPS_MS. Per run (run_figures): force mean, standard deviation, min and
-max (from 1 s after the impact, metrics.contact_force_figures), time in
-contact and contact losses (from the impact on,
-metrics.contact_episode_figures), settle time (±1 N for 0.5 s) and the max
-|e_x|, |e_y| in the first 0.5 s of contact (the thesis' "at impact"), and
-the cost in wall seconds per simulated second. A configuration is
-*converged at h* when halving h changes each figure by less than 10 % of the
-finer run's value or by less than its absolute floor (0.5 N, 1 ms, 0.1 mm,
-one contact loss), whichever is larger (figures_converged).
+(station.surface.contact_model) with the station's default discrete contact
+approximation (DEFAULT_APPROXIMATION, read from StationConfig), and each
+other approximation of station.builder.CONTACT_APPROXIMATIONS
+(OTHER_APPROXIMATIONS) at OTHER_STEPS_MS. Every run passes its contact
+model, approximation and step as overrides. Per run (run_figures), from the
+true contact force logged at the plant step (metrics.contact_force_log):
+force mean, standard deviation, min and max, the fraction and time in
+contact and the contact losses, all from metrics.SETTLED_AFTER_IMPACT_S
+after the impact (metrics.contact_force_figures: the run metrics' own
+figures, metrics.in_contact the one definition of contact), the settle
+time and the max |e_x|, |e_y| in the first 0.5 s of contact (the thesis' "at
+impact"), and the cost in wall seconds per simulated second. A configuration
+is *converged at h* when halving h changes each figure by less than 10 % of
+the finer run's value or by less than its absolute floor (0.5 N, 1 ms, 0.1
+mm, one contact loss), whichever is larger (figures_converged).
 
-Chatter. ch8_oc_damping (point contact, "similar") with the tip–surface
+Chatter. The default configuration (CHATTER_SCENARIO, point contact, the
+default approximation, the scenario's own plant step) with the tip–surface
 friction coefficient station.surface.friction_coefficient swept over
 FRICTION_SWEEP at FRICTION_STEPS_MS, and one run without joint friction: per
 run the figures above, the tangential/normal force ratio against the
-effective friction coefficient (sliding: at the cone; sticking: inside), and
-all of them per sliding direction of the circle (direction_bins). Figures:
-force against the sliding direction for each μ, and the convergence figures
-against the plant step.
+effective friction coefficient (at the cone: sliding; inside: sticking), and
+all of them per sliding direction of the circle (direction_bins). The
+"Cause" paragraph (chatter_cause) is a sequence of sentences, each chosen by
+a rule on these figures (a configuration *holds the contact* when it is in
+contact at least HOLDS_CONTACT_FRACTION of the time): whether the default
+configuration chatters, and whether the approximation, tip friction, the
+sliding direction, the plant step and the contact model change that.
+Figures: force against the sliding direction for each μ, and the
+convergence figures against the plant step.
 
 A step the configuration cannot run (the JR3's axial spring of the contact
 scenarios is explicit: h < 0.32 ms) is recorded as "not runnable" with the
@@ -34,9 +44,10 @@ reason, and its halving is not converged.
 
 Quick: ch8_oc_damping only, 0.25 and 0.125 ms, point and hydroelastic, μ 0
 and 0.2, 2 s (the impact and 0.4 s of force statistics): a smoke test of the
-whole pipeline, not a convergence result.
+whole pipeline and of the rules, not a convergence result.
 """
 
+import inspect
 import os
 
 import numpy as np
@@ -45,17 +56,20 @@ from drake_osc.experiments.report import write_results
 from drake_osc.experiments.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import desired_force_W
-from drake_osc.loops.scenario import ScenarioError
+from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.station.builder import (CONTACT_APPROXIMATIONS, StationConfig,
+                                       SurfaceConfig)
 
 SCENARIOS = ("ch8_oc_damping", "ch8_bd_damping", "ch9_adaptive")
 CONTACT_MODELS = ("point", "hydroelastic")
-DEFAULT_APPROXIMATION = "similar"  # StationConfig's default
-OTHER_APPROXIMATIONS = ("sap", "tamsi", "lagged")
+DEFAULT_APPROXIMATION = StationConfig().discrete_contact_approximation
+OTHER_APPROXIMATIONS = tuple(a for a in CONTACT_APPROXIMATIONS
+                             if a != DEFAULT_APPROXIMATION)
 STEPS_MS = (1.0, 0.5, 0.25, 0.125, 0.0625)
 QUICK_STEPS_MS = (0.25, 0.125)
 OTHER_STEPS_MS = (0.25, 0.125)
 CHATTER_SCENARIO = "ch8_oc_damping"
-DEFAULT_MU = 0.2  # SurfaceConfig.friction_coefficient
+DEFAULT_MU = SurfaceConfig().friction_coefficient
 FRICTION_SWEEP = (0.0, 0.05, 0.1, 0.2, 0.4)
 FRICTION_STEPS_MS = (0.25, 0.125)
 # Impact at ~0.58 s; force statistics from 1 s after it; the circle is 5 s.
@@ -63,6 +77,28 @@ DURATION_S = 6.6
 QUICK_DURATION_S = 2.0
 IMPACT_ERROR_WINDOW_S = 0.5  # as contact_tables
 DIRECTION_BINS = 12  # 30° sectors of the sliding direction
+# In contact, |f_t|/|f_z| at or above this share of μ_eff: at the friction
+# cone (sliding); below it: inside the cone (sticking).
+SLIDING_RATIO = 0.95
+# the figures' (direction, f_z) series: one sample per this period [s]
+SERIES_PERIOD_S = 5e-3
+
+# The rules of the sentences (chatter_cause) and claims (study_claims), and of
+# the other contact experiments (contact_compliance, impact_map,
+# contact_tables), fixed before any run:
+# a run holds the contact when it is in contact (metrics.in_contact) at least
+# this fraction of the time from metrics.SETTLED_AFTER_IMPACT_S after the
+# impact (metrics.contact_force_figures' fraction_in_contact).
+HOLDS_CONTACT_FRACTION = 0.95
+# the tip slides throughout when at least this fraction of its in-contact
+# samples is at the friction cone
+SLIDING_THROUGHOUT_FRACTION = 0.95
+# the contact depends on the sliding direction when the worst and the best
+# 30° sector's fractions out of contact differ by at least this much
+DIRECTION_SPREAD = 0.10
+# friction drives the chatter when without it (μ = 0) the time out of
+# contact and the force std are at most this share of μ = DEFAULT_MU's
+FRICTION_DRIVES_SHARE = 0.5
 
 RELATIVE_TOLERANCE = 0.10
 # figure -> absolute floor of the convergence rule (the issue's 0.5 N, 1 ms,
@@ -72,6 +108,26 @@ ABSOLUTE_TOLERANCES = {
     "force_max_N": 0.5, "time_in_contact_s": 1e-3, "contact_losses": 1.0,
     "settle_time_s": 1e-3, "impact_error_x_mm": 0.1, "impact_error_y_mm": 0.1,
 }
+
+
+def plant_step_ms(scenario):
+    """The plant step [ms] a scenario (diagrams/NAME.yaml) ships with."""
+    return round(load_scenario(scenario).station.plant_time_step_s * 1e3, 9)
+
+
+def holds_contact(figures):
+    """Whether a run's figures (run_figures) hold the contact: in contact
+    at least HOLDS_CONTACT_FRACTION of the time from
+    metrics.SETTLED_AFTER_IMPACT_S after the impact. False for a run that
+    never touched the surface; None (no verdict) for one that failed, was
+    not run or is too short for the window."""
+    if not figures or figures.get("status", "ok") != "ok":
+        return None
+    if figures.get("contact") is False:
+        return False
+    if figures.get("fraction_in_contact") is None:
+        return None
+    return figures["fraction_in_contact"] >= HOLDS_CONTACT_FRACTION
 
 
 def value_converged(coarse, fine, absolute, relative=RELATIVE_TOLERANCE):
@@ -104,7 +160,7 @@ def sliding_direction_deg(trajectory, times):
     """The desired tool-tip velocity's direction in the xy plane [deg,
     −180…180) at `times` (NaN where the reference is at rest in xy)."""
     v = np.array([trajectory.pose_and_derivatives(t).xdot_d[:2]
-                  for t in times]).T
+                  for t in times]).reshape(-1, 2).T
     angle = np.rad2deg(np.arctan2(v[1], v[0]))
     angle[np.hypot(v[0], v[1]) < 1e-9] = np.nan
     return angle
@@ -112,10 +168,11 @@ def sliding_direction_deg(trajectory, times):
 
 def direction_bins(direction_deg, f_W, mu_eff, bins=DIRECTION_BINS):
     """Per sector of the sliding direction (bins equal sectors from −180°):
-    the samples' fraction out of contact, force std and min along z [N], the
-    median tangential/normal ratio |f_t|/|f_z| in contact and the fraction of
-    in-contact samples at the friction cone (ratio ≥ 0.95 μ_eff: sliding;
-    below: sticking). f_W: 3 × N, direction_deg: N."""
+    the samples' fraction out of contact (metrics.in_contact), force std and
+    min along z [N], the median tangential/normal ratio |f_t|/|f_z| in
+    contact and the fraction of in-contact samples at the friction cone
+    (ratio ≥ SLIDING_RATIO μ_eff: sliding; below: sticking). f_W: 3 × N,
+    direction_deg: N."""
     edges = np.linspace(-180.0, 180.0, bins + 1)
     rows = []
     for lo, hi in zip(edges[:-1], edges[1:]):
@@ -138,38 +195,46 @@ def _force_ratio_figures(f_W, mu_eff):
         ratio = np.hypot(f_W[0, inside], f_W[1, inside]) / np.abs(fz[inside])
         figures["median_tangential_normal_ratio"] = float(np.median(ratio))
         figures["fraction_sliding"] = (
-            float(np.mean(ratio >= 0.95 * mu_eff)) if mu_eff > 0 else 1.0)
+            float(np.mean(ratio >= SLIDING_RATIO * mu_eff)) if mu_eff > 0
+            else 1.0)
     return figures
 
 
+# The run's contact figures (metrics.contact_force_figures) kept per run.
+FORCE_FIGURES = ("impact_time_s", "force_impact_peak_N", "force_mean_N",
+                 "force_std_N", "force_min_N", "force_max_N",
+                 "force_mean_error_N", "settle_time_s", "fraction_in_contact",
+                 "time_in_contact_s", "contact_losses")
+
+
 def run_figures(result):
-    """The figures of one RunResult (see the module doc); "status" and the
-    contact's Coulomb coefficient ("mu_contact", SurfaceConfig.contact_mu)
-    only when the run failed or never touched the surface. Also the
-    per-direction bins and a decimated (direction, f_z) series for the
-    figures."""
+    """The figures of one RunResult (see the module doc), from the true
+    contact force at the plant step (metrics.contact_force_log); "status"
+    and the contact's Coulomb coefficient ("mu_contact",
+    SurfaceConfig.contact_mu) always, "contact": False when the run never
+    touched the surface. Also the per-direction bins and a decimated
+    (direction, f_z) series for the figures."""
     m = result.metrics
     mu_eff = result.loop.parts.scenario.station.surface.contact_mu()
     figures = {"status": m["status"], "message": m.get("message"),
                "mu_contact": mu_eff,
                "wall_s_per_sim_s": (m["wall_time_s"] / m["sim_time_s"]
                                     if m.get("sim_time_s") else None)}
-    t, f_W = result.logs.get("cheat.f_contact_W", (np.zeros(0), None))
+    t, f_W = M.contact_force_log(result.logs) or (np.zeros(0), None)
     if m["status"] != "ok" or t.size == 0:
         return figures
     config = result.loop.parts.scenario.controller
     force = M.contact_force_figures(t, f_W[2], desired_force_W(config, t)[2])
-    if not force.get("contact"):
-        figures["contact"] = False
+    figures["contact"] = bool(force.get("contact"))
+    if not figures["contact"]:
         return figures
     t_impact = force["impact_time_s"]
-    figures.update({k: force.get(k) for k in (
-        "impact_time_s", "force_mean_N", "force_std_N", "force_min_N",
-        "force_max_N", "settle_time_s")})
-    figures.update(M.contact_episode_figures(t, f_W[2], t_impact))
+    figures.update({k: force[k] for k in FORCE_FIGURES if k in force})
     figures["impact_error_x_mm"], figures["impact_error_y_mm"] = \
         impact_errors_mm(result, t_impact)
-    steady = t >= t_impact + 1.0
+    steady = t >= t_impact + M.SETTLED_AFTER_IMPACT_S - 1e-9
+    if not steady.any():
+        return figures
     direction = sliding_direction_deg(result.loop.parts.trajectory, t[steady])
     figures["sliding"] = _force_ratio_figures(f_W[:, steady], mu_eff)
     figures["direction_bins"] = direction_bins(direction, f_W[:, steady],
@@ -179,9 +244,11 @@ def run_figures(result):
         f_W[2, steady], dt, above_hz=1.0)
     figures["force_peak_frequency_above_20Hz_Hz"] = dominant_frequency_hz(
         f_W[2, steady], dt, above_hz=20.0)
-    figures["series"] = {"direction_deg": direction[::5].tolist(),
-                         "f_z_N": f_W[2, steady][::5].tolist()}
+    stride = max(1, int(round(SERIES_PERIOD_S / dt)))
+    figures["series"] = {"direction_deg": direction[::stride].tolist(),
+                         "f_z_N": f_W[2, steady][::stride].tolist()}
     return figures
+
 
 
 def dominant_frequency_hz(values, dt, *, above_hz):
@@ -248,8 +315,8 @@ def plan(quick):
         scenarios, steps, others, other_steps = (
             SCENARIOS, STEPS_MS, OTHER_APPROXIMATIONS, OTHER_STEPS_MS)
         sweep, sweep_steps = FRICTION_SWEEP, FRICTION_STEPS_MS
-        control = [(CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION, 0.25,
-                    DEFAULT_MU, "none")]
+        control = [(CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION,
+                    FRICTION_STEPS_MS[0], DEFAULT_MU, "none")]
     return {
         "ladder": [(s, m, DEFAULT_APPROXIMATION, h, DEFAULT_MU, "thesis")
                    for s in scenarios for m in CONTACT_MODELS for h in steps],
@@ -291,6 +358,17 @@ def convergence_rows(figures_by_key, keys):
     return rows
 
 
+def default_configuration():
+    """The configuration the study judges (summary["default"]): the chatter
+    scenario as shipped (its plant step and f_d), point contact, the
+    station's default approximation and μ."""
+    scenario = load_scenario(CHATTER_SCENARIO)
+    return {"scenario": CHATTER_SCENARIO, "contact_model": "point",
+            "approximation": DEFAULT_APPROXIMATION,
+            "step_ms": plant_step_ms(CHATTER_SCENARIO), "mu": DEFAULT_MU,
+            "desired_force_N": float(scenario.controller.desired_force_N[2])}
+
+
 def run(out_dir, *, quick=False, progress=None):
     """The convergence study and the chatter evidence (module doc)."""
     runs = plan(quick)
@@ -311,37 +389,65 @@ def run(out_dir, *, quick=False, progress=None):
         figures[key] = run_figures(result)
         del result
     summary = {"quick": quick, "duration_s": duration,
+               "default": default_configuration(),
                "runs": {_label(k): _public(figures[k]) for k in keys}}
     ladder_and_other = runs["ladder"] + runs["other"]
     rows = convergence_rows(figures, ladder_and_other + runs["friction"])
     summary["convergence"] = rows
     summary["configurations"] = configuration_verdicts(rows)
     summary["friction_sweep"] = [
-        {"mu": k[4], "mu_effective": figures[k]["mu_contact"], "step_ms": k[3],
-         "joint_friction": k[5], "control": k in runs["control"],
-         **_public(figures[k])} for k in runs["friction"] + runs["control"]]
-    summary["claims"] = study_claims(summary, figures, runs)
-    figure_files = _figures(out_dir, figures, runs)
+        {"mu": k[4], "mu_effective": figures[k].get("mu_contact"),
+         "step_ms": k[3], "joint_friction": k[5],
+         "control": k in runs["control"], **_public(figures[k])}
+        for k in runs["friction"] + runs["control"]]
+    summary["claims"] = study_claims(summary)
+    figure_files = _figures(out_dir, figures, runs,
+                            summary["default"]["desired_force_N"])
     summary["figures"] = figure_files
+    summary["cause"] = chatter_cause(summary, quick)
     lines = _report(summary, figures, runs, figure_files, quick)
     summary["readme"] = readme_section(summary)
     write_results(out_dir, lines, summary)
     return summary
 
 
+def _window_text(summary):
+    """What the runs' force statistics cover, from the runs' impact times."""
+    impacts = [r["impact_time_s"] for r in summary["runs"].values()
+               if r.get("impact_time_s") is not None]
+    if not impacts:
+        return "no run touched the surface"
+    t_impact = float(np.median(impacts))
+    window = summary["duration_s"] - t_impact - M.SETTLED_AFTER_IMPACT_S
+    return (f"impact at {t_impact:.2f} s, the runs' median; force figures "
+            f"over the {max(window, 0.0):.2f} s from "
+            f"{M.SETTLED_AFTER_IMPACT_S:g} s after it")
+
+
+def _rule_text():
+    floors = ABSOLUTE_TOLERANCES
+    return (f"by less than {100 * RELATIVE_TOLERANCE:.0f} % of the finer "
+            f"run's value or less than {floors['force_mean_N']:g} N / "
+            f"{1e3 * floors['settle_time_s']:g} ms / "
+            f"{floors['impact_error_x_mm']:g} mm / "
+            f"{floors['contact_losses']:g} contact loss, whichever is larger")
+
+
 def readme_section(summary):
     """What README's generated results show of this experiment
     (reproduce.readme_results): the convergence of every configuration
     (h → h/2, the figures outside the rule), the μ sweep and the chatter's
-    cause, every number from `summary`, and the two figures."""
+    cause (chatter_cause), every number from `summary`, and the two
+    figures."""
     quick = summary.get("quick")
-    lines = [f"Runs of {summary['duration_s']:g} s (the impact and one "
-             "circle)" + (" — **quick runs**: a smoke test" if quick else "")
+    d = summary["default"]
+    lines = [f"Runs of {summary['duration_s']:g} s ({_window_text(summary)})"
+             + (" — **quick runs**: a smoke test" if quick else "")
              + ". A configuration is converged at h when halving h changes "
              "force mean, std, min, max, time in contact, contact losses, "
-             "settle time and the impact errors each by less than 10 % (or "
-             "0.5 N, 1 ms, 0.1 mm, one loss). Cost: wall s per simulated s "
-             "at h (this machine, loaded).", "",
+             "settle time and the impact errors each " + _rule_text()
+             + ". Cost: wall s per simulated s at h (this machine, shared: "
+             "indicative).", "",
              "| scenario | contact | approximation | h → h/2 [ms] | converged "
              "| outside the rule | cost |", "|---|---|---|---|---|---|---|"]
     for row in summary["convergence"]:
@@ -353,20 +459,20 @@ def readme_section(summary):
             f"{row['half_ms']:g} | {'yes' if row['converged'] else '**no**'} "
             f"| {', '.join(row['failed']) or '—'} | "
             f"{_n(row.get('wall_s_per_sim_s'), 2)} |")
-    lines += ["", "Tip–surface friction (ch8_oc_damping, point contact; μ "
-              "the surface's, μ_eff what Drake applies at the contact, "
+    lines += ["", f"Tip–surface friction ({d['scenario']}, "
+              f"{d['contact_model']} contact, {d['approximation']}; μ the "
+              "surface's, μ_eff what Drake applies at the contact, "
               "SurfaceConfig.contact_mu):",
               "", "| μ | μ_eff | step [ms] | force std [N] | force min [N] | "
-              "out of contact | contact losses |", "|---|---|---|---|---|---|---|"]
+              "in contact | contact losses |", "|---|---|---|---|---|---|---|"]
     for r in summary["friction_sweep"]:
         if r.get("control") or r.get("status") != "ok":
             continue
-        out = (None if r.get("fraction_in_contact") is None
-               else 1.0 - r["fraction_in_contact"])
+        inside = r.get("fraction_in_contact")
         lines.append(f"| {r['mu']:g} | {r['mu_effective']:.2f} | "
                      f"{r['step_ms']:g} | {_n(r.get('force_std_N'))} | "
                      f"{_n(r.get('force_min_N'))} | "
-                     f"{'–' if out is None else f'{100 * out:.0f} %'} | "
+                     f"{'–' if inside is None else percent(inside)} | "
                      f"{_n(r.get('contact_losses'))} |")
     lines += ["", chatter_cause(summary, quick)]
     return {"title": "Contact convergence and the chatter (issue 12)",
@@ -379,44 +485,52 @@ def readme_section(summary):
                         if key in (summary.get("figures") or {})]}
 
 
-DEFAULT_STEP_MS = 0.25  # the contact scenarios' station.plant_time_step_s
-
-
-def study_claims(summary, figures, runs):
-    """The experiment's claims for the reproduce report: the default contact
-    configuration (point, similar, DEFAULT_STEP_MS) converges on every
-    scenario run; the chatter needs tip friction (at μ = 0 the force std and
-    the time out of contact are below half of μ = DEFAULT_MU's, at every
-    step of the sweep)."""
+def study_claims(summary):
+    """The experiment's claims for the reproduce report, on the default
+    configuration (summary["default"]: point contact, the default
+    approximation, the scenario's plant step): it is converged (issue 12's
+    rule, h → h/2) on every scenario run; it holds the contact
+    (HOLDS_CONTACT_FRACTION) on every scenario run; tip friction does not
+    break the contact (every μ of the sweep, at every step of it, holds it
+    on CHATTER_SCENARIO)."""
+    d = summary["default"]
     rows = [r for r in summary["convergence"]
-            if r["contact_model"] == "point" and r["mu"] == DEFAULT_MU
-            and r["approximation"] == DEFAULT_APPROXIMATION
-            and r["step_ms"] == DEFAULT_STEP_MS]
+            if r["contact_model"] == d["contact_model"] and r["mu"] == d["mu"]
+            and r["approximation"] == d["approximation"]
+            and r["step_ms"] == d["step_ms"]]
+    where = (f"({d['contact_model']}, {d['approximation']}, "
+             f"{d['step_ms']:g} ms)")
     claims = [{
-        "claim": "the default contact configuration (point, "
-                 f"{DEFAULT_APPROXIMATION}, {DEFAULT_STEP_MS:g} ms) is "
-                 "converged (issue 12's rule)",
+        "claim": f"the default contact configuration {where} is converged "
+                 "(issue 12's rule)",
         "simulation": "; ".join(
             f"{r['scenario']}: {'yes' if r['converged'] else 'no'}"
             + (f" ({', '.join(r['failed'])})" if r["failed"] else "")
-            for r in rows) or "not run (quick)",
+            for r in rows) or "not run",
         "confirmed": bool(rows) and all(r["converged"] for r in rows)}]
-    texts, holds = [], []
-    for step in sorted({k[3] for k in runs["friction"]}, reverse=True):
-        pair = [figures.get((CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION,
-                             step, mu, "thesis")) for mu in (0.0, DEFAULT_MU)]
-        if any(p is None or "sliding" not in p for p in pair):
-            continue
-        std = [p["force_std_N"] for p in pair]
-        out = [p["sliding"]["fraction_out_of_contact"] for p in pair]
-        holds.append(std[0] < 0.5 * std[1] and out[0] <= 0.5 * out[1])
-        texts.append(f"{step:g} ms: std {std[0]:.1f} vs {std[1]:.1f} N, out of "
-                     f"contact {out[0]:.3f} vs {out[1]:.3f}")
+    held = [(s, _run(summary, scenario=s)) for s in SCENARIOS
+            if _run(summary, scenario=s) is not None]
     claims.append({
-        "claim": f"the chatter needs tip friction (μ = 0 against μ = "
-                 f"{DEFAULT_MU:g}: force std and time out of contact below half)",
+        "claim": f"the default contact configuration {where} holds the "
+                 f"contact (in contact ≥ {percent(HOLDS_CONTACT_FRACTION)} from "
+                 f"{M.SETTLED_AFTER_IMPACT_S:g} s after the impact)",
+        "simulation": "; ".join(f"{s}: {contact_text(r)}" for s, r in held)
+                      or "not run",
+        "confirmed": bool(held) and all(holds_contact(r) for _, r in held)})
+    texts, holds = [], []
+    for step in sorted({r["step_ms"] for r in summary["friction_sweep"]
+                        if not r.get("control")}, reverse=True):
+        sweep = _sweep(summary, step)
+        if not sweep:
+            continue
+        holds += [holds_contact(r) for r in sweep]
+        texts.append(f"{step:g} ms: " + ", ".join(
+            f"μ {r['mu']:g} {contact_text(r)}" for r in sweep))
+    claims.append({
+        "claim": "tip friction does not break the contact (every μ of the "
+                 f"sweep holds it on {CHATTER_SCENARIO})",
         "simulation": "; ".join(texts) or "not run",
-        "confirmed": bool(holds) and all(holds)})
+        "confirmed": bool(holds) and all(h is True for h in holds)})
     return claims
 
 
@@ -453,6 +567,18 @@ def _n(value, digits=1):
     return "–" if not np.isfinite(value) else f"{value:.{digits}f}"
 
 
+def percent(fraction):
+    """A fraction as "98.9 %" ("–" for None)."""
+    return "–" if fraction is None else f"{100 * fraction:.1f} %"
+
+
+def settle_band_N():
+    """The settle band of metrics.contact_force_figures (its default, the
+    one the run metrics use) [N]."""
+    return inspect.signature(M.contact_force_figures).parameters[
+        "settle_band"].default
+
+
 def _run_row(key, f):
     scenario, model, approximation, step, mu, joint = key
     extra = ("" if mu == DEFAULT_MU else f", μ {mu:g}") + (
@@ -461,7 +587,7 @@ def _run_row(key, f):
     return (f"| {scenario} | {model}{extra} | {approximation} | {step:g} | "
             f"{f['status']} | {_n(f.get('force_mean_N'))} | "
             f"{_n(f.get('force_std_N'))} | {_n(f.get('force_min_N'))} | "
-            f"{_n(f.get('force_max_N'))} | {_n(f.get('time_in_contact_s'), 3)} | "
+            f"{_n(f.get('force_max_N'))} | {percent(f.get('fraction_in_contact'))} | "
             f"{_n(f.get('contact_losses'))} | "
             f"{'never' if 'force_mean_N' in f and settle is None else _n(settle, 3)} | "
             f"{_n(f.get('impact_error_x_mm'), 2)}, "
@@ -471,24 +597,27 @@ def _run_row(key, f):
 
 RUN_HEADER = [
     "| scenario | contact | approximation | step [ms] | status | mean [N] | "
-    "std [N] | min [N] | max [N] | in contact [s] | contact losses | "
+    "std [N] | min [N] | max [N] | in contact | contact losses | "
     "settle [s] | e_x, e_y at impact [mm] | wall s / sim s |",
     "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
 
 def _report(summary, figures, runs, figure_files, quick):
+    d = summary["default"]
     lines = [f"# Contact convergence and the chatter (issue 12)"
              f"{' (quick runs: a smoke test, not a result)' if quick else ''}",
-             "", f"Runs of {summary['duration_s']:g} s. Contact force = force "
-             "the tool exerts on the surface along z, true (pressing: "
-             "negative; desired −10 N). mean/std/min/max from 1 s after the "
-             "impact; in contact, contact losses (|f_z| > 0.5 N, then not) "
-             "from the impact on; settle: ±1 N for 0.5 s; e_x, e_y: max in "
-             "the first 0.5 s of contact; cost: wall seconds per simulated "
-             "second on this machine (shared, so indicative). Converged at h: "
-             "halving h changes every figure by < 10 % of the finer run's "
-             "value or < 0.5 N / 1 ms / 0.1 mm / 1 contact loss, whichever "
-             "is larger.", "", "## Runs", ""] + RUN_HEADER
+             "", f"Runs of {summary['duration_s']:g} s ({_window_text(summary)}). "
+             "Contact force = force the tool exerts on the surface along z, "
+             "true, logged at the plant step (pressing: negative; desired "
+             f"{d['desired_force_N']:g} N). mean/std/min/max, in contact and "
+             f"contact losses (|f_z| > {M.CONTACT_THRESHOLD_N:g} N, then not) "
+             f"from {M.SETTLED_AFTER_IMPACT_S:g} s after the impact; settle: "
+             f"±{settle_band_N():g} N for {M.SETTLE_HOLD_S:g} s; e_x, e_y: "
+             f"max in the first {IMPACT_ERROR_WINDOW_S:g} s of contact; cost: "
+             "wall seconds per simulated second on this machine (shared, so "
+             "indicative). Converged at h: halving h changes every figure "
+             + _rule_text() + ". Holds the contact: in contact ≥ "
+             f"{percent(HOLDS_CONTACT_FRACTION)}.", "", "## Runs", ""] + RUN_HEADER
     for key in dict.fromkeys(runs["ladder"] + runs["other"]):
         lines.append(_run_row(key, figures[key]))
     lines += ["", "## Convergence (h → h/2)", "",
@@ -519,34 +648,32 @@ def _report(summary, figures, runs, figure_files, quick):
                          f"({', '.join(f'{h:g}' for h in entry['tested_ms'])} ms"
                          " halved)")
     lines += ["", "## The chatter: tip–surface friction sweep "
-              f"({CHATTER_SCENARIO}, point contact, {DEFAULT_APPROXIMATION})", "",
+              f"({d['scenario']}, {d['contact_model']} contact, "
+              f"{d['approximation']})", "",
               "μ: station.surface.friction_coefficient; μ_eff: the coefficient "
               "at the contact, 2 μ μ_tip/(μ + μ_tip) (SurfaceConfig.contact_mu; "
               "the tip's μ_tip is the surface's unless set). "
               "f_t/f_z = |f_t|/|f_z|: "
-              "median in contact after the impact + 1 s; sliding: fraction of "
-              "those samples at the friction cone (≥ 0.95 μ_eff), the rest "
-              "sticks. Worst sector: the 30° sector of the sliding direction "
+              f"median in contact from {M.SETTLED_AFTER_IMPACT_S:g} s after "
+              "the impact; at the cone: fraction of those samples with "
+              f"f_t/f_z ≥ {SLIDING_RATIO:g} μ_eff (sliding), the rest inside "
+              "it (sticking). Worst sector: the "
+              f"{360 / DIRECTION_BINS:g}° sector of the sliding direction "
               "with the largest fraction out of contact.", "",
               "| μ | μ_eff | step [ms] | joint friction | status | mean [N] | "
-              "std [N] | min [N] | out of contact | contact losses | "
-              "f_t/f_z | sliding | worst sector [°]: out of contact, min "
+              "std [N] | min [N] | in contact | contact losses | "
+              "f_t/f_z | at the cone | worst sector [°]: out of contact, min "
               "[N] | best sector: out of contact |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for key in runs["friction"] + runs["control"]:
         f = figures[key]
         sliding = f.get("sliding", {})
-        bins = [b for b in f.get("direction_bins", [])
-                if "fraction_out_of_contact" in b]
-        worst = max(bins, key=lambda b: b["fraction_out_of_contact"],
-                    default=None)
-        best = min(bins, key=lambda b: b["fraction_out_of_contact"],
-                   default=None)
+        worst, best = _extreme_sectors(f)
         lines.append(
-            f"| {key[4]:g} | {f['mu_contact']:.3f} | {key[3]:g} | "
+            f"| {key[4]:g} | {_n(f.get('mu_contact'), 3)} | {key[3]:g} | "
             f"{key[5]} | {f['status']} | {_n(f.get('force_mean_N'))} | "
             f"{_n(f.get('force_std_N'))} | {_n(f.get('force_min_N'))} | "
-            f"{_n(sliding.get('fraction_out_of_contact'), 3)} | "
+            f"{percent(f.get('fraction_in_contact'))} | "
             f"{_n(f.get('contact_losses'))} | "
             f"{_n(sliding.get('median_tangential_normal_ratio'), 3)} | "
             f"{_n(sliding.get('fraction_sliding'), 3)} | "
@@ -556,14 +683,13 @@ def _report(summary, figures, runs, figure_files, quick):
             + " | " + (f"{best['from_deg']:.0f}…{best['to_deg']:.0f}: "
                        f"{best['fraction_out_of_contact']:.2f}"
                        if best else "–") + " |")
-    default = (CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION,
-               runs["friction"][0][3], DEFAULT_MU, "thesis")
+    default = _key(summary, step=runs["friction"][0][3])
     if default in figures and figures[default].get("direction_bins"):
         lines += ["", f"Per sliding direction, μ {DEFAULT_MU:g}, "
                   f"{default[3]:g} ms (direction of the desired tip velocity "
                   "in W's xy plane; 0° = +x):", "",
                   "| sector [°] | samples | out of contact | std [N] | min [N] "
-                  "| f_t/f_z | sliding |", "|---|---|---|---|---|---|---|"]
+                  "| f_t/f_z | at the cone |", "|---|---|---|---|---|---|---|"]
         for b in figures[default]["direction_bins"]:
             lines.append(
                 f"| {b['from_deg']:.0f}…{b['to_deg']:.0f} | {b['samples']} | "
@@ -571,7 +697,7 @@ def _report(summary, figures, runs, figure_files, quick):
                 f"{_n(b.get('force_std_N'))} | {_n(b.get('force_min_N'))} | "
                 f"{_n(b.get('median_tangential_normal_ratio'), 3)} | "
                 f"{_n(b.get('fraction_sliding'), 3)} |")
-    lines += ["", "## Cause", "", chatter_cause(summary, quick), ""]
+    lines += ["", "## Cause", "", summary["cause"], ""]
     lines += ["| claim | simulation | confirmed |", "|---|---|---|"]
     lines += [f"| {c['claim']} | {c['simulation']} | "
               f"**{'yes' if c['confirmed'] else 'no'}** |"
@@ -580,136 +706,319 @@ def _report(summary, figures, runs, figure_files, quick):
     return lines
 
 
-def chatter_cause(summary, quick):
-    """The paragraph on the chatter's cause, every number from the runs:
-    the μ sweep, the tangential/normal ratio, the per-direction bins, the
-    force's dominant frequency and the plant-step ladder."""
-    if quick or not summary["friction_sweep"]:
-        return "(quick runs: too short for a verdict; run the full experiment.)"
-    runs = summary["runs"]
-    step = max(r["step_ms"] for r in summary["friction_sweep"])
-    sweep = sorted((r for r in summary["friction_sweep"]
-                    if r["step_ms"] == step and "sliding" in r
-                    and r.get("joint_friction", "thesis") == "thesis"
-                    and not r.get("control")), key=lambda r: r["mu"])
-    if not sweep or sweep[0]["mu"] != 0.0:
-        return "(the μ sweep is incomplete: no verdict.)"
-    zero, default = sweep[0], next(
-        (r for r in sweep if r["mu"] == DEFAULT_MU), sweep[-1])
-    bins = [b for b in default["direction_bins"]
+# -- the cause paragraph: one rule per sentence --------------------------------
+
+def _key(summary, *, scenario=None, model=None, approximation=None, step=None,
+         mu=None, joint="thesis"):
+    """A run key: the default configuration (summary["default"]) with the
+    given fields changed."""
+    d = summary["default"]
+    return (scenario or d["scenario"], model or d["contact_model"],
+            approximation or d["approximation"],
+            d["step_ms"] if step is None else step,
+            d["mu"] if mu is None else mu, joint)
+
+
+def _run(summary, **changes):
+    """The figures of the run _key(summary, **changes) (None: not run)."""
+    return summary["runs"].get(_label(_key(summary, **changes)))
+
+
+def _judged(summary, **changes):
+    """That run's figures when holds_contact can judge them, else None."""
+    r = _run(summary, **changes)
+    return r if holds_contact(r) is not None else None
+
+
+def _sweep(summary, step):
+    """The μ sweep at `step` (thesis joint friction), by μ."""
+    return sorted((r for r in summary["friction_sweep"]
+                   if r["step_ms"] == step and not r.get("control")
+                   and r.get("joint_friction", "thesis") == "thesis"),
+                  key=lambda r: r["mu"])
+
+
+def contact_text(r):
+    """"in contact 98.9 %, 3 contact losses", or why not."""
+    if r is None:
+        return "not run"
+    if r.get("status", "ok") != "ok":
+        return r["status"]
+    if r.get("contact") is False:
+        return "no contact"
+    if r.get("fraction_in_contact") is None:
+        return "no force statistics (run too short)"
+    losses = r.get("contact_losses")
+    return (f"in contact {percent(r['fraction_in_contact'])}, {losses} "
+            f"contact loss{'' if losses == 1 else 'es'}")
+
+
+def _out(r):
+    return 1.0 - r["fraction_in_contact"]
+
+
+def _extreme_sectors(figures):
+    """(worst, best) sector of the sliding direction: the largest and the
+    smallest fraction out of contact (None, None without bins)."""
+    bins = [b for b in figures.get("direction_bins", [])
             if "fraction_out_of_contact" in b]
-    worst = max(bins, key=lambda b: b["fraction_out_of_contact"])
-    best = min(bins, key=lambda b: b["fraction_out_of_contact"])
-    ladder = [(h, runs.get(_label((CHATTER_SCENARIO, "point",
-                                   DEFAULT_APPROXIMATION, h, DEFAULT_MU,
-                                   "thesis")))) for h in STEPS_MS]
-    ladder = [(h, r) for h, r in ladder if r and "force_std_N" in r]
-    hydro = runs.get(_label((CHATTER_SCENARIO, "hydroelastic",
-                             DEFAULT_APPROXIMATION, step, DEFAULT_MU,
-                             "thesis")), {})
-    friction_free = [r for r in summary["friction_sweep"] if r.get("control")]
+    if not bins:
+        return None, None
+    return (max(bins, key=lambda b: b["fraction_out_of_contact"]),
+            min(bins, key=lambda b: b["fraction_out_of_contact"]))
 
-    def pct(x):
-        return f"{100 * x:.0f} %"
-    friction_needed = (
-        zero["force_std_N"] < 0.5 * default["force_std_N"]
-        and zero["sliding"]["fraction_out_of_contact"]
-        <= 0.5 * default["sliding"]["fraction_out_of_contact"])
-    headline = (
-        "**Cause: a friction-induced vibration of the modelled closed loop "
-        "(physics of this rigid model with its controller), not a numerical "
-        "artefact.** (1) It needs tip friction" if friction_needed else
-        "**Cause: the closed loop of the rigid-drive arm bounces on the "
-        "stiff contact (physics of this model with its controller, not a "
-        "numerical artefact); tip friction adds to it but is not needed.** "
-        "(1) It does not need tip friction")
-    text = (
-        headline + f" ({CHATTER_SCENARIO}, point "
-        f"contact, {step:g} ms): without it (μ = 0) the force's std is "
-        f"{zero['force_std_N']:.1f} N, its minimum {zero['force_min_N']:.0f} "
-        "N, the tool out of contact "
-        f"{pct(zero['sliding']['fraction_out_of_contact'])} of the time; "
-        "with μ = " + ", ".join(f"{r['mu']:g}" for r in sweep[1:])
-        + " (μ_eff " + ", ".join(f"{r['mu_effective']:.2f}" for r in sweep[1:])
-        + ") the std is " + ", ".join(
-            f"{r['force_std_N']:.1f}" for r in sweep[1:])
-        + " N, the minimum " + ", ".join(
-            f"{r['force_min_N']:.0f}" for r in sweep[1:])
-        + " N and the time out of contact " + ", ".join(
-            pct(r["sliding"]["fraction_out_of_contact"]) for r in sweep[1:])
-        + ".")
-    fine_step = min(r["step_ms"] for r in summary["friction_sweep"])
-    fine = {r["mu"]: r for r in summary["friction_sweep"]
-            if r["step_ms"] == fine_step and not r.get("control")
-            and "sliding" in r}
-    if (friction_needed and fine_step != step and 0.0 in fine
-            and DEFAULT_MU in fine):
-        text += (
-            f" At {fine_step:g} ms the friction-free run hops too "
-            f"({fine[0.0]['contact_losses']} contact losses, std "
-            f"{fine[0.0]['force_std_N']:.1f} N, out of contact "
-            f"{pct(fine[0.0]['sliding']['fraction_out_of_contact'])}; μ = "
-            f"{DEFAULT_MU:g}: {fine[DEFAULT_MU]['contact_losses']}, "
-            f"{fine[DEFAULT_MU]['force_std_N']:.1f} N, "
-            f"{pct(fine[DEFAULT_MU]['sliding']['fraction_out_of_contact'])}):"
-            " friction is the main driver, the contact loop alone is "
-            "marginal.")
-    text += (
-        " (2) The tip never sticks: in contact |f_t|/|f_z| is μ_eff "
-        f"({default['sliding']['median_tangential_normal_ratio']:.3f} at "
-        f"μ = {default['mu']:g}) in "
-        f"{pct(default['sliding']['fraction_sliding'])} of the samples, so it "
-        "is neither stick-slip nor jamming of the tip"
-        + (": the sliding friction force itself, applied 150 mm beyond the "
-           "flange, couples into the normal direction. " if friction_needed
-           else "; the sliding friction force, applied 150 mm beyond the "
-           "flange, adds its coupling into the normal direction. ")
-        + "(3) It depends on the sliding direction: sliding toward "
-        f"{worst['from_deg']:.0f}…{worst['to_deg']:.0f}° (0° = +x, away "
-        "from the robot's base) the tool is out of contact "
-        f"{pct(worst['fraction_out_of_contact'])} of the time (minimum "
-        f"{worst['force_min_N']:.0f} N), toward "
-        f"{best['from_deg']:.0f}…{best['to_deg']:.0f}° "
-        f"{pct(best['fraction_out_of_contact'])}. (4) The force's dominant "
-        f"frequency is {default['force_peak_frequency_Hz']:.1f} Hz (the "
-        "μ = 0 run's highest peak above 20 Hz: "
-        f"{zero.get('force_peak_frequency_above_20Hz_Hz', float('nan')):.0f}"
-        " Hz), and (5) no plant step removes it: std "
-        + ", ".join(f"{r['force_std_N']:.1f}" for _, r in ladder)
-        + " N and minimum " + ", ".join(f"{r['force_min_N']:.0f}"
+
+def verdict_sentence(summary):
+    """Headline: whether the default configuration holds the contact."""
+    d = summary["default"]
+    r = _run(summary)
+    where = (f"{d['scenario']} with the default contact configuration "
+             f"({d['contact_model']} contact, {d['approximation']}, "
+             f"{d['step_ms']:g} ms, μ {d['mu']:g})")
+    held = holds_contact(r)
+    if held is None:
+        return (f"**No verdict:** {where}: {contact_text(r)}.")
+    text = (f"{where}: from {M.SETTLED_AFTER_IMPACT_S:g} s after the "
+            f"impact {contact_text(r)}, force mean "
+            f"{r['force_mean_N']:.1f} N, std {r['force_std_N']:.1f} N, min "
+            f"{r['force_min_N']:.0f} N.")
+    return ("**It holds the contact: no chatter.** " if held else
+            "**It chatters: the contact is not held.** ") + text
+
+
+def approximation_sentence(summary):
+    """Whether Drake's other contact approximations give the same verdict
+    at the same step (None: not run)."""
+    d = summary["default"]
+    default = _judged(summary)
+    others = [(a, _judged(summary, approximation=a))
+              for a in OTHER_APPROXIMATIONS]
+    others = [(a, r) for a, r in others if r is not None]
+    if default is None or not others:
+        return None
+    lose = [(a, r) for a, r in others if not holds_contact(r)]
+    keep = [(a, r) for a, r in others if holds_contact(r)]
+
+    def listing(pairs):
+        return ", ".join(f"{a} {percent(r['fraction_in_contact'])}"
+                         for a, r in pairs)
+    mine = (f"{d['approximation']} (the default) "
+            f"{percent(default['fraction_in_contact'])}")
+    if holds_contact(default):
+        if lose:
+            return ("The contact approximation decides it: in contact "
+                    f"{listing(lose)} against " + ", ".join(
+                        ([listing(keep)] if keep else []) + [mine])
+                    + f" ({d['step_ms']:g} ms): the contact losses of "
+                    + ", ".join(a for a, _ in lose) + " are an artefact of "
+                    "the approximation, not of the controller.")
+        return (f"Every approximation holds it too: in contact {listing(keep)}"
+                f" ({d['step_ms']:g} ms).")
+    if keep:
+        return (f"The approximation decides it: {listing(keep)} in contact "
+                f"where {mine} is not ({d['step_ms']:g} ms); the other "
+                f"approximations: {listing(lose) or 'none'}.")
+    return (f"No approximation holds it (in contact {listing(lose)}, {mine}, "
+            f"{d['step_ms']:g} ms): not an artefact of the contact "
+            "approximation.")
+
+
+def friction_sentence(summary):
+    """What tip friction changes: the μ sweep at its coarsest step."""
+    sweep_steps = [r["step_ms"] for r in summary["friction_sweep"]
+                   if not r.get("control")]
+    if not sweep_steps:
+        return None
+    step = max(sweep_steps)
+    sweep = [r for r in _sweep(summary, step) if holds_contact(r) is not None]
+    by_mu = {r["mu"]: r for r in sweep}
+    if 0.0 not in by_mu or DEFAULT_MU not in by_mu:
+        return "(The μ sweep is incomplete: no verdict on tip friction.)"
+    zero, default = by_mu[0.0], by_mu[DEFAULT_MU]
+    listing = ("in contact " + ", ".join(percent(r["fraction_in_contact"])
+                                         for r in sweep)
+               + ", force std " + ", ".join(f"{r['force_std_N']:.1f}"
+                                            for r in sweep)
+               + " N at μ = " + ", ".join(f"{r['mu']:g}" for r in sweep)
+               + f" ({step:g} ms)")
+    failing = [r for r in sweep if not holds_contact(r)]
+    if holds_contact(zero):
+        if not failing:
+            return f"Tip friction does not break the contact: {listing}."
+        return (f"Tip friction breaks the contact: from μ = "
+                f"{failing[0]['mu']:g} on it is not held; {listing}.")
+    if holds_contact(default):
+        return ("Tip friction holds the contact: without it (μ = 0) it is "
+                f"lost; {listing}.")
+    drives = (_out(zero) <= FRICTION_DRIVES_SHARE * _out(default)
+              and zero["force_std_N"]
+              <= FRICTION_DRIVES_SHARE * default["force_std_N"])
+    if drives:
+        return ("Tip friction is the main driver: without it (μ = 0) the "
+                "time out of contact and the force std are at most "
+                f"{FRICTION_DRIVES_SHARE:g} of μ = {DEFAULT_MU:g}'s; "
+                f"{listing}.")
+    return ("The chatter does not need tip friction: without it (μ = 0) "
+            f"the contact is lost as well; {listing}.")
+
+
+def sliding_sentence(summary):
+    """Whether the tip slides or sticks in contact (the default μ)."""
+    r = _judged(summary)
+    sliding = (r or {}).get("sliding", {})
+    if r is None or not r.get("mu_contact") or \
+            "fraction_sliding" not in sliding:
+        return None
+    ratio = (f"median |f_t|/|f_z| {sliding['median_tangential_normal_ratio']:.3f}"
+             f", μ_eff {r['mu_contact']:.3f}")
+    if sliding["fraction_sliding"] >= SLIDING_THROUGHOUT_FRACTION:
+        return (f"In contact the tip slides at the friction cone ({ratio}) "
+                f"in {percent(sliding['fraction_sliding'])} of the samples: no "
+                "stick–slip.")
+    return (f"In contact the force is inside the friction cone (|f_t|/|f_z| "
+            f"< {SLIDING_RATIO:g} μ_eff: sticking) in "
+            f"{percent(1 - sliding['fraction_sliding'])} of the samples ({ratio}).")
+
+
+def direction_sentence(summary):
+    """Whether the contact depends on the sliding direction."""
+    r = _judged(summary)
+    worst, best = _extreme_sectors(r or {})
+    sectors = [b for b in (r or {}).get("direction_bins", [])
+               if "fraction_out_of_contact" in b]
+    if len(sectors) < 2:
+        return None
+    spread = worst["fraction_out_of_contact"] - best["fraction_out_of_contact"]
+
+    def sector(b):
+        return f"{b['from_deg']:.0f}…{b['to_deg']:.0f}°"
+    if spread == 0.0:
+        return ("It does not depend on the sliding direction: out of contact "
+                f"{percent(best['fraction_out_of_contact'])} in each of the "
+                f"{len(sectors)} {360 / DIRECTION_BINS:g}° sectors the run "
+                "slid in.")
+    if spread >= DIRECTION_SPREAD:
+        return ("It depends on the sliding direction: sliding toward "
+                f"{sector(worst)} (0° = +x) the tool is out of contact "
+                f"{percent(worst['fraction_out_of_contact'])} of the time "
+                f"(minimum {worst['force_min_N']:.0f} N), toward "
+                f"{sector(best)} {percent(best['fraction_out_of_contact'])}.")
+    return ("It does not depend on the sliding direction: out of contact "
+            f"between {percent(best['fraction_out_of_contact'])} ({sector(best)})"
+            f" and {percent(worst['fraction_out_of_contact'])} ({sector(worst)}) "
+            f"in every {360 / DIRECTION_BINS:g}° sector.")
+
+
+def frequency_sentence(summary):
+    """The force's dominant frequency: the chatter's, or the ripple's."""
+    r = _judged(summary)
+    if r is None or not np.isfinite(r.get("force_peak_frequency_Hz") or np.nan):
+        return None
+    peak = r["force_peak_frequency_Hz"]
+    above = r.get("force_peak_frequency_above_20Hz_Hz")
+    above = ("" if above is None or not np.isfinite(above) or peak > 20.0
+             else f" (above 20 Hz: {above:.0f} Hz)")
+    what = ("the remaining force ripple" if holds_contact(r) else
+            "the chatter")
+    return (f"The dominant frequency of {what} (std {r['force_std_N']:.1f} N)"
+            f" is {peak:.1f} Hz{above}.")
+
+
+def step_sentence(summary):
+    """Whether the plant step changes the verdict (the ladder)."""
+    ladder = [(h, _judged(summary, step=h)) for h in STEPS_MS]
+    ladder = [(h, r) for h, r in ladder if r is not None]
+    if len(ladder) < 2:
+        return None
+    listing = ("in contact " + ", ".join(percent(r["fraction_in_contact"])
                                          for _, r in ladder)
-        + " N at " + ", ".join(f"{h:g}" for h, _ in ladder) + " ms")
-    if "force_std_N" in hydro:
-        text += (f"; hydroelastic contact chatters too (std "
-                 f"{hydro['force_std_N']:.1f} N, minimum "
-                 f"{hydro['force_min_N']:.0f} N at {step:g} ms)")
-    failing = [f"{r['step_ms']:g} → {r['half_ms']:g} ms: "
-               + (", ".join(r["failed"]) or "none")
-               for r in summary.get("convergence", [])
-               if r["scenario"] == CHATTER_SCENARIO and r["mu"] == DEFAULT_MU
-               and r["contact_model"] == "point"
-               and r["approximation"] == DEFAULT_APPROXIMATION]
-    text += "."
-    if failing:
-        text += (" Figures that halving the step still changes by more "
-                 "than the rule allows (point contact): " + "; ".join(failing)
-                 + ": from the 0.5 ms step down only the count of contact "
-                 "losses (and time in contact) of this impacting limit cycle, not "
-                 "whether it happens." if all(
-                     set(r.split(": ")[1].split(", ")) <= {
-                         "contact_losses", "time_in_contact_s"}
-                     for r in failing[1:]) else
-                 " Figures that halving the step still changes by more "
-                 "than the rule allows (point contact): " + "; ".join(failing)
-                 + ".")
-    for r in friction_free:
-        text += (f" Control run without joint friction (μ {r['mu']:g}, "
-                 f"{r['step_ms']:g} ms): {r['status']}"
-                 + (f" ({r['message']})" if r.get("message") else "") + ".")
-    return text
+               + ", std " + ", ".join(f"{r['force_std_N']:.1f}"
+                                      for _, r in ladder)
+               + " N at " + ", ".join(f"{h:g}" for h, _ in ladder) + " ms")
+    held = [h for h, r in ladder if holds_contact(r)]
+    if len(held) == len(ladder):
+        return f"Every plant step holds it: {listing}."
+    if not held:
+        return f"No plant step removes it: {listing}."
+    lost = [h for h, _ in ladder if h not in held]
+    return ("The plant step changes the verdict: the contact is held at "
+            + ", ".join(f"{h:g}" for h in held) + " ms, not at "
+            + ", ".join(f"{h:g}" for h in lost) + f" ms ({listing}).")
 
 
-def _figures(out_dir, figures, runs):
+def hydroelastic_sentence(summary):
+    """Whether hydroelastic contact gives the point contact's verdict."""
+    point, hydro = _judged(summary), _judged(summary, model="hydroelastic")
+    if point is None or hydro is None:
+        return None
+    text = (f"in contact {percent(hydro['fraction_in_contact'])}, std "
+            f"{hydro['force_std_N']:.1f} N, against point contact's "
+            f"{percent(point['fraction_in_contact'])}, "
+            f"{point['force_std_N']:.1f} N")
+    if holds_contact(point) == holds_contact(hydro):
+        return f"Hydroelastic contact gives the same verdict ({text})."
+    return (f"Hydroelastic contact gives the other verdict: it "
+            f"{'holds' if holds_contact(hydro) else 'loses'} the contact "
+            f"({text}).")
+
+
+def convergence_sentence(summary):
+    """Which figures halving the step still changes (point contact)."""
+    d = summary["default"]
+    rows = [r for r in summary.get("convergence", [])
+            if r["scenario"] == d["scenario"] and r["mu"] == d["mu"]
+            and r["contact_model"] == d["contact_model"]
+            and r["approximation"] == d["approximation"]]
+    if not rows:
+        return None
+    failing = [r for r in rows if not r["converged"]]
+    pairs = ", ".join(f"{r['step_ms']:g} → {r['half_ms']:g} ms" for r in rows)
+    if not failing:
+        return (f"Halving the plant step ({pairs}) changes no figure beyond "
+                f"issue 12's rule ({d['contact_model']} contact).")
+    return ("Figures that halving the step still changes by more than the "
+            f"rule allows ({d['contact_model']} contact): " + "; ".join(
+                f"{r['step_ms']:g} → {r['half_ms']:g} ms: "
+                + ", ".join(r["failed"]) for r in failing)
+            + ("; converged: " + ", ".join(
+                f"{r['step_ms']:g} → {r['half_ms']:g} ms"
+                for r in rows if r["converged"])
+               if len(failing) < len(rows) else "") + ".")
+
+
+def joint_friction_sentence(summary):
+    """The control run without joint friction against the thesis' joint
+    friction at the same step and μ."""
+    texts = []
+    for r in summary["friction_sweep"]:
+        if not r.get("control"):
+            continue
+        with_it = next((s for s in _sweep(summary, r["step_ms"])
+                        if s["mu"] == r["mu"]), None)
+        texts.append(f"Without joint friction (μ {r['mu']:g}, "
+                     f"{r['step_ms']:g} ms): {contact_text(r)}"
+                     + (f" ({r['message']})" if r.get("message") else "")
+                     + f"; with it: {contact_text(with_it)}.")
+    return " ".join(texts) or None
+
+
+CAUSE_SENTENCES = (verdict_sentence, approximation_sentence,
+                   friction_sentence, sliding_sentence, direction_sentence,
+                   frequency_sentence, step_sentence, hydroelastic_sentence,
+                   convergence_sentence, joint_friction_sentence)
+
+
+def chatter_cause(summary, quick):
+    """The paragraph on the chatter: the sentences of CAUSE_SENTENCES, each
+    chosen by its rule on the figures of `summary` (a sentence whose runs
+    are missing is left out); quick runs say that they are a smoke test."""
+    sentences = [s for s in (f(summary) for f in CAUSE_SENTENCES) if s]
+    prefix = ("(Quick runs: a smoke test of the rules on "
+              f"{_window_text(summary)}, not a verdict.) " if quick else "")
+    return prefix + " ".join(sentences)
+
+
+def _figures(out_dir, figures, runs, desired_force_N):
     """Writes the figures; returns {name: file name}."""
     import matplotlib
     matplotlib.use("Agg")
@@ -725,7 +1034,7 @@ def _figures(out_dir, figures, runs):
             series = figures[key]["series"]
             ax.plot(series["direction_deg"], series["f_z_N"], ".", ms=1.5,
                     alpha=0.5)
-            ax.axhline(-10.0, color="k", lw=0.6, ls="--")
+            ax.axhline(desired_force_N, color="k", lw=0.6, ls="--")
             ax.set_ylabel(f"μ {key[4]:g}\nf_z [N]")
             ax.grid(alpha=0.3)
         axes[0, 0].set_title(f"{CHATTER_SCENARIO}: contact force against the "
@@ -737,8 +1046,8 @@ def _figures(out_dir, figures, runs):
                                             "force_vs_direction.png")
     configs = configurations(runs["ladder"])
     if configs:
-        names = ("force_std_N", "force_min_N", "force_mean_N",
-                 "contact_losses")
+        names = ("fraction_in_contact", "force_std_N", "force_min_N",
+                 "force_mean_N", "contact_losses")
         fig, axes = plt.subplots(len(names), 1, figsize=(8, 2.2 * len(names)),
                                  sharex=True, squeeze=False)
         for config, steps in configs.items():
