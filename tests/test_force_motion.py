@@ -299,19 +299,33 @@ def test_damping_and_approach_modes(model, trajectory, X_TS):
     np.testing.assert_array_equal(
         update.get_vector(controller.force_integral_state_index()).CopyToVector(),
         np.zeros(6))                                 # reset outside mode 2
-    # Mode 0: the ch. 4 law toward x_d moved by d along n = f_d/|f_d| = −Z.
+    # Mode 0: the ch. 4 law toward x_d moved by d along n = f_d/|f_d| = −Z,
+    # the offset moving at 10 mm/s once its ramp (2 m/s² from rest) is over.
     d = 0.002
     context = _context(controller, state, trajectory, mode=APPROACH, offset=d)
+    context.SetDiscreteState(controller.approach_time_state_index(), [0.1])
     p_d, R_d, xd_dot, xd_ddot = trajectory.pose_and_derivatives(2.3)
-    xd_dot = xd_dot + np.r_[0, 0, -0.01, 0, 0, 0]
+    n = np.r_[0, 0, -1.0, 0, 0, 0]
     F_0, _, _ = observer_based_control_law(
-        state, (p_d + [0, 0, -d], R_d, xd_dot, xd_ddot), XDOT_HAT, X_TILDE,
-        F_HAT, K_S, K_ND, K_I)
+        state, (p_d + [0, 0, -d], R_d, xd_dot + 0.01 * n, xd_ddot), XDOT_HAT,
+        X_TILDE, F_HAT, K_S, K_ND, K_I)
     np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
         context), F_0, rtol=1e-12, atol=1e-10)
     update = controller.EvalUniquePeriodicDiscreteUpdate(context)
     assert update.get_vector(controller.approach_offset_state_index())[0] == (
         pytest.approx(d + 0.01 * T, abs=1e-15))
+    assert update.get_vector(controller.approach_time_state_index())[0] == (
+        pytest.approx(0.1 + T, abs=1e-15))
+    # 2 ms into the approach: ḋ = a t_a = 4 mm/s, d̈ = a along n.
+    context.SetDiscreteState(controller.approach_time_state_index(), [0.002])
+    F_ramp, _, _ = observer_based_control_law(
+        state, (p_d + [0, 0, -d], R_d, xd_dot + 0.004 * n, xd_ddot + 2.0 * n),
+        XDOT_HAT, X_TILDE, F_HAT, K_S, K_ND, K_I)
+    np.testing.assert_allclose(controller.get_output_port_F_command().Eval(
+        context), F_ramp, rtol=1e-12, atol=1e-10)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    assert update.get_vector(controller.approach_offset_state_index())[0] == (
+        pytest.approx(d + 0.004 * T, abs=1e-15))
 
 
 def test_zero_error_at_rest_holds_gravity_and_selected_scales_it(model, X_TS):
@@ -411,6 +425,7 @@ def test_the_approach_follows_the_connected_desired_force(model, trajectory,
     d = 0.002
     context = _context(controller, state, trajectory, mode=APPROACH, offset=d,
                        f_d_W=F_D_W)
+    context.SetDiscreteState(controller.approach_time_state_index(), [0.1])
     p_d, R_d, xd_dot, xd_ddot = trajectory.pose_and_derivatives(2.3)
     shifted = approach_reference(trajectory.pose_and_derivatives(2.3),
                                  controller.parameters(), APPROACH, d, F_D_W)

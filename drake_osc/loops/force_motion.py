@@ -115,6 +115,8 @@ class ForceMotionController:
     damping_gain_per_s: K_d of (8.47) [1/s]. 100 /s: Λ̂ K_d ≈ 1.4 kN s/m along
       the PUMA's Z at the start pose (no K_d stabilizes the sampled damping
       loop in contact: drake_osc.analysis.force_loop).
+    approach_acceleration_m_per_s2: the approach's start from rest to its
+      speed (ForceMotionParameters: a velocity step reads as an impact).
     approach_speed_m_per_s, approach_max_travel_m: the approach before contact
       (mode 0, free motion: the ch. 4 law on every axis): the reference descends
       along f_d at this speed, at most this far. 10 mm/s: a guarded move whose
@@ -167,6 +169,7 @@ class ForceMotionController:
     damping_enabled: bool = False
     damping_gain_per_s: float = 100.0
     approach_speed_m_per_s: float = 0.01
+    approach_acceleration_m_per_s2: float = 2.0
     approach_max_travel_m: float = 0.05
     gravity_compensation: str = "full"
     sensor_feedforward: str = "cancel_contact"
@@ -213,6 +216,7 @@ class ForceMotionController:
             force_integral_limit_Ns=self.force_integral_limit_Ns,
             damping_gain_per_s=self.damping_gain_per_s,
             approach_speed_m_per_s=self.approach_speed_m_per_s,
+            approach_acceleration_m_per_s2=self.approach_acceleration_m_per_s2,
             approach_max_travel_m=self.approach_max_travel_m,
             gravity_compensation=self.gravity_compensation,
             sensor_feedforward=self.sensor_feedforward,

@@ -45,6 +45,7 @@ its velocity is biased and x̃ grows without bound (measured: x̃_z 53 mm after
 """
 
 import dataclasses as dc
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -86,6 +87,12 @@ class ForceMotionParameters:
     approach_speed_m_per_s, approach_max_travel_m: the approach (mode 0): the
       motion reference descends along f_d's direction at this speed, at most
       this far.
+    approach_acceleration_m_per_s2: the approach starts from rest and reaches
+      its speed at this constant acceleration (approach_speed): a velocity
+      step instead makes the motion law accelerate the tool so hard that
+      the F/T sensor reads its inertia above the impact threshold (measured:
+      at 100 mm/s the switch saw an impact at t = 3 ms, in the air). 2 m/s²:
+      the 0.5 kg tool then reads ≈ 1 N, a fifth of the 5 N threshold.
     gravity_compensation: "full": p̂ is compensated once, outside Ω; "selected":
       the literal Ω f*_motion of (8.2), which also scales p̂ (inside f*_motion)
       by σ.
@@ -109,6 +116,7 @@ class ForceMotionParameters:
     force_integral_limit_Ns: float
     damping_gain_per_s: float
     approach_speed_m_per_s: float
+    approach_acceleration_m_per_s2: float
     approach_max_travel_m: float
     gravity_compensation: str = "full"
     sensor_feedforward: str = "cancel_contact"
@@ -119,6 +127,7 @@ class ForceMotionParameters:
              sigma_M=(1.0, 1.0, 1.0), desired_force_W=(0.0, 0.0, -10.0),
              force_k_p=None, force_k_i=None, force_integral_limit_Ns=2.0,
              damping_gain_per_s=100.0, approach_speed_m_per_s=0.01,
+             approach_acceleration_m_per_s2=2.0,
              approach_max_travel_m=0.05, gravity_compensation="full",
              sensor_feedforward="cancel_contact", observer_force="total",
              owner="ParallelForceMotionController"):
@@ -150,6 +159,9 @@ class ForceMotionParameters:
                                            damping_gain_per_s),
             approach_speed_m_per_s=nonnegative("approach_speed_m_per_s",
                                                approach_speed_m_per_s),
+            approach_acceleration_m_per_s2=validation.finite_real(
+                f"{owner}.approach_acceleration_m_per_s2",
+                approach_acceleration_m_per_s2, above=0.0, units="m/s²"),
             approach_max_travel_m=nonnegative("approach_max_travel_m",
                                               approach_max_travel_m),
             gravity_compensation=validation.choice(
@@ -192,6 +204,7 @@ class ForceMotionCommand(NamedTuple):
     f_sensor_T: np.ndarray      # the environment's wrench on the tool, at E, in T
     e_force_W: np.ndarray       # f_d − f_contact in W
     approach_offset: float      # the approach offset d used [m]
+    approach_time: float        # t_a used: time since the approach started [s]
 
 
 def sensor_wrench_at_tool(F_S, R_WT, X_TS):
@@ -206,23 +219,36 @@ def sensor_wrench_at_tool(F_S, R_WT, X_TS):
     return wrench_T, rotate_wrench(R_WT, wrench_T)
 
 
-def _approach_velocity(params, mode, approach_offset):
-    moving = (mode == APPROACH and params.approach_speed_m_per_s > 0
-              and approach_offset < params.approach_max_travel_m)
-    return params.approach_speed_m_per_s if moving else 0.0
+def approach_speed(params, mode, approach_offset, approach_time):
+    """(ḋ, d̈) of the approach offset: ḋ = min(v, a t_a), d̈ = a while it
+    ramps, t_a the time since the approach started (v, a:
+    approach_speed_m_per_s, approach_acceleration_m_per_s2); (0, 0) out of
+    the approach or beyond approach_max_travel_m."""
+    v = params.approach_speed_m_per_s
+    if mode != APPROACH or v <= 0 or \
+            approach_offset >= params.approach_max_travel_m:
+        return 0.0, 0.0
+    a = params.approach_acceleration_m_per_s2
+    ramping = a * approach_time < v
+    return (a * approach_time, a) if ramping else (v, 0.0)
 
 
-def approach_reference(reference, params, mode, approach_offset, F_d_W):
+def approach_reference(reference, params, mode, approach_offset, F_d_W,
+                       approach_time=math.inf):
     """x_d shifted along n = approach_direction_W(F_d_W) by the approach offset
-    d: p_d + d n, ẋ_d + ḋ n with ḋ = approach speed while approaching (mode 0,
-    d below its maximum), else 0."""
+    d: p_d + d n, ẋ_d + ḋ n, ẍ_d + d̈ n, with (ḋ, d̈) = approach_speed (the
+    ramp from rest at t_a = approach_time, then the approach speed; 0 out of
+    the approach and beyond its maximum travel)."""
     n = approach_direction_W(F_d_W)
-    speed = _approach_velocity(params, mode, approach_offset)
+    speed, acceleration = approach_speed(params, mode, approach_offset,
+                                         approach_time)
     p, R, xdot, xddot = reference
     xdot = np.array(xdot, dtype=float)
     xdot[:3] += speed * n
+    xddot = np.array(xddot, dtype=float)
+    xddot[:3] += acceleration * n
     return OperationalReference(np.asarray(p) + approach_offset * n, R, xdot,
-                                np.asarray(xddot, dtype=float))
+                                xddot)
 
 
 def approach_restart_offset(state, reference, F_d_W):
@@ -238,7 +264,7 @@ def approach_restart_offset(state, reference, F_d_W):
 
 def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
                               mode, blend, force_integral_T, approach_offset,
-                              params, X_TS, F_d_W):
+                              params, X_TS, F_d_W, approach_time=math.inf):
     """The chapter 8 command at one tick, a ForceMotionCommand.
 
     T is the operational frame E (R_WT = state.R_WE); Ω, Ω̄ of (8.6), (8.9).
@@ -279,7 +305,8 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
                          f"{sorted(MODE_NAMES)}")
     R_WT = state.R_WE
     R_TW = R_WT.T
-    ref = approach_reference(reference, params, mode, approach_offset, F_d_W)
+    ref = approach_reference(reference, params, mode, approach_offset, F_d_W,
+                             approach_time)
     F_m, _, e = observer_based_control_law(
         state, ref, xdot_hat, x_tilde, f_hat, params.k_s, params.k_nd,
         params.k_i)
@@ -309,7 +336,8 @@ def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
     return ForceMotionCommand(
         F=F, Gamma=state.J.T @ F, e=e, F_motion_star=F_m, F_observer=F_observer,
         e_force_T=e_force_T, f_contact_W=-f_sensor_W, f_sensor_T=f_sensor_T,
-        e_force_W=F_d_W + f_sensor_W, approach_offset=approach_offset)
+        e_force_W=F_d_W + f_sensor_W, approach_offset=approach_offset,
+        approach_time=approach_time)
 
 
 def force_integral_step(integral_T, e_force_T, mode, params, time_step):
@@ -329,14 +357,16 @@ def force_integral_step(integral_T, e_force_T, mode, params, time_step):
                    -limit, limit)
 
 
-def approach_offset_step(offset, mode, params, time_step):
-    """d at t_k + T: d + T ḋ while approaching, capped at approach_max_travel_m;
-    held in contact (damping, force/motion control). (A return to the approach
-    restarts d at approach_restart_offset.)"""
+def approach_offset_step(offset, mode, params, time_step,
+                         approach_time=math.inf):
+    """d at t_k + T: d + T ḋ(t_a) while approaching (approach_speed), capped
+    at approach_max_travel_m; held in contact (damping, force/motion
+    control). (A return to the approach restarts d at
+    approach_restart_offset and t_a at 0.)"""
     if mode != APPROACH:
         return offset
-    return min(offset + time_step * params.approach_speed_m_per_s,
-               params.approach_max_travel_m)
+    speed, _ = approach_speed(params, mode, offset, approach_time)
+    return min(offset + time_step * speed, params.approach_max_travel_m)
 
 
 def sensor_pose_in_tool_frame(handles):
@@ -448,6 +478,8 @@ class ParallelForceMotionController(TaskSpaceController):
         self._offset_index = self.DeclareDiscreteState(1)
         self._previous_mode_index = self.DeclareDiscreteState(
             np.array([float(APPROACH)]))
+        # t_a: the time since the approach (re)started [s]
+        self._approach_time_index = self.DeclareDiscreteState(1)
 
         self.DeclareCommonOutputPorts()
         self._F_observer_port = self.DeclareVectorOutputPort(
@@ -497,6 +529,11 @@ class ParallelForceMotionController(TaskSpaceController):
         """Discrete-state group of the approach offset d [m]."""
         return self._offset_index
 
+    def approach_time_state_index(self):
+        """Discrete-state group of t_a, the time since the approach started
+        [s] (approach_speed)."""
+        return self._approach_time_index
+
     # The law.
     def _mode(self, context):
         value = float(self._mode_port.Eval(context)[0])
@@ -518,16 +555,19 @@ class ParallelForceMotionController(TaskSpaceController):
             self._offset_index).get_value()[0])
         previous = context.get_discrete_state(
             self._previous_mode_index).get_value()[0]
+        approach_time = float(context.get_discrete_state(
+            self._approach_time_index).get_value()[0])
         if mode == APPROACH and previous != APPROACH:
             offset = min(approach_restart_offset(state, reference, F_d_W),
                          self._params.approach_max_travel_m)
+            approach_time = 0.0
         return parallel_force_motion_law(
             state, reference, self.get_input_port_xdot_hat().Eval(context),
             self._x_tilde_port.Eval(context), self.EvalFHat(context),
             self._F_S_port.Eval(context), mode,
             float(self._blend_port.Eval(context)[0]),
             context.get_discrete_state(self._integral_index).get_value(),
-            offset, self._params, self._X_TS, F_d_W)
+            offset, self._params, self._X_TS, F_d_W, approach_time)
 
     def DoLatch(self, context, discrete_state, command, *, initializing):
         discrete_state.set_value(self._force_error_index, command.e_force_W)
@@ -539,5 +579,9 @@ class ParallelForceMotionController(TaskSpaceController):
             context.get_discrete_state(self._integral_index).get_value(),
             command.e_force_T, mode, self._params, self.time_step()))
         discrete_state.set_value(self._offset_index, [approach_offset_step(
-            command.approach_offset, mode, self._params, self.time_step())])
+            command.approach_offset, mode, self._params, self.time_step(),
+            command.approach_time)])
+        discrete_state.set_value(self._approach_time_index, [
+            command.approach_time + self.time_step()
+            if mode == APPROACH else 0.0])
         discrete_state.set_value(self._previous_mode_index, [float(mode)])
