@@ -133,6 +133,32 @@ def test_a_lost_contact_is_seen_through_the_tool_vibrating_in_the_air():
     assert np.all(modes[5:] == DAMPING)
 
 
+def test_rest_is_judged_on_the_low_passed_reading():
+    """Damping control's own contact oscillation (the sampled damping loop is
+    unstable in contact: 148 Hz, growing) keeps the raw reading from ever
+    resting in (2, 15] N; its low-passed level does rest there, and damping
+    ends at a tick where the tool touches. A bounce-off whose level decays
+    through the band with the raw reading at 0 never ends damping."""
+    k = np.arange(200)
+    oscillation = list(10.0 + 9.0 * np.exp(k / 300.0)
+                       * np.sin(2 * np.pi * 148.0 * T * k))
+    forces = [0.0] * 5 + [60.0] * 3 + oscillation    # impact at tick 5
+    modes, _ = _run(ImpactDampingSwitch(time_step=T), forces)
+    raw = np.array(oscillation)
+    assert np.any(raw < 2.0) and np.any(raw > 15.0)  # never a raw rest
+    entered = np.flatnonzero(modes == FORCE_MOTION)
+    assert entered.size and modes[-1] == FORCE_MOTION
+    first = entered[0]
+    assert first >= 5 + 30                           # rested 30 ms at least
+    assert forces[first] > 2.0                       # touching as it ends
+    # The bounce-off: 200 N for 20 ms (the level climbs above 15 N), then
+    # off the surface: the level decays through (2, 15] N for ~40 ms.
+    modes, _ = _run(ImpactDampingSwitch(time_step=T),
+                    [0.0] * 5 + [200.0] * 20 + [0.0] * 250)
+    assert not np.any(modes == FORCE_MOTION)
+    assert modes[-1] == APPROACH
+
+
 def test_rest_is_judged_against_the_desired_force():
     """|f_d| = 20 N (the f_d_W port): resting at 22 N ends damping (within
     |f_d| + 5 N), which would be a bounce for the default 10 N."""

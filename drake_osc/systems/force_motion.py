@@ -462,6 +462,14 @@ class ParallelForceMotionController(TaskSpaceController):
             raise ValueError(f"{owner}: X_TS must be a RigidTransform (the F/T "
                              "frame in the tool frame: "
                              "sensor_pose_in_tool_frame(handles))")
+        ramp_limit = parameters.approach_speed_m_per_s / self.time_step()
+        if 0.0 < ramp_limit < parameters.approach_acceleration_m_per_s2:
+            raise ValueError(
+                f"{owner}: approach_acceleration_m_per_s2 = "
+                f"{parameters.approach_acceleration_m_per_s2}: allowed at most "
+                f"approach_speed_m_per_s / time_step = {ramp_limit:g} m/s² "
+                "(the ramp to the approach speed lasts at least one tick; "
+                "that value is a velocity step)")
         self._params = parameters
         self._X_TS = RigidTransform(X_TS)
         self._default_F_d_W = parameters.desired_wrench_W()

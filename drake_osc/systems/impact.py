@@ -17,9 +17,20 @@ What the thesis fixes and what it leaves open (Sec. 8.4.1):
     (the approach) and after a lost contact; K and a.
 
 The rule, one switch per impact: damping starts on an impact, ends only while
-the tool rests on the surface (the F/T reading continuously above
+the tool rests on the surface (the low-passed F/T reading above
 in_contact_force_N and no higher than |f_d| + settle_band_N for
-settle_time_s), and the force law then comes in once through the sigmoid.
+settle_time_s, with no flight as long as that: raw readings at or below
+in_contact_force_N on settle_time_s consecutive ticks), and the force law
+then comes in once through the sigmoid. The rest is judged on the low-passed
+reading because damping control cannot itself quiet the raw one: the sampled
+damping loop is unstable in contact at any K_d (`drake-osc stability`: a
+148 Hz mode growing 0.85 % per tick), so a rule waiting for a quiet raw
+reading kept the tool in damping until it bounced off, approached again and
+re-impacted (measured on ch8_oc_damping: six approach-damping cycles in the
+first 1.7 s after the impact, 85.8 % in contact over 8 s; with the low-passed
+rest one switch per run and 98.5-99.1 % in contact, std 3.4-3.6 N, over
+four runs: `drake-osc run ch8_oc_damping --duration 8`, and with
+--set station.surface.height_m= the scenario's height + 2, −2, 4 µm).
 Ordinary force ripple in force/motion control never re-enters damping; a
 contact lost for lost_contact_time_s (in damping or in force/motion control:
 the low-passed reading below in_contact_force_N) returns to the approach,
@@ -66,11 +77,15 @@ class ImpactSwitchConfig:
       decides a lost contact: level += (1 − e^{−T/τ})(|f_S| − level). 20 ms
       attenuates the arm's ~25 Hz wrist mode 3×, and lets a 10 N contact's
       level fall below 2 N within 32 ms of leaving.
-    settle_band_N, settle_time_s: damping → force/motion control once
-      in_contact_force_N < |f_S| ≤ |f_d| + settle_band_N on every tick for
-      settle_time_s: the tool rests on the surface and the impact's bounces
-      (peaks far above |f_d|) are over. 5 N (half the task's force) for
-      30 ms (longer than a period of the tool's contact oscillation, so a
+    settle_band_N, settle_time_s: damping → force/motion control once the
+      low-passed |f_S| (the level of contact_filter_time_s) has been in
+      (in_contact_force_N, |f_d| + settle_band_N] on every tick for
+      settle_time_s, the tool never off the surface (raw |f_S| ≤
+      in_contact_force_N) for settle_time_s in that time: the tool rests on
+      the surface and the impact's bounces (peaks far above |f_d|) are over;
+      the flight condition keeps a level still decaying after a bounce-off
+      from ending damping in the air. 5 N (half the task's force)
+      for 30 ms (longer than a period of the tool's contact oscillation, so a
       quiet half-period between two bounces does not end damping). Below
       |f_d| is allowed: the force law brings the force to f_d through the
       sigmoid, and damping control (8.46) itself presses with only the motion
@@ -112,9 +127,10 @@ class ImpactSwitchConfig:
                 f"{self.contact_threshold_N}, or an impact could be detected "
                 "on a force that does not count as contact")
 
-    def settled(self, force_magnitude, desired_magnitude):
-        """One tick of the rest that ends damping: in contact, no bounce."""
-        return (self.in_contact_force_N < force_magnitude
+    def settled(self, level, desired_magnitude):
+        """One tick of the rest that ends damping: the low-passed |f_S| in
+        contact and no bounce."""
+        return (self.in_contact_force_N < level
                 <= desired_magnitude + self.settle_band_N)
 
     def in_contact(self, force_magnitude):
@@ -140,6 +156,7 @@ class SwitchMemory(NamedTuple):
     time_in_mode: float = 0.0     # [s] since the mode was entered (0 then)
     rest_time: float = 0.0        # [s] consecutive ticks settled (in DAMPING)
     air_time: float = 0.0         # [s] consecutive ticks out of contact
+    flight_time: float = 0.0      # [s] consecutive ticks of raw |f| ≤ in_contact
     contact_level_N: float = 0.0  # the low-passed |f_S|
 
 
@@ -153,7 +170,8 @@ def impact_switch_step(mode, memory, force_magnitude, desired_magnitude, config,
         DAMPING:      settled for settle_time                 → FORCE_MOTION
                       level ≤ in_contact for lost_contact_time → APPROACH
         FORCE_MOTION: level ≤ in_contact for lost_contact_time → APPROACH
-        settled: in_contact < |f| ≤ |f_d| + settle_band
+        settled: in_contact < level ≤ |f_d| + settle_band and flight <
+                 settle_time (flight: consecutive ticks of |f| ≤ in_contact)
         level: |f| low-passed (ImpactSwitchConfig.filtered_level)
 
     Entering a mode zeroes the timers (not the level, a measurement); blend =
@@ -167,9 +185,11 @@ def impact_switch_step(mode, memory, force_magnitude, desired_magnitude, config,
     level = config.filtered_level(memory.contact_level_N, force_magnitude,
                                   time_step)
     tolerance = 1e-6 * time_step
+    flight = (memory.flight_time + time_step
+              if not config.in_contact(force_magnitude) else 0.0)
     rest = (memory.rest_time + time_step
-            if mode == DAMPING and config.settled(force_magnitude,
-                                                  desired_magnitude) else 0.0)
+            if mode == DAMPING and config.settled(level, desired_magnitude)
+            and flight < config.settle_time_s - tolerance else 0.0)
     air = (memory.air_time + time_step
            if mode != APPROACH and not config.in_contact(level) else 0.0)
     new_mode = mode
@@ -181,7 +201,8 @@ def impact_switch_step(mode, memory, force_magnitude, desired_magnitude, config,
     elif mode == DAMPING and rest >= config.settle_time_s - tolerance:
         new_mode = FORCE_MOTION
     memory = (SwitchMemory(contact_level_N=level) if new_mode != mode else
-              SwitchMemory(memory.time_in_mode + time_step, rest, air, level))
+              SwitchMemory(memory.time_in_mode + time_step, rest, air, flight,
+                           level))
     blend = (sigmoid_weight(memory.time_in_mode, config.sigmoid_gain,
                             config.sigmoid_rate_per_s)
              if new_mode == FORCE_MOTION else 0.0)
@@ -193,8 +214,10 @@ class ImpactDampingSwitch(LeafSystem):
 
         |f| = |f_S| = |f_contact|   (the norm does not depend on the frame)
         APPROACH (0) → DAMPING (1)      when |f| > contact_threshold_N
-        DAMPING (1)  → FORCE_MOTION (2) when in_contact_force_N < |f| ≤
-                                         |f_d| + settle_band_N for settle_time_s
+        DAMPING (1)  → FORCE_MOTION (2) when in_contact_force_N < |f|
+                                         low-passed ≤ |f_d| + settle_band_N
+                                         for settle_time_s, without a flight
+                                         (|f| ≤ in_contact_force_N) as long
         DAMPING, FORCE_MOTION → APPROACH when |f| low-passed (τ =
                                          contact_filter_time_s) ≤
                                          in_contact_force_N for
