@@ -501,6 +501,12 @@ def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
     with pytest.raises(ValueError, match=owner + r"time_step = 0.0: allowed"):
         ParallelForceMotionController(time_step=0.0, parameters=_params(),
                                       X_TS=X_TS)
+    # A ramp shorter than a tick is a velocity step: refused by name.
+    with pytest.raises(ValueError, match=owner + r"approach_acceleration_m_per_s2"
+                       r" = 20.0: allowed at most .* = 10 m/s²"):
+        ParallelForceMotionController(
+            time_step=T, parameters=_params(approach_acceleration_m_per_s2=20.0),
+            X_TS=X_TS)
     with pytest.raises(ValueError, match="pose_and_derivatives"):
         TaskReferenceSource(object())
 

@@ -465,7 +465,7 @@ class ParallelForceMotionController(TaskSpaceController):
         ramp_limit = parameters.approach_speed_m_per_s / self.time_step()
         if 0.0 < ramp_limit < parameters.approach_acceleration_m_per_s2:
             raise ValueError(
-                f"{owner}: approach_acceleration_m_per_s2 = "
+                f"{owner}.approach_acceleration_m_per_s2 = "
                 f"{parameters.approach_acceleration_m_per_s2}: allowed at most "
                 f"approach_speed_m_per_s / time_step = {ramp_limit:g} m/s² "
                 "(the ramp to the approach speed lasts at least one tick; "
