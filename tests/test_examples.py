@@ -124,3 +124,21 @@ def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
     assert figures["orientation_max_abs_error_deg"] < 1.0
     normal = example.surface_normal(10.0)
     assert normal @ [0.0, 0.0, 1.0] == pytest.approx(np.cos(np.deg2rad(10.0)))
+
+
+def test_ch9_adaptation_study_rows_and_its_rule():
+    """The ch. 9 study runs a variant with its own wiring (f̂ to the observer
+    only) and one by configuration, and its judging rule is the issue's
+    four targets: a made-up row passes, and fails on each one alone."""
+    example = _load("ch9_adaptation_in_contact.py")
+    rows = example.run(duration=0.8, only=["thesis",
+                                           "fixed_truth_observer_only"])
+    assert [r["variant"] for r in rows] == ["thesis",
+                                            "fixed_truth_observer_only"]
+    assert all(r["status"] == "ok" for r in rows)
+    assert rows[1]["vis"] == pytest.approx(rows[1]["vis_true"])  # θ̂ = θ
+    good = {"in_contact": 0.97, "mean": -10.2, "std": 3.0, "min": -30.0}
+    assert example.meets_targets(good)
+    for key, bad in (("in_contact", 0.9), ("mean", -12.0), ("std", 6.0),
+                     ("min", -50.0)):
+        assert not example.meets_targets({**good, key: bad})

@@ -703,3 +703,131 @@ def test_observer_adapter_controller_loop_has_no_algebraic_loop(model,
     simulator.AdvanceTo(0.05)
     context = adapter.GetMyContextFromRoot(simulator.get_context())
     assert np.all(np.isfinite(adapter.get_output_port_f_hat().Eval(context)))
+
+
+# --- the motion-subspace error and the adaptation gate --------------------------
+
+import dataclasses  # noqa: E402
+
+from drake_osc.loops.wiring import with_controller_motion_axes  # noqa: E402
+from drake_osc.systems.friction_adapter import (  # noqa: E402
+    motion_subspace_projector)
+
+FORCE_ON_Z = [1.0, 1.0, 0.0, 1.0, 1.0, 1.0]  # ch. 9: sigma_FZ = 0.1 < 1
+
+
+def test_motion_subspace_projector_removes_the_force_axis(model):
+    """P_M = J^-1 S_M J: J P_M D_q is J D_q with its component along the
+    tool's force axis (T's z, here W's -z) removed, the rest unchanged; a
+    projection; the identity when every axis is motion-controlled."""
+    state = model.evaluate(Q)
+    P = motion_subspace_projector(state.J, state.J_inv, state.R_WE, FORCE_ON_Z)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    R = state.R_WE
+    n_W = R[:, 2]                                # T's z axis in W
+    D_x = state.J @ D_q
+    expected = D_x.copy()
+    expected[:3] -= n_W * (n_W @ D_x[:3])        # written out: minus the z part
+    np.testing.assert_allclose(state.J @ (P @ D_q), expected, atol=1e-15)
+    np.testing.assert_allclose(P @ P, P, atol=1e-12)
+    np.testing.assert_allclose(
+        motion_subspace_projector(state.J, state.J_inv, R, [1.0] * 6),
+        np.eye(6), atol=1e-12)
+
+
+def test_observed_step_with_the_motion_subspace_error(model):
+    """error_projection P: theta - K_ad W_j^T(qhd_-) (P D_q), in the law and
+    in the system (error_subspace "motion", one update)."""
+    state = model.evaluate(Q)
+    P = motion_subspace_projector(state.J, state.J_inv, state.R_WE, FORCE_ON_Z)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    W_previous = written_out_regressor(QDOT_HAT_PREVIOUS, QDOT_HAT_PREVIOUS)
+    expected = THETA_HAT - K_AD * (W_previous.T @ (P @ D_q))
+    np.testing.assert_allclose(observed_adaptation_step(
+        THETA_HAT, Q, Q_PREVIOUS, QDOT_HAT_PREVIOUS, K_ad=K_AD, decay=DECAY,
+        time_step=DT, freeze_speed=0.0, nonnegative=False,
+        error_projection=P), expected, rtol=1e-13)
+    config = FrictionAdaptationConfig(
+        K_ad=K_AD.tolist(), nonnegative=False, freeze_speed_rad_s=0.0,
+        error_subspace="motion", motion_axes_T=FORCE_ON_Z)
+    adapter = FrictionAdapter(config, time_step=DT)
+    context = _adapter_context(adapter, state)
+    adapter.SetPreviousSample(context, q=Q_PREVIOUS, qdot_hat=QDOT_HAT_PREVIOUS)
+    np.testing.assert_allclose(_updated_theta(adapter, context), expected,
+                               rtol=1e-12)
+    # "full" (the default) is (5.53) as printed, whatever motion_axes_T says.
+    full = FrictionAdapter(dataclasses.replace(config, error_subspace="full"),
+                           time_step=DT)
+    context = _adapter_context(full, state)
+    full.SetPreviousSample(context, q=Q_PREVIOUS, qdot_hat=QDOT_HAT_PREVIOUS)
+    np.testing.assert_allclose(_updated_theta(full, context),
+                               THETA_HAT - K_AD * (W_previous.T @ D_q),
+                               rtol=1e-13)
+
+
+@pytest.mark.parametrize("changes, match", [
+    (dict(error_subspace="force"), r"error_subspace = 'force'"),
+    (dict(motion_axes_T=[1.0, 1.0, 0.5, 1.0, 1.0, 1.0]),
+     r"motion_axes_T = \[1.0, 1.0, 0.5"),
+    (dict(motion_axes_T=[1.0] * 5), r"motion_axes_T"),
+    (dict(law="filtered", error_subspace="motion"),
+     r"error_subspace = 'motion' is not allowed with law 'filtered'"),
+])
+def test_bad_motion_subspace_config_names_the_field(changes, match):
+    with pytest.raises(ValueError, match=match):
+        FrictionAdaptationConfig(**changes).validate()
+
+
+def test_the_loop_takes_the_motion_axes_from_the_selection():
+    """with_controller_motion_axes: sigma = 1 axes of a force/motion
+    controller; unchanged for "full" or a controller without a selection;
+    a disagreeing value is an error naming the field."""
+    from drake_osc.systems.force_motion import ForceMotionParameters
+
+    class WithSelection:
+        def parameters(self):
+            return ForceMotionParameters.make(k_s=[1.0] * 6, k_nd=[1.0] * 6,
+                                              sigma_F=(1.0, 1.0, 0.1))
+
+    motion = FrictionAdaptationConfig(error_subspace="motion")
+    assert with_controller_motion_axes(
+        motion, WithSelection()).motion_axes_T == FORCE_ON_Z
+    assert with_controller_motion_axes(
+        FrictionAdaptationConfig(), WithSelection()).motion_axes_T == [1.0] * 6
+    assert with_controller_motion_axes(motion, object()) is motion
+    agreeing = dataclasses.replace(motion, motion_axes_T=FORCE_ON_Z)
+    assert with_controller_motion_axes(
+        agreeing, WithSelection()).motion_axes_T == FORCE_ON_Z
+    with pytest.raises(ValueError, match=r"motion_axes_T = .* disagrees"):
+        with_controller_motion_axes(
+            dataclasses.replace(motion, motion_axes_T=[0.0] + [1.0] * 5),
+            WithSelection())
+
+
+def test_adapt_gate_holds_theta_hat(model):
+    """adapt_input=True declares the optional `adapt` input: 0 holds
+    theta_hat (the previous sample still advances), 1 or unconnected adapts;
+    without it the ports are those of the law."""
+    config = FrictionAdaptationConfig(K_ad=K_AD.tolist(), nonnegative=False,
+                                      freeze_speed_rad_s=0.0)
+    assert FrictionAdapter(config, time_step=DT).get_input_port_adapt() is None
+    adapter = FrictionAdapter(config, time_step=DT, adapt_input=True)
+    assert _names(adapter, "input") == EXPECTED_INPUTS["observed"] + ["adapt"]
+    state = model.evaluate(Q)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    adapted = THETA_HAT - K_AD * (written_out_regressor(
+        QDOT_HAT_PREVIOUS, QDOT_HAT_PREVIOUS).T @ D_q)
+    for gate, expected in ((None, adapted), (1.0, adapted), (0.0, THETA_HAT)):
+        context = _adapter_context(adapter, state)
+        adapter.SetPreviousSample(context, q=Q_PREVIOUS,
+                                  qdot_hat=QDOT_HAT_PREVIOUS)
+        if gate is not None:
+            adapter.get_input_port_adapt().FixValue(context, [gate])
+        values = adapter.EvalUniquePeriodicDiscreteUpdate(context)
+        np.testing.assert_allclose(
+            values.get_vector(adapter.theta_hat_state_index()).value(),
+            expected, rtol=1e-13)
+        np.testing.assert_array_equal(
+            values.get_vector(adapter.q_previous_state_index()).value(), Q)
+    with pytest.raises(ValueError, match="adapt_input"):
+        FrictionAdapter(config, time_step=DT, adapt_input="yes")

@@ -249,7 +249,13 @@ def attach_observer_friction_adapter(builder, parts, systems, friction):
     "observer" and a "controller" that both take `f_hat`: q_measured, opspace
     and observer.qdot_hat feed the adapter, its f_hat feeds the observer
     (5.2)/(7.2)/(9.2) and the controller (5.24)/(7.16). Returns `systems` with
-    the adapter and its logged outputs added."""
+    the adapter and its logged outputs added.
+
+    With friction.error_subspace "motion" and a controller with a selection
+    (ParallelForceMotionController, ch. 9), the adapter's motion_axes_T are
+    the controller's axes with sigma = 1 (1 - parameters().force_axes()); a
+    friction.motion_axes_T given otherwise than all ones must equal them."""
+    friction = with_controller_motion_axes(friction, systems["controller"])
     systems = add_friction_adapter(builder, systems, parts, friction)
     adapter, observer = systems["friction_adapter"], systems["observer"]
     builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
@@ -259,3 +265,25 @@ def attach_observer_friction_adapter(builder, parts, systems, friction):
     builder.Connect(adapter.get_output_port_f_hat(),
                     observer.get_input_port_f_hat())
     return systems
+
+
+def with_controller_motion_axes(friction, controller):
+    """`friction` (a FrictionAdaptationConfig) with motion_axes_T from
+    `controller`'s selection, as attach_observer_friction_adapter uses it:
+    unchanged for error_subspace "full" or a controller without a selection
+    (no parameters().force_axes())."""
+    if friction.error_subspace != "motion":
+        return friction
+    parameters = getattr(controller, "parameters", None)
+    force_axes = getattr(parameters() if callable(parameters) else None,
+                         "force_axes", None)
+    if force_axes is None:
+        return friction
+    axes = (1.0 - np.asarray(force_axes(), dtype=float)).tolist()
+    given = [float(value) for value in friction.motion_axes_T]
+    if given != [1.0] * len(given) and given != axes:
+        raise ValueError(
+            f"controller.friction.motion_axes_T = {given} disagrees with the "
+            f"controller's selection (sigma = 1 on {axes}); leave it out (the "
+            "loop sets it from sigma_F, sigma_M) or give those values")
+    return dataclasses.replace(friction, motion_axes_T=axes)

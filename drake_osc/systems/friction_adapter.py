@@ -93,11 +93,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from drake_osc.common import thesis, validation
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
+from drake_osc.math.task_specification import motion_selection
 from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
 NUM_JOINTS = 6
 NUM_PARAMETERS = 3 * NUM_JOINTS
 LAWS = ("observed", "filtered", "desired")
+ERROR_SUBSPACES = ("full", "motion")
 
 DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
 
@@ -190,13 +192,30 @@ def _finish(theta_hat, increment, speed, freeze_speed, nonnegative):
     return theta_next
 
 
+def motion_subspace_projector(J, J_inv, R_WT, motion_axes_T):
+    """P_M = J^-1 S_M J (6 x 6): a joint displacement D_q keeps only the
+    Cartesian components J D_q along the motion-controlled axes.
+
+        S_M = blockdiag(R_WT M_F R_TW, R_WT M_M R_TW),  M = diag(motion_axes_T)
+
+    motion_axes_T: 6 values in {0, 1} [x y z phix phiy phiz] of the tool frame
+    T (= E, R_WT = R_WE): 1 on the axes under motion control (sigma = 1), 0 on
+    those with a force-control share (sigma < 1). S_M is Omega of (8.6) with
+    sigma replaced by that mask, so it is a projection (S_M^2 = S_M) and so is
+    P_M. All ones: P_M = I, (5.53) unchanged."""
+    mask = np.asarray(motion_axes_T, dtype=float)
+    return np.asarray(J_inv) @ motion_selection(mask[:3], mask[3:], R_WT) \
+        @ np.asarray(J)
+
+
 # ---------------------------------------------------------------------------
 # The three laws, one tick each.
 # ---------------------------------------------------------------------------
 
 def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
                              K_ad, decay, time_step,
-                             freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True):
+                             freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
+                             error_projection=None):
     """theta_hat(t) by (5.53), chapter 5, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt
@@ -208,17 +227,20 @@ def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
     Freeze (joint j not adapted while |qhd_j(t - dt)| < freeze_speed) and
     clipping at 0 (nonnegative) as in the module doc. The sign is (5.15)'s,
     derived there. It is desired_adaptation_step with qhd in the viscous
-    column too.
+    column too. error_projection: None, or a 6 x 6 P applied to the error,
+    D_q -> P D_q (motion_subspace_projector: the motion-subspace error of
+    FrictionAdaptationConfig.error_subspace = "motion").
     """
     return desired_adaptation_step(
         theta_hat, q, q_previous, qdot_hat_previous, qdot_hat_previous,
         K_ad=K_ad, decay=decay, time_step=time_step, freeze_speed=freeze_speed,
-        nonnegative=nonnegative)
+        nonnegative=nonnegative, error_projection=error_projection)
 
 
 def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
                             qdot_desired_previous, *, K_ad, decay, time_step,
-                            freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True):
+                            freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
+                            error_projection=None):
     """theta_hat(t) by (7.43), chapter 7, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt                  (as (5.53))
@@ -228,13 +250,15 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
     qdot_desired_previous: qd_d(t - dt) = J^-1(q) xd_d [rad/s], the desired
     joint velocity (the viscous column); qdot_hat_previous: the observer's
     qhd(t - dt) (the sign columns and D_q). Joint j is frozen while
-    |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments as
-    observed_adaptation_step.
+    |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments (and
+    error_projection: D_q -> P D_q) as observed_adaptation_step.
     """
     qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
     qdot_d_prev = np.asarray(qdot_desired_previous, dtype=float)
     D_q = (np.asarray(q, dtype=float) - np.asarray(q_previous, dtype=float)
            - qdot_prev * time_step)
+    if error_projection is not None:
+        D_q = np.asarray(error_projection) @ D_q
     increment = -K_ad * _regressor_transpose_times(qdot_d_prev, qdot_prev, decay,
                                                    D_q)
     return _finish(theta_hat, increment, qdot_d_prev, freeze_speed, nonnegative)
@@ -309,6 +333,21 @@ class FrictionAdaptationConfig:
     """False: theta_hat stays theta_hat_initial (the "no compensation" twin with
     the same wiring: with zero theta_hat_initial, f_hat = 0)."""
 
+    error_subspace: str = "full"
+    """"full": D_q of (5.53)/(7.43) as printed; "motion" (laws observed and
+    desired): D_q -> P_M D_q, P_M = J^-1 S_M J, S_M keeping the Cartesian
+    components of J D_q along motion_axes_T only (motion_subspace_projector):
+    the candidate remedy for a contact's constraint read as friction along
+    the force axis. Measured on ch9_adaptive it does not help
+    (examples/ch9_adaptation_in_contact.py, variant motion_subspace)."""
+
+    motion_axes_T: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0] * NUM_JOINTS)
+    """error_subspace "motion": 6 values in {0, 1} [x y z phix phiy phiz] of
+    the tool frame T, 1 = motion-controlled (sigma = 1). In a
+    ForceMotionController loop the wiring sets them from Sigma_F, Sigma_M
+    (a value given there must agree)."""
+
     def validate(self):
         """Raises ValueError naming the field, the value and what is allowed."""
         owner = "FrictionAdaptationConfig"
@@ -327,6 +366,20 @@ class FrictionAdaptationConfig:
         validation.finite_real(f"{owner}.freeze_speed_rad_s",
                                self.freeze_speed_rad_s, at_least=0.0,
                                units="rad/s")
+        validation.choice(f"{owner}.error_subspace", self.error_subspace,
+                          ERROR_SUBSPACES)
+        axes = validation.real_vector(f"{owner}.motion_axes_T",
+                                      self.motion_axes_T, NUM_JOINTS,
+                                      at_least=0.0, at_most=1.0)
+        if not np.all((axes == 0.0) | (axes == 1.0)):
+            raise ValueError(f"{owner}.motion_axes_T = {list(self.motion_axes_T)}"
+                             ": allowed 6 values, each 0 (force share) or 1 "
+                             "(motion-controlled)")
+        if self.error_subspace == "motion" and self.law == "filtered":
+            raise ValueError(f"{owner}.error_subspace = 'motion' is not allowed "
+                             "with law 'filtered'; use 'full' (the projection "
+                             "is of the observer's D_q, laws 'observed' and "
+                             "'desired')")
 
 
 def thesis_adaptation_config(law):
@@ -409,7 +462,8 @@ class FrictionAdapter(LeafSystem):
     Set* methods.
     """
 
-    def __init__(self, config: FrictionAdaptationConfig, *, time_step):
+    def __init__(self, config: FrictionAdaptationConfig, *, time_step,
+                 adapt_input=False):
         super().__init__()
         owner = "FrictionAdapter"
         if not isinstance(config, FrictionAdaptationConfig):
@@ -428,6 +482,8 @@ class FrictionAdapter(LeafSystem):
         self._nonnegative = config.nonnegative
         self._enabled = config.enabled
         self._theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
+        self._motion_axes_T = (np.asarray(config.motion_axes_T, dtype=float)
+                               if config.error_subspace == "motion" else None)
 
         # Inputs: only those of the law.
         uses_observer = law in ("observed", "desired")
@@ -448,6 +504,9 @@ class FrictionAdapter(LeafSystem):
             if law == "filtered" else None)
         self._xdot_d_port = (None if law == "observed"
                              else self.DeclareVectorInputPort("xdot_d", 6))
+        validation.boolean(f"{owner}.adapt_input", adapt_input)
+        self._adapt_port = (self.DeclareVectorInputPort("adapt", 1)
+                            if adapt_input else None)
 
         # State.
         self._theta_index = self.DeclareDiscreteState(self._theta_initial)
@@ -516,6 +575,11 @@ class FrictionAdapter(LeafSystem):
     def get_input_port_xdot_d(self):
         """Laws desired and filtered (None for observed): the desired twist."""
         return self._xdot_d_port
+
+    def get_input_port_adapt(self):
+        """The gate (adapt_input=True, else None): > 0.5 adapts at this tick,
+        else theta_hat is held; unconnected: adapt at every tick."""
+        return self._adapt_port
 
     def get_output_port_theta_hat(self):
         return self._theta_port
@@ -605,14 +669,23 @@ class FrictionAdapter(LeafSystem):
             discrete_state.set_value(self._qdot_desired_previous_index,
                                      self._desired_joint_velocity(context, state))
 
+    def _adapting(self, context):
+        """config.enabled and the optional `adapt` gate (unconnected: open)."""
+        if not self._enabled:
+            return False
+        gate = self._adapt_port
+        return (gate is None or not gate.HasValue(context)
+                or float(gate.Eval(context)[0]) > 0.5)
+
     def _Update(self, context, discrete_state):
         theta = context.get_discrete_state(self._theta_index).value()
         law = self._law
+        adapting = self._adapting(context)
         options = dict(K_ad=self._K_ad, decay=self._decay,
                        time_step=self._time_step, freeze_speed=self._freeze,
                        nonnegative=self._nonnegative)
         if law == "filtered":
-            if self._enabled:
+            if adapting:
                 state = self._opspace(context)
                 X_WEd = self._X_WEd_port.Eval(context)
                 qdot_f = self._qdot_filtered_port.Eval(context)
@@ -630,14 +703,17 @@ class FrictionAdapter(LeafSystem):
         xd = context.get_discrete_state()
         q_previous = xd.get_vector(self._q_previous_index).value()
         qdot_hat_previous = xd.get_vector(self._qdot_hat_previous_index).value()
+        if self._motion_axes_T is not None:
+            options["error_projection"] = motion_subspace_projector(
+                state.J, state.J_inv, state.R_WE, self._motion_axes_T)
         if law == "observed":
-            if self._enabled:
+            if adapting:
                 theta = observed_adaptation_step(theta, q, q_previous,
                                                  qdot_hat_previous, **options)
         else:
             qdot_desired_previous = xd.get_vector(
                 self._qdot_desired_previous_index).value()
-            if self._enabled:
+            if adapting:
                 theta = desired_adaptation_step(
                     theta, q, q_previous, qdot_hat_previous,
                     qdot_desired_previous, **options)

@@ -1,0 +1,433 @@
+"""Why the ch. 5 friction adaptation disturbs the ch. 9 contact, and a remedy.
+
+ch9_adaptive is ch8_oc_damping plus the friction adaptation (5.53) feeding
+f̂ = J⁻ᵀ W_j(q̂̇) θ̂ into the observer (9.2) and the motion law (9.5). This
+study runs one variant per hypothesis, each a change of ch9_adaptive (or
+ch8_oc_damping, the reference) made with the scenario's `key=value`
+overrides or, where no configuration expresses it, by a different wiring of
+the friction adapter (the `gate` and `f_hat_to` of a Variant: the loop is
+built with attach_friction_variant in place of
+wiring.attach_observer_friction_adapter), and prints one row per variant:
+
+    in contact %, mean, std, min [N]   the true normal contact force from
+                                       1 s after the impact to the end
+                                       (metrics.contact_force_figures)
+    losses, to approach                contact losses; switch returns to the
+                                       approach after the impact
+    vis, c+s [N m s/rad, N m]          θ̂'s viscous sum and Coulomb + static
+                                       sum over the six joints at the end,
+                                       and the truth's (Table 5.2)
+    corr                               correlation of τ̂_f with the true
+                                       friction torque (cheat.friction_torque),
+                                       joints 1–3 averaged, same window
+    drift [N m/s]                      |Δθ̂| of the Coulomb + static blocks
+                                       over the last 2 s, per second
+    x̃_z rms [µm]                       the observer's position error along
+                                       the force-controlled axis, same window
+
+The judging rule, fixed before any remedy was run (the issue's targets for
+ch9_adaptive, 15 s run, from 1 s after the impact): in contact ≥ 95 %,
+|mean + 10 N| ≤ 1.5 N, std ≤ 5 N, min ≥ −44 N; all four. The last column
+says whether a row meets them (rows of shorter runs are screening only).
+
+Run:  python examples/ch9_adaptation_in_contact.py --duration 8
+      python examples/ch9_adaptation_in_contact.py --only thesis motion_subspace
+"""
+
+import argparse
+import contextlib
+import dataclasses
+import typing
+from unittest import mock
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import MatrixGain
+
+from drake_osc.loops import force_motion as force_motion_loop
+from drake_osc.loops import wiring
+from drake_osc.loops.runner import run as run_scenario
+from drake_osc.loops.scenario import load_scenario
+from drake_osc.systems.friction_adapter import FrictionAdapter
+from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
+from drake_osc.systems.reference_source import connect_reference
+
+SCENARIO = "ch9_adaptive"
+REFERENCE_SCENARIO = "ch8_oc_damping"
+# The issue's targets (the judging rule, see the module docstring).
+TARGETS = {"fraction_in_contact": 0.95, "mean_error_N": 1.5, "std_N": 5.0,
+           "min_N": -44.0}
+DRIFT_WINDOW_S = 2.0
+REPLICATE_STEP_M = 2e-6  # 2 µm: the impact moves by ~0.2 ms
+GATES = ("not_damping", "force_motion", "until_impact")
+F_HAT_CONSUMERS = ("observer", "controller")
+
+
+@dataclasses.dataclass(frozen=True)
+class Variant:
+    """One row: `overrides` of `scenario`, and the adapter's wiring.
+
+    gate: None (adapt at every tick), "not_damping" (hold θ̂ while the
+      switch is in damping), "force_motion" (adapt only in force/motion
+      mode), "until_impact" (adapt until the switch first leaves the
+      approach, then hold θ̂ for good).
+    f_hat_to: which of "observer" (9.2) and "controller" (9.5) get f̂.
+    theta_hat_initial_truth: start θ̂ at the truth (Table 5.2).
+    true_velocity: the adapter's velocity input is the truth plant's joint
+      velocity (cheat.state), not q̂̇: with the adaptation off, f̂ is then
+      the exact model friction J⁻ᵀ W_j(q̇) θ (a diagnostic, not a controller).
+    """
+    name: str
+    what: str
+    overrides: tuple = ()
+    scenario: str = SCENARIO
+    gate: typing.Optional[str] = None
+    f_hat_to: tuple = F_HAT_CONSUMERS
+    theta_hat_initial_truth: bool = False
+    true_velocity: bool = False
+
+    def needs_own_wiring(self):
+        return (self.gate is not None or self.true_velocity
+                or tuple(self.f_hat_to) != F_HAT_CONSUMERS)
+
+
+MOTION = "controller.friction.error_subspace=motion"
+FROZEN = "controller.friction.enabled=false"
+VARIANTS = (
+    Variant("ch8", "ch8_oc_damping: no friction adaptation",
+            scenario=REFERENCE_SCENARIO),
+    Variant("thesis", "ch9_adaptive as printed: (5.53), K_ad = 500"),
+    Variant("off_zero", "adaptation off, θ̂ = 0 (f̂ = 0: ch. 8 with the "
+            "adapter wired)", (FROZEN,)),
+    Variant("fixed_truth", "adaptation off, θ̂ = the true θ", (FROZEN,),
+            theta_hat_initial_truth=True),
+    Variant("truth_start", "(5.53) from θ̂(0) = the true θ",
+            theta_hat_initial_truth=True),
+    Variant("truth_start_motion", "motion-subspace D_q from θ̂(0) = the "
+            "true θ", (MOTION,), theta_hat_initial_truth=True),
+    Variant("fixed_truth_true_velocity", "adaptation off, θ̂ = the true θ, "
+            "f̂ from the TRUE joint velocity (diagnostic)", (FROZEN,),
+            theta_hat_initial_truth=True, true_velocity=True),
+    Variant("fixed_truth_observer_only", "adaptation off, θ̂ = the true θ, "
+            "f̂ in the observer only (the arm uncompensated, as ch. 8)",
+            (FROZEN,), theta_hat_initial_truth=True, f_hat_to=("observer",)),
+    Variant("fixed_truth_motion_law_only", "adaptation off, θ̂ = the true "
+            "θ, f̂ in the motion law only (the observer as ch. 8's)",
+            (FROZEN,), theta_hat_initial_truth=True,
+            f_hat_to=("controller",)),
+    Variant("K_ad_50", "(5.53), K_ad = 50", ("controller.friction.K_ad=[50]",)),
+    Variant("motion_subspace", "D_q → J⁻¹ S_M J D_q: the force axis' "
+            "component removed", (MOTION,)),
+    Variant("hold_in_damping", "(5.53), θ̂ held while in damping",
+            gate="not_damping"),
+    Variant("force_motion_only", "(5.53) only in force/motion mode",
+            gate="force_motion"),
+    Variant("frozen_at_impact", "(5.53) until the impact, θ̂ held after",
+            gate="until_impact"),
+    Variant("f_hat_observer_only", "(5.53), f̂ in the observer only",
+            f_hat_to=("observer",)),
+    Variant("f_hat_motion_law_only", "(5.53), f̂ in the motion law only",
+            f_hat_to=("controller",)),
+    Variant("motion_subspace_hold", "motion-subspace D_q, θ̂ held in damping",
+            (MOTION,), gate="not_damping"),
+)
+
+
+class AdaptationGate(LeafSystem):
+    """gate = 1 while the friction adapter may adapt, from the impact
+    switch's mode (a Variant's `gate` rule):
+
+        not_damping: mode ≠ damping;  force_motion: mode = force/motion;
+        until_impact: mode = approach and never left it before.
+
+    State: left_approach (1), set at each tick once mode ≠ approach. The
+    gate is direct feedthrough of `mode` (the switch's state): the adapter's
+    update at t_k sees the mode of t_k."""
+
+    def __init__(self, rule, *, time_step):
+        super().__init__()
+        if rule not in GATES:
+            raise ValueError(f"gate = {rule!r}: allowed {GATES}")
+        self._rule = rule
+        self._mode = self.DeclareVectorInputPort("mode", 1)
+        self._left = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=time_step, offset_sec=0.0, update=self._Update)
+        self.DeclareVectorOutputPort("gate", 1, self._Calc)
+
+    def _mode_value(self, context):
+        return round(float(self._mode.Eval(context)[0]))
+
+    def _Update(self, context, discrete_state):
+        left = context.get_discrete_state(self._left).get_value()[0]
+        discrete_state.set_value(self._left, [float(
+            left > 0.5 or self._mode_value(context) != APPROACH)])
+
+    def _Calc(self, context, output: BasicVector):
+        mode = self._mode_value(context)
+        if self._rule == "not_damping":
+            open_ = mode != DAMPING
+        elif self._rule == "force_motion":
+            open_ = mode == FORCE_MOTION
+        else:
+            open_ = (mode == APPROACH and context.get_discrete_state(
+                self._left).get_value()[0] < 0.5)
+        output.SetFromVector([float(open_)])
+
+
+def attach_friction_variant(variant):
+    """An attach_observer_friction_adapter for `variant`: the library's
+    wiring but for the gate (the adapter's `adapt` input fed by an
+    AdaptationGate of the impact switch's mode) and the consumers of f̂."""
+    def attach(builder, parts, systems, friction):
+        friction = wiring.with_controller_motion_axes(friction,
+                                                      systems["controller"])
+        time_step = parts.control_period()
+        adapter = builder.AddNamedSystem("friction_adapter", FrictionAdapter(
+            friction, time_step=time_step,
+            adapt_input=variant.gate is not None))
+        station = parts.station.diagram
+        builder.Connect(systems["opspace"].get_output_port_opspace(),
+                        adapter.get_input_port_opspace())
+        connect_reference(builder, systems["task_reference"], adapter)
+        builder.Connect(station.GetOutputPort("q_measured"),
+                        adapter.get_input_port_q_measured())
+        if variant.true_velocity:
+            n = parts.control_plant.num_positions()
+            velocity = builder.AddNamedSystem("true_joint_velocity", MatrixGain(
+                np.hstack([np.zeros((n, n)), np.eye(n)])))
+            builder.Connect(station.GetOutputPort("cheat.state"),
+                            velocity.get_input_port())
+            builder.Connect(velocity.get_output_port(),
+                            adapter.get_input_port_qdot_hat())
+        else:
+            builder.Connect(systems["observer"].get_output_port_qdot_hat(),
+                            adapter.get_input_port_qdot_hat())
+        for consumer in variant.f_hat_to:
+            builder.Connect(adapter.get_output_port_f_hat(),
+                            systems[consumer].get_input_port_f_hat())
+        if variant.gate is not None:
+            gate = builder.AddNamedSystem("adaptation_gate", AdaptationGate(
+                variant.gate, time_step=time_step))
+            builder.Connect(systems["impact_switch"].get_output_port_mode(),
+                            gate.get_input_port(0))
+            builder.Connect(gate.get_output_port(0),
+                            adapter.get_input_port_adapt())
+        systems["friction_adapter"] = adapter
+        systems["logged_outputs"]["friction_adapter"] = [
+            "theta_hat", "tau_f_hat", "f_hat"]
+        systems["friction_parameter_estimate"] = wiring.THETA_HAT_LOG
+        systems["friction_torque_estimate"] = wiring.TAU_F_HAT_LOG
+        return systems
+    return attach
+
+
+def true_theta(scenario):
+    """θ = [τ_vis; τ_cou; τ_sti] (5.14) of the scenario's truth plant."""
+    station = scenario.station
+    params = station.friction.resolve(station.robot_description())
+    return np.concatenate([params.viscous, params.coulomb, params.static])
+
+
+NO_DAMPING = "controller.damping_enabled=false"
+
+
+def scenario_of(variant, duration, extra=()):
+    overrides = list(variant.overrides) + [f"duration_s={duration!r}"]
+    overrides += list(extra)
+    if variant.theta_hat_initial_truth:
+        theta = true_theta(load_scenario(variant.scenario))
+        overrides.append("controller.friction.theta_hat_initial="
+                         f"{[float(x) for x in theta]}")
+    return load_scenario(variant.scenario, overrides)
+
+
+def replicate_overrides(variant, replicate):
+    """The overrides of replicate k: the surface raised by
+    REPLICATE_STEP_M x (0, 1, -1, 2, -2, ...)[k] (k = 0: as configured). The
+    impact makes the run chaotic (two runs of one scenario may even differ
+    from the impact on, see the README of this study), so a variant is judged
+    over replicates whose impact differs by a fraction of a tick."""
+    if replicate == 0:
+        return ()
+    step = (replicate + 1) // 2 * (1 if replicate % 2 else -1)
+    height = load_scenario(variant.scenario).station.surface.height_m
+    return (f"station.surface.height_m={height + step * REPLICATE_STEP_M!r}",)
+
+
+def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True):
+    """Simulates replicate `replicate` of `variant` for `duration` s (and
+    writes the run to out_dir, if given); damping=False: without the damping
+    control on impact (controller.damping_enabled = false, the switch goes
+    from the approach to force/motion control through the sigmoid). Returns
+    its RunResult."""
+    extra = replicate_overrides(variant, replicate)
+    if not damping:
+        extra += (NO_DAMPING,)
+    scenario = scenario_of(variant, duration, extra)
+    wiring_context = (mock.patch.object(
+        force_motion_loop, "attach_observer_friction_adapter",
+        attach_friction_variant(variant)) if variant.needs_own_wiring()
+        else contextlib.nullcontext())
+    with wiring_context:
+        return run_scenario(scenario, name=variant.name, out_dir=out_dir)
+
+
+def meets_targets(row):
+    """The judging rule (TARGETS) on one row's contact figures."""
+    return (row["in_contact"] is not None
+            and row["in_contact"] >= TARGETS["fraction_in_contact"]
+            and abs(row["mean"] + 10.0) <= TARGETS["mean_error_N"]
+            and row["std"] <= TARGETS["std_N"]
+            and row["min"] >= TARGETS["min_N"])
+
+
+def row_figures(variant, result):
+    """The row of one run (see the module docstring)."""
+    metrics, logs = result.metrics, result.logs
+    row = {"variant": variant.name, "what": variant.what,
+           "status": metrics["status"],
+           "in_contact": metrics.get("fraction_in_contact"),
+           "mean": metrics.get("force_mean_N"),
+           "std": metrics.get("force_std_N"),
+           "min": metrics.get("force_min_N"),
+           "losses": metrics.get("contact_losses")}
+    t_impact = metrics.get("impact_time_s")
+    t_mode, mode = logs["impact_switch.mode"]
+    after = t_mode >= (t_impact if t_impact is not None else np.inf)
+    entering = np.flatnonzero(np.diff(mode[0]) != 0) + 1
+    row["to_approach"] = int(np.sum(after[entering]
+                                    & (mode[0, entering] == APPROACH)))
+    true = metrics["friction_theta_true"]
+    row["vis_true"] = float(np.sum(true["viscous_Nms_per_rad"]))
+    row["cs_true"] = float(np.sum(true["coulomb_Nm"]) + np.sum(true["static_Nm"]))
+    t_x, x_tilde = logs["observer.x_tilde"]
+    window = t_x >= (t_impact + 1.0 if t_impact is not None else np.inf)
+    row["x_tilde_z_rms_um"] = (float(1e6 * np.sqrt(np.mean(
+        x_tilde[2, window] ** 2))) if np.any(window) else None)
+    for key in ("vis", "cs", "corr", "drift"):
+        row[key] = None
+    if "friction_adapter.theta_hat" in logs:
+        t_theta, theta = logs["friction_adapter.theta_hat"]
+        n = theta.shape[0] // 3
+        row["vis"] = float(np.sum(theta[:n, -1]))
+        row["cs"] = float(np.sum(theta[n:, -1]))
+        back = np.searchsorted(t_theta, t_theta[-1] - DRIFT_WINDOW_S)
+        row["drift"] = float(np.sum(np.abs(theta[n:, -1] - theta[n:, back]))
+                             / max(t_theta[-1] - t_theta[back], 1e-9))
+        t_tau, tau_hat = logs["friction_adapter.tau_f_hat"]
+        _, tau_true = logs["cheat.friction_torque"]
+        k = min(tau_hat.shape[1], tau_true.shape[1])
+        mask = window[:k]
+        if np.count_nonzero(mask) > 2:
+            row["corr"] = float(np.mean([np.corrcoef(
+                tau_hat[j, :k][mask], tau_true[j, :k][mask])[0, 1]
+                for j in range(3)]))
+    row["meets_targets"] = meets_targets(row)
+    return row
+
+
+def study(duration=8.0, only=None, replicates=1, progress=None, *,
+          damping=True):
+    """Runs the variants (all, or the names in `only`) for `duration` s each,
+    `replicates` times (replicate_overrides), with or without the damping
+    control on impact (run_variant); returns their rows (row_figures, with
+    "replicate" and "damping"), in VARIANTS order."""
+    names = [v.name for v in VARIANTS]
+    unknown = set(only or ()) - set(names)
+    if unknown:
+        raise ValueError(f"unknown variants {sorted(unknown)}; known: "
+                         f"{', '.join(names)}")
+    rows = []
+    for variant in VARIANTS:
+        if only and variant.name not in only:
+            continue
+        for replicate in range(replicates):
+            row = row_figures(variant, run_variant(
+                variant, duration, replicate, damping=damping))
+            row["replicate"], row["damping"] = replicate, damping
+            if not damping:
+                row["variant"] += "/nd"
+            rows.append(row)
+            if progress is not None:
+                progress(row)
+    return rows
+
+
+def run(duration=8.0, only=None, replicates=1, damping=True):
+    """The study's rows (study), for a script or a test."""
+    return study(duration, only, replicates, damping=damping)
+
+
+def summary_row(rows):
+    """Mean and range over the replicates of one variant's rows."""
+    def stats(key, scale=1.0):
+        values = [r[key] * scale for r in rows if r[key] is not None]
+        return (f"{np.mean(values):.1f} [{min(values):.1f}, {max(values):.1f}]"
+                if values else "—")
+    passed = sum(bool(r["meets_targets"]) for r in rows)
+    return (f"{rows[0]['variant']:22s} over {len(rows)}: contact% "
+            f"{stats('in_contact', 100)}, std {stats('std')}, min "
+            f"{stats('min')}, losses {stats('losses')}; meets the targets "
+            f"{passed}/{len(rows)}")
+
+
+def _number(value, spec):
+    """`value` in `spec`; "—" when absent, "inf" past 1e6 (a diverged run)."""
+    if value is None:
+        return "—"
+    if not np.isfinite(value) or abs(value) > 1e6:
+        return "inf"
+    return format(value, spec)
+
+
+HEADER = (f"{'variant':22s} {'contact%':>8s} {'mean':>6s} {'std':>5s} "
+          f"{'min':>6s} {'loss':>4s} {'→app':>4s} {'vis/true':>10s} "
+          f"{'c+s/true':>11s} {'corr':>5s} {'drift':>5s} {'x̃_z':>6s} ok")
+
+
+def format_row(row):
+    contact = (None if row["in_contact"] is None else 100 * row["in_contact"])
+    vis = f"{_number(row['vis'], '.2f')}/{row['vis_true']:.1f}"
+    cs = f"{_number(row['cs'], '.1f')}/{row['cs_true']:.1f}"
+    return (f"{row['variant']:22s} {_number(contact, '8.1f')} "
+            f"{_number(row['mean'], '6.2f')} {_number(row['std'], '5.2f')} "
+            f"{_number(row['min'], '6.1f')} {_number(row['losses'], '4d')} "
+            f"{row['to_approach']:4d} {vis:>10s} {cs:>11s} "
+            f"{_number(row['corr'], '5.2f')} {_number(row['drift'], '5.2f')} "
+            f"{_number(row['x_tilde_z_rms_um'], '6.0f')} "
+            f"{'yes' if row['meets_targets'] else 'no'}"
+            + ("" if row["status"] == "ok" else f"  [{row['status']}]"))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=8.0,
+                        help="simulated seconds per variant (default 8)")
+    parser.add_argument("--only", nargs="+", metavar="VARIANT",
+                        help="run only these variants: "
+                             + ", ".join(v.name for v in VARIANTS))
+    parser.add_argument("--replicates", type=int, default=1,
+                        help="runs per variant, the surface moved by "
+                             f"{REPLICATE_STEP_M * 1e6:g} µm steps (default 1)")
+    parser.add_argument("--damping", choices=("on", "off", "both"),
+                        default="on",
+                        help="the damping control on impact: as in the "
+                             "scenarios (on), without it (off: rows "
+                             "'<variant>/nd'), or both")
+    args = parser.parse_args()
+    print(HEADER, flush=True)
+    rows = []
+    for damping in {"on": (True,), "off": (False,),
+                    "both": (True, False)}[args.damping]:
+        rows += study(args.duration, args.only, args.replicates,
+                      progress=lambda row: print(format_row(row), flush=True),
+                      damping=damping)
+    if args.replicates > 1:
+        print()
+        for name in dict.fromkeys(r["variant"] for r in rows):
+            print(summary_row([r for r in rows if r["variant"] == name]))
+
+
+if __name__ == "__main__":
+    main()
