@@ -61,6 +61,9 @@ def test_replay_renders_the_scene_offline(chromium, tmp_path):
 
 
 def test_the_harness_sees_errors_and_network_requests(chromium):
+    """Errors are seen, and every request off the machine is blocked and
+    listed: the page's own (an image) and a script's (fetch fails). What the
+    harness controls, not navigator.onLine, which the browser reports."""
     page = ("data:text/html,<img src='http://example.invalid/x.png'>"
             "<script>console.error('boom'); undefined_function();</script>")
     with HeadlessChromium(chromium, width=320, height=240) as browser:
@@ -69,7 +72,12 @@ def test_the_harness_sees_errors_and_network_requests(chromium):
         assert any("boom" in e for e in browser.errors), browser.errors
         assert any("undefined_function" in e for e in browser.errors)
         assert browser.blocked == ["http://example.invalid/x.png"]
-        assert browser.evaluate("navigator.onLine") is False
+        fetched = browser.evaluate(
+            "fetch('http://example.invalid/y.json')"
+            ".then(() => 'loaded', () => 'failed')")
+        assert fetched == "failed"
+        assert browser.blocked == ["http://example.invalid/x.png",
+                                   "http://example.invalid/y.json"]
 
 
 def test_the_screenshot_command_shows_the_live_view_and_the_replay(
