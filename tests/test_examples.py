@@ -65,21 +65,20 @@ def test_unit_test_example_passes():
 
 
 def _contact_scenario_missing():
-    """Why the ch. 8 scenario cannot be used yet, or None."""
+    """Why the shipped ch. 8 scenario cannot be used, or None."""
     if "ch8_oc_damping" not in scenario_names():
-        return "ch8_oc_damping is not listed by `drake-osc list` yet"
+        return "ch8_oc_damping is not listed by `drake-osc list`"
     try:
         load_scenario("ch8_oc_damping")
     except ScenarioError as e:
-        return f"ch8_oc_damping does not load yet: {str(e)[:160]}"
+        return f"ch8_oc_damping does not load: {e}"
     return None
 
 
 def test_contact_task_example(tmp_path):
+    # A shipped scenario that does not load is a bug: fail, do not skip.
     missing = _contact_scenario_missing()
-    if missing:
-        pytest.skip(f"needs the ch. 8 contact scenario (contact_loop's "
-                    f"ForceMotionController in scenario.py): {missing}")
+    assert missing is None, missing
     example = _load("contact_task.py")
     metrics = example.run(gap_mm=5.0, force_N=12.0, duration=3.0,
                           out_dir=str(tmp_path))

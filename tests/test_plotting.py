@@ -142,7 +142,7 @@ def test_saved_scenario_reads_back_equal(tmp_path, name):
 
     try:
         scenario = load_scenario(name, ["duration_s=0.25"])
-    except ScenarioError as e:  # a controller not registered in scenario.py yet
-        pytest.skip(f"{name} does not load: {str(e)[:120]}")
+    except ScenarioError as e:  # a shipped scenario that does not load: a bug
+        pytest.fail(f"shipped scenario {name} does not load: {e}")
     path = save_scenario(scenario, str(tmp_path))
     assert load_scenario(path) == scenario
