@@ -46,6 +46,8 @@ import shlex
 import signal
 import sys
 
+from drake_osc.experiments import NAMES as EXPERIMENT_NAMES
+
 EXIT_BAD_INPUT = 2
 EXIT_EXPERIMENT_FAILED = 1
 
@@ -85,8 +87,9 @@ def _parser():
     run.add_argument("--realtime", action="store_true",
                      help="pace the simulation at real time")
     experiment = commands.add_parser(
-        "experiment", help="reproduce one of the thesis' experiments")
-    experiment.add_argument("name", help="experiment name (see `experiment --help`)")
+        "experiment", help="reproduce one of the thesis' experiments",
+        epilog="experiments: " + ", ".join(EXPERIMENT_NAMES))
+    experiment.add_argument("name", help="one of the experiments below")
     experiment.add_argument("--quick", action="store_true",
                             help="short runs (smoke test; not for comparison)")
     experiment.add_argument("--out", default=None,

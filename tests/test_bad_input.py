@@ -34,6 +34,8 @@ RUN_CASES = [
     ("unknown scenario", ["run", "ch99_nothing", "--out", OUT], ["ch99_nothing", "known"]),
     ("missing file", ["run", "{tmp}/missing.yaml", "--out", OUT], ["missing.yaml", "not found"]),
     ("directory as file", ["run", "{tmp}/dir.yaml", "--out", OUT], ["dir.yaml"]),
+    ("empty file", ["run", "{tmp}/empty.yaml", "--out", OUT], ["empty.yaml", "empty", "mapping"]),
+    ("comments only", ["run", "{tmp}/comments.yaml", "--out", OUT], ["comments.yaml", "empty"]),
     ("unknown top key", _run(*_set("durations=1")), ["durations", "unknown field"]),
     ("unknown nested key", _run(*_set("station.payload.mass=1")), ["station.payload.mass", "unknown field"]),
     ("unknown controller key", _run(*_set("controller.kp=[1,1,1,1,1,1]")), ["controller.kp", "unknown field"]),
@@ -180,6 +182,8 @@ OTHER_CASES = [
 def workspace(tmp_path):
     """Files and directories the cases point to."""
     (tmp_path / "dir.yaml").mkdir()
+    (tmp_path / "empty.yaml").write_text("")
+    (tmp_path / "comments.yaml").write_text("# a scenario to be written\n")
     (tmp_path / "a_file").write_text("not a directory\n")
     (tmp_path / "empty_dir").mkdir()
     for name in ("corrupt_log", "corrupt_metrics", "empty_log"):

@@ -26,6 +26,17 @@ def test_list_names_every_scenario_file():
     assert "reference_ideal" in result.stdout.split()
 
 
+def test_experiment_help_lists_every_experiment():
+    """`experiment --help` names every experiment of the registry, in its
+    order (drake_osc.experiments.NAMES, the registry's keys)."""
+    from drake_osc.experiments.registry import EXPERIMENTS
+
+    result = _cli("experiment", "--help")
+    assert result.returncode == 0
+    listed = result.stdout.split("experiments:", 1)[1].replace(",", " ").split()
+    assert listed == list(EXPERIMENTS)
+
+
 @pytest.mark.parametrize("name", scenario_names())
 def test_every_scenario_loads(name):
     scenario = load_scenario(name)

@@ -89,7 +89,9 @@ def read_yaml_file(path):
         raise YamlInputError(f"{path}: {e.strerror}") from None
     data = parse_yaml_text(text, path)
     if data is None:
-        return {}
+        raise YamlInputError(f"{path}: empty (no YAML document); allowed a "
+                             "mapping of scenario fields, e.g. 'controller: "
+                             "!ObserverController {...}'")
     if not isinstance(data, dict):
         raise YamlInputError(f"{path}: {_shown(data)}: allowed a mapping of "
                              "scenario fields")

@@ -14,35 +14,13 @@ thesis' own published values (drake_osc.common.thesis), labelled as such.
 `--quick` shortens every run (for CI and smoke tests); its numbers are marked
 "quick" in the report and are not the ones to compare with the thesis.
 
-A new experiment is a new module and a new line here.
+A new experiment is a new module and its name in
+drake_osc.experiments.NAMES.
 """
 
-from drake_osc.experiments import (
-    contact_compliance,
-    contact_convergence,
-    contact_modes,
-    contact_tables,
-    friction_ch5,
-    friction_ch6,
-    friction_ch7,
-    gain_vibration,
-    impact_map,
-    tracking_tables,
-    velocity_estimators,
-    velocity_quality,
-)
+import importlib
 
-EXPERIMENTS = {
-    "tracking_tables": tracking_tables.run,
-    "velocity_quality": velocity_quality.run,
-    "gain_vibration": gain_vibration.run,
-    "contact_tables": contact_tables.run,
-    "contact_convergence": contact_convergence.run,
-    "contact_compliance": contact_compliance.run,
-    "impact_map": impact_map.run,
-    "contact_modes": contact_modes.run,
-    "friction_ch5": friction_ch5.run,
-    "friction_ch6": friction_ch6.run,
-    "friction_ch7": friction_ch7.run,
-    "velocity_estimators": velocity_estimators.run,
-}
+from drake_osc.experiments import NAMES
+
+EXPERIMENTS = {name: importlib.import_module(f"drake_osc.experiments.{name}").run
+               for name in NAMES}
