@@ -89,6 +89,13 @@ class Scenario:
             self.station.validate()
             validation.finite_real("log_period_s", self.log_period_s,
                                    at_least=self.station.plant_time_step_s,
+                                   units="s, from the plant step to the duration")
+            validation.finite_real(
+                "duration_s", self.duration_s, at_least=self.log_period_s,
+                units="s, at least log_period_s (>= the plant step): a run "
+                      "logs one sample at least")
+            validation.finite_real("log_period_s", self.log_period_s,
+                                   at_least=self.station.plant_time_step_s,
                                    at_most=self.duration_s,
                                    units="s, from the plant step to the duration")
             self.trajectory.validate()

@@ -66,6 +66,15 @@ DEFAULT_INITIAL_Q = list(PUMA560.initial_q_rad)
 
 CONTACT_APPROXIMATIONS = ("sap", "tamsi", "similar", "lagged")
 SURFACE_CONTACT_MODELS = ("point", "hydroelastic")
+# Upper bounds of the station's physical magnitudes: far beyond any real set-up,
+# below the values whose products overflow inside Drake (a payload of 1e308 kg
+# aborted in SetPositions(); the bounds make such input an error that names the
+# field). A payload of 1000 kg is 400x the PUMA 560's rated 2.5 kg; 1e12 N/m is
+# 1e5x the Hertz stiffness of the steel tip on aluminium at 10 N; 1e13 Pa is
+# 50x steel's Young's modulus.
+MAX_PAYLOAD_KG = 1e3
+MAX_STIFFNESS_N_PER_M = 1e12
+MAX_HYDROELASTIC_MODULUS_PA = 1e13
 # station.surface.contact_model -> MultibodyPlantConfig.contact_model
 PLANT_CONTACT_MODELS = {"point": "point",
                         "hydroelastic": "hydroelastic_with_fallback"}
@@ -355,7 +364,7 @@ class StationConfig:
         if sensor.axial_stiffness_N_per_m is not None:
             validation.finite_real("station.force_sensor.axial_stiffness_N_per_m",
                                    sensor.axial_stiffness_N_per_m, above=0.0,
-                                   units="N/m")
+                                   at_most=MAX_STIFFNESS_N_PER_M, units="N/m")
         validation.finite_real("station.force_sensor.axial_damping_N_s_per_m",
                                sensor.axial_damping_N_s_per_m, at_least=0.0,
                                units="N s/m")
@@ -375,7 +384,7 @@ class StationConfig:
                              f"{robot.name} has no model generator; allowed "
                              "only nominal factors and rigid drives")
         validation.finite_real("station.payload.mass_kg", self.payload.mass_kg,
-                               at_least=0.0, units="kg")
+                               at_least=0.0, at_most=MAX_PAYLOAD_KG, units="kg")
         validation.real_vector("station.payload.p_TC_m", self.payload.p_TC_m, 3,
                                units="m")
         surface = self.surface
@@ -391,7 +400,7 @@ class StationConfig:
             validation.boolean("station.surface.legs", surface.legs)
             validation.finite_real("station.surface.stiffness_N_per_m",
                                    surface.stiffness_N_per_m, above=0.0,
-                                   units="N/m")
+                                   at_most=MAX_STIFFNESS_N_PER_M, units="N/m")
             for name in ("dissipation_s_per_m", "friction_coefficient"):
                 validation.finite_real(f"station.surface.{name}",
                                        getattr(surface, name), at_least=0.0)
@@ -399,6 +408,7 @@ class StationConfig:
                               surface.contact_model, SURFACE_CONTACT_MODELS)
             validation.finite_real("station.surface.hydroelastic_modulus_Pa",
                                    surface.hydroelastic_modulus_Pa, above=0.0,
+                                   at_most=MAX_HYDROELASTIC_MODULUS_PA,
                                    units="Pa")
             validation.finite_real(
                 "station.surface.hydroelastic_resolution_hint_m",
@@ -412,7 +422,7 @@ class StationConfig:
                 validation.finite_real(
                     "station.surface.tip_point_stiffness_N_per_m",
                     surface.tip_point_stiffness_N_per_m, above=0.0,
-                    units="N/m")
+                    at_most=MAX_STIFFNESS_N_PER_M, units="N/m")
 
 
 def make_control_plant(robot=PUMA560):
