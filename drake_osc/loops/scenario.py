@@ -94,10 +94,6 @@ class Scenario:
                 "duration_s", self.duration_s, at_least=self.log_period_s,
                 units="s, at least log_period_s (>= the plant step): a run "
                       "logs one sample at least")
-            validation.finite_real("log_period_s", self.log_period_s,
-                                   at_least=self.station.plant_time_step_s,
-                                   at_most=self.duration_s,
-                                   units="s, from the plant step to the duration")
             self.trajectory.validate()
             self.task_frame.validate()
             self.controller.validate()
