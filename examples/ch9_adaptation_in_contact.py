@@ -48,9 +48,7 @@ from drake_osc.loops import force_motion as force_motion_loop
 from drake_osc.loops import wiring
 from drake_osc.loops.runner import run as run_scenario
 from drake_osc.loops.scenario import load_scenario
-from drake_osc.systems.friction_adapter import FrictionAdapter
 from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
-from drake_osc.systems.reference_source import connect_reference
 
 SCENARIO = "ch9_adaptive"
 REFERENCE_SCENARIO = "ch8_oc_damping"
@@ -182,14 +180,11 @@ def attach_friction_variant(variant):
     def attach(builder, parts, systems, friction):
         friction = wiring.with_controller_motion_axes(friction,
                                                       systems["controller"])
-        time_step = parts.control_period()
-        adapter = builder.AddNamedSystem("friction_adapter", FrictionAdapter(
-            friction, time_step=time_step,
-            adapt_input=variant.gate is not None))
+        systems = wiring.add_friction_adapter(
+            builder, systems, parts, friction,
+            adapt_input=variant.gate is not None, f_hat_to=variant.f_hat_to)
+        adapter = systems["friction_adapter"]
         station = parts.station.diagram
-        builder.Connect(systems["opspace"].get_output_port_opspace(),
-                        adapter.get_input_port_opspace())
-        connect_reference(builder, systems["task_reference"], adapter)
         builder.Connect(station.GetOutputPort("q_measured"),
                         adapter.get_input_port_q_measured())
         if variant.true_velocity:
@@ -203,21 +198,13 @@ def attach_friction_variant(variant):
         else:
             builder.Connect(systems["observer"].get_output_port_qdot_hat(),
                             adapter.get_input_port_qdot_hat())
-        for consumer in variant.f_hat_to:
-            builder.Connect(adapter.get_output_port_f_hat(),
-                            systems[consumer].get_input_port_f_hat())
         if variant.gate is not None:
             gate = builder.AddNamedSystem("adaptation_gate", AdaptationGate(
-                variant.gate, time_step=time_step))
+                variant.gate, time_step=parts.control_period()))
             builder.Connect(systems["impact_switch"].get_output_port_mode(),
                             gate.get_input_port(0))
             builder.Connect(gate.get_output_port(0),
                             adapter.get_input_port_adapt())
-        systems["friction_adapter"] = adapter
-        systems["logged_outputs"]["friction_adapter"] = [
-            "theta_hat", "tau_f_hat", "f_hat"]
-        systems["friction_parameter_estimate"] = wiring.THETA_HAT_LOG
-        systems["friction_torque_estimate"] = wiring.TAU_F_HAT_LOG
         return systems
     return attach
 

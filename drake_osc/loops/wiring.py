@@ -222,20 +222,23 @@ def check_friction_config(config, allowed_laws, tag):
         raise ValueError(f"controller.friction: {e}") from e
 
 
-def add_friction_adapter(builder, systems, parts, config):
-    """Adds "friction_adapter" (a FrictionAdapter with `config`) fed by
-    systems["opspace"] and, for the laws that need them, the task reference
-    (systems["task_reference"]); its f_hat feeds systems["controller"].
-    Returns `systems` with the adapter, its logged outputs and the names of
-    the logged friction estimates added (the wiring of its velocity input is
-    the caller's)."""
+def add_friction_adapter(builder, systems, parts, config, *,
+                         adapt_input=False, f_hat_to=("controller",)):
+    """Adds "friction_adapter" (a FrictionAdapter with `config`, and its
+    optional `adapt` gate input if adapt_input) fed by systems["opspace"]
+    and, for the laws that need them, the task reference
+    (systems["task_reference"]); its f_hat feeds the systems named in
+    f_hat_to (systems["controller"] by default). Returns `systems` with the
+    adapter, its logged outputs and the names of the logged friction
+    estimates added (the wiring of its velocity input is the caller's)."""
     adapter = builder.AddNamedSystem("friction_adapter", FrictionAdapter(
-        config, time_step=parts.control_period()))
+        config, time_step=parts.control_period(), adapt_input=adapt_input))
     builder.Connect(systems["opspace"].get_output_port_opspace(),
                     adapter.get_input_port_opspace())
     connect_reference(builder, systems["task_reference"], adapter)
-    builder.Connect(adapter.get_output_port_f_hat(),
-                    systems["controller"].get_input_port_f_hat())
+    for consumer in f_hat_to:
+        builder.Connect(adapter.get_output_port_f_hat(),
+                        systems[consumer].get_input_port_f_hat())
     systems["friction_adapter"] = adapter
     systems["logged_outputs"]["friction_adapter"] = ["theta_hat", "tau_f_hat",
                                                      "f_hat"]
@@ -256,14 +259,13 @@ def attach_observer_friction_adapter(builder, parts, systems, friction):
     the controller's axes with sigma = 1 (1 - parameters().force_axes()); a
     friction.motion_axes_T given otherwise than all ones must equal them."""
     friction = with_controller_motion_axes(friction, systems["controller"])
-    systems = add_friction_adapter(builder, systems, parts, friction)
-    adapter, observer = systems["friction_adapter"], systems["observer"]
+    systems = add_friction_adapter(builder, systems, parts, friction,
+                                   f_hat_to=("controller", "observer"))
+    adapter = systems["friction_adapter"]
     builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
                     adapter.get_input_port_q_measured())
-    builder.Connect(observer.get_output_port_qdot_hat(),
+    builder.Connect(systems["observer"].get_output_port_qdot_hat(),
                     adapter.get_input_port_qdot_hat())
-    builder.Connect(adapter.get_output_port_f_hat(),
-                    observer.get_input_port_f_hat())
     return systems
 
 

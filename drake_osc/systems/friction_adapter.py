@@ -703,7 +703,7 @@ class FrictionAdapter(LeafSystem):
         xd = context.get_discrete_state()
         q_previous = xd.get_vector(self._q_previous_index).value()
         qdot_hat_previous = xd.get_vector(self._qdot_hat_previous_index).value()
-        if self._motion_axes_T is not None:
+        if adapting and self._motion_axes_T is not None:
             options["error_projection"] = motion_subspace_projector(
                 state.J, state.J_inv, state.R_WE, self._motion_axes_T)
         if law == "observed":
