@@ -23,6 +23,7 @@ from drake_osc.systems.friction_adapter import (
     FrictionAdaptationConfig,
     FrictionAdapter,
     adaptation_gain_vector,
+    standstill_sign,
     desired_adaptation_step,
     filtered_adaptation_step,
     friction_estimate,
@@ -57,12 +58,13 @@ def sgn(x):
     return np.array([1.0 if v > 0 else (-1.0 if v < 0 else 0.0) for v in x])
 
 
-def written_out_regressor(qdot_viscous, qdot_sign):
-    """(7.10) / (5.13) entry by entry."""
+def written_out_regressor(qdot_viscous, qdot_sign, band=0.0):
+    """(7.10) / (5.13) entry by entry; the sign columns 0 where |qdot_sign|
+    <= band (> 0: FrictionAdaptationConfig.sign_standstill_rad_s)."""
     n = len(qdot_sign)
     W = np.zeros((n, 3 * n))
     for j in range(n):
-        s = sgn([qdot_sign[j]])[0]
+        s = sgn([qdot_sign[j]])[0] if abs(qdot_sign[j]) > band else 0.0
         W[j, j] = qdot_viscous[j]
         W[j, n + j] = s
         W[j, 2 * n + j] = s * math.exp(-DECAY * qdot_sign[j] ** 2)
@@ -91,6 +93,34 @@ def test_regressors_and_estimates():
     tau = RNG.normal(size=6)
     np.testing.assert_allclose(operational_friction(np.linalg.inv(J), tau),
                                np.linalg.solve(J.T, tau), rtol=1e-10)  # (5.20)
+
+
+def test_standstill_band_zeroes_the_sign_columns_only():
+    qdot = np.array([0.5, -0.02, 0.0, 0.03, -0.2, 0.019])
+    np.testing.assert_array_equal(standstill_sign(qdot), sgn(qdot))
+    np.testing.assert_array_equal(standstill_sign(qdot, 0.02),
+                                  [1.0, 0.0, 0.0, 1.0, -1.0, 0.0])
+    qdot_d = np.array([0.4, -1.0, 0.1, 1.9, 0.02, 0.0])
+    np.testing.assert_allclose(
+        mixed_friction_regressor(qdot, qdot_d, DECAY, sign_standstill=0.05),
+        written_out_regressor(qdot, qdot_d, band=0.05), rtol=1e-15)
+    # The viscous column keeps its own velocity; the sign columns take
+    # qdot_sign (sign_velocity "desired") within the band.
+    np.testing.assert_allclose(
+        friction_estimate(THETA_HAT, qdot, DECAY, qdot_sign=qdot_d,
+                          sign_standstill=0.05),
+        written_out_regressor(qdot, qdot_d, band=0.05) @ THETA_HAT,
+        rtol=1e-14)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    W = written_out_regressor(QDOT_HAT_PREVIOUS, QDOT_DESIRED_PREVIOUS,
+                              band=0.07)
+    assert 0 < np.count_nonzero(W[:, 6:12]) < 6  # the band masks some joints
+    np.testing.assert_allclose(
+        observed_adaptation_step(
+            THETA_HAT, Q, Q_PREVIOUS, QDOT_HAT_PREVIOUS, K_ad=K_AD,
+            decay=DECAY, time_step=DT, freeze_speed=0.0, nonnegative=False,
+            qdot_sign_previous=QDOT_DESIRED_PREVIOUS, sign_standstill=0.07),
+        THETA_HAT - K_AD * (W.T @ D_q), rtol=1e-13)
 
 
 def test_observed_step_is_5_53():
@@ -348,6 +378,10 @@ def test_freeze_stops_the_standstill_drift_of_remark_13():
     (dict(freeze_speed_rad_s=-1e-3),
      r"freeze_speed_rad_s = -0.001: allowed one finite number >= 0"),
     (dict(nonnegative=1), r"nonnegative = 1: allowed true or false"),
+    (dict(sign_velocity="observed"),
+     r"sign_velocity = 'observed'.*'law', 'desired'"),
+    (dict(sign_standstill_rad_s=-0.01),
+     r"sign_standstill_rad_s = -0.01: allowed one finite number >= 0"),
     (dict(enabled="yes"), r"enabled = 'yes': allowed true or false"),
 ])
 def test_bad_config_names_the_field(changes, match):
@@ -540,6 +574,48 @@ def test_system_desired_update_and_outputs(model, trajectory):
     tau = written_out_regressor(qdot_d, QDOT_HAT) @ THETA_HAT          # (7.11)
     np.testing.assert_allclose(
         adapter.get_output_port_tau_f_hat().Eval(context), tau, rtol=1e-9)
+
+
+def test_system_sign_at_the_desired_velocity(model, trajectory):
+    """law observed with sign_velocity desired and a standstill band: the
+    sign columns at qd_d = J^-1 xd_d (0 within the band), in the update (the
+    previous tick's qd_d) and in tau_f_hat (this tick's); the viscous
+    column and D_q stay (5.53)'s."""
+    band = 0.07
+    config = FrictionAdaptationConfig(
+        K_ad=K_AD.tolist(), nonnegative=False, freeze_speed_rad_s=0.0,
+        sign_velocity="desired", sign_standstill_rad_s=band)
+    adapter = FrictionAdapter(config, time_step=DT)
+    assert adapter.get_input_port_xdot_d() is not None
+    xdot_d_index = adapter.get_input_port_xdot_d().get_index()
+    assert adapter.HasDirectFeedthrough(
+        xdot_d_index, adapter.get_output_port_tau_f_hat().get_index())
+    state = model.evaluate(Q)
+    t = 3.0
+    context = _adapter_context(adapter, state, t=t,
+                               reference=trajectory.pose_and_derivatives(t))
+    with pytest.raises(ValueError, match="qdot_desired is required"):
+        adapter.SetPreviousSample(context, q=Q_PREVIOUS,
+                                  qdot_hat=QDOT_HAT_PREVIOUS)
+    adapter.SetPreviousSample(context, q=Q_PREVIOUS, qdot_hat=QDOT_HAT_PREVIOUS,
+                              qdot_desired=QDOT_DESIRED_PREVIOUS)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    W_previous = written_out_regressor(QDOT_HAT_PREVIOUS,
+                                       QDOT_DESIRED_PREVIOUS, band=band)
+    values = adapter.EvalUniquePeriodicDiscreteUpdate(context)
+    np.testing.assert_allclose(
+        values.get_vector(adapter.theta_hat_state_index()).value(),
+        THETA_HAT - K_AD * (W_previous.T @ D_q), rtol=1e-13)
+    qdot_d = np.linalg.solve(state.J, trajectory.pose_and_derivatives(t)[2])
+    np.testing.assert_allclose(
+        values.get_vector(adapter.qdot_desired_previous_state_index()).value(),
+        qdot_d, rtol=1e-9, atol=1e-12)
+    tau = written_out_regressor(QDOT_HAT, qdot_d, band=band) @ THETA_HAT
+    np.testing.assert_allclose(
+        adapter.get_output_port_tau_f_hat().Eval(context), tau, rtol=1e-9)
+    # With the printed sign (the law's q̂̇) the estimate differs.
+    assert not np.allclose(tau, written_out_regressor(QDOT_HAT, QDOT_HAT)
+                           @ THETA_HAT)
 
 
 def test_system_filtered_update(model, trajectory):

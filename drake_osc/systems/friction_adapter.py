@@ -99,6 +99,8 @@ from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 NUM_JOINTS = 6
 NUM_PARAMETERS = 3 * NUM_JOINTS
 LAWS = ("observed", "filtered", "desired")
+# FrictionAdaptationConfig.sign_velocity: the law's own velocity, or qd_d.
+SIGN_VELOCITIES = ("law", "desired")
 ERROR_SUBSPACES = ("full", "motion")
 
 DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
@@ -108,43 +110,60 @@ DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
 # Regressor, estimate, gains.
 # ---------------------------------------------------------------------------
 
-def _columns(qdot_viscous, qdot_sign, decay):
+def standstill_sign(qdot, standstill=0.0):
+    """sgn(qd) of (2.6), set to 0 where |qd| <= standstill [rad/s] (>= 0; 0:
+    the printed sgn, 0 only at qd = 0 exactly)."""
+    qdot = np.asarray(qdot, dtype=float)
+    s = np.sign(qdot)
+    return s * (np.abs(qdot) > standstill) if standstill > 0.0 else s
+
+
+def _columns(qdot_viscous, qdot_sign, decay, standstill=0.0):
     """The diagonals of the three blocks of W_j (5.13)/(7.10), each (n,)."""
-    s = np.sign(qdot_sign)
+    s = standstill_sign(qdot_sign, standstill)
     return qdot_viscous, s, s * np.exp(-decay * qdot_sign * qdot_sign)
 
 
-def mixed_friction_regressor(qdot_viscous, qdot_sign, decay):
+def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
+                             sign_standstill=0.0):
     """W_j(qhd, qd_d) of (7.10), n x 3n:
     [diag(qd_viscous), diag(sgn qd_sign), diag(sgn(qd_sign) exp(-tau_dec qd_sign^2))].
 
     With qdot_viscous = qdot_sign = qd it is W_j(qd) of (5.13)
-    (friction.friction_regressor).
+    (friction.friction_regressor). sign_standstill: sgn is 0 where |qd_sign|
+    <= it (standstill_sign).
     """
     c1, c2, c3 = _columns(np.asarray(qdot_viscous, dtype=float),
                           np.asarray(qdot_sign, dtype=float),
-                          np.asarray(decay, dtype=float))
+                          np.asarray(decay, dtype=float), sign_standstill)
     return np.hstack([np.diag(c1), np.diag(c2), np.diag(c3)])
 
 
-def _regressor_transpose_times(qdot_viscous, qdot_sign, decay, v):
+def _regressor_transpose_times(qdot_viscous, qdot_sign, decay, v,
+                               standstill=0.0):
     """W_j^T v without forming W_j (its blocks are diagonal)."""
-    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay)
+    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay, standstill)
     return np.concatenate([c1 * v, c2 * v, c3 * v])
 
 
-def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None):
+def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
+                      qdot_sign=None, sign_standstill=0.0):
     """tau_f_hat = W_j(qd) theta_hat (5.19), (6.7) [N m].
 
     qdot_viscous: the velocity of the viscous column if it differs from qdot,
     i.e. (7.11) tau_f_hat = W_j(qhd, qd_d) theta_hat with qdot = qhd and
-    qdot_viscous = qd_d. theta_hat: 3n; qdot: n.
+    qdot_viscous = qd_d. qdot_sign: the velocity of the sign (Coulomb and
+    Stribeck) columns if it differs from qdot (sign_velocity "desired": qd_d);
+    sign_standstill: those columns are 0 where |qdot_sign| <= it
+    (standstill_sign). theta_hat: 3n; qdot: n.
     """
     qdot = np.asarray(qdot, dtype=float)
     theta = np.asarray(theta_hat, dtype=float).reshape(3, -1)
     c1, c2, c3 = _columns(qdot if qdot_viscous is None
                           else np.asarray(qdot_viscous, dtype=float),
-                          qdot, np.asarray(decay, dtype=float))
+                          qdot if qdot_sign is None
+                          else np.asarray(qdot_sign, dtype=float),
+                          np.asarray(decay, dtype=float), sign_standstill)
     return c1 * theta[0] + c2 * theta[1] + c3 * theta[2]
 
 
@@ -215,7 +234,8 @@ def motion_subspace_projector(J, J_inv, R_WT, motion_axes_T):
 def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
                              K_ad, decay, time_step,
                              freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
-                             error_projection=None):
+                             error_projection=None, qdot_sign_previous=None,
+                             sign_standstill=0.0):
     """theta_hat(t) by (5.53), chapter 5, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt
@@ -229,18 +249,23 @@ def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
     derived there. It is desired_adaptation_step with qhd in the viscous
     column too. error_projection: None, or a 6 x 6 P applied to the error,
     D_q -> P D_q (motion_subspace_projector: the motion-subspace error of
-    FrictionAdaptationConfig.error_subspace = "motion").
+    FrictionAdaptationConfig.error_subspace = "motion"). qdot_sign_previous:
+    None (the sign columns at qhd(t - dt), as printed) or the velocity they
+    take instead (sign_velocity "desired": qd_d(t - dt)); sign_standstill:
+    those columns are 0 where |that velocity| <= it (standstill_sign).
     """
     return desired_adaptation_step(
         theta_hat, q, q_previous, qdot_hat_previous, qdot_hat_previous,
         K_ad=K_ad, decay=decay, time_step=time_step, freeze_speed=freeze_speed,
-        nonnegative=nonnegative, error_projection=error_projection)
+        nonnegative=nonnegative, error_projection=error_projection,
+        qdot_sign_previous=qdot_sign_previous, sign_standstill=sign_standstill)
 
 
 def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
                             qdot_desired_previous, *, K_ad, decay, time_step,
                             freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
-                            error_projection=None):
+                            error_projection=None, qdot_sign_previous=None,
+                            sign_standstill=0.0):
     """theta_hat(t) by (7.43), chapter 7, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt                  (as (5.53))
@@ -251,7 +276,8 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
     joint velocity (the viscous column); qdot_hat_previous: the observer's
     qhd(t - dt) (the sign columns and D_q). Joint j is frozen while
     |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments (and
-    error_projection: D_q -> P D_q) as observed_adaptation_step.
+    error_projection: D_q -> P D_q, qdot_sign_previous, sign_standstill) as
+    observed_adaptation_step.
     """
     qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
     qdot_d_prev = np.asarray(qdot_desired_previous, dtype=float)
@@ -259,15 +285,17 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
            - qdot_prev * time_step)
     if error_projection is not None:
         D_q = np.asarray(error_projection) @ D_q
-    increment = -K_ad * _regressor_transpose_times(qdot_d_prev, qdot_prev, decay,
-                                                   D_q)
+    qdot_sign = (qdot_prev if qdot_sign_previous is None
+                 else np.asarray(qdot_sign_previous, dtype=float))
+    increment = -K_ad * _regressor_transpose_times(qdot_d_prev, qdot_sign, decay,
+                                                   D_q, sign_standstill)
     return _finish(theta_hat, increment, qdot_d_prev, freeze_speed, nonnegative)
 
 
 def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
                              xdot_desired, tracking_error, J_inv, *, K_ad, K_f,
                              decay, time_step, freeze_speed=DEFAULT_FREEZE_SPEED,
-                             nonnegative=True):
+                             nonnegative=True, qdot_sign=None, sign_standstill=0.0):
     """theta_hat after one explicit Euler step of (6.5), chapter 6:
 
         r = (xd_d - xhd) + K_f e,   xhd = J qd_f                 (6.3), (6.4)
@@ -277,13 +305,17 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
     the current tick: qdot_filtered qd_f [rad/s] (backward difference +
     low-pass), xdot_filtered xhd = J qd_f, xdot_desired xd_d, tracking_error
     e = x_d - x (6.1) [m; rad], J_inv = J^-1(q); K_f: 6-vector (diagonal) [1/s].
-    Joint j is frozen while |qd_f,j| < freeze_speed. Other arguments as
+    Joint j is frozen while |qd_f,j| < freeze_speed. qdot_sign: None (the
+    sign column at qd_f, as printed) or the velocity it takes instead
+    (sign_velocity "desired": qd_d). Other arguments as
     observed_adaptation_step. Sign: (6.15) with theta_tilde = theta - theta_hat.
     """
     qdot_f = np.asarray(qdot_filtered, dtype=float)
     r = filtered_tracking_error(xdot_desired, xdot_filtered, tracking_error, K_f)
     increment = (time_step * K_ad) * _regressor_transpose_times(
-        qdot_f, qdot_f, decay, np.asarray(J_inv) @ r)
+        qdot_f, qdot_f if qdot_sign is None else np.asarray(qdot_sign,
+                                                            dtype=float),
+        decay, np.asarray(J_inv) @ r, sign_standstill)
     increment[2 * qdot_f.size:] = 0.0  # Remark 11: no stiction column.
     return _finish(theta_hat, increment, qdot_f, freeze_speed, nonnegative)
 
@@ -326,6 +358,24 @@ class FrictionAdaptationConfig:
     """Remark 13: joint j is not adapted while the law's viscous-column speed
     |v_j| is below this [rad/s], >= 0; 0 disables the freeze."""
 
+    sign_velocity: str = "law"
+    """The velocity whose sign the Coulomb and Stribeck columns of W_j take,
+    in tau_f_hat and in the law alike: "law" (the law's own, as printed:
+    qhd (5.13)/(7.10), qd_f (6.7)) or "desired" (qd_d = J^-1 xd_d, the
+    desired joint velocity; NOT in the thesis: the compensation torque then
+    follows the intended motion and never flips on estimate noise or on a
+    joint's own oscillation; see sign_standstill_rad_s)."""
+
+    sign_standstill_rad_s: float = 0.0
+    """The Coulomb and Stribeck columns are 0 for a joint whose sign_velocity
+    is at most this [rad/s], >= 0 (standstill_sign; 0: the printed sgn).
+    NOT in the thesis; Remark 13's standstill applied to the compensation
+    as well as to the adaptation: a joint meant to be still is held by
+    friction of unknown level, anything in [-L, L], so +/- L is no estimate
+    of it. Measured in contact (examples/ch9_adaptation_in_contact.py):
+    with sgn at the printed 0 band, compensating the TRUE Coulomb + static
+    friction breaks the ch. 9 contact; the band restores it."""
+
     nonnegative: bool = True
     """Clip theta_hat at 0 after each tick (not in the thesis)."""
 
@@ -365,6 +415,11 @@ class FrictionAdaptationConfig:
                                at_least=0.0 if self.nonnegative else None)
         validation.finite_real(f"{owner}.freeze_speed_rad_s",
                                self.freeze_speed_rad_s, at_least=0.0,
+                               units="rad/s")
+        validation.choice(f"{owner}.sign_velocity", self.sign_velocity,
+                          SIGN_VELOCITIES)
+        validation.finite_real(f"{owner}.sign_standstill_rad_s",
+                               self.sign_standstill_rad_s, at_least=0.0,
                                units="rad/s")
         validation.choice(f"{owner}.error_subspace", self.error_subspace,
                           ERROR_SUBSPACES)
@@ -424,13 +479,13 @@ class FrictionAdapter(LeafSystem):
         - qdot_hat (observed, desired)
         - qdot_filtered (filtered)
         - X_WEd (filtered)
-        - xdot_d (desired, filtered)
+        - xdot_d (desired, filtered; any law with sign_velocity desired)
         output_ports:
         - theta_hat
         - tau_f_hat
         - f_hat
 
-    Only the inputs of config.law are declared. q_measured: the encoders [rad];
+    Only the inputs of config.law (and sign_velocity) are declared. q_measured: the encoders [rad];
     opspace: the OperationalSpaceState at q_measured (J, J^-1, x(q)); qdot_hat:
     the VelocityObserver's joint velocity; qdot_filtered: the
     BackwardDifferenceVelocity's qdot_filtered (xhd = J qd_f is formed here).
@@ -484,6 +539,11 @@ class FrictionAdapter(LeafSystem):
         self._theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
         self._motion_axes_T = (np.asarray(config.motion_axes_T, dtype=float)
                                if config.error_subspace == "motion" else None)
+        self._sign_desired = config.sign_velocity == "desired"
+        self._sign_standstill = float(config.sign_standstill_rad_s)
+        # qd_d = J^-1 xd_d is read for the viscous column (law desired) or
+        # for the sign columns (sign_velocity desired).
+        uses_desired = law == "desired" or self._sign_desired
 
         # Inputs: only those of the law.
         uses_observer = law in ("observed", "desired")
@@ -502,8 +562,8 @@ class FrictionAdapter(LeafSystem):
             self.DeclareAbstractInputPort("X_WEd",
                                           AbstractValue.Make(RigidTransform()))
             if law == "filtered" else None)
-        self._xdot_d_port = (None if law == "observed"
-                             else self.DeclareVectorInputPort("xdot_d", 6))
+        self._xdot_d_port = (self.DeclareVectorInputPort("xdot_d", 6)
+                             if law == "filtered" or uses_desired else None)
         validation.boolean(f"{owner}.adapt_input", adapt_input)
         self._adapt_port = (self.DeclareVectorInputPort("adapt", 1)
                             if adapt_input else None)
@@ -515,7 +575,7 @@ class FrictionAdapter(LeafSystem):
         if uses_observer:
             self._q_previous_index = self.DeclareDiscreteState(NUM_JOINTS)
             self._qdot_hat_previous_index = self.DeclareDiscreteState(NUM_JOINTS)
-        if law == "desired":
+        if uses_desired and uses_observer:
             self._qdot_desired_previous_index = self.DeclareDiscreteState(
                 NUM_JOINTS)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
@@ -528,7 +588,7 @@ class FrictionAdapter(LeafSystem):
         opspace_ticket = self.input_port_ticket(self._opspace_port.get_index())
         tau_prerequisites = {self.xd_ticket(), self.input_port_ticket(
             self._velocity_port.get_index())}
-        if law == "desired":
+        if uses_desired:
             tau_prerequisites |= {opspace_ticket, self.input_port_ticket(
                 self._xdot_d_port.get_index())}
         self._tau_port = self.DeclareVectorOutputPort(
@@ -614,12 +674,14 @@ class FrictionAdapter(LeafSystem):
         context.SetDiscreteState(self._theta_index, theta)
 
     def SetPreviousSample(self, context, *, q, qdot_hat, qdot_desired=None):
-        """q(t - dt), qhd(t - dt) and (law desired) qd_d(t - dt)."""
+        """q(t - dt), qhd(t - dt) and (law desired, or sign_velocity
+        desired) qd_d(t - dt)."""
         if self._q_previous_index is None:
             raise ValueError("law 'filtered' keeps no previous sample")
-        if (qdot_desired is None) != (self._law != "desired"):
-            raise ValueError("qdot_desired is required for law 'desired' and "
-                             "allowed for it only")
+        if (qdot_desired is None) != (self._qdot_desired_previous_index is None):
+            raise ValueError("qdot_desired is required for law 'desired' or "
+                             "sign_velocity 'desired', and allowed for them "
+                             "only")
         context.SetDiscreteState(self._q_previous_index, q)
         context.SetDiscreteState(self._qdot_hat_previous_index, qdot_hat)
         if qdot_desired is not None:
@@ -646,12 +708,15 @@ class FrictionAdapter(LeafSystem):
     def _CalcTauFHat(self, context, output: BasicVector):
         theta = context.get_discrete_state(self._theta_index).value()
         qdot = self._velocity_port.Eval(context)
-        qdot_viscous = None
-        if self._law == "desired":
-            qdot_viscous = self._desired_joint_velocity(context,
-                                                        self._opspace(context))
-        output.SetFromVector(friction_estimate(theta, qdot, self._decay,
-                                               qdot_viscous=qdot_viscous))
+        qdot_desired = (self._desired_joint_velocity(context,
+                                                     self._opspace(context))
+                        if self._law == "desired" or self._sign_desired
+                        else None)
+        output.SetFromVector(friction_estimate(
+            theta, qdot, self._decay,
+            qdot_viscous=qdot_desired if self._law == "desired" else None,
+            qdot_sign=qdot_desired if self._sign_desired else None,
+            sign_standstill=self._sign_standstill))
 
     def _CalcFHat(self, context, output: BasicVector):
         output.SetFromVector(operational_friction(
@@ -665,7 +730,7 @@ class FrictionAdapter(LeafSystem):
         discrete_state.set_value(self._q_previous_index, q)
         discrete_state.set_value(self._qdot_hat_previous_index,
                                  self._qdot_hat_port.Eval(context))
-        if self._law == "desired":
+        if self._qdot_desired_previous_index is not None:
             discrete_state.set_value(self._qdot_desired_previous_index,
                                      self._desired_joint_velocity(context, state))
 
@@ -683,7 +748,8 @@ class FrictionAdapter(LeafSystem):
         adapting = self._adapting(context)
         options = dict(K_ad=self._K_ad, decay=self._decay,
                        time_step=self._time_step, freeze_speed=self._freeze,
-                       nonnegative=self._nonnegative)
+                       nonnegative=self._nonnegative,
+                       sign_standstill=self._sign_standstill)
         if law == "filtered":
             if adapting:
                 state = self._opspace(context)
@@ -694,7 +760,9 @@ class FrictionAdapter(LeafSystem):
                 theta = filtered_adaptation_step(
                     theta, qdot_f, state.J @ qdot_f,
                     self._xdot_d_port.Eval(context), e, state.J_inv,
-                    K_f=self._K_f, **options)
+                    K_f=self._K_f, qdot_sign=(self._desired_joint_velocity(
+                        context, state) if self._sign_desired else None),
+                    **options)
             discrete_state.set_value(self._theta_index, theta)
             return
 
@@ -703,22 +771,24 @@ class FrictionAdapter(LeafSystem):
         xd = context.get_discrete_state()
         q_previous = xd.get_vector(self._q_previous_index).value()
         qdot_hat_previous = xd.get_vector(self._qdot_hat_previous_index).value()
+        qdot_desired_previous = None
+        if self._qdot_desired_previous_index is not None:
+            qdot_desired_previous = xd.get_vector(
+                self._qdot_desired_previous_index).value().copy()
+            discrete_state.set_value(self._qdot_desired_previous_index,
+                                     self._desired_joint_velocity(context, state))
+        if self._sign_desired:
+            options["qdot_sign_previous"] = qdot_desired_previous
         if adapting and self._motion_axes_T is not None:
             options["error_projection"] = motion_subspace_projector(
                 state.J, state.J_inv, state.R_WE, self._motion_axes_T)
-        if law == "observed":
-            if adapting:
-                theta = observed_adaptation_step(theta, q, q_previous,
-                                                 qdot_hat_previous, **options)
-        else:
-            qdot_desired_previous = xd.get_vector(
-                self._qdot_desired_previous_index).value()
-            if adapting:
-                theta = desired_adaptation_step(
-                    theta, q, q_previous, qdot_hat_previous,
-                    qdot_desired_previous, **options)
-            discrete_state.set_value(self._qdot_desired_previous_index,
-                                     self._desired_joint_velocity(context, state))
+        if adapting and law == "observed":
+            theta = observed_adaptation_step(theta, q, q_previous,
+                                             qdot_hat_previous, **options)
+        elif adapting:
+            theta = desired_adaptation_step(
+                theta, q, q_previous, qdot_hat_previous,
+                qdot_desired_previous, **options)
         discrete_state.set_value(self._theta_index, theta)
         discrete_state.set_value(self._q_previous_index, q)
         discrete_state.set_value(self._qdot_hat_previous_index, qdot_hat)
