@@ -536,6 +536,7 @@ def _stability(args):
     lines = force_loop.report_lines(analysis,
                                     name=_scenario_label(args.scenario))
     lines += force_loop.cross_check_lines(params)
+    lines += force_loop.orientation_observer_lines(params)
     if args.recommend:
         lines += force_loop.recommendation_lines(
             force_loop.recommend_force_gains(params, margin=args.margin),

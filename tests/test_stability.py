@@ -446,3 +446,49 @@ def test_simulated_contact_follows_the_predicted_K_pf_limit(thesis_task):
     assert status == "ok" and fraction >= 0.9 and std < 10.0, figures
     status, fraction, std = figures[2.0]
     assert status != "ok" or fraction < 0.9, figures
+
+
+def test_orientation_observer_limit_brackets_the_wrist_mode(thesis_task):
+    """Below the limit the six-axis loop is unstable at the wrist's observer
+    mode (tens of Hz), above it stable; the translation model has no such
+    limit (its orientation is held)."""
+    limit = FL.orientation_observer_gain_limit(thesis_task)
+    k = np.array(thesis_task.k, dtype=float)
+    assert 32.0 < limit[0] < 64.0, limit   # the thesis' k_φ = 32 is below
+    six = thesis_task.replace(arm_axes="all")
+    for factor, stable in ((0.98, False), (1.02, True)):
+        gains = k.copy()
+        gains[3:] = limit * factor
+        A = FL.closed_loop(six.replace(k=gains), FL.FORCE_MOTION).A
+        poles = np.linalg.eigvals(A)
+        assert (np.max(np.abs(poles)) < 1.0) == stable, factor
+        if not stable:
+            worst = FL.pole_mode(poles[np.argmax(np.abs(poles))], T)
+            assert 10.0 < worst.frequency_hz < 60.0, worst
+    assert FL.orientation_observer_gain_limit(
+        thesis_task.replace(velocity_source="backward_difference")) is None
+
+
+@pytest.mark.slow
+def test_simulated_frictionless_arm_follows_the_wrist_observer_limit(
+        thesis_task):
+    """Without joint friction (station.friction.preset none), ch8_oc_damping
+    with the orientation observer gain k_φ at 0.75x the analysis' limit
+    diverges; at 1.5x it holds the contact (4 s runs). Measured: 0.75x
+    (31.8 /s, ~ the thesis' 32) unstable at ~2.3 s; 1.5x (63.6 /s) ok, in
+    contact 99 %."""
+    limit = float(FL.orientation_observer_gain_limit(thesis_task)[0])
+    figures = {}
+    for factor in (0.75, 1.5):
+        k_phi = factor * limit
+        scenario = load_scenario(SCENARIO, corrected_overrides() + [
+            "duration_s=4.0", "metrics.error_window_s=[1.0, -1.0]",
+            "station.friction.preset=none",
+            f"controller.k=[108, 108, 108, {k_phi}, {k_phi}, {k_phi}]"])
+        result = runner.run(scenario, name=f"k_phi x{factor}")
+        status = result.metrics["status"]
+        figures[factor] = ((status, *_contact_after_impact(result))
+                           if status == "ok" else (status,))
+    assert figures[0.75][0] != "ok" or figures[0.75][1] < 0.9, figures
+    status, fraction, std = figures[1.5]
+    assert status == "ok" and fraction >= 0.9 and std < 10.0, figures

@@ -895,6 +895,45 @@ def gain_margin(params, gain, *, mode=None, step=1.25):
     return tuple(margins)
 
 
+def _with_orientation_observer_gain(params, factor):
+    k = np.array(params.k, dtype=float)
+    k[3:] *= factor
+    return params.replace(k=k)
+
+
+def orientation_observer_gain_limit(params, mode=FORCE_MOTION, *, step=1.25):
+    """k_φ,min [1/s, 3]: the observer's orientation gains k[3:] of (8.10),
+    scaled together, below which `mode` of the six-axis model (arm_axes
+    "all", the other gains as given) is unstable: the wrist's observer mode,
+    underdamped at ζ ≈ k_φ/(2 √(k_i,φ/Λ̂_φ)) and destabilized by the
+    command delay. The model has no joint friction; on the arm, stiction
+    damps this mode, so a controller that compensates the friction (ch. 9)
+    needs k_φ above the limit. None for a velocity source other than the
+    dynamic observer, or when no factor in [1/MAX_MARGIN, MAX_MARGIN] of
+    the current k_φ is stable; zeros when every factor down to
+    1/MAX_MARGIN is."""
+    if params.velocity_source != "observer" or params.observer_model != \
+            "dynamic":
+        return None
+    six = params.replace(arm_axes="all")
+
+    def stable(factor):
+        return spectral_radius(_with_orientation_observer_gain(six, factor),
+                               mode) < 1.0
+
+    direction = 1.0 / step if stable(1.0) else step
+    factor = 1.0
+    while 1.0 / MAX_MARGIN <= factor * direction <= MAX_MARGIN:
+        previous, factor = factor, factor * direction
+        if stable(factor) != stable(previous):
+            lo, hi = sorted((previous, factor))   # hi stable, lo unstable
+            while abs(hi / lo - 1.0) > MARGIN_RELATIVE_TOLERANCE:
+                middle = math.sqrt(lo * hi)
+                lo, hi = (lo, middle) if stable(middle) else (middle, hi)
+            return np.array(params.k[3:], dtype=float) * hi
+    return None if direction > 1.0 else np.zeros(3)
+
+
 def quantization_response(params, mode):
     """(rms f_c, rms s, rms ξ along the force axis): the stationary response
     [N, N, m] of the closed loop to white encoder quantization noise of
@@ -1310,6 +1349,24 @@ def cross_check_lines(params, arm_axes=None):
             parts.append(f"{mode} ρ {radius:.4f} ({detail})")
         lines.append(f"cross-check, arm axes {axes}: " + "; ".join(parts))
     return lines
+
+
+def orientation_observer_lines(params):
+    """The line on orientation_observer_gain_limit (none without a dynamic
+    observer): the limit, the current k_φ and its ratio to the limit."""
+    limit = orientation_observer_gain_limit(params)
+    if limit is None:
+        return []
+    k = np.array(params.k[3:], dtype=float)
+    head = "wrist observer (six axes, no joint friction, force_motion): "
+    if not np.any(limit):
+        return [head + f"stable at every k_φ down to k/{MAX_MARGIN:g}"]
+    ratio = float(k[0] / limit[0])
+    verdict = ("below it: unstable without joint friction, which alone "
+               "can hold this mode on the arm" if ratio < 1.0
+               else f"a ×{ratio:.2f} margin over it")
+    return [head + f"stable for k_φ ≥ {limit[0]:.3g} /s; k_φ "
+            f"{k[0]:g} /s is ×{ratio:.2f} of it, {verdict}"]
 
 
 def recommendation_lines(recommendation, margin=2.0):
