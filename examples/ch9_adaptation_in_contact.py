@@ -32,6 +32,12 @@ says whether a row meets them (rows of shorter runs are screening only).
 
 Run:  python examples/ch9_adaptation_in_contact.py --duration 8
       python examples/ch9_adaptation_in_contact.py --only thesis motion_subspace
+      python examples/ch9_adaptation_in_contact.py --only fixed_truth \
+          fixed_truth_viscous fixed_truth_dry desired_standstill \
+          --set "controller.k=[108,108,108,64,64,64]"   # k_φ above the limit
+
+The remedy the rows led to is the scenario ch9_adaptive_desired_sign
+(its comments say why each of its changes).
 """
 
 import argparse
@@ -70,7 +76,9 @@ class Variant:
       mode), "until_impact" (adapt until the switch first leaves the
       approach, then hold θ̂ for good).
     f_hat_to: which of "observer" (9.2) and "controller" (9.5) get f̂.
-    theta_hat_initial_truth: start θ̂ at the truth (Table 5.2).
+    theta_hat_initial_truth: start θ̂ at the truth (Table 5.2): True, or
+      the blocks of it to take ("viscous", "coulomb", "static"; the others
+      0).
     true_velocity: the adapter's velocity input is the truth plant's joint
       velocity (cheat.state), not q̂̇: with the adaptation off, f̂ is then
       the exact model friction J⁻ᵀ W_j(q̇) θ (a diagnostic, not a controller).
@@ -81,7 +89,7 @@ class Variant:
     scenario: str = SCENARIO
     gate: typing.Optional[str] = None
     f_hat_to: tuple = F_HAT_CONSUMERS
-    theta_hat_initial_truth: bool = False
+    theta_hat_initial_truth: typing.Union[bool, tuple] = False
     true_velocity: bool = False
 
     def needs_own_wiring(self):
@@ -91,6 +99,13 @@ class Variant:
 
 MOTION = "controller.friction.error_subspace=motion"
 FROZEN = "controller.friction.enabled=false"
+DESIRED_LAW = ("controller.friction.law=desired",)
+DESIRED_SIGN = ("controller.friction.sign_velocity=desired",)
+# The standstill band of the sign columns [rad/s]: twice the observed
+# velocity's noise at rest (~ k x one count, 0.01 rad/s; module doc of
+# drake_osc.systems.friction_adapter), fixed before the variants ran.
+STANDSTILL_RAD_S = 0.02
+STANDSTILL = (f"controller.friction.sign_standstill_rad_s={STANDSTILL_RAD_S}",)
 VARIANTS = (
     Variant("ch8", "ch8_oc_damping: no friction adaptation",
             scenario=REFERENCE_SCENARIO),
@@ -128,6 +143,26 @@ VARIANTS = (
             f_hat_to=("controller",)),
     Variant("motion_subspace_hold", "motion-subspace D_q, θ̂ held in damping",
             (MOTION,), gate="not_damping"),
+    Variant("fixed_truth_viscous", "adaptation off, θ̂ = the true viscous "
+            "block only (Coulomb and static 0)", (FROZEN,),
+            theta_hat_initial_truth=("viscous",)),
+    Variant("fixed_truth_dry", "adaptation off, θ̂ = the true Coulomb and "
+            "static blocks only (viscous 0)", (FROZEN,),
+            theta_hat_initial_truth=("coulomb", "static")),
+    Variant("fixed_truth_desired_sign", "adaptation off, θ̂ = the true θ, "
+            "the sign columns at q̇_d", (FROZEN,) + DESIRED_SIGN,
+            theta_hat_initial_truth=True),
+    Variant("fixed_truth_standstill", "adaptation off, θ̂ = the true θ, "
+            "the sign columns at q̇̂, 0 within the standstill band",
+            (FROZEN,) + STANDSTILL, theta_hat_initial_truth=True),
+    Variant("fixed_truth_desired_standstill", "adaptation off, θ̂ = the "
+            "true θ, the sign columns at q̇_d, 0 within the band",
+            (FROZEN,) + DESIRED_SIGN + STANDSTILL,
+            theta_hat_initial_truth=True),
+    Variant("standstill", "(5.53), the sign columns 0 within the band",
+            STANDSTILL),
+    Variant("desired_standstill", "(7.43), the sign columns at q̇_d, 0 "
+            "within the band", DESIRED_LAW + DESIRED_SIGN + STANDSTILL),
 )
 
 
@@ -223,7 +258,12 @@ def scenario_of(variant, duration, extra=()):
     overrides = list(variant.overrides) + [f"duration_s={duration!r}"]
     overrides += list(extra)
     if variant.theta_hat_initial_truth:
-        theta = true_theta(load_scenario(variant.scenario))
+        theta = true_theta(load_scenario(variant.scenario)).reshape(3, -1)
+        blocks = variant.theta_hat_initial_truth
+        if blocks is not True:
+            theta = theta * np.array([[block in blocks] for block in
+                                      ("viscous", "coulomb", "static")])
+        theta = theta.reshape(-1)
         overrides.append("controller.friction.theta_hat_initial="
                          f"{[float(x) for x in theta]}")
     return load_scenario(variant.scenario, overrides)
@@ -242,13 +282,15 @@ def replicate_overrides(variant, replicate):
     return (f"station.surface.height_m={height + step * REPLICATE_STEP_M!r}",)
 
 
-def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True):
+def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True,
+                overrides=()):
     """Simulates replicate `replicate` of `variant` for `duration` s (and
     writes the run to out_dir, if given); damping=False: without the damping
     control on impact (controller.damping_enabled = false, the switch goes
-    from the approach to force/motion control through the sigmoid). Returns
+    from the approach to force/motion control through the sigmoid);
+    `overrides`: more `key=value` changes, after the variant's own. Returns
     its RunResult."""
-    extra = replicate_overrides(variant, replicate)
+    extra = replicate_overrides(variant, replicate) + tuple(overrides)
     if not damping:
         extra += (NO_DAMPING,)
     scenario = scenario_of(variant, duration, extra)
@@ -315,11 +357,12 @@ def row_figures(variant, result):
 
 
 def study(duration=8.0, only=None, replicates=1, progress=None, *,
-          damping=True):
+          damping=True, overrides=()):
     """Runs the variants (all, or the names in `only`) for `duration` s each,
     `replicates` times (replicate_overrides), with or without the damping
-    control on impact (run_variant); returns their rows (row_figures, with
-    "replicate" and "damping"), in VARIANTS order."""
+    control on impact, each changed by `overrides` too (run_variant);
+    returns their rows (row_figures, with "replicate" and "damping"), in
+    VARIANTS order."""
     names = [v.name for v in VARIANTS]
     unknown = set(only or ()) - set(names)
     if unknown:
@@ -331,7 +374,8 @@ def study(duration=8.0, only=None, replicates=1, progress=None, *,
             continue
         for replicate in range(replicates):
             row = row_figures(variant, run_variant(
-                variant, duration, replicate, damping=damping))
+                variant, duration, replicate, damping=damping,
+                overrides=overrides))
             row["replicate"], row["damping"] = replicate, damping
             if not damping:
                 row["variant"] += "/nd"
@@ -341,9 +385,10 @@ def study(duration=8.0, only=None, replicates=1, progress=None, *,
     return rows
 
 
-def run(duration=8.0, only=None, replicates=1, damping=True):
+def run(duration=8.0, only=None, replicates=1, damping=True, overrides=()):
     """The study's rows (study), for a script or a test."""
-    return study(duration, only, replicates, damping=damping)
+    return study(duration, only, replicates, damping=damping,
+                 overrides=overrides)
 
 
 def summary_row(rows):
@@ -402,6 +447,10 @@ def main():
                         help="the damping control on impact: as in the "
                              "scenarios (on), without it (off: rows "
                              "'<variant>/nd'), or both")
+    parser.add_argument("--set", action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help="change every variant's scenario, e.g. "
+                             "station.friction.preset=none (repeatable)")
     args = parser.parse_args()
     print(HEADER, flush=True)
     rows = []
@@ -409,7 +458,7 @@ def main():
                     "both": (True, False)}[args.damping]:
         rows += study(args.duration, args.only, args.replicates,
                       progress=lambda row: print(format_row(row), flush=True),
-                      damping=damping)
+                      damping=damping, overrides=args.set)
     if args.replicates > 1:
         print()
         for name in dict.fromkeys(r["variant"] for r in rows):

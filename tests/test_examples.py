@@ -131,13 +131,37 @@ def test_ch9_adaptation_study_rows_and_its_rule():
     four targets: a made-up row passes, and fails on each one alone."""
     example = _load("ch9_adaptation_in_contact.py")
     rows = example.run(duration=0.8, only=["thesis",
-                                           "fixed_truth_observer_only"])
+                                           "fixed_truth_observer_only",
+                                           "fixed_truth_dry"])
     assert [r["variant"] for r in rows] == ["thesis",
-                                            "fixed_truth_observer_only"]
+                                            "fixed_truth_observer_only",
+                                            "fixed_truth_dry"]
     assert all(r["status"] == "ok" for r in rows)
     assert rows[1]["vis"] == pytest.approx(rows[1]["vis_true"])  # θ̂ = θ
+    # Some blocks of the truth: θ̂'s viscous 0, its Coulomb + static true.
+    assert rows[2]["vis"] == 0.0
+    assert rows[2]["cs"] == pytest.approx(rows[2]["cs_true"])
+    # The study's overrides reach every variant's scenario.
+    scenario = example.scenario_of(example.VARIANTS[1], 0.8,
+                                   ("controller.friction.sign_velocity=desired",))
+    assert scenario.controller.friction.sign_velocity == "desired"
     good = {"in_contact": 0.97, "mean": -10.2, "std": 3.0, "min": -30.0}
     assert example.meets_targets(good)
     for key, bad in (("in_contact", 0.9), ("mean", -12.0), ("std", 6.0),
                      ("min", -50.0)):
         assert not example.meets_targets({**good, key: bad})
+
+
+def test_plant_step_halving_applies_the_convergence_rule():
+    """Two plant steps of a short contact run: a row each, one verdict by
+    contact_convergence.figures_converged on exactly those figures."""
+    from drake_osc.experiments import contact_convergence as C
+
+    example = _load("plant_step_halving.py")
+    runs, verdicts = example.run("ch8_oc_damping", (0.25, 0.125), 2.0)
+    assert [step for step, _ in runs] == [0.25, 0.125]
+    assert all(figures["status"] == "ok" and figures["contact"]
+               for _, figures in runs)
+    (coarse, fine, converged, failed), = verdicts
+    assert (coarse, fine) == (0.25, 0.125)
+    assert (converged, failed) == C.figures_converged(runs[0][1], runs[1][1])

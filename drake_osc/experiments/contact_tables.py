@@ -39,6 +39,9 @@ CONTACT_RUNS = {  # scenario -> its column of common.thesis.THESIS_CONTACT
     "ch8_oc_no_damping": "Fig. 8.3",
     "ch8_bd_damping": "Table 8.2",
     "ch9_adaptive": "Table 9.1",
+    # Not the thesis' controller: ch. 9 with the contact remedy of
+    # examples/ch9_adaptation_in_contact.py, beside the same table.
+    "ch9_adaptive_desired_sign": "Table 9.1",
 }
 IMPACT_ERROR_WINDOW_S = 0.5  # "at the moment of impact": its first 0.5 s
 QUICK_DURATION_S = 4.0  # the impact and ~2.4 s of force statistics
@@ -162,8 +165,11 @@ def run(out_dir, *, quick=False, progress=None):
              "e_x, e_y at impact [mm] | e_φx,y,z at impact [°] | steady "
              "e_x, e_y [mm] |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    shown = set()
     for name, column in CONTACT_RUNS.items():
-        table.append(_thesis_row(name, THESIS_CONTACT[column]))
+        if column not in shown:  # one thesis row per column
+            table.append(_thesis_row(name, THESIS_CONTACT[column]))
+            shown.add(column)
         if name not in results:
             table.append(f"| {name} | sim | missing | | | | | | | | | | | |")
             continue
