@@ -277,7 +277,7 @@ def _sweep(args):
     from drake_osc.common.files import claim_output_dir
 
     try:
-        with claim_output_dir(out_dir):
+        with claim_output_dir(out_dir), _StopOnSignals() as stop:
             header = run_sweep(runs, out_dir, engine=engine, name=name,
                                keep_logs=args.keep_logs, header=header, say=_say)
     except KeyboardInterrupt:  # the rows so far are written (run_sweep)
@@ -286,6 +286,14 @@ def _sweep(args):
         return 130
     finally:
         engine.close()
+    if stop.received is not None or not header["complete"]:
+        _say(f"sweep {name} interrupted by {stop.name}: "
+             f"{header['simulated'] - header.get('interrupted', 0)} runs "
+             f"finished, {header.get('interrupted', 0)} interrupted, "
+             f"{header.get('not_started', 0)} not started; {header['reused']} "
+             f"reused; the finished runs are in {out_dir}, the same command "
+             "resumes from them")
+        return stop.exit_code()
     _say(f"sweep {name}: {header['runs']} runs, {header['simulated']} simulated, "
          f"{header['reused']} reused, {header['failed']} not ok, in "
          f"{header['wall_time_s']:.1f} s")
@@ -308,14 +316,24 @@ def _experiment(args):
                             f"{', '.join(EXPERIMENTS)}")
     engine = _engine_of(args)
     out_dir = args.out or os.path.join("out", "experiments", args.name)
-    with claim_output_dir(out_dir), _StopOnSignals():
-        if engine is None:
-            EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
-        else:
-            from drake_osc.experiments.runs import on_engine
+    from drake_osc.loops.runner import RunInterrupted
 
-            with engine, on_engine(engine):
-                EXPERIMENTS[args.name](out_dir, quick=args.quick, progress=_say)
+    with claim_output_dir(out_dir), _StopOnSignals() as stop:
+        try:
+            if engine is None:
+                EXPERIMENTS[args.name](out_dir, quick=args.quick,
+                                       progress=_say)
+            else:
+                from drake_osc.experiments.runs import on_engine
+
+                with engine, on_engine(engine):
+                    EXPERIMENTS[args.name](out_dir, quick=args.quick,
+                                           progress=_say)
+        except RunInterrupted as e:
+            _say(f"experiment {args.name} interrupted by {stop.name} ({e}); "
+                 f"the finished runs are in {os.path.join(out_dir, 'runs')}, "
+                 "the same command resumes from them")
+            return stop.exit_code()
         if args.plot:
             _, notes = plot_experiment(out_dir, progress=_say)
             for note in notes:
@@ -364,6 +382,9 @@ class _StopOnSignals:
 
     SIGNALS = {signal.SIGINT: ("SIGINT", 130), signal.SIGTERM: ("SIGTERM", 143)}
 
+    def __init__(self):
+        self.received = None
+
     def __enter__(self):
         from drake_osc.loops import runner
 
@@ -388,6 +409,12 @@ class _StopOnSignals:
 
     def exit_code(self):
         return self.SIGNALS.get(self.received, ("", 130))[1]
+
+    @property
+    def name(self):
+        """The signal received ("SIGINT" where none was: a stop request of
+        the program itself)."""
+        return self.SIGNALS.get(self.received, ("SIGINT", 130))[0]
 
 
 def _run(args):
@@ -563,6 +590,7 @@ def _reproduce(args, argv):
     out_dir = args.out or os.path.join(
         "out", "reproduce_quick" if args.quick else "reproduce")
     command = shlex.join(["drake-osc"] + list(argv))
+    stop = _StopOnSignals()
     if args.report_only:
         if not os.path.isdir(out_dir):
             raise ScenarioError(f"--report-only {out_dir}: no such directory; "
@@ -576,11 +604,23 @@ def _reproduce(args, argv):
         if unknown:
             raise ScenarioError(f"--only {unknown[0]}: unknown experiment; "
                                 f"allowed {', '.join(EXPERIMENTS)}")
-        with claim_output_dir(out_dir), _StopOnSignals():
+        with claim_output_dir(out_dir), stop:
             summary = reproduce(out_dir, quick=args.quick,
                                 only=args.only or None, jobs=args.jobs,
                                 plots=not args.no_plots, command=command,
                                 seeds=args.seeds, scheduler=args.scheduler)
+    from drake_osc.experiments.reproduce import interrupted_names
+
+    interrupted, not_run = interrupted_names(summary)
+    if interrupted or not_run:
+        finished = [e["name"] for e in summary["experiments"]
+                    if e["name"] not in interrupted + not_run]
+        _say(f"reproduce interrupted by {stop.name}: {len(finished)} "
+             f"experiment(s) finished, {len(interrupted)} interrupted ("
+             f"{', '.join(interrupted) or 'none'}), {len(not_run)} not "
+             f"started; the report so far is {os.path.join(out_dir, 'results.md')}"
+             "; the same command resumes from the finished runs")
+        return stop.exit_code()
     if args.readme:
         from drake_osc.experiments.reproduce import write_readme_results
 

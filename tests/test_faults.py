@@ -196,13 +196,32 @@ def test_an_experiment_resumes_from_its_finished_runs(tmp_path, monkeypatch):
 def test_an_interrupted_run_is_not_reused_and_stops_the_experiment(tmp_path):
     specs = [runs.RunSpec("a", "ch4_roc", ["duration_s=0.2"]),
              runs.RunSpec("b", "ch3_bd", ["duration_s=0.2"])]
+    # A stop requested before a run starts: it does not start.
     runner.request_stop("stopped by a test")
     try:
-        with pytest.raises(runner.RunInterrupted, match="a: stopped by a test"):
+        with pytest.raises(runner.RunInterrupted,
+                           match=r"a: not started \(stopped by a test\)"):
             runs.run_specs(specs, str(tmp_path), quick=True)
     finally:
         runner.clear_stop()
-    assert read_outputs(str(tmp_path / "runs" / "a"))[0]["status"] == "interrupted"
+    assert not (tmp_path / "runs").exists()
+    # One that comes while `a` simulates (a stop source answering from its
+    # third call): `a` is written as interrupted, `b` never starts.
+    calls = []
+
+    def source():
+        calls.append(1)
+        return "stopped by a test" if len(calls) >= 3 else None
+
+    try:
+        with runner.stop_source(source), pytest.raises(
+                runner.RunInterrupted, match="a: stopped by a test"):
+            runs.run_specs(specs, str(tmp_path), quick=True)
+    finally:
+        runner.clear_stop()
+    metrics = read_outputs(str(tmp_path / "runs" / "a"))[0]
+    assert metrics["status"] == "interrupted"
+    assert 0.0 < metrics["sim_time_s"] < 0.2
     assert not (tmp_path / "runs" / "b").exists()
     results = runs.run_specs(specs, str(tmp_path), quick=True)
     assert results["a"].metrics["status"] == "ok"
@@ -220,3 +239,125 @@ def test_a_failed_write_leaves_the_previous_file_whole(tmp_path):
         write_atomically(str(path), half_then_fail)
     assert json.loads(path.read_text()) == {"status": "ok"}
     assert os.listdir(tmp_path) == ["metrics.json"]
+
+
+# --- interrupts of the commands that run many runs (issue 21, item 3) --------
+
+def _start(*args):
+    return subprocess.Popen([sys.executable, "-m", "drake_osc.cli", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _read_until(process, predicate, timeout_s=300.0):
+    """Reads the child's stderr until a line satisfies `predicate`; returns
+    the lines read."""
+    start, lines = time.monotonic(), []
+    while time.monotonic() - start < timeout_s:
+        line = process.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        if predicate(line, lines):
+            return lines
+    process.kill()
+    raise AssertionError("the expected line never came:\n" + "".join(lines))
+
+
+def _progress_of_run(label):
+    """A predicate: a progress line (t >= 0.05 s) of run `label`'s
+    simulation."""
+    return lambda line, lines: line.startswith(f"drake-osc: [{label}] t = ")
+
+
+def _finish(process, signum):
+    process.send_signal(signum)
+    out, err = process.communicate(timeout=300)
+    return out, err
+
+
+REPRODUCE = ("reproduce", "--quick", "--only", "tracking_tables", "--only",
+             "gain_vibration", "--no-plots")
+
+
+@pytest.mark.slow
+def test_an_interrupted_reproduce_marks_no_error_and_resumes(tmp_path):
+    """SIGINT once the second run of the first experiment simulates (3.1_OC,
+    then 3.1_BD): exit 130, one last line naming the interrupt, the
+    experiment "interrupted", the other "not run", nothing "error"; the
+    finished run is reused by the same command."""
+    out = tmp_path / "reproduce"
+    process = _start(*REPRODUCE, "--out", str(out))
+    _read_until(process, _progress_of_run("3.1_BD"))
+    _, err = _finish(process, signal.SIGINT)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert "reproduce interrupted by SIGINT" in last and "resumes" in last
+    summary = json.loads((out / "reproduce.json").read_text())
+    statuses = {e["name"]: e["status"] for e in summary["experiments"]}
+    assert statuses == {"tracking_tables": "interrupted",
+                        "gain_vibration": "not run"}, statuses
+    runs_dir = out / "tracking_tables" / "runs"
+    finished, _ = read_outputs(str(runs_dir / "3.1_OC"))
+    assert finished["status"] == "ok"
+    interrupted, _ = read_outputs(str(runs_dir / "3.1_BD"))
+    assert interrupted["status"] == "interrupted"
+    again = _start(*REPRODUCE, "--out", str(out))
+    lines = _read_until(again, _progress_of_run("3.1_BD"))
+    _, err = _finish(again, signal.SIGTERM)
+    assert again.returncode == 143, err
+    assert any("3.1_OC: reused" in line for line in lines), "".join(lines)
+    assert "reproduce interrupted by SIGTERM" in err.strip().splitlines()[-1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", [
+    ("reproduce", *REPRODUCE[1:], "--jobs", "2"),
+    ("experiment", "tracking_tables", "--quick", "--jobs", "2"),
+])
+def test_an_interrupt_reaches_the_runs_on_the_workers(tmp_path, command):
+    """With --jobs the runs are on a LocalCluster's workers, which no
+    signal reaches: SIGTERM once two runs simulate stops them too (their
+    runs "interrupted", with their logs), starts nothing more, and exits
+    143 with one line; nothing is "error"."""
+    out = tmp_path / "out"
+    process = _start(*command, "--out", str(out))
+    _read_until(process, lambda line, lines: " t = " in line
+                or "run(s) on" in line, timeout_s=300)
+    time.sleep(8.0)
+    started = time.monotonic()
+    _, err = _finish(process, signal.SIGTERM)
+    assert time.monotonic() - started < 60.0, "the workers did not stop"
+    assert process.returncode == 143, err
+    assert "Traceback" not in err
+    assert "interrupted by SIGTERM" in err.strip().splitlines()[-1]
+    statuses = [read_outputs(str(path.parent))[0]["status"]
+                for path in out.rglob("metrics.json")]
+    assert "interrupted" in statuses, statuses
+    assert set(statuses) <= {"ok", "interrupted"}, statuses
+    if command[0] == "reproduce":
+        summary = json.loads((out / "reproduce.json").read_text())
+        assert "error" not in {e["status"] for e in summary["experiments"]}
+
+
+@pytest.mark.slow
+def test_an_interrupted_sweep_keeps_its_finished_rows(tmp_path):
+    """SIGINT during a sweep on two workers: exit 130, one line; the rows
+    written are ok or interrupted (none error), results.json says the sweep
+    is not complete, and the same command reuses the finished runs."""
+    out = tmp_path / "sweep"
+    command = ("sweep", "ch4_roc", "--grid", "station.payload.mass_kg=0,0.5,"
+               "1,1.5,2,2.5,3,3.5", "--duration", "10", "--workers", "2",
+               "--out", str(out))
+    process = _start(*command)
+    _read_until(process, lambda line, lines: "to simulate" in line)
+    time.sleep(12.0)
+    _, err = _finish(process, signal.SIGINT)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err
+    assert "sweep ch4_roc interrupted by SIGINT" in err.strip().splitlines()[-1]
+    results = json.loads((out / "results.json").read_text())
+    assert results["sweep"]["complete"] is False
+    assert {row["status"] for row in results["rows"]} <= {"ok",
+                                                          "interrupted"}

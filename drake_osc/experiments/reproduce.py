@@ -35,6 +35,10 @@ seeds, Wilson interval, ratio percentiles and verdict to the claims table.
 An experiment that raises is reported (status "error", the traceback in
 DIR/<experiment>/error.txt) and the others still run; the command then exits
 with code 1. A claim that is not confirmed is a result, not an error.
+SIGINT/SIGTERM (with --jobs too: engine module doc) ends the schedule: the
+experiment running is "interrupted" (its run in progress written as such),
+those not started are "not run", the report is written from what finished,
+and the command exits 130/143; the same command reuses the finished runs.
 `--quick` runs each experiment's quick mode (short runs, marked as such in the
 report: not the numbers to compare with the thesis).
 """
@@ -52,7 +56,7 @@ import time
 import traceback
 
 from drake_osc.common.files import marked_block, replace_marked_block
-from drake_osc.loops.engine import Engine
+from drake_osc.loops.engine import Engine, TaskNotStarted
 
 # The source checkout this package was imported from (no git repository when
 # drake_osc is installed from a wheel: git_commit then returns None).
@@ -60,6 +64,11 @@ REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__fi
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
 SEEDS_DIR = "seeds"  # reproduce --seeds N: experiments.seeds' outputs
+# The statuses of a stop request (SIGINT/SIGTERM): the experiment that was
+# running, and those it kept from starting. Neither is a failure; their
+# finished runs stay in out_dir/<name>/runs/ and are reused by the next call.
+INTERRUPTED = "interrupted"
+NOT_RUN = "not run"
 
 
 # ---------------------------------------------------------------------------
@@ -132,8 +141,12 @@ def run_one(name, experiment_dir, *, quick, plots=True):
         "\n", " ")
     os.makedirs(experiment_dir, exist_ok=True)
     start, cpu_start = time.perf_counter(), time.process_time()
+    from drake_osc.loops.runner import RunInterrupted
+
     try:
         function(experiment_dir, quick=quick, progress=progress)
+    except RunInterrupted as e:  # a stop request: not a failure
+        outcome.update(status=INTERRUPTED, message=str(e))
     except Exception as e:  # noqa: BLE001 (reported; the others still run)
         outcome.update(status="error", message=f"{type(e).__name__}: {e}")
         with open(os.path.join(experiment_dir, "error.txt"), "w") as f:
@@ -144,7 +157,7 @@ def run_one(name, experiment_dir, *, quick, plots=True):
     outcome["cpu_time_s"] = time.process_time() - cpu_start
     progress(f"{outcome['status']} in {outcome['wall_time_s']:.1f} s "
              f"({outcome['cpu_time_s']:.1f} s CPU)")
-    if plots:
+    if plots and outcome["status"] != INTERRUPTED:
         start = time.perf_counter()
         outcome["figures"], outcome["plot_notes"] = plot_experiment(experiment_dir)
         outcome["plot_time_s"] = time.perf_counter() - start
@@ -235,14 +248,25 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
             for index, outcome, error in engine.map(
                     _worker, [(task,) for task in order], key_prefix="experiment"):
                 name = order[index][0]
-                by_name[name] = _keep_returned_files(
-                    order[index][1], outcome) if error is None else {
-                    "name": name, "status": "error",
-                    "message": f"{type(error).__name__}: {error}"}
+                if isinstance(error, TaskNotStarted):
+                    by_name[name] = _not_run(name)
+                elif error is None:
+                    by_name[name] = _keep_returned_files(order[index][1],
+                                                         outcome)
+                else:
+                    by_name[name] = {"name": name, "status": "error",
+                                     "message": f"{type(error).__name__}: "
+                                                f"{error}"}
         outcomes = [by_name[name] for name in names]
     else:
-        outcomes = [_worker(task) for task in tasks]
-    if seeds > 1:
+        from drake_osc.loops import runner
+
+        outcomes = []
+        for task in tasks:  # a stop request ends the schedule
+            outcomes.append(_not_run(task[0]) if runner.stop_requested()
+                            else _worker(task))
+    if seeds > 1 and not any(o["status"] in (INTERRUPTED, NOT_RUN)
+                             for o in outcomes):
         from drake_osc.experiments.seeds import seed_statistics
 
         seed_statistics(os.path.join(out_dir, SEEDS_DIR), seeds=seeds, quick=quick,
@@ -255,6 +279,20 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     header["seeds"] = seeds
     header["scheduler"] = scheduler
     return write_report(out_dir, outcomes, header=header)
+
+
+def _not_run(name):
+    return {"name": name, "status": NOT_RUN,
+            "message": "not started: the command was interrupted before"}
+
+
+def interrupted_names(summary):
+    """(interrupted, not run): the experiments of a reproduce summary that a
+    stop request interrupted, and those it kept from starting."""
+    return ([e["name"] for e in summary["experiments"]
+             if e["status"] == INTERRUPTED],
+            [e["name"] for e in summary["experiments"]
+             if e["status"] == NOT_RUN])
 
 
 def _previous_wall_times(out_dir):
@@ -589,6 +627,8 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         name = outcome["name"]
         directory = os.path.join(out_dir, name)
         results = _read_json(os.path.join(directory, "results.json"))
+        if outcome.get("status") in (INTERRUPTED, NOT_RUN):
+            results = None  # a results.json there is an earlier run's
         status = outcome.get("status") or ("ok" if results is not None
                                            else "missing")
         if status == "ok" and results is None:

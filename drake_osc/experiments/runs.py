@@ -9,6 +9,7 @@ window of a log, the max tracking errors of its metrics.
 """
 
 import contextlib
+import json
 import dataclasses as dc
 import os
 import tempfile
@@ -18,6 +19,7 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from drake_osc.common.files import write_atomically
 from drake_osc.loops import runner
+from drake_osc.loops.engine import TaskNotStarted
 from drake_osc.loops.progress import SimulationProgress
 from drake_osc.loops.scenario import load_scenario
 
@@ -95,17 +97,26 @@ def simulate_run_task(scenario_yaml, name):
 def _run_on_engine(engine, pending, out_dir, progress):
     """Simulates the (spec, scenario) pairs `pending` as tasks of `engine`
     and writes each run's outputs; a task that fails raises here (a run
-    that fails while simulating is a result, status "unstable"/"error")."""
+    that fails while simulating is a result, status "unstable"/"error").
+    After a stop request (the engine's, engine module doc) the runs it
+    interrupted are written as such and the ones it kept from starting are
+    not; then runner.RunInterrupted says how many of each."""
     if progress:
         progress(f"{len(pending)} run(s) on {engine.description}")
     tasks = [(yaml_dump_typed(scenario), spec.scenario)
              for spec, scenario in pending]
+    interrupted, not_started = [], []
     for index, files, error in engine.map(simulate_run_task, tasks,
                                           key_prefix="experiment-run"):
         spec, scenario = pending[index]
+        if isinstance(error, TaskNotStarted):
+            not_started.append(spec.label)
+            continue
         if error is not None:
             raise RuntimeError(f"{spec.label}: the engine's task failed "
                                f"({type(error).__name__}: {error})")
+        if json.loads(files["metrics.json"]).get("status") == "interrupted":
+            interrupted.append(spec.label)
         run_dir = os.path.join(out_dir, "runs", spec.label)
         os.makedirs(run_dir, exist_ok=True)
         for filename, data in files.items():
@@ -115,6 +126,11 @@ def _run_on_engine(engine, pending, out_dir, progress):
                          lambda f, text=tasks[index][0]: f.write(text))
         if progress:
             progress(f"{spec.label}: done on the engine")
+    if interrupted or not_started:
+        raise runner.RunInterrupted(
+            f"{len(interrupted)} run(s) interrupted ({', '.join(interrupted)}),"
+            f" {len(not_started)} not started; "
+            f"{len(pending) - len(interrupted) - len(not_started)} finished")
 
 
 def run_specs(specs, out_dir, *, quick, progress=None):
@@ -144,6 +160,9 @@ def run_specs(specs, out_dir, *, quick, progress=None):
                 progress(f"{spec.label}: reused (finished, scenario unchanged)")
             results[spec.label] = result
             continue
+        reason = runner.stop_requested()
+        if reason is not None:  # the schedule ends: this run does not start
+            raise runner.RunInterrupted(f"{spec.label}: not started ({reason})")
         if progress:
             progress(f"{spec.label}: {spec.scenario} {' '.join(spec.overrides)}")
         bar = SimulationProgress(scenario.duration_s, label=spec.label)

@@ -21,16 +21,71 @@ yields (index, value, error) as tasks finish, in completion order; a task
 that raises, or whose worker dies, gives its exception as `error` and the
 others go on. This module imports neither Drake nor Dask until an Engine is
 made.
+
+Stopping. While `map` waits it watches this process' stop request
+(runner.stop_requested: a SIGINT/SIGTERM of the command line). Once it sees
+one it sets the engine's stop event (a dask.distributed.Event, so it reaches
+the workers of an existing cluster too), and every task watches that event:
+a task that has not started yet does not start (its error is TaskNotStarted)
+and a running simulation stops at its next chunk as if it had received the
+signal itself (status "interrupted", its log and metrics up to there). `map`
+goes on yielding until every task has answered, so the caller writes what
+finished and what was interrupted, and nothing is lost.
 """
 
 import logging
 import os
 import sys
+import time
+import uuid
 from urllib.parse import urlsplit
 
 SCHEDULER_SCHEMES = ("tcp", "tls")
 LOOPBACK = "127.0.0.1"
 CONNECT_TIMEOUT_S = 10
+# How often map looks at the stop request while it waits, and a task at the
+# stop event while it runs [s of wall time].
+STOP_POLL_S = 0.25
+STOPPED_BY_ENGINE = "stopped by the engine's stop request"
+
+
+class TaskNotStarted(Exception):
+    """A task that the engine's stop reached before it started: nothing of
+    it ran."""
+
+
+class _EventPoll:
+    """A runner.stop_source: STOPPED_BY_ENGINE once the event is set, asked
+    of the scheduler at most every STOP_POLL_S."""
+
+    def __init__(self, event):
+        self._event, self._next = event, 0.0
+
+    def __call__(self):
+        now = time.monotonic()
+        if now < self._next:
+            return None
+        self._next = now + STOP_POLL_S
+        return STOPPED_BY_ENGINE if self._event.is_set() else None
+
+
+# What stoppable_task returns for a task it did not start.
+NOT_STARTED = "drake-osc: task not started (stop requested)"
+
+
+def stoppable_task(function, stop_event, *args):
+    """function(*args) on a worker, under the engine's stop event (module
+    doc): NOT_STARTED if it is already set, else run with the event as a
+    runner.stop_source."""
+    from dask.distributed import Event
+
+    from drake_osc.loops import runner
+
+    event = Event(stop_event)
+    if event.is_set():  # a value, not an exception: workers log those
+        return NOT_STARTED
+    with runner.stop_source(_EventPoll(event)):
+        return function(*args)
 
 
 def _bad_input(message):
@@ -87,6 +142,8 @@ class Engine:
         self.workers = workers
         self.cluster = None
         self.client = None
+        self.stop_event = f"drake-osc-stop-{uuid.uuid4().hex}"
+        self.stopping = False
 
     @property
     def started(self):
@@ -140,31 +197,55 @@ class Engine:
         n = len(self.client.scheduler_info().get("workers", {}))
         return f"{where}, {n} worker(s)"
 
+    def request_stop(self):
+        """Sets the stop event (module doc): tasks not started do not start,
+        running simulations stop at their next chunk."""
+        from dask.distributed import Event
+
+        if self.started and not self.stopping:
+            Event(self.stop_event, client=self.client).set()
+        self.stopping = True
+
     def map(self, function, arguments, *, key_prefix="task"):
         """Submits function(*args) for each tuple of `arguments`; yields
-        (index, value, error) as they finish (error: the exception, or None).
-        Starts the engine if needed (not for an empty `arguments`). Closing
-        the generator early cancels the tasks not yet finished."""
-        from dask.distributed import as_completed
+        (index, value, error) as they finish (error: the exception, or None;
+        TaskNotStarted for a task the stop reached first). Starts the engine
+        if needed (not for an empty `arguments`). A stop request of this
+        process (runner.stop_requested) sets the stop event (module doc);
+        closing the generator early cancels the tasks not yet finished."""
+        from dask.distributed import wait
+
+        from drake_osc.loops import runner
 
         arguments = list(arguments)
         if not arguments:
             return
         self.start()
 
-        futures = {self.client.submit(function, *args, pure=False,
+        futures = {self.client.submit(stoppable_task, function,
+                                      self.stop_event, *args, pure=False,
                                       key=f"{key_prefix}-{i}-{os.urandom(4).hex()}"):
                    i for i, args in enumerate(arguments)}
+        pending = set(futures)
         try:
-            for future in as_completed(futures):
-                index = futures[future]
+            while pending:
+                if not self.stopping and runner.stop_requested() is not None:
+                    self.request_stop()
                 try:
-                    value, error = future.result(), None
-                except Exception as e:  # noqa: BLE001 (a task's failure is a row)
-                    value, error = None, e
-                future.release()
-                yield index, value, error
+                    done, pending = wait(pending, timeout=STOP_POLL_S,
+                                         return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    continue
+                for future in sorted(done, key=futures.get):
+                    try:
+                        value, error = future.result(), None
+                    except Exception as e:  # noqa: BLE001 (a task's failure is a row)
+                        value, error = None, e
+                    future.release()
+                    if isinstance(value, str) and value == NOT_STARTED:
+                        value, error = None, TaskNotStarted(STOPPED_BY_ENGINE)
+                    yield futures[future], value, error
         finally:
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                self.client.cancel(pending)
+            unfinished = [f for f in futures if not f.done()]
+            if unfinished:
+                self.client.cancel(unfinished)

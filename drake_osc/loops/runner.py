@@ -11,6 +11,7 @@ than MAX_POSITION_ERROR from its desired position, or a controller that raises
 (e.g. at a singular configuration), each checked every CHECK_PERIOD of sim time.
 """
 
+import contextlib
 import json
 import os
 import time
@@ -78,13 +79,38 @@ def request_stop(reason):
     _STOP["reason"] = reason
 
 
+# Other places a stop request may come from (stop_source): callables
+# returning a reason or None, asked between the chunks too.
+_STOP_SOURCES = []
+
+
 def stop_requested():
-    """The reason of a pending stop request, or None."""
+    """The reason of a pending stop request (request_stop, or a
+    stop_source), or None."""
+    if _STOP["reason"] is None:
+        for source in _STOP_SOURCES:
+            reason = source()
+            if reason is not None:
+                _STOP["reason"] = reason
+                break
     return _STOP["reason"]
 
 
 def clear_stop():
     _STOP["reason"] = None
+
+
+@contextlib.contextmanager
+def stop_source(source):
+    """While active, `source()` (a reason, or None) is asked for a stop
+    request whenever stop_requested is: e.g. an engine's stop event on a
+    worker, which no signal reaches. Keep it cheap (it runs between the
+    CHECK_PERIOD chunks)."""
+    _STOP_SOURCES.append(source)
+    try:
+        yield source
+    finally:
+        _STOP_SOURCES.remove(source)
 
 
 # Failures of the simulation that are the physics' (a solver that cannot step,
@@ -131,7 +157,7 @@ def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
         except Exception as e:  # noqa: BLE001
             status, message = _failure(e)
             break
-        if _STOP["reason"] is not None:
+        if stop_requested() is not None:
             status = "interrupted"
             message = (f"{_STOP['reason']} at t = {context.get_time():.3f} s "
                        "(log and metrics up to there)")

@@ -52,7 +52,7 @@ import time
 import yaml
 
 from drake_osc.common.files import write_atomically
-from drake_osc.loops.engine import progress_bar
+from drake_osc.loops.engine import TaskNotStarted, progress_bar
 
 DEFAULT_SEED_KEY = "station.uncertainty.seed"
 FINISHED = ("ok", "unstable")
@@ -376,6 +376,9 @@ def run_sweep(runs, out_dir, *, engine, name, keep_logs=False, header=None,
         for index, value, error in engine.map(simulate_task, arguments,
                                               key_prefix=f"sweep-{name}"):
             run = todo[index]
+            if isinstance(error, TaskNotStarted):  # a stop request came first
+                header["not_started"] = header.get("not_started", 0) + 1
+                continue
             if error is not None:  # the worker died or the task was lost
                 value = {"metrics": {"scenario": run.name or name, "status": "error",
                                      "message": f"{type(error).__name__}: {error}"},
@@ -393,7 +396,11 @@ def run_sweep(runs, out_dir, *, engine, name, keep_logs=False, header=None,
                 header["failed"] = count_failed()
                 write_results(out_dir, header, rows())
                 last_write = time.perf_counter()
-        header["complete"] = True
+        header["interrupted"] = sum(
+            1 for run in todo if run.run_id in records
+            and records[run.run_id]["metrics"].get("status") == "interrupted")
+        header["complete"] = not (header["interrupted"]
+                                  or header.get("not_started"))
     finally:
         if bar is not None:
             bar.close()
