@@ -130,7 +130,7 @@ class _Loop:
 
 
 @pytest.mark.parametrize("error, at_initialization, status", [
-    (RuntimeError("solver failed to converge"), True, "unstable"),
+    (RuntimeError("solver failed to converge"), True, "error"),
     (TypeError("a bug"), True, "error"),
 ])
 def test_a_failure_at_initialization_is_a_result(error, at_initialization,
@@ -142,10 +142,12 @@ def test_a_failure_at_initialization_is_a_result(error, at_initialization,
     assert str(error) in message and t_end == 0.0
 
 
-def test_a_solver_failure_of_the_real_loop_at_t0_is_unstable_with_its_log(
+def test_a_solver_failure_of_the_real_loop_at_t0_is_an_error_with_its_log(
         tmp_path, monkeypatch):
     """The station's plant fails at its first step (as a contact solver that
-    cannot converge would): the run is a result with its (empty) log."""
+    cannot converge would) on a state that has not diverged: "error", not
+    "unstable" (an exception is no evidence of instability), and the run is
+    a result with its (empty) log."""
     from drake_osc.loops.scenario import load_scenario
 
     scenario = load_scenario("ch4_roc", ["duration_s=0.5"])
@@ -160,10 +162,37 @@ def test_a_solver_failure_of_the_real_loop_at_t0_is_unstable_with_its_log(
     monkeypatch.setattr(runner, "Simulator", FailingSimulator)
     result = runner.run_loop(loop, scenario, name="ch4_roc",
                              out_dir=str(tmp_path))
-    assert result.metrics["status"] == "unstable"
+    assert result.metrics["status"] == "error"
     assert "discrete solver failed" in result.metrics["message"]
     metrics, logs = read_outputs(str(tmp_path))
-    assert metrics["status"] == "unstable" and "q_measured" in logs
+    assert metrics["status"] == "error" and "q_measured" in logs
+
+
+def test_an_exception_on_a_diverged_state_is_unstable(tmp_path, monkeypatch):
+    """The same failure once the divergence monitor finds the state diverged
+    (here: a joint speed far beyond its limit) is "unstable", and the message
+    gives both the monitor's reason and the exception."""
+    from drake_osc.loops.scenario import load_scenario
+
+    scenario = load_scenario("ch4_roc", ["duration_s=0.5"])
+    loop = runner.build(scenario)
+    original = runner.Simulator
+
+    class DivergingSimulator(original):
+        def AdvanceTo(self, t):
+            context = self.get_mutable_context()
+            plant = loop.parts.station.plant
+            plant_context = plant.GetMyMutableContextFromRoot(context)
+            plant.SetVelocities(plant_context,
+                                [10.0 * runner.MAX_JOINT_SPEED] * 6)
+            raise RuntimeError("discrete solver failed")
+
+    monkeypatch.setattr(runner, "Simulator", DivergingSimulator)
+    result = runner.run_loop(loop, scenario, name="ch4_roc",
+                             out_dir=str(tmp_path))
+    assert result.metrics["status"] == "unstable"
+    message = result.metrics["message"]
+    assert "joint speed" in message and "discrete solver failed" in message
 
 
 def test_an_experiment_resumes_from_its_finished_runs(tmp_path, monkeypatch):

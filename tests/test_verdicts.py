@@ -91,9 +91,11 @@ def test_ratio_claim_missing_values_and_failed_runs():
                          better_status="unstable").level == V.NOT_CONFIRMED
     assert V.ratio_claim([1] * 6, [2] * 6, 1.5, 3.0,
                          better_status=None).reason == "the better run is missing"
+    # A diverged worse run is no evidence for a claim about error sizes.
     diverged = V.ratio_claim([1] * 6, [np.nan] * 6, 1.5, 3.0,
                              worse_status="unstable")
-    assert diverged.level == V.DIRECTION and diverged.ratios == [math.inf] * 6
+    assert diverged.level == V.NOT_CONFIRMED and not diverged.direction
+    assert "diverged" in diverged.reason
     assert V.ratio_claim([1] * 6, [2] * 6, 1.5, 3.0,
                          worse_status="error").level == V.NOT_CONFIRMED
 
@@ -168,7 +170,9 @@ def test_tracking_tables_verdicts_on_hand_made_runs():
     claims = {c["id"]: c for c in summary["claims"]}
     assert claims["table_3.1"]["verdict"] == V.NOT_CONFIRMED
     assert "the better run is missing" in claims["table_3.1"]["simulation"]
-    assert claims["table_4.1"]["verdict"] == V.DIRECTION
+    # A diverged worse run is no evidence about error sizes.
+    assert claims["table_4.1"]["verdict"] == V.NOT_CONFIRMED
+    assert "diverged" in claims["table_4.1"]["simulation"]
     assert claims["roc_better_than_oc_parametric"]["verdict"] == V.NOT_CONFIRMED
 
 

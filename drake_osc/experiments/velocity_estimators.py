@@ -427,7 +427,7 @@ def ch5_open_loop(base, own):
         logs, model = base.logs, base.loop.parts.model
     except (ValueError, RuntimeError) as e:
         data = ("own closed-loop run (the replay of observer + adapter on "
-                "the shared samples diverged, θ̂ ran away: "
+                "the shared samples failed: "
                 f"{type(e).__name__}: {' '.join(str(e).split())[:60]})")
         if own.metrics["status"] != "ok":
             return {"data": data + f"; own run {own.metrics['status']}",
@@ -624,8 +624,8 @@ def _paragraph(summary):
             "velocity error [mrad/s] as " + "; ".join(parts) + "."
             + (f" ({CH5} in {', '.join(own)}: its own ch. 5 closed-loop run's "
                "samples, because its observer + adapter replayed on the shared "
-               "samples diverged (θ̂ ran away; in the closed ch. 5 loop it "
-               "does not).)" if own else ""))
+               "samples failed (the case's ch5_data says how).)" if own
+               else ""))
     for remark, name in ((5, "less noisy"), (6, "no delay")):
         for claimant in THESIS_OBSERVERS:
             by_level = {}

@@ -19,10 +19,12 @@ One robot (one seed, ratio_claim): three levels,
                  failed (see below).
 
 Missing values (NaN, None: a run that failed, an axis not measured) never
-count as holding. A run whose status is not "ok": if the better run failed
-(or both), the claim is not confirmed; if only the worse run diverged
-("unstable") it is infinitely worse: every ratio is +inf, the direction
-holds and the magnitude does not.
+count as holding. A run whose status is not "ok" fails the claim: it is not
+confirmed, and its reason names the run and its status. That holds for a
+worse run that diverged ("unstable") too: these claims are about the size of
+errors, which a diverged run does not have, and a divergence counts as
+evidence only for claims about instability (contact_tables' Fig. 8.3,
+gain_vibration's "BD vibrates").
 
 Many robots (one outcome per uncertainty seed, seed_verdict): the fraction
 of seeds where the direction holds and where the magnitude holds, each with
@@ -123,12 +125,12 @@ def ratio_claim(better, worse, lo, hi, *, min_axes=6, better_status="ok",
         return RatioOutcome([math.nan] * n, 0, 0, False, False, NOT_CONFIRMED,
                             reason)
     if worse_status != "ok":
-        if worse_status == "unstable":
-            return RatioOutcome([math.inf] * n, n, 0, n >= min_axes, False,
-                                DIRECTION if n >= min_axes else NOT_CONFIRMED,
-                                "the worse run diverged")
+        reason = (f"the worse run diverged: no errors to compare (a claim "
+                  "about error sizes, not about stability)"
+                  if worse_status == "unstable"
+                  else f"the worse run is {worse_status or 'missing'}")
         return RatioOutcome([math.nan] * n, 0, 0, False, False, NOT_CONFIRMED,
-                            f"the worse run is {worse_status or 'missing'}")
+                            reason)
     r = ratios(better, worse)
     with np.errstate(invalid="ignore"):
         smaller = int(np.sum(np.isfinite(r) & (r > 1.0)))

@@ -113,17 +113,21 @@ def stop_source(source):
         _STOP_SOURCES.remove(source)
 
 
-# Failures of the simulation that are the physics' (a solver that cannot step,
-# a controller at a singular configuration): "unstable". Anything else raised
-# while simulating is a failure of the code: "error". Either way the run is a
-# result with its log.
-PHYSICAL_FAILURES = (RuntimeError, ValueError, ArithmeticError)
-
-
-def _failure(error):
-    status = "unstable" if isinstance(error, PHYSICAL_FAILURES) else "error"
-    text = " ".join(str(error).split())
-    return status, f"{type(error).__name__}: {text}"
+def _failure(loop, context, error):
+    """(status, message) of an exception raised while simulating: "unstable"
+    only when the divergence monitor (_divergence) finds the state it left
+    diverged (a solver that gave up on a diverging robot), else "error":
+    an exception is not evidence of instability, whatever its type (a bug
+    would otherwise confirm the claims that expect a divergence). Either way
+    the run is a result with its log."""
+    text = f"{type(error).__name__}: {' '.join(str(error).split())}"
+    try:
+        reason = _divergence(loop, context)
+    except Exception:  # noqa: BLE001 (no state to judge: not a divergence)
+        reason = None
+    if reason is None:
+        return "error", text
+    return "unstable", f"{reason}, then {text}"
 
 
 def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
@@ -132,9 +136,9 @@ def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
     multiple of real time (Simulator.set_target_realtime_rate; 0: as fast as
     it goes).
 
-    status "ok"; "unstable" (divergence, or a physical failure raised while
-    initializing or stepping); "error" (any other exception raised while
-    simulating); "interrupted" (request_stop). The context keeps the state and
+    status "ok"; "unstable" (the divergence monitor's verdict, also on the
+    state an exception left, _failure); "error" (any other exception raised
+    while initializing or stepping); "interrupted" (request_stop). The context keeps the state and
     the logs reached."""
     simulator = Simulator(loop.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -146,7 +150,7 @@ def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
     try:
         simulator.Initialize()
     except Exception as e:  # noqa: BLE001 (every failure is a result)
-        status, message = _failure(e)
+        status, message = _failure(loop, context, e)
         return status, f"at initialization: {message}", context.get_time(), \
             time.perf_counter() - wall_start, context
     t = 0.0
@@ -155,7 +159,8 @@ def simulate(loop, duration, *, progress=None, realtime_rate=0.0):
         try:
             simulator.AdvanceTo(t)
         except Exception as e:  # noqa: BLE001
-            status, message = _failure(e)
+            status, message = _failure(loop, context, e)
+            message = f"at t = {context.get_time():.3f} s: {message}"
             break
         if stop_requested() is not None:
             status = "interrupted"
