@@ -423,11 +423,15 @@ def _run(args):
     from drake_osc.loops.progress import SimulationProgress
     from drake_osc.loops.scenario import load_scenario
 
+    from drake_osc.loops.scenario import scenario_notes
+
     overrides = list(args.set) + _duration_override(args.duration)
     scenario = load_scenario(args.scenario, overrides)
     name = _scenario_label(args.scenario)
     out_dir = args.out or os.path.join("out", name)
     check_output_dir(out_dir)
+    for note in scenario_notes(scenario):
+        _say(f"note: {note}")
     meshcat = None
     if args.meshcat or args.meshcat_host is not None:
         from drake_osc.loops.live_view import open_live_view
@@ -502,11 +506,18 @@ def _check_run_dir(run_dir):
 
 
 def _plot(args):
+    from drake_osc.common.files import OutputError, check_output_dir
     from drake_osc.viz.plotting import plot_run, run_data
 
     _check_run_dir(args.run_dir)
+    out_dir = args.out or args.run_dir
+    check_output_dir(out_dir)
     data = run_data(args.run_dir)
-    paths = plot_run(data, args.out or args.run_dir)
+    try:
+        paths = plot_run(data, out_dir)
+    except OSError as e:
+        raise OutputError(f"--out {out_dir}: {e.strerror or e}; allowed a "
+                          "writable directory") from None
     for note in data.notes:
         _say(note)
     for path in paths:
@@ -517,9 +528,17 @@ def _plot(args):
 def _replay(args):
     from drake_osc.viz.replay import write_replay_html
 
+    from drake_osc.common.files import OutputError, check_output_dir
+
     _check_run_dir(args.run_dir)
-    path, notes = write_replay_html(
-        args.run_dir, args.out or os.path.join(args.run_dir, "replay.html"))
+    out = args.out or os.path.join(args.run_dir, "replay.html")
+    check_output_dir(os.path.dirname(os.path.abspath(out)),
+                     option=f"--out {out}: its directory")
+    try:
+        path, notes = write_replay_html(args.run_dir, out)
+    except OSError as e:
+        raise OutputError(f"--out {out}: {e.strerror or e}; allowed a file "
+                          "in a writable directory") from None
     for note in notes:
         _say(note)
     print(path)

@@ -114,3 +114,39 @@ def test_a_diverging_run_is_reported_unstable_with_its_log(tmp_path):
     assert metrics["sim_time_s"] < 1.0
     log = np.load(out / "log.npz")
     assert 0 < log["cheat.state.t"].size < 1000
+
+
+def test_adjusted_values_and_suspicious_set_ups_are_said_on_stderr(tmp_path):
+    """A run shorter than its error window's start is judged over its second
+    half and says so before it runs; a force axis turned away from the
+    surface's normal is named; a consistent set-up says nothing."""
+    short = _cli("run", "ch4_roc", "--duration", "0.2", "--out",
+                 str(tmp_path / "short"))
+    assert short.returncode == 0, short.stderr
+    notes = [line for line in short.stderr.splitlines() if "note:" in line]
+    assert len(notes) == 1 and "metrics.error_window_s: configured window " \
+        "[10.0, -1.0]" in notes[0] and "second half" in notes[0], short.stderr
+    metrics = json.loads((tmp_path / "short" / "metrics.json").read_text())
+    assert metrics["error_window_note"] in notes[0]
+    assert metrics["error_window_s"][0] == pytest.approx(0.1, abs=1e-3)
+
+    from drake_osc.loops.scenario import scenario_notes
+
+    assert scenario_notes(load_scenario("ch8_oc_tilted10")) == []
+    turned = scenario_notes(load_scenario("ch8_oc_tilted10",
+                                          ["task_frame.rpy_deg=[0, 0, 0]"]))
+    assert len(turned) == 1 and "10.0° from the surface's normal" in turned[0]
+
+
+def test_plot_and_replay_to_an_unwritable_place_are_one_line(tmp_path):
+    run = _cli("run", "ch4_roc", "--duration", "0.1", "--out",
+               str(tmp_path / "run"))
+    assert run.returncode == 0, run.stderr
+    (tmp_path / "a_file").write_text("not a directory\n")
+    for command, out in (("plot", tmp_path / "a_file" / "figures"),
+                         ("replay", tmp_path / "a_file" / "replay.html")):
+        result = _cli(command, str(tmp_path / "run"), "--out", str(out))
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2, result.stderr
+        assert len(lines) == 1 and lines[0].startswith("drake-osc: error: --out")
+        assert "a_file" in lines[0] and "Traceback" not in result.stderr

@@ -21,6 +21,19 @@ def window_mask(times, window, duration):
     return (times >= t0 - 1e-9) & (times <= t1 + 1e-9)
 
 
+def effective_error_window(window, end_s):
+    """(window, note): the error window a run ending at end_s [s] is judged
+    over. [t0, t1] as configured, note None; when t0 >= end_s (e.g. a run
+    shortened by --duration) the run's second half [end_s / 2, −1] and a
+    note saying so (the program adjusts a value: it says which)."""
+    window = [float(v) for v in window]
+    if window[0] < end_s:
+        return window, None
+    return [end_s / 2, -1.0], (
+        f"configured window {window} starts after the run's end; using the "
+        "second half of the run")
+
+
 def tracking_errors(plant, frame_E, trajectory, times, q_samples):
     """e(t) = [p_d − p; e_ori] (6 × N) for joint samples q (6 × N)."""
     context = plant.CreateDefaultContext()

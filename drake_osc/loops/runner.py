@@ -268,14 +268,10 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     n = parts.control_plant.num_positions()
     if times.size == 0:
         return result
-    window = list(scenario.metrics.error_window_s)
-    if window[0] >= sim_time:
-        # The run ended before the configured window (e.g. a shortened
-        # --duration): measure over its second half, and say so.
-        result["error_window_note"] = (
-            f"configured window {window} starts after the run's end; "
-            "using the second half of the run")
-        window = [sim_time / 2, -1.0]
+    window, note = M.effective_error_window(scenario.metrics.error_window_s,
+                                            sim_time)
+    if note is not None:
+        result["error_window_note"] = note
     mask = M.window_mask(times, window, sim_time)
     result["error_window_s"] = [
         float(times[mask][0]) if np.any(mask) else None,

@@ -103,6 +103,43 @@ class Scenario:
             raise ScenarioError(str(e)) from e
 
 
+# A force axis this far from the surface's normal is worth a word [deg].
+FORCE_AXIS_TILT_NOTE_DEG = 1.0
+
+
+def scenario_notes(scenario):
+    """What the program will adjust or what looks unintended in a valid
+    Scenario, one sentence each (the command line prints them on stderr
+    before the run): an error window that starts after the run's end
+    (metrics.effective_error_window), and a force/motion controller whose
+    force axis (the task frame's z) is more than FORCE_AXIS_TILT_NOTE_DEG
+    from the enabled surface's normal."""
+    from drake_osc.loops import metrics
+    from drake_osc.loops.force_motion import ForceMotionController
+    from drake_osc.station.builder import surface_pose
+
+    notes = []
+    _, note = metrics.effective_error_window(scenario.metrics.error_window_s,
+                                             scenario.duration_s)
+    if note is not None:
+        notes.append(f"metrics.error_window_s: {note} "
+                     f"(duration_s {scenario.duration_s:g})")
+    surface = scenario.station.surface
+    if isinstance(scenario.controller, ForceMotionController) and \
+            surface.enabled:
+        normal = surface_pose(surface).rotation().matrix()[:, 2]
+        axis = scenario.task_frame.rotation()[:, 2]
+        angle = float(np.degrees(np.arccos(np.clip(normal @ axis, -1, 1))))
+        if angle > FORCE_AXIS_TILT_NOTE_DEG:
+            notes.append(
+                f"task_frame.rpy_deg = {list(scenario.task_frame.rpy_deg)} "
+                f"puts the force axis (the task frame's z) {angle:.1f}° from "
+                "the surface's normal (station.surface roll_deg "
+                f"{surface.roll_deg:g}, pitch_deg {surface.pitch_deg:g}): the "
+                "force is controlled along that axis, not the normal")
+    return notes
+
+
 def scenario_names():
     """The scenarios in diagrams/, sorted."""
     return sorted(os.path.splitext(os.path.basename(p))[0]
