@@ -430,8 +430,6 @@ def _run(args):
     name = _scenario_label(args.scenario)
     out_dir = args.out or os.path.join("out", name)
     check_output_dir(out_dir)
-    for note in scenario_notes(scenario):
-        _say(f"note: {note}")
     meshcat = None
     if args.meshcat or args.meshcat_host is not None:
         from drake_osc.loops.live_view import open_live_view
@@ -440,6 +438,8 @@ def _run(args):
     # bad input found here, before any output
     loop = runner.build(scenario, meshcat=meshcat)
     with claim_output_dir(out_dir), _StopOnSignals() as stop:
+        for note in scenario_notes(scenario):  # after all bad input
+            _say(f"note: {note}")
         _say(f"running {name} for {scenario.duration_s} s -> {out_dir}")
         save_scenario(scenario, out_dir)
         progress = SimulationProgress(scenario.duration_s, label=name)

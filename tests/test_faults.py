@@ -14,7 +14,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_osc.common.files import (LOCK_NAME, OutputError, claim_output_dir,
                                     write_atomically)
-from drake_osc.experiments import runs
+from drake_osc.common import provenance
+from drake_osc.experiments import reproduce, runs
 from drake_osc.loops import runner
 from drake_osc.loops.runner import read_outputs
 
@@ -220,6 +221,17 @@ def test_an_experiment_resumes_from_its_finished_runs(tmp_path, monkeypatch):
     specs[1] = runs.RunSpec("b", "ch3_bd", ["duration_s=0.3"])
     runs.run_specs(specs, str(tmp_path), quick=True)
     assert calls == ["ch4_roc", "ch3_bd", "ch3_bd"], "a changed scenario runs"
+    # A run made by other code (another source hash) is simulated again.
+    record = provenance.read_provenance(str(tmp_path / "runs" / "a"))
+    assert record == provenance.provenance()
+    provenance.write_provenance(str(tmp_path / "runs" / "a"),
+                                dict(record, source_hash="0" * 64))
+    runs.run_specs(specs, str(tmp_path), quick=True)
+    assert calls == ["ch4_roc", "ch3_bd", "ch3_bd", "ch4_roc"], \
+        "a run of other code is not reused"
+    assert provenance.same_code(str(tmp_path / "runs" / "a"))
+    commits = reproduce.run_commits(str(tmp_path))
+    assert sum(commits.values()) == 2 and len(commits) == 1
 
 
 def test_an_interrupted_run_is_not_reused_and_stops_the_experiment(tmp_path):

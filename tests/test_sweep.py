@@ -193,6 +193,20 @@ def test_failed_and_unstable_runs_are_rows_and_only_finished_ones_are_reused(
     header = S.run_sweep(runs, tmp_path, engine=engine, name="reference_ideal",
                          progress=False)
     assert (header["simulated"], header["reused"]) == (1, 2)
+    # Each row names the commit its run was made at; a stored run of other
+    # code (another source hash) is simulated again.
+    from drake_osc.common import provenance
+
+    rows = json.loads((tmp_path / "results.json").read_text())["rows"]
+    assert {r["git_commit"] for r in rows} == {
+        provenance.provenance()["git_commit"]}
+    cached = tmp_path / "runs" / f"{runs[0].run_id}.json"
+    record = json.loads(cached.read_text())
+    record["summary"]["provenance"]["source_hash"] = "0" * 64
+    cached.write_text(json.dumps(record))
+    header = S.run_sweep(runs, tmp_path, engine=engine, name="reference_ideal",
+                         progress=False)
+    assert (header["simulated"], header["reused"]) == (2, 1)
 
 
 def test_keep_logs_writes_each_runs_directory(engine, tmp_path):

@@ -56,11 +56,9 @@ import time
 import traceback
 
 from drake_osc.common.files import marked_block, replace_marked_block
+from drake_osc.common.provenance import git_commit, read_provenance
 from drake_osc.loops.engine import Engine, TaskNotStarted
 
-# The source checkout this package was imported from (no git repository when
-# drake_osc is installed from a wheel: git_commit then returns None).
-REPO_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
 SEEDS_DIR = "seeds"  # reproduce --seeds N: experiments.seeds' outputs
@@ -321,26 +319,6 @@ def _default_command(out_dir, quick, only, jobs, plots, seeds=1,
 # ---------------------------------------------------------------------------
 # Provenance.
 # ---------------------------------------------------------------------------
-
-def git_commit(repo=REPO_ROOT):
-    """(commit, dirty) of the repository, or (None, None) without git. Read
-    only: GIT_OPTIONAL_LOCKS=0 keeps `git status` from refreshing the index."""
-    env = dict(os.environ, GIT_OPTIONAL_LOCKS="0")
-    try:
-        commit = subprocess.run(["git", "-C", repo, "rev-parse", "HEAD"],
-                                check=False, capture_output=True, text=True, timeout=10,
-                                env=env)
-        if commit.returncode != 0:
-            return None, None
-        status = subprocess.run(["git", "-C", repo, "status", "--porcelain",
-                                 "--untracked-files=no"], check=False,
-                                capture_output=True, text=True, timeout=30,
-                                env=env)
-        dirty = bool(status.stdout.strip()) if status.returncode == 0 else None
-        return commit.stdout.strip(), dirty
-    except (OSError, subprocess.SubprocessError):
-        return None, None
-
 
 def run_header(*, quick, command, started=None, wall_time_s=None, jobs=1):
     """The provenance block of a report, as a dict."""
@@ -617,6 +595,24 @@ FIGURE_TITLES = {
 }
 
 
+def run_commits(experiment_dir):
+    """{commit: number of runs} of the runs in experiment_dir/runs/, by the
+    commit each was made at (its provenance.json; "unknown" without one,
+    "+dirty" marks uncommitted changes): a reused run may be older than the
+    report's commit."""
+    counts = {}
+    runs_dir = os.path.join(experiment_dir, "runs")
+    if not os.path.isdir(runs_dir):
+        return counts
+    for label in sorted(os.listdir(runs_dir)):
+        record = read_provenance(os.path.join(runs_dir, label))
+        commit = ((record or {}).get("git_commit") or "unknown")[:12]
+        if (record or {}).get("git_dirty"):
+            commit += "+dirty"
+        counts[commit] = counts.get(commit, 0) + 1
+    return counts
+
+
 def write_report(out_dir, outcomes, *, header, import_errors=None):
     """Writes out_dir/results.md and out_dir/reproduce.json from the outcomes
     (dicts as run_one returns; only "name" is required) and the files each
@@ -641,6 +637,7 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         if isinstance((results or {}).get("readme"), dict):
             # what README's generated results show of it (readme_results)
             entry["readme"] = results["readme"]
+        entry["run_commits"] = run_commits(directory)
         experiments.append(entry)
     summary = {"header": header, "experiments": experiments,
                "import_errors": import_errors}
@@ -698,6 +695,11 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         lines += [f"## {name}", ""]
         if e.get("doc"):
             lines += [e["doc"], ""]
+        commits = e.get("run_commits") or {}
+        if commits:
+            lines += ["Runs made at commit " + ", ".join(
+                f"{commit} ({count})" for commit, count in commits.items())
+                + ".", ""]
         if e["status"] != "ok":
             lines += [f"Status: **{e['status']}**"
                       + (f" — {e['message']}" if e.get("message") else ""), ""]

@@ -18,6 +18,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from drake_osc.common.files import write_atomically
+from drake_osc.common.provenance import PROVENANCE, same_code
 from drake_osc.loops import runner
 from drake_osc.loops.engine import TaskNotStarted
 from drake_osc.loops.progress import SimulationProgress
@@ -43,8 +44,11 @@ def quick_overrides(quick, duration, window_start):
 def previous_result(run_dir, scenario):
     """The RunResult of run_dir if it holds a finished run of exactly
     `scenario` (same resolved scenario.yaml, status other than
-    "interrupted"), rebuilt without simulating (its loop built anew); else
-    None."""
+    "interrupted") made by this code (common.provenance.same_code: the
+    package's source hash), rebuilt without simulating (its loop built
+    anew); else None."""
+    if not same_code(run_dir):
+        return None
     try:
         with open(os.path.join(run_dir, "scenario.yaml")) as f:
             saved = f.read()
@@ -88,7 +92,7 @@ def simulate_run_task(scenario_yaml, name):
     with tempfile.TemporaryDirectory(prefix="drake_osc_run_") as directory:
         runner.run(scenario, name=name, out_dir=directory)
         files = {}
-        for filename in ("metrics.json", "log.npz"):
+        for filename in ("metrics.json", "log.npz", PROVENANCE):
             with open(os.path.join(directory, filename), "rb") as f:
                 files[filename] = f.read()
     return files

@@ -339,8 +339,12 @@ def json_ready(value):
 
 def write_outputs(out_dir, metrics, logs):
     """out_dir/metrics.json and out_dir/log.npz (every logged signal NAME and
-    its sample times NAME.t), each written atomically."""
+    its sample times NAME.t), each written atomically, and the code that
+    made them (common.provenance: out_dir/provenance.json)."""
+    from drake_osc.common.provenance import write_provenance
+
     os.makedirs(out_dir, exist_ok=True)
+    write_provenance(out_dir)
     arrays = {}
     for name, (times, data) in logs.items():
         arrays[name] = data

@@ -52,6 +52,7 @@ import time
 import yaml
 
 from drake_osc.common.files import write_atomically
+from drake_osc.common.provenance import provenance, source_hash
 from drake_osc.loops.engine import TaskNotStarted, progress_bar
 
 DEFAULT_SEED_KEY = "station.uncertainty.seed"
@@ -220,7 +221,8 @@ def simulate_task(scenario_yaml, name, log_dir=None):
     {"metrics": json-ready metrics, "summary": {worker, task_time_s,
     log_dir}}. Never raises: an exception is status "error"."""
     start, cpu_start = time.perf_counter(), time.process_time()
-    summary = {"worker": f"{socket.gethostname()}:{os.getpid()}", "log_dir": None}
+    summary = {"worker": f"{socket.gethostname()}:{os.getpid()}", "log_dir": None,
+               "provenance": provenance()}
     try:
         from pydrake.common.yaml import yaml_load_typed
 
@@ -270,7 +272,9 @@ def make_row(run, record):
     row.update({"worker": summary.get("worker"),
                 "task_time_s": summary.get("task_time_s"),
                 "task_cpu_s": summary.get("task_cpu_s"),
-                "log_dir": summary.get("log_dir")})
+                "log_dir": summary.get("log_dir"),
+                "git_commit": (summary.get("provenance") or {}).get(
+                    "git_commit")})
     for key, value in flatten(metrics).items():
         row.setdefault(key, value)
     return row
@@ -304,6 +308,9 @@ def read_finished(out_dir, run, *, keep_logs):
     except (OSError, json.JSONDecodeError):
         return None
     if record.get("scenario_yaml") != run.scenario_yaml:
+        return None
+    made_by = ((record.get("summary") or {}).get("provenance") or {})
+    if made_by.get("source_hash") != source_hash():  # other code made it
         return None
     if record.get("metrics", {}).get("status") not in FINISHED:
         return None
