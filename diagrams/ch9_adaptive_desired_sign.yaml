@@ -2,9 +2,10 @@
 # thesis' printed controller; ch9_adaptive is that). Measured in
 # examples/ch9_adaptation_in_contact.py: compensating the TRUE Coulomb +
 # static friction by sgn(qhd) (or by sgn(qd_d)) breaks the ch. 9 contact,
-# compensating the viscous part alone does not; the joint meant to be still
-# (J4: 0.004 rad/s rms in this task) gets +/- its breakaway torque on every
-# sign flip. Four changes, each a configuration of the library:
+# compensating the viscous part alone does not, and a standstill band on the
+# sign restores it (the study's fixed_truth_* rows; likely: a joint meant to
+# be nearly still gets +/- its breakaway torque on every sign flip). Four
+# changes, each a configuration of the library:
 #  * friction.law desired: ch. 7's (7.43), the viscous column at qd_d;
 #  * friction.sign_velocity desired: the Coulomb and Stribeck columns at
 #    qd_d = J^-1 xd_d too (noise-free: no flip on estimate noise);

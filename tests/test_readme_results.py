@@ -69,7 +69,9 @@ def test_seed_statistics_merge_onto_the_matching_claims_only():
                  {"id": "no such claim", "claim": "c", "seeds": {"text": "x"}}]}]}
     merged = reproduce.merge_seed_statistics(summary, other, why="w")
     claims = merged["experiments"][0]["claims"]
-    assert claims[0]["seeds"] == stats and claims[0]["id"] == claim_id
+    # The statistics, with the mode of their runs (the cell names it).
+    assert claims[0]["seeds"] == dict(stats, mode="quick")
+    assert claims[0]["id"] == claim_id
     assert claims[0]["claim"] == first["claims"][0]["claim"]  # the sample's
     assert all(c.get("seeds") is None for c in claims[1:])
     assert summary["experiments"][0]["claims"][0].get("seeds") is None  # copied

@@ -180,3 +180,23 @@ def test_reproduce_one_real_quick_experiment_end_to_end(tmp_path):
     saved = json.loads((out / "reproduce.json").read_text())
     assert saved["header"]["mode"] == "quick"
     assert saved["experiments"][0]["wall_time_s"] < 60
+
+
+def test_the_over_seeds_cell_names_a_mode_other_than_the_verdicts():
+    """Seed statistics of quick runs beside full-run verdicts say so; of the
+    verdicts' own mode (or of unknown mode) they say nothing more."""
+    from drake_osc.experiments import reproduce as R
+
+    seeds = {"text": "21/30 seeds", "mode": "quick"}
+    assert R._seeds_cell(seeds, "full") == "21/30 seeds (quick-mode runs)"
+    assert R._seeds_cell(seeds, "quick") == "21/30 seeds"
+    assert R._seeds_cell({"text": "21/30 seeds"}, "full") == "21/30 seeds"
+    assert R._seeds_cell(None, "full") == "—"
+    summary = {"header": {"mode": "quick"}, "experiments": [
+        {"name": "e", "claims": [{"id": "c", "seeds": {"text": "t"}}]}]}
+    other = {"header": {"seeds": 30, "mode": "quick", "command": "x"},
+             "experiments": [{"name": "e", "claims": [
+                 {"id": "c", "seeds": {"text": "new"}}]}]}
+    merged = R.merge_seed_statistics(summary, other, why="test")
+    assert merged["experiments"][0]["claims"][0]["seeds"] == {
+        "text": "new", "mode": "quick"}

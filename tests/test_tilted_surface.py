@@ -334,3 +334,45 @@ def test_force_holds_its_set_point_along_the_normal_of_a_10_degree_surface():
         flat["normal_force_mean_N"], abs=TILT_COST_TOLERANCE_N), (flat, figures)
     assert 0.3 < figures["impact_time_s"] < 1.0  # 4.9 mm at 10 mm/s
     print(f"10° surface, {TILTED_DURATION_S} s: {wall:.1f} s wall; {figures}")
+
+
+def test_readmes_tilted_surface_block_is_the_stored_study():
+    """README's table and sentence are readme_lines of the stored study
+    (tests/data/tilted_surface_study.json), not typed."""
+    import json
+
+    from drake_osc.common.files import marked_block
+
+    example = _example()
+    with open(os.path.join(ROOT, "tests", "data", "tilted_surface_study.json"),
+              encoding="utf-8") as f:
+        data = json.load(f)
+    assert {(r["task"], r["tilt_deg"]) for r in data["rows"]} == {
+        (task, tilt) for task, _, _ in example.STUDY_TASKS
+        for tilt in example.STUDY_TILTS_DEG}
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+        _, block, _ = marked_block(f.read(), example.README_BEGIN,
+                                   example.README_END)
+    assert block.strip("\n").splitlines() == example.readme_lines(data)
+
+
+def test_the_tilted_studys_sentence_follows_its_rule():
+    """Made-up rows flip the sentence: held at every tilt, at some, at none."""
+    example = _example()
+
+    def row(task, tilt, mean, fraction):
+        return {"task": task, "tilt_deg": tilt, "status": "ok",
+                "normal_force_mean_N": mean, "normal_force_desired_N": -10.0,
+                "normal_force_std_N": 3.0, "normal_force_min_N": -40.0,
+                "fraction_in_contact": fraction, "contact_losses": 3,
+                "tangential_force_rms_N": 2.0}
+
+    def sentence(rows):
+        return example.readme_lines({"rows": rows, "duration_s": 10.0})[-1]
+
+    good = [row("in P (aligned)", t, -10.0, 0.99) for t in (0.0, 10.0)]
+    assert "the set-point is held at every tilt (0°, 10°)" in sentence(good)
+    mixed = good[:1] + [row("in P (aligned)", 10.0, -12.0, 0.99)]
+    assert "held at 0°, not at 10°" in sentence(mixed)
+    lost = [row("in P (aligned)", t, -10.0, 0.90) for t in (0.0, 10.0)]
+    assert "held at no tilt" in sentence(lost)

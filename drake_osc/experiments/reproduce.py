@@ -679,7 +679,8 @@ def write_report(out_dir, outcomes, *, header, import_errors=None):
         f"{name}/{REPORT}" if os.path.isfile(os.path.join(out_dir, name, REPORT))
         else None), h.get("mode"))
     lines += ["", "## Claims", ""]
-    lines += claims_table(experiments, summary["seed_only_claims"])
+    lines += claims_table(experiments, summary["seed_only_claims"],
+                          h.get("mode"))
     lines += ["", ("Each claim's measured figures and the thesis' values are in "
                    "the experiment's section below."), ""]
     verdicts = [(e["name"], line) for e in experiments
@@ -753,10 +754,23 @@ def summary_table(experiments, report_link, mode=None):
     return lines
 
 
-def claims_table(experiments, seed_only_claims=()):
+def _seeds_cell(seeds, verdict_mode):
+    """The `over seeds` cell: the statistics' text, naming their runs' mode
+    when it is not the verdict's beside it (seeds["mode"], set by a run with
+    --seeds or by merge_seed_statistics)."""
+    if not seeds:
+        return "—"
+    mode = seeds.get("mode")
+    suffix = (f" ({mode}-mode runs)" if mode and verdict_mode
+              and mode != verdict_mode else "")
+    return _cell(seeds["text"] + suffix)
+
+
+def claims_table(experiments, seed_only_claims=(), mode=None):
     """The claims table: every claim of every experiment (with its seed
-    statistics, claim["seeds"], if any), then the seed claims of
-    experiments not in the summary."""
+    statistics, claim["seeds"], if any, the cell naming their mode where it
+    is not `mode`, the verdicts'), then the seed claims of experiments not
+    in the summary."""
     lines = [("| experiment | claim | thesis | simulation | confirmed? | "
               "verdict | over seeds |"), "|---|---|---|---|---|---|---|"]
     for e in experiments:
@@ -766,7 +780,7 @@ def claims_table(experiments, seed_only_claims=()):
                          f"{_cell(c['thesis'])} | {_cell(c['simulation'])} | "
                          f"{_confirmed_text(c['confirmed'])} | "
                          f"{_cell(_verdict_text(c))} | "
-                         f"{_cell(seeds['text']) if seeds else '—'} |")
+                         f"{_seeds_cell(seeds, mode)} |")
     for seeds in seed_only_claims:
         lines.append(f"| {seeds.get('experiment')} | {_cell(seeds['claim'])} | "
                      f"— | — | — | — | {_cell(seeds['text'])} |")
@@ -813,7 +827,7 @@ def readme_results(summary, out_dir):
                            h.get("mode"))
     lines += ["", "### Claims", ""]
     lines += claims_table(summary["experiments"],
-                          summary.get("seed_only_claims") or ())
+                          summary.get("seed_only_claims") or (), h.get("mode"))
     lines += ["", "### In short", ""] + claims_by_verdict(summary["experiments"])
     for e in summary["experiments"]:
         section = e.get("readme")
@@ -884,6 +898,8 @@ def merge_seed_statistics(summary, other, *, why):
     statistics = {(e["name"], c.get("id")): c["seeds"]
                   for e in other["experiments"] for c in e["claims"]
                   if c.get("seeds")}
+    statistics = {key: dict(value, mode=h.get("mode"))
+                  for key, value in statistics.items()}
     merged = dict(summary, experiments=[
         dict(e, claims=[dict(c, seeds=statistics.get((e["name"], c.get("id")),
                                                      c.get("seeds")))

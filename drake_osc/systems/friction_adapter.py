@@ -372,9 +372,11 @@ class FrictionAdaptationConfig:
     NOT in the thesis; Remark 13's standstill applied to the compensation
     as well as to the adaptation: a joint meant to be still is held by
     friction of unknown level, anything in [-L, L], so +/- L is no estimate
-    of it. Measured in contact (examples/ch9_adaptation_in_contact.py):
-    with sgn at the printed 0 band, compensating the TRUE Coulomb + static
-    friction breaks the ch. 9 contact; the band restores it."""
+    of it. Measured in contact (examples/ch9_adaptation_in_contact.py,
+    rows fixed_truth and fixed_truth_standstill): with the printed sgn,
+    compensating the TRUE Coulomb + static friction breaks the ch. 9
+    contact; a band of 0.02 rad/s restores it (with the observer's
+    orientation gain above the limit drake-osc stability prints)."""
 
     nonnegative: bool = True
     """Clip theta_hat at 0 after each tick (not in the thesis)."""
