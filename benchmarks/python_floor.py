@@ -1,5 +1,8 @@
-"""The floor of a Python controller tick: what the minimum work of each loop
-costs in pydrake, against the time issue 11's 1.5× target allows it.
+"""The floor of this design's Python controller tick: what the minimum work
+of each loop, as its systems are cut today, costs in pydrake, against the
+time issue 11's 1.5× target allows it. It counts this design's plant calls
+and per-system callbacks: a design with fewer systems, a fused tick or
+compiled kernels has a lower floor; it is not a bound on Python loops.
 
     .venv/bin/python benchmarks/python_floor.py [--duration 2] [--out out/bench_floor]
 

@@ -421,3 +421,24 @@ def test_friction_ch7_report_lists_every_claim_including_smoothness(tmp_path,
     assert [c["claim"] for c in table][3].startswith(
         "ch. 7 adapts more smoothly than ch. 5")  # reaches the claims table
     assert table[0]["verdict"] == V.CONFIRMED
+
+
+def test_the_collinearity_sentence_is_computed_from_the_run():
+    """The Stribeck column's factor at the run's own fastest joint speed
+    decides the sentence; made-up speeds flip it."""
+    from types import SimpleNamespace
+
+    def result(speed):
+        t = np.linspace(0.0, 20.0, 201)
+        x = np.zeros((12, t.size))
+        x[6] = speed * np.sin(t)
+        scenario = SimpleNamespace(controller=SimpleNamespace(
+            friction=SimpleNamespace(decay=1.0)))
+        return SimpleNamespace(logs={"cheat.state": (t, x)},
+                               loop=SimpleNamespace(parts=SimpleNamespace(
+                                   scenario=scenario)))
+
+    slow = friction_chapters._collinearity_sentence(result(0.2))
+    assert "nearly collinear" in slow and "0.20 rad/s" in slow
+    fast = friction_chapters._collinearity_sentence(result(1.0))
+    assert "distinguishable" in fast and "1.00 rad/s" in fast

@@ -175,6 +175,34 @@ def tracking_section(chapter, results):
     return lines, summary
 
 
+# Above this exp(−τ_dec q̇²) at the task's fastest joint speed, the Coulomb
+# and Stribeck columns of W_j are called nearly collinear (a rule fixed here,
+# not from the runs).
+COLLINEAR_STRIBECK_FACTOR = 0.9
+
+
+def _collinearity_sentence(result):
+    """Whether the Coulomb and Stribeck columns are nearly collinear in this
+    run, from its true joint speeds after the ramp and its τ_dec: exp(−τ_dec
+    q̇²) at the fastest |q̇| against COLLINEAR_STRIBECK_FACTOR."""
+    t, x = result.logs["cheat.state"]
+    moving = t >= min(QUICK_WINDOW_START_S, t[-1] / 2) if t.size else t
+    decay = result.loop.parts.scenario.controller.friction.decay
+    if not np.any(moving):
+        return "No joint speeds to judge the Stribeck column by (no log)."
+    fastest = float(np.abs(x[6:, moving]).max())
+    factor = float(np.exp(-decay * fastest ** 2))
+    if factor > COLLINEAR_STRIBECK_FACTOR:
+        return (f"At the task's joint speeds (|q̇| ≤ {fastest:.2f} rad/s after "
+                f"the ramp, so exp(−τ_dec q̇²) ≥ {factor:.2f} with τ_dec "
+                f"{decay:g}) the Coulomb and Stribeck columns of W_j are "
+                "nearly collinear, so only their sum is identifiable:")
+    return (f"The joints reach |q̇| = {fastest:.2f} rad/s after the ramp "
+            f"(exp(−τ_dec q̇²) down to {factor:.2f} with τ_dec {decay:g}): the "
+            "Coulomb and Stribeck columns of W_j are distinguishable there; "
+            "their sum for comparison:")
+
+
 def _identification_section(chapter, results):
     spec = CHAPTERS[chapter]
     metrics = results["adaptive"].metrics
@@ -199,9 +227,7 @@ def _identification_section(chapter, results):
     dry_hat = np.add(theta_hat["coulomb_Nm"], theta_hat["static_Nm"])
     dry_true = np.add(true["coulomb_Nm"], true["static_Nm"])
     dry_thesis = np.add(thesis["coulomb"], thesis["static"])
-    lines += ["", "At the task's joint speeds (|q̇| ≤ 0.22 rad/s, exp(−τ_dec q̇²) "
-              "> 0.95; see the speeds below) the Coulomb and Stribeck columns of "
-              "W_j are nearly collinear, so only their sum is identifiable:", ""]
+    lines += ["", _collinearity_sentence(results["adaptive"]), ""]
     lines += joint_table(["τ_cou + τ_sti [N m]", *JOINTS], [
         (f"thesis (Table {table})", dry_thesis, 2), ("θ̂ sim", dry_hat, 2),
         ("true", dry_true, 2)])
