@@ -241,3 +241,36 @@ def test_reproduce_seeds_must_be_positive():
     result = _cli("reproduce", "--quick", "--seeds", "0", "--only", "gain_vibration")
     assert result.returncode == 2
     assert result.stderr.strip() == "drake-osc: error: --seeds 0: must be >= 1"
+
+
+def test_readmes_scaling_block_is_the_stored_document():
+    """README's Scaling block is readme_lines of the stored measurement
+    (tests/data/sweep_scaling.json), not typed; its projection is the
+    stated arithmetic."""
+    import importlib.util
+
+    from drake_osc.common.files import marked_block
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    spec = importlib.util.spec_from_file_location(
+        "sweep_scaling", os.path.join(root, "benchmarks", "sweep_scaling.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    with open(os.path.join(root, "tests", "data", "sweep_scaling.json"),
+              encoding="utf-8") as f:
+        data = json.load(f)
+    with open(os.path.join(root, "README.md"), encoding="utf-8") as f:
+        _, block, _ = marked_block(f.read(), module.README_BEGIN,
+                                   module.README_END)
+    assert block.strip("\n").splitlines() == module.readme_lines(data)
+    made_up = {"cpus": 2, "load_average_before": [0.0] * 3,
+               "load_average_after": [0.0] * 3,
+               "overhead": {"tasks": 10, "workers": 2, "per_task_ms": 0.0},
+               "sweeps": [{"workers": 1, "runs": 8, "duration_s": 10.0,
+                           "cluster_start_s": 1.0, "sweep_wall_s": 80.0,
+                           "runs_per_minute": 6.0, "mean_task_cpu_s": 1.0}]}
+    lines = module.readme_lines(made_up)
+    # 0.1 s of CPU per simulated second: 1000 runs of 10 s = 1000 s.
+    assert "0.10 s of CPU per simulated second" in " ".join(lines)
+    assert any(line.startswith("| 10 s simulated | 17 min | 17 min |")
+               for line in lines), lines

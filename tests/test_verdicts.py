@@ -414,8 +414,17 @@ def test_friction_ch7_report_lists_every_claim_including_smoothness(tmp_path,
                             "ch7_adaptive_K_ad_500_smoother_than_ch5"]
     assert claims["ch7_tracking"]["verdict"] == V.CONFIRMED  # 3 in 1.3-4.7
     assert claims["ch5_beats_ch6"]["verdict"] == V.CONFIRMED  # 1.5 in 1.0-1.76
-    assert claims["ch7_adaptive_smoother_than_ch5"]["confirmed"] is True
+    # Smoother with the thesis' gains, not at equal K_ad: the gain ratio
+    # explains it, so the law's claim is not confirmed.
+    assert claims["ch7_adaptive_smoother_than_ch5"]["confirmed"] is False
+    assert "gain ratio" in claims["ch7_adaptive_smoother_than_ch5"]["simulation"]
     assert claims["ch7_adaptive_K_ad_500_smoother_than_ch5"]["confirmed"] is False
+    # With a control run smoother too, it is.
+    fakes["ch7_adaptive_K_ad_500"] = _fake_friction_run(
+        [1.0] * 6, theta_log=wiggly(0.2))
+    claims = {c["id"]: c for c in friction_ch7.run(
+        str(tmp_path / "again"), quick=True)["claims"]}
+    assert claims["ch7_adaptive_smoother_than_ch5"]["confirmed"] is True
     table = reproduce.extract_claims(json.loads(
         (tmp_path / "results.json").read_text()))
     assert [c["claim"] for c in table][3].startswith(

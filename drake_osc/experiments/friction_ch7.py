@@ -94,8 +94,10 @@ def run(out_dir, *, quick=False, progress=None):
       the excess total variation per second of θ̂ over the first
       INITIAL_WINDOW_S, summed over the joints, smaller for ch. 7 in each
       block (viscous, Coulomb, static). The thesis' ch. 7 also has a 5x
-      smaller K_ad; the control run separates the gain from the law (its
-      result is a claim of its own in the claims list).
+      smaller K_ad, which alone makes θ̂ move 5x less: the claim is about
+      the law, so it is confirmed only when the control run (ch. 7's law at
+      ch. 5's K_ad = 500) is smoother too; the thesis-gain comparison and
+      the control run are each reported (the control a claim of its own).
     """
     specs = run_list(quick)
     results = run_specs(specs, out_dir, quick=quick, progress=progress)
@@ -173,24 +175,37 @@ def run(out_dir, *, quick=False, progress=None):
         smoothness[other], reasons[other] = smoother(
             smooth[other]["initial"], smooth["ch5_adaptive"]["initial"])
     lines += [f"Claim 'ch. 7 adapts more smoothly than ch. 5' (initial window, "
-              f"every block smaller): {verdict(smoothness['ch7_adaptive'])} with "
-              f"the thesis' gains (K_ad 100 vs 500; {reasons['ch7_adaptive']}); "
+              "every block smaller, with the thesis' gains AND at equal K_ad: "
+              "the claim is about the law): "
+              f"{verdict(smoothness['ch7_adaptive'] and smoothness['ch7_adaptive_K_ad_500'])}"
+              f". With the thesis' gains (K_ad 100 vs 500; {reasons['ch7_adaptive']}): "
+              f"{'smoother' if smoothness['ch7_adaptive'] else 'not smoother'}; "
               "at the same K_ad = 500: "
               f"{'smoother' if smoothness['ch7_adaptive_K_ad_500'] else 'not smoother'}"
               f" ({reasons['ch7_adaptive_K_ad_500']}; the control run: what the "
               "desired velocity in the viscous column does by itself)."]
-    for other, text in (("ch7_adaptive", "ch. 7 adapts more smoothly than ch. 5 "
-                         "(Sec. 7.6, Figs. 5.1 vs 7.1; K_ad 100 vs 500)"),
-                        ("ch7_adaptive_K_ad_500", "control run: ch. 7's law alone "
-                         "(same K_ad = 500) smoother than ch. 5")):
+    # The law's claim needs its control run: the gain ratio alone would
+    # make the thesis-gain run smoother.
+    by_law = bool(smoothness["ch7_adaptive"]
+                  and smoothness["ch7_adaptive_K_ad_500"])
+    for other, text, confirmed, note in (
+            ("ch7_adaptive", "ch. 7 adapts more smoothly than ch. 5 "
+             "(Sec. 7.6, Figs. 5.1 vs 7.1; K_ad 100 vs 500; judged with the "
+             "control run at equal K_ad)", by_law,
+             "; at equal K_ad 500 the control run is "
+             + ("smoother too" if smoothness["ch7_adaptive_K_ad_500"]
+                else "not smoother: the gain ratio, not the law, explains it")),
+            ("ch7_adaptive_K_ad_500", "control run: ch. 7's law alone "
+             "(same K_ad = 500) smoother than ch. 5",
+             smoothness["ch7_adaptive_K_ad_500"], "")):
         summary["claims"].append({
             "id": f"{other}_smoother_than_ch5", "claim": text, "thesis": "yes",
             "simulation": (
                 "θ̂ excess variation per block [vis, cou, sti] "
                 f"{csv(smooth[other]['initial'] or [np.nan] * 3, 3)} vs ch5 "
                 f"{csv(smooth['ch5_adaptive']['initial'] or [np.nan] * 3, 3)}; "
-                f"{reasons[other]}"),
-            "confirmed": smoothness[other]})
+                f"{reasons[other]}{note}"),
+            "confirmed": confirmed})
     smoother_flags = smoothness
     summary["smoothness"] = {"measure": THETA_HAT_SMOOTHNESS_MEASURE,
                              "initial_window_s": [0.0, INITIAL_WINDOW_S],

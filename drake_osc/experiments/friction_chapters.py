@@ -187,7 +187,9 @@ def _collinearity_sentence(result):
     q̇²) at the fastest |q̇| against COLLINEAR_STRIBECK_FACTOR."""
     t, x = result.logs["cheat.state"]
     moving = t >= min(QUICK_WINDOW_START_S, t[-1] / 2) if t.size else t
-    decay = result.loop.parts.scenario.controller.friction.decay
+    parts = getattr(result.loop, "parts", None)
+    decay = (parts.scenario.controller.friction.decay if parts is not None
+             else result.metrics["friction_theta_true"]["decay_s2_per_rad2"])
     if not np.any(moving):
         return "No joint speeds to judge the Stribeck column by (no log)."
     fastest = float(np.abs(x[6:, moving]).max())
