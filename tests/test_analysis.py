@@ -44,3 +44,25 @@ def test_lag_at_frequency_ignores_a_bias_and_noise():
     still = np.zeros_like(t)
     assert np.isnan(lag_at_frequency_s(still + 1e-3 * estimate, still + 1e-4 * truth,
                                        DT, 0.1, min_amplitude=0.01)[0])
+
+
+def test_judged_lag_keeps_the_sign_and_judges_only_small_errors():
+    """A late estimate has a positive lag, an early one a negative (a lead,
+    kept as such); a joint whose error at f0 is not small against its
+    motion, or that hardly moves, is not judged; both amplitudes come back."""
+    from drake_osc.math import signals
+
+    dt, f0 = 1e-3, 0.5
+    t = np.arange(0.0, 4.0, dt)  # two whole periods
+    truth = np.vstack([np.sin(2 * np.pi * f0 * t)] * 3 + [1e-4 * np.sin(
+        2 * np.pi * f0 * t)])
+    late = np.sin(2 * np.pi * f0 * (t - 0.002))
+    early = np.sin(2 * np.pi * f0 * (t + 0.003))
+    wrong = 0.5 * np.sin(2 * np.pi * f0 * t)     # a 50 % error at f0
+    estimate = np.vstack([late, early, wrong, truth[3]])
+    lag = signals.judged_lag(estimate, truth, dt, f0, min_amplitude=0.01)
+    np.testing.assert_allclose(lag.lag_s[:2], [0.002, -0.003], atol=1e-6)
+    assert list(lag.judged) == [True, True, False, False]
+    assert np.isnan(lag.lag_s[2]) and np.isnan(lag.lag_s[3])
+    np.testing.assert_allclose(lag.truth_amplitude[:3], 1.0, rtol=1e-6)
+    np.testing.assert_allclose(lag.error_amplitude[2], 0.5, rtol=1e-6)

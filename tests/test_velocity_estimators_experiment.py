@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 
+from drake_osc.math import signals
 from drake_osc.experiments import velocity_estimators, verdicts
 from drake_osc.loops import runner
 from drake_osc.loops.scenario import load_scenario
@@ -42,7 +43,14 @@ def test_quick_mode_reports_every_source(tmp_path):
     for kind, figures in case["open_loop"].items():
         for key in ("rms_error_rad_s", "bias_rad_s", "ripple_rad_s"):
             assert len(figures[key]) == 6 and np.all(np.isfinite(figures[key]))
-        assert np.any(np.isfinite(figures["lag_ms"])), kind
+        # the lag is judged exactly where the joint moves at f0 and the
+        # error there is small against that motion (math.signals.judged_lag)
+        truth = np.asarray(figures["f0_truth_amplitude_rad_s"])
+        error = np.asarray(figures["f0_error_amplitude_rad_s"])
+        judged = (truth >= velocity_estimators.MIN_LAG_AMPLITUDE) & (
+            error < signals.LAG_MAX_RELATIVE_ERROR * truth)
+        np.testing.assert_array_equal(
+            np.isfinite(np.asarray(figures["lag_ms"], dtype=float)), judged)
         assert figures["us_per_tick"] > 0.0
         # the closed loop driven by the observer is the open-loop base run
     np.testing.assert_allclose(
@@ -74,18 +82,26 @@ def test_remark_outcomes_on_hand_made_figures():
     def figures(ripple, lag):
         return {"ripple_rad_s": ripple, "lag_ms": lag}
     case = {"observer": figures([1.0] * 6, [0.1, 0.2, None, 0.3, 0.1, 0.4]),
-            "kalman": figures([2.0] * 6, [1.0, 1.0, 1.0, None, 1.0, 1.0]),
+            "kalman": figures([2.0] * 6, [1.2, 1.2, 1.2, None, 1.2, 1.2]),
             "levant": figures([2.0] * 5 + [0.5], [0.6, 0.7, 0.8, 0.9, 0.05, 1.0])}
     five, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
     assert five.level == verdicts.CONFIRMED  # lower on 6/6, no size claimed
-    assert six.level == verdicts.CONFIRMED  # 4 moving joints, all < 0.5 ms
-    assert six.axes_smaller == 4 and "2 axis value(s)" in six.reason
+    assert six.level == verdicts.CONFIRMED  # 4 judged joints: < 0.5 vs > 1 ms
+    assert six.axes_smaller == 4
     five, six = velocity_estimators.remark_outcomes(case, "observer", "levant")
     assert five.level == verdicts.NOT_CONFIRMED and five.axes_smaller == 5
     assert six.level == verdicts.NOT_CONFIRMED  # J5: 0.1 vs 0.05
     case["observer"]["lag_ms"] = [0.6, 0.6, None, 0.3, 0.1, 0.4]
     _, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
-    assert six.level == verdicts.DIRECTION  # smaller, but not < 0.5 ms
+    assert six.level == verdicts.DIRECTION  # less late, but not < 0.5 ms
+    # A lead is no delay (signed, not |lag|); an alternative that is not
+    # late leaves the claim's magnitude unmet.
+    case["observer"]["lag_ms"] = [-1.0] * 6
+    _, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
+    assert six.level == verdicts.CONFIRMED
+    case["kalman"]["lag_ms"] = [0.8] * 6
+    _, six = velocity_estimators.remark_outcomes(case, "observer", "kalman")
+    assert six.level == verdicts.DIRECTION
     assert verdicts.weakest([verdicts.CONFIRMED, verdicts.DIRECTION]) == \
         verdicts.DIRECTION
     assert verdicts.weakest([]) == verdicts.NOT_CONFIRMED

@@ -30,8 +30,9 @@ noise at 0.5 Hz, and with the 1.5 kg payload (the *_payload scenarios'
 station.payload.mass_kg) at 0.5 and 0.1 Hz. Per
 source and joint: RMS error against the true velocity, bias (mean error),
 lag at the task frequency (from the phase of its f0 component over whole
-periods; "–" for a joint moving less than 5 mrad/s at f0, or with less than
-a period), ripple (RMS of the error above 20 Hz), and the measured cost in
+periods; judged only where the joint moves at least 5 mrad/s at f0 and the
+estimate's error there is below 10 % of that motion, math.signals.judged_lag,
+both amplitudes reported; "–" elsewhere, or with less than a period), ripple (RMS of the error above 20 Hz), and the measured cost in
 µs per tick (pydrake, one system stepped alone: output + discrete update,
 the shared opspace evaluation not included; observer_ch5: observer +
 adapter).
@@ -41,9 +42,12 @@ thesis' observers (ch. 3/4 and ch. 5) against each alternative, open loop,
 in every case (remark_claims, experiments.verdicts' three levels, the
 weakest case deciding): Remark 5, the observer's ripple below the
 alternative's on every joint (the thesis states no size: range 1–∞);
-Remark 6, the observer's |lag| below the alternative's on every moving
-joint (direction) and below 0.5 ms (velocity_quality's "not late": the
-magnitude of "no delay").
+Remark 6 by verdicts.delay_claim, the rule velocity_quality uses too: on
+every judged joint the observer less late than the alternative (direction),
+not late itself (signed lag < 0.5 ms: a lead is no delay) and the
+alternative late (> 1 ms) (magnitude). Baseline: the station applies each
+command one control period after its sample, so an observer integrating its
+own tick's command leads an exact model's motion by that period.
 """
 
 import dataclasses as dc
@@ -58,9 +62,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_osc.experiments.report import csv, write_results
 from drake_osc.experiments.runs import RunSpec, after, errors_row, run_specs
-from drake_osc.experiments.velocity_quality import OBSERVED_NOT_LATE_MS
 from drake_osc.experiments.verdicts import (CONFIRMED, NOT_CONFIRMED,
-                                            bound_claim, ratio_claim, weakest)
+                                            LATE_MS, NOT_LATE_MS, delay_claim,
+                                            ratio_claim, weakest)
 from drake_osc.loops.scenario import load_scenario
 from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_opspace,
                                     add_velocity_source)
@@ -219,17 +223,23 @@ def estimate_figures(estimate, truth, dt, frequency, whole):
     estimate over the window (whole: the sub-mask of whole periods of f0,
     None if the window is shorter than one period)."""
     error = estimate - truth
+    nans = np.full(6, np.nan)
     if whole is None:
-        lag = np.full(6, np.nan)
+        lag, truth_amplitude, error_amplitude = nans, nans, nans
     else:
-        lag = 1e3 * analysis.lag_at_frequency_s(
+        judged = analysis.judged_lag(
             estimate[:, whole], truth[:, whole], dt, frequency,
             min_amplitude=MIN_LAG_AMPLITUDE)
+        lag = 1e3 * judged.lag_s
+        truth_amplitude = judged.truth_amplitude
+        error_amplitude = judged.error_amplitude
     return {"rms_error_rad_s": analysis.rms_error(estimate, truth).tolist(),
             "bias_rad_s": error.mean(axis=1).tolist(),
             "ripple_rad_s": analysis.high_frequency_rms(
                 error, dt, NOISE_BAND_HZ).tolist(),
-            "lag_ms": lag.tolist()}
+            "lag_ms": lag.tolist(),
+            "f0_truth_amplitude_rad_s": np.asarray(truth_amplitude).tolist(),
+            "f0_error_amplitude_rad_s": np.asarray(error_amplitude).tolist()}
 
 
 def _whole_periods(t, dt, frequency):
@@ -469,9 +479,8 @@ def remark_outcomes(figures, claimant, other):
     against `other` in one case's open-loop figures (module doc)."""
     less_noisy = ratio_claim(figures[claimant]["ripple_rad_s"],
                              figures[other]["ripple_rad_s"], 1.0, np.inf)
-    no_delay = bound_claim(_floats(figures[claimant]["lag_ms"]),
-                           _floats(figures[other]["lag_ms"]),
-                           OBSERVED_NOT_LATE_MS)
+    no_delay = delay_claim(figures[claimant]["lag_ms"],
+                           figures[other]["lag_ms"])
     return less_noisy, no_delay
 
 
@@ -499,19 +508,20 @@ def remark_claims(summary):
                    if cases[label].get(CH5, {}).get("data", "replay") != "replay"]
             if claimant == CH5 and own:
                 text5 = f"{CH5}: its own run in {', '.join(own)}; " + text5
-            text6 = f"|lag| {claimant} vs {other} [ms]: " + "; ".join(
+            text6 = f"lag {claimant} vs {other} [ms]: " + "; ".join(
                 f"{label} {_lag_range(summary, label, claimant)} vs "
-                f"{_lag_range(summary, label, other)}, smaller on "
-                f"{o.axes_smaller}, < {OBSERVED_NOT_LATE_MS:g} ms on "
-                f"{o.axes_inside} of {6 - _unmeasured(o)} moving joints"
+                f"{_lag_range(summary, label, other)}, less late on "
+                f"{o.axes_smaller}, not late while {other} is on "
+                f"{o.axes_inside} of {6 - _unmeasured(o)} judged joints"
                 for label, o in sixes)
             for remark, what, thesis, text, outcomes in (
                     (5, f"less noisy than {other} (ripple > "
                         f"{NOISE_BAND_HZ:g} Hz lower on every joint)",
                      "less noisy (no size stated)", text5, fives),
-                    (6, f"no delay, unlike {other} (|lag| smaller on every "
-                        f"moving joint, and < {OBSERVED_NOT_LATE_MS:g} ms)",
-                     f"no delay (read as |lag| < {OBSERVED_NOT_LATE_MS:g} ms)",
+                    (6, f"no delay, unlike {other} (on every judged joint "
+                        f"not late, lag < {NOT_LATE_MS:g} ms, while {other} "
+                        f"is, > {LATE_MS:g} ms)",
+                     f"no delay (read as: not late, lag < {NOT_LATE_MS:g} ms)",
                      text6, sixes)):
                 level = weakest(o.level for _, o in outcomes) if outcomes \
                     else NOT_CONFIRMED
@@ -530,9 +540,11 @@ def _unmeasured(outcome):
 
 
 def _lag_range(summary, label, kind):
-    lag = np.abs(_floats(summary["cases"][label]["open_loop"][kind]["lag_ms"]))
+    """The signed lag's range over the judged joints [ms] (negative: a
+    lead)."""
+    lag = _floats(summary["cases"][label]["open_loop"][kind]["lag_ms"])
     lag = lag[np.isfinite(lag)]
-    return "–" if lag.size == 0 else f"{lag.min():.2f}–{lag.max():.2f}"
+    return "–" if lag.size == 0 else f"{lag.min():.2f} … {lag.max():.2f}"
 
 
 def _observer_name(kind):
@@ -567,7 +579,7 @@ def ranking_and_remarks(summary):
 def readme_section(summary):
     """What README's generated results show of this experiment
     (reproduce.readme_results): a title, Markdown lines (a table per case
-    and source: mean RMS error, max |bias|, mean ripple, |lag| range, cost,
+    and source: mean RMS error, max |bias|, mean ripple, signed lag range, cost,
     closed-loop max position error; then a paragraph of the ranking and the
     Remarks' verdicts, every number from `summary`) and the figures
     (relative to the experiment's directory)."""
@@ -579,10 +591,11 @@ def readme_section(summary):
                 "the numbers to quote)" if quick else "") + ". Open loop: "
              "every source fed the same logged encoder samples; closed loop: "
              "the source drives the ch. 4 controller. Means over the six "
-             "joints [mrad/s]; |lag| over the joints that move at the task "
-             "frequency; cost per 1 ms tick in pydrake.", "",
+             "joints [mrad/s]; lag (signed, ms: negative is a lead) over the "
+             "joints judged at the task frequency (moving, error there below "
+             "10 % of the motion); cost per 1 ms tick in pydrake.", "",
              "| case | source | RMS error | max \\|bias\\| | ripple > "
-             f"{NOISE_BAND_HZ:g} Hz | \\|lag\\| [ms] | µs/tick | closed loop: "
+             f"{NOISE_BAND_HZ:g} Hz | lag [ms] | µs/tick | closed loop: "
              "max e_x, e_y, e_z [mm] |", "|---|---|---|---|---|---|---|---|"]
     for label, case in summary["cases"].items():
         for kind in ranking(case["open_loop"]) if case["open_loop"] else SOURCES:

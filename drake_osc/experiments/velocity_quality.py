@@ -16,6 +16,8 @@ import numpy as np
 
 from drake_osc.experiments.report import fmt, joint_table, write_results
 from drake_osc.experiments.runs import RunSpec, after, run_specs
+from drake_osc.experiments.verdicts import (CONFIRMED, LATE_MS, NOT_LATE_MS,
+                                            delay_claim)
 from drake_osc.math import signals as analysis
 
 VELOCITY_FREQUENCIES_HZ = (0.1, 0.5, 1.0)
@@ -48,8 +50,15 @@ def run(out_dir, *, quick=False, progress=None):
     lines = [f"# Quality of the velocity estimates{' (quick runs)' if quick else ''}",
              "", "Figs. 3.5–3.8, 4.3–4.8. Errors against the simulation's true "
              f"joint velocity over t ≥ {start} s; ripple = RMS of the error above "
-             f"{NOISE_BAND_HZ:g} Hz; lag > 0 means the estimate is late. The "
-             "filtered velocity is computed beside the loop from the same "
+             f"{NOISE_BAND_HZ:g} Hz; lag > 0 means the estimate is late (a "
+             "lead is no delay), judged only on joints whose error at the task "
+             f"frequency is below {100 * analysis.LAG_MAX_RELATIVE_ERROR:g} % "
+             "of their motion there (both amplitudes below). Baseline: the "
+             "station applies each command one control period "
+             f"({1e3 * results[specs[0].label].loop.parts.scenario.station.command_delay_s:g}"
+             " ms) after its sample, so an observer that integrates its own "
+             "tick's command leads an exact model's motion by that period. "
+             "The filtered velocity is computed beside the loop from the same "
              "encoder samples (it does not drive the robot here).", ""]
     summary = {"quick": quick, "runs": {}}
     all_smoother, all_no_lag = True, True
@@ -74,14 +83,16 @@ def run(out_dir, *, quick=False, progress=None):
         whole = mask & (t < t[mask][0] + periods / frequency)  # whole periods
         figures = {}
         for name, estimate in (("observed", observed), ("filtered", filtered)):
-            lag = analysis.lag_at_frequency_s(
+            lag = analysis.judged_lag(
                 estimate[:, whole[mask]], truth[:, whole[mask]], dt, frequency,
                 min_amplitude=MIN_LAG_AMPLITUDE)
             figures[name] = {
                 "rms_error_rad_s": analysis.rms_error(estimate, truth).tolist(),
                 "ripple_rad_s": analysis.high_frequency_rms(
                     estimate - truth, dt, NOISE_BAND_HZ).tolist(),
-                "lag_ms": (1e3 * lag).tolist(),
+                "lag_ms": (1e3 * lag.lag_s).tolist(),
+                "f0_truth_amplitude_rad_s": lag.truth_amplitude.tolist(),
+                "f0_error_amplitude_rad_s": lag.error_amplitude.tolist(),
             }
         xd_dot = np.array([result.loop.parts.trajectory.pose_and_derivatives(tk)[2]
                            for tk in t[mask]]).T
@@ -105,7 +116,12 @@ def run(out_dir, *, quick=False, progress=None):
                       1e3 * np.array(f["rms_error_rad_s"]), 2),
                      (f"{name}: ripple > {NOISE_BAND_HZ:g} Hz [mrad/s]",
                       1e3 * np.array(f["ripple_rad_s"]), 2),
-                     (f"{name}: lag [ms]", f["lag_ms"], 2)]
+                     (f"{name}: lag [ms] (judged joints)", f["lag_ms"], 2),
+                     (f"{name}: error at f0 [mrad/s]",
+                      1e3 * np.array(f["f0_error_amplitude_rad_s"]), 2)]
+            if name == "observed":
+                rows.insert(0, ("truth at f0 [mrad/s]", 1e3 * np.array(
+                    f["f0_truth_amplitude_rad_s"]), 2))
         lines += [f"## {spec.label} ({spec.scenario}, f = "
                   f"{spec.overrides[2].split('=')[1]} Hz)", ""]
         lines += joint_table(header, rows)
@@ -118,9 +134,9 @@ def run(out_dir, *, quick=False, progress=None):
             lines.append(f"| {name}: ripple [mm/s, mrad/s] | "
                          f"{fmt(1e3 * np.array(f['pseudo_velocity_ripple']))} |")
         lines += ["", f"Observed smoother than filtered on every joint: "
-                  f"**{'yes' if smoother else 'no'}**; observed not late (< 0.5 ms) "
-                  f"and filtered late (> 1 ms) on every moving joint: "
-                  f"**{'yes' if no_lag else 'no'}**.", ""]
+                  f"**{'yes' if smoother else 'no'}**; observed not late "
+                  f"(< {NOT_LATE_MS:g} ms) and filtered late (> {LATE_MS:g} ms) "
+                  f"on every judged joint: **{'yes' if no_lag else 'no'}**.", ""]
     lines += [f"Claim 'observed velocity less noisy than filtered' (Remark 5): "
               f"**{'confirmed' if all_smoother else 'not confirmed'}** in all runs.",
               f"Claim 'no delay in the observed velocity' (Remark 6): "
@@ -131,8 +147,6 @@ def run(out_dir, *, quick=False, progress=None):
     return summary
 
 
-OBSERVED_NOT_LATE_MS = 0.5
-FILTERED_LATE_MS = 1.0
 
 
 def velocity_verdicts(figures):
@@ -141,11 +155,12 @@ def velocity_verdicts(figures):
 
     smoother: the observed ripple below the filtered one on every joint
       (Remark 5); a missing value (None, NaN) fails it;
-    no_lag: on every moving joint (both lags finite; at least one) the
-      observed velocity is not late (< 0.5 ms) and the filtered one is
-      (> 1 ms) (Remark 6). A negative "lag" is a lead: the f0 component of
-      an estimate biased by the model error (e.g. the friction the ch. 3/4
-      model lacks) is early, not late.
+    no_lag: verdicts.delay_claim confirmed: on every judged joint (both
+      lags finite: judged_lag; at least one) the observed velocity is not
+      late (< NOT_LATE_MS) and the filtered one is (> LATE_MS) (Remark 6).
+      A negative "lag" is a lead: the f0 component of an estimate biased by
+      the model error (e.g. the friction the ch. 3/4 model lacks) is early,
+      not late.
     """
     def values(name, key):
         return np.array([np.nan if v is None else v
@@ -155,10 +170,6 @@ def velocity_verdicts(figures):
     filtered_ripple = values("filtered", "ripple_rad_s")
     smoother = bool(observed_ripple.size and np.all(np.isfinite(observed_ripple))
                     and np.all(observed_ripple < filtered_ripple))
-    observed_lag, filtered_lag = values("observed", "lag_ms"), values("filtered",
-                                                                       "lag_ms")
-    moving = np.isfinite(observed_lag) & np.isfinite(filtered_lag)
-    no_lag = bool(np.any(moving)
-                  and np.all(observed_lag[moving] < OBSERVED_NOT_LATE_MS)
-                  and np.all(filtered_lag[moving] > FILTERED_LATE_MS))
+    no_lag = delay_claim(values("observed", "lag_ms"),
+                         values("filtered", "lag_ms")).level == CONFIRMED
     return smoother, no_lag

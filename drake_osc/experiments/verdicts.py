@@ -171,6 +171,37 @@ def bound_claim(better, worse, bound, *, min_axes=None):
                         bool(direction), bool(magnitude), level, reason)
 
 
+# Remark 6 ("no delay"), one rule for every experiment: on every judged
+# joint the claimant is not late (lag below NOT_LATE_MS; a lead is no delay)
+# and the other source is (above LATE_MS). The station applies each command
+# one control period after its sample: an observer that integrates its own
+# tick's command leads an exact model's motion by that period, which this
+# rule does not count against it.
+NOT_LATE_MS = 0.5
+LATE_MS = 1.0
+
+
+def delay_claim(claimant_lag_ms, other_lag_ms, *, not_late_ms=NOT_LATE_MS,
+                late_ms=LATE_MS):
+    """The outcome of "the claimant has no delay, unlike the other" on one
+    case, per joint (signed lags [ms], NaN where not judged: judged_lag):
+    direction: the claimant less late than the other on every joint judged
+    for both (at least one); magnitude: also the claimant < not_late_ms and
+    the other > late_ms there. ratios: other − claimant [ms] per joint."""
+    c, o = _floats(claimant_lag_ms), _floats(other_lag_ms)
+    judged = np.isfinite(c) & np.isfinite(o)
+    n = int(np.sum(judged))
+    less_late = judged & (c < o)
+    both = less_late & (c < not_late_ms) & (o > late_ms)
+    direction = n > 0 and int(less_late.sum()) == n
+    magnitude = direction and int(both.sum()) == n
+    reason = "no joint judged" if n == 0 else ""
+    level = CONFIRMED if magnitude else DIRECTION if direction else NOT_CONFIRMED
+    return RatioOutcome(np.where(judged, o - c, np.nan).tolist(),
+                        int(less_late.sum()), int(both.sum()), bool(direction),
+                        bool(magnitude), level, reason)
+
+
 def weakest(levels):
     """The weakest of three-level verdicts (a claim that must hold in every
     case holds as well as in its worst one); NOT_CONFIRMED for none."""

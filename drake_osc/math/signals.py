@@ -6,8 +6,12 @@ Pure numpy over logged samples (uniform sample period dt):
     component at f0 (the task frequency) behind the truth's, from their phases;
     robust to a bias or to noise at other frequencies;
   * high_frequency_rms(signal, dt, cutoff_hz): RMS of the part of a signal above
-    a frequency (FFT, mean removed), per row; the vibration measure.
+    a frequency (FFT, mean removed), per row; the vibration measure;
+  * judged_lag(estimate, truth, dt, f0): the lag where it means something
+    (LagFigures: the truth's and the error's amplitudes at f0 too).
 """
+
+import dataclasses as dc
 
 import numpy as np
 
@@ -34,6 +38,40 @@ def lag_at_frequency_s(estimate, truth, dt, frequency, *, min_amplitude=0.0):
     X = _component(np.atleast_2d(truth), dt, frequency)
     lag = -np.angle(E / X) / (2 * np.pi * frequency)
     return np.where(np.abs(X) >= min_amplitude, lag, np.nan)
+
+
+# A lag is judged on a joint only where the estimate's error at f0 is small
+# against the joint's own motion there (|E − X| / |X| below this) and the
+# motion is not negligible: elsewhere the "phase" is the error's, not a
+# delay (a joint moving less than its error has no lag to speak of).
+LAG_MAX_RELATIVE_ERROR = 0.1
+
+
+@dc.dataclass(frozen=True)
+class LagFigures:
+    """Per row: lag_s (NaN where not judged), truth_amplitude and
+    error_amplitude at f0 (the units of the signals), judged (bool)."""
+    lag_s: np.ndarray
+    truth_amplitude: np.ndarray
+    error_amplitude: np.ndarray
+    judged: np.ndarray
+
+
+def judged_lag(estimate, truth, dt, frequency, *, min_amplitude=0.0,
+               max_relative_error=LAG_MAX_RELATIVE_ERROR):
+    """The lag of lag_at_frequency_s where it is judged: the truth's
+    amplitude at f0 at least min_amplitude and the error's below
+    max_relative_error of it. Positive: late; a negative lag is a lead,
+    not a delay. Both amplitudes are returned for the report."""
+    E = _component(np.atleast_2d(estimate), dt, frequency)
+    X = _component(np.atleast_2d(truth), dt, frequency)
+    truth_amplitude, error_amplitude = np.abs(X), np.abs(E - X)
+    judged = (truth_amplitude >= min_amplitude) & (
+        error_amplitude < max_relative_error * truth_amplitude)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lag = -np.angle(E / X) / (2 * np.pi * frequency)
+    return LagFigures(np.where(judged, lag, np.nan), truth_amplitude,
+                      error_amplitude, judged)
 
 
 def high_frequency_rms(signal, dt, cutoff_hz):
