@@ -81,3 +81,24 @@ def test_seed_statistics_merge_onto_the_matching_claims_only():
     assert any(stats["text"] in line for line in lines)
     with pytest.raises(ValueError, match="no seed statistics"):
         reproduce.merge_seed_statistics(summary, summary, why="w")
+
+
+def test_merging_an_experiment_keeps_its_claims_seed_statistics():
+    """An experiment re-run on its own replaces the sample's entry; its
+    claims keep the seed statistics merged from their own --seeds run, and
+    a worker's returned files never reach the sample."""
+    summary = {"header": {"mode": "full"}, "experiments": [
+        {"name": "e", "status": "ok", "claims": [
+            {"id": "a", "claim": "old a", "seeds": {"text": "21/30"}},
+            {"id": "b", "claim": "old b"}]}]}
+    other = {"header": {"mode": "full", "command": "drake-osc reproduce"},
+             "experiments": [{"name": "e", "status": "ok",
+                              "returned_files": {"x": "bytes"}, "claims": [
+                                  {"id": "a", "claim": "new a"},
+                                  {"id": "b", "claim": "new b"}]}]}
+    merged = reproduce.merge_into_summary(summary, other, why="w")
+    entry = merged["experiments"][0]
+    assert "returned_files" not in entry
+    assert [c["claim"] for c in entry["claims"]] == ["new a", "new b"]
+    assert entry["claims"][0]["seeds"] == {"text": "21/30"}
+    assert entry["claims"][1]["seeds"] is None

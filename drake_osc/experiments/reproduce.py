@@ -262,7 +262,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
         outcomes = []
         for task in tasks:  # a stop request ends the schedule
             outcomes.append(_not_run(task[0]) if runner.stop_requested()
-                            else _worker(task))
+                            else _keep_returned_files(task[1], _worker(task)))
     if seeds > 1 and not any(o["status"] in (INTERRUPTED, NOT_RUN)
                              for o in outcomes):
         from drake_osc.experiments.seeds import seed_statistics
@@ -866,13 +866,22 @@ def merge_into_summary(summary, other, *, why):
     reproduce.json, e.g. a --quick --only run) in place of, or after, its
     own, each recorded in summary["merged"] with other's provenance and
     `why`: how README's sample combines a full run with a newer experiment
-    (tests/data/merge_reproduce_sample.py)."""
+    (tests/data/merge_reproduce_sample.py). A claim of the replaced
+    experiment that carried seed statistics merged earlier
+    (merge_seed_statistics) keeps them when `other` has none for it: they
+    come from their own --seeds run, which summary["merged_seeds"] names."""
     merged = dict(summary, experiments=list(summary["experiments"]),
                   merged=[m for m in summary.get("merged") or ()])
     h = other["header"]
     for entry in other["experiments"]:
         names = [e["name"] for e in merged["experiments"]]
+        entry = {k: v for k, v in entry.items() if k != "returned_files"}
         if entry["name"] in names:
+            previous = merged["experiments"][names.index(entry["name"])]
+            seeds = {c.get("id"): c["seeds"] for c in previous.get("claims", [])
+                     if c.get("seeds")}
+            entry["claims"] = [dict(c, seeds=c.get("seeds") or seeds.get(
+                c.get("id"))) for c in entry.get("claims", [])]
             merged["experiments"][names.index(entry["name"])] = entry
         else:
             merged["experiments"].append(entry)
