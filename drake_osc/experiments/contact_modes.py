@@ -65,7 +65,9 @@ by the switch's mode (its 1 ms log held over the plant steps: the first
 time in force/motion control, per mode the share, in-contact fraction and
 contact losses per second); force_motion_figures repeats study B's figures
 over the force/motion samples only, and the model's verdicts are taken on
-them too, labelled post hoc. The pre-planned all-sample verdicts stay.
+them too, labelled post hoc, in the report's text only: a rule chosen
+after the data is no claim, so claims() judges the pre-planned all-sample
+verdicts alone.
 
 Every sentence of results.md that states a finding is chosen by a rule from
 the runs' figures (the *_sentence and *_verdict functions;
@@ -1120,27 +1122,23 @@ def claims(glide_rows, coupling_rows):
     result.append({"claim": "`lagged` does not (its lift < "
                             f"{100 * LAGGED_LIFT_SHARE:g} % of `similar`'s)",
                    "simulation": text, "confirmed": confirmed})
-    for post_hoc in (False, True):
-        for row in _base_rows(coupling_rows):
-            if row["mu"] == 0 or "model" not in row:
-                continue
-            figures = row.get("force_motion", {}) if post_hoc else row
-            where = (" (post hoc: force/motion control only)" if post_hoc
-                     else "")
-            confirmed, _, _, text = model_direction_verdict(figures,
-                                                            row["model"])
-            if confirmed is not None:
-                result.append({"claim": f"μ {row['mu']:g}: the linear model "
-                                        "(all six axes) ranks the sliding "
-                                        "directions as the simulation does"
-                                        + where,
-                               "simulation": text, "confirmed": confirmed})
-            confirmed, text = model_frequency_verdict(figures, row["model"])
-            if confirmed is not None:
-                result.append({"claim": f"μ {row['mu']:g}: the model's "
-                                        "dominant mode at the worst direction "
-                                        "is the simulated vibration" + where,
-                               "simulation": text, "confirmed": confirmed})
+    # The post hoc force/motion-only verdicts (module doc) are the report's
+    # text, not claims: their rule came after the data.
+    for row in _base_rows(coupling_rows):
+        if row["mu"] == 0 or "model" not in row:
+            continue
+        confirmed, _, _, text = model_direction_verdict(row, row["model"])
+        if confirmed is not None:
+            result.append({"claim": f"μ {row['mu']:g}: the linear model "
+                                    "(all six axes) ranks the sliding "
+                                    "directions as the simulation does",
+                           "simulation": text, "confirmed": confirmed})
+        confirmed, text = model_frequency_verdict(row, row["model"])
+        if confirmed is not None:
+            result.append({"claim": f"μ {row['mu']:g}: the model's "
+                                    "dominant mode at the worst direction "
+                                    "is the simulated vibration",
+                           "simulation": text, "confirmed": confirmed})
     return result
 
 
