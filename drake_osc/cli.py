@@ -421,9 +421,7 @@ def _run(args):
     from drake_osc.common.files import check_output_dir, claim_output_dir
     from drake_osc.loops import runner
     from drake_osc.loops.progress import SimulationProgress
-    from drake_osc.loops.scenario import load_scenario
-
-    from drake_osc.loops.scenario import scenario_notes
+    from drake_osc.loops.scenario import load_scenario, scenario_notes
 
     overrides = list(args.set) + _duration_override(args.duration)
     scenario = load_scenario(args.scenario, overrides)
@@ -526,9 +524,8 @@ def _plot(args):
 
 
 def _replay(args):
-    from drake_osc.viz.replay import write_replay_html
-
     from drake_osc.common.files import OutputError, check_output_dir
+    from drake_osc.viz.replay import write_replay_html
 
     _check_run_dir(args.run_dir)
     out = args.out or os.path.join(args.run_dir, "replay.html")

@@ -101,21 +101,25 @@ def normal_force_figures(scenario, logs):
     return figures
 
 
+def measured_run(name, overrides, *, label, out_dir=None):
+    """Simulates scenario `name` with `overrides`; its normal_force_figures
+    with the run's status (and its outputs in out_dir, if given)."""
+    scenario = load_scenario(name, overrides)
+    result = run_scenario(scenario, name=label, out_dir=out_dir)
+    figures = {"status": result.metrics["status"]}
+    figures.update(normal_force_figures(scenario, result.logs))
+    return figures
+
+
 def run(*, tilts_deg=(0.0, 10.0, 20.0), duration=10.0, out_dir=None):
     """Simulates the scenario at each tilt; returns {tilt: figures}, each with
     the run's status."""
-    results = {}
-    for tilt in tilts_deg:
-        scenario = load_scenario(SCENARIO, tilt_overrides(tilt)
-                                 + [f"duration_s={duration}"])
-        result = run_scenario(
-            scenario, name=f"tilt{tilt:g}",
-            out_dir=None if out_dir is None else os.path.join(
-                out_dir, f"tilt{tilt:g}"))
-        figures = {"status": result.metrics["status"]}
-        figures.update(normal_force_figures(scenario, result.logs))
-        results[tilt] = figures
-    return results
+    return {tilt: measured_run(
+        SCENARIO, tilt_overrides(tilt) + [f"duration_s={duration}"],
+        label=f"tilt{tilt:g}",
+        out_dir=None if out_dir is None else os.path.join(out_dir,
+                                                          f"tilt{tilt:g}"))
+        for tilt in tilts_deg}
 
 
 def figures_of_run_dir(run_dir):
@@ -169,12 +173,10 @@ def study(tilts_deg=STUDY_TILTS_DEG, duration=STUDY_DURATION_S):
     rows = []
     for label, name, overrides in STUDY_TASKS:
         for tilt in tilts_deg:
-            scenario = load_scenario(name, overrides(tilt)
-                                     + [f"duration_s={duration}"])
-            result = run_scenario(scenario, name=f"{label} {tilt:g}")
-            row = {"task": label, "scenario": name, "tilt_deg": float(tilt),
-                   "status": result.metrics["status"]}
-            row.update(normal_force_figures(scenario, result.logs))
+            row = {"task": label, "scenario": name, "tilt_deg": float(tilt)}
+            row.update(measured_run(name, overrides(tilt)
+                                    + [f"duration_s={duration}"],
+                                    label=f"{label} {tilt:g}"))
             rows.append(row)
     return {"rows": rows, "duration_s": duration,
             "provenance": provenance()}

@@ -859,17 +859,26 @@ def _stable(params, gain, factor, mode):
     return spectral_radius(params.scaled(gain, factor), mode) < 1.0
 
 
+def _bisect_stability(stable, stable_factor, unstable_factor):
+    """(stable end, unstable end) of the factor interval where stable(f)
+    switches, narrowed to MARGIN_RELATIVE_TOLERANCE (geometric bisection)."""
+    good, bad = stable_factor, unstable_factor
+    while abs(bad / good - 1.0) > MARGIN_RELATIVE_TOLERANCE:
+        middle = math.sqrt(good * bad)
+        if stable(middle):
+            good = middle
+        else:
+            bad = middle
+    return good, bad
+
+
 def _boundary(params, gain, mode, stable_factor, unstable_factor):
     """The factor between a stable and an unstable one where ρ crosses 1
     (bisection, geometric)."""
-    lo, hi = stable_factor, unstable_factor
-    while abs(hi / lo - 1.0) > MARGIN_RELATIVE_TOLERANCE:
-        middle = math.sqrt(lo * hi)
-        if _stable(params, gain, middle, mode):
-            lo = middle
-        else:
-            hi = middle
-    return math.sqrt(lo * hi)
+    good, bad = _bisect_stability(
+        lambda factor: _stable(params, gain, factor, mode), stable_factor,
+        unstable_factor)
+    return math.sqrt(good * bad)
 
 
 def gain_margin(params, gain, *, mode=None, step=1.25):
@@ -926,11 +935,9 @@ def orientation_observer_gain_limit(params, mode=FORCE_MOTION, *, step=1.25):
     while 1.0 / MAX_MARGIN <= factor * direction <= MAX_MARGIN:
         previous, factor = factor, factor * direction
         if stable(factor) != stable(previous):
-            lo, hi = sorted((previous, factor))   # hi stable, lo unstable
-            while abs(hi / lo - 1.0) > MARGIN_RELATIVE_TOLERANCE:
-                middle = math.sqrt(lo * hi)
-                lo, hi = (lo, middle) if stable(middle) else (middle, hi)
-            return np.array(params.k[3:], dtype=float) * hi
+            unstable, good = sorted((previous, factor))  # stable above
+            good, _ = _bisect_stability(stable, good, unstable)
+            return np.array(params.k[3:], dtype=float) * good
     return None if direction > 1.0 else np.zeros(3)
 
 

@@ -50,7 +50,6 @@ import os
 import platform
 import re
 import shlex
-import subprocess
 import sys
 import time
 import traceback

@@ -9,8 +9,8 @@ window of a log, the max tracking errors of its metrics.
 """
 
 import contextlib
-import json
 import dataclasses as dc
+import json
 import os
 import tempfile
 

@@ -34,10 +34,19 @@ def lag_at_frequency_s(estimate, truth, dt, frequency, *, min_amplitude=0.0):
     component is (positive: late). Use a window of whole periods of f0. Rows
     whose true amplitude at f0 is below `min_amplitude` give NaN (no motion at
     f0, no meaningful lag)."""
+    lag, truth_amplitude, _ = _lag_and_amplitudes(estimate, truth, dt,
+                                                  frequency)
+    return np.where(truth_amplitude >= min_amplitude, lag, np.nan)
+
+
+def _lag_and_amplitudes(estimate, truth, dt, frequency):
+    """(τ, |X(f0)|, |E(f0) − X(f0)|) per row: lag_at_frequency_s's lag,
+    unmasked, the truth's and the error's amplitudes at f0."""
     E = _component(np.atleast_2d(estimate), dt, frequency)
     X = _component(np.atleast_2d(truth), dt, frequency)
-    lag = -np.angle(E / X) / (2 * np.pi * frequency)
-    return np.where(np.abs(X) >= min_amplitude, lag, np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lag = -np.angle(E / X) / (2 * np.pi * frequency)
+    return lag, np.abs(X), np.abs(E - X)
 
 
 # A lag is judged on a joint only where the estimate's error at f0 is small
@@ -63,13 +72,10 @@ def judged_lag(estimate, truth, dt, frequency, *, min_amplitude=0.0,
     amplitude at f0 at least min_amplitude and the error's below
     max_relative_error of it. Positive: late; a negative lag is a lead,
     not a delay. Both amplitudes are returned for the report."""
-    E = _component(np.atleast_2d(estimate), dt, frequency)
-    X = _component(np.atleast_2d(truth), dt, frequency)
-    truth_amplitude, error_amplitude = np.abs(X), np.abs(E - X)
+    lag, truth_amplitude, error_amplitude = _lag_and_amplitudes(
+        estimate, truth, dt, frequency)
     judged = (truth_amplitude >= min_amplitude) & (
         error_amplitude < max_relative_error * truth_amplitude)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lag = -np.angle(E / X) / (2 * np.pi * frequency)
     return LagFigures(np.where(judged, lag, np.nan), truth_amplitude,
                       error_amplitude, judged)
 
