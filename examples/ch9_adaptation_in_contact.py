@@ -50,6 +50,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
+from drake_osc.experiments import contact_convergence as C
 from drake_osc.loops import force_motion as force_motion_loop
 from drake_osc.loops import wiring
 from drake_osc.loops.runner import run as run_scenario
@@ -62,7 +63,6 @@ REFERENCE_SCENARIO = "ch8_oc_damping"
 TARGETS = {"fraction_in_contact": 0.95, "mean_error_N": 1.5, "std_N": 5.0,
            "min_N": -44.0}
 DRIFT_WINDOW_S = 2.0
-REPLICATE_STEP_M = 2e-6  # 2 µm: the impact moves by ~0.2 ms
 GATES = ("not_damping", "force_motion", "until_impact")
 F_HAT_CONSUMERS = ("observer", "controller")
 
@@ -269,19 +269,6 @@ def scenario_of(variant, duration, extra=()):
     return load_scenario(variant.scenario, overrides)
 
 
-def replicate_overrides(variant, replicate):
-    """The overrides of replicate k: the surface raised by
-    REPLICATE_STEP_M x (0, 1, -1, 2, -2, ...)[k] (k = 0: as configured). The
-    impact makes the run chaotic (two runs of one scenario may even differ
-    from the impact on, see the README of this study), so a variant is judged
-    over replicates whose impact differs by a fraction of a tick."""
-    if replicate == 0:
-        return ()
-    step = (replicate + 1) // 2 * (1 if replicate % 2 else -1)
-    height = load_scenario(variant.scenario).station.surface.height_m
-    return (f"station.surface.height_m={height + step * REPLICATE_STEP_M!r}",)
-
-
 def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True,
                 overrides=()):
     """Simulates replicate `replicate` of `variant` for `duration` s (and
@@ -290,7 +277,8 @@ def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True,
     from the approach to force/motion control through the sigmoid);
     `overrides`: more `key=value` changes, after the variant's own. Returns
     its RunResult."""
-    extra = replicate_overrides(variant, replicate) + tuple(overrides)
+    extra = (C.surface_replicate_overrides(variant.scenario, replicate)
+             + tuple(overrides))
     if not damping:
         extra += (NO_DAMPING,)
     scenario = scenario_of(variant, duration, extra)
@@ -359,7 +347,7 @@ def row_figures(variant, result):
 def study(duration=8.0, only=None, replicates=1, progress=None, *,
           damping=True, overrides=()):
     """Runs the variants (all, or the names in `only`) for `duration` s each,
-    `replicates` times (replicate_overrides), with or without the damping
+    `replicates` times (contact_convergence.surface_replicate_overrides), with or without the damping
     control on impact, each changed by `overrides` too (run_variant);
     returns their rows (row_figures, with "replicate" and "damping"), in
     VARIANTS order."""
@@ -441,7 +429,7 @@ def main():
                              + ", ".join(v.name for v in VARIANTS))
     parser.add_argument("--replicates", type=int, default=1,
                         help="runs per variant, the surface moved by "
-                             f"{REPLICATE_STEP_M * 1e6:g} µm steps (default 1)")
+                             f"{C.REPLICATE_STEP_M * 1e6:g} µm steps (default 1)")
     parser.add_argument("--damping", choices=("on", "off", "both"),
                         default="on",
                         help="the damping control on impact: as in the "

@@ -66,6 +66,55 @@ def test_figures_converged_names_every_figure_outside_the_rule():
                                _figures(contact_losses=100))[0]
 
 
+# -- the replicated rule: the means, within the rule or 2 standard errors ------
+
+def test_replicated_rule_forgives_a_difference_inside_the_chaos():
+    """Single runs 5 and 12 losses fail the rule; over replicates whose own
+    spread is that large (means 8 and 10, variances 9 and 7: 2 standard
+    errors of the difference 2 sqrt(9/3 + 7/3) = 4.6) the step's effect is
+    not told apart."""
+    coarse = [_figures(contact_losses=n) for n in (5, 8, 11)]
+    fine = [_figures(contact_losses=n) for n in (12, 7, 11)]
+    assert not C.figures_converged(coarse[0], fine[0])[0]
+    assert C.figures_converged_over_replicates(coarse, fine) == (True, [])
+
+
+def test_replicated_rule_finds_a_trend_larger_than_the_chaos():
+    """Means 9 and 36 losses, each step's replicates within ±1: a trend in
+    the step, not chaos, so not converged; the same for the force std."""
+    coarse = [_figures(contact_losses=n, force_std_N=s)
+              for n, s in ((8, 3.4), (9, 3.5), (10, 3.6))]
+    fine = [_figures(contact_losses=n, force_std_N=s)
+            for n, s in ((35, 4.4), (36, 4.5), (37, 4.6))]
+    assert C.figures_converged_over_replicates(coarse, fine) == (
+        False, ["force_std_N", "contact_losses"])
+
+
+def test_replicated_rule_needs_two_ok_replicates_a_step():
+    two = [_figures(), _figures()]
+    assert C.figures_converged_over_replicates([_figures()], two) == (
+        False, ["replicates"])
+    assert C.figures_converged_over_replicates(
+        two, [_figures(), _figures(status="unstable")]) == (False, ["status"])
+    # settled in one replicate only: not converged; never settled: matches
+    settled = [_figures(settle_time_s=0.2), _figures()]
+    assert C.figures_converged_over_replicates(two, settled) == (
+        False, ["settle_time_s"])
+    assert C.figures_converged_over_replicates(two, two) == (True, [])
+
+
+def test_surface_replicates_step_the_height_both_ways():
+    height = load_scenario("ch8_oc_damping").station.surface.height_m
+    assert C.surface_replicate_overrides("ch8_oc_damping", 0) == ()
+    shifts = []
+    for k in (1, 2, 3, 4):
+        (override,) = C.surface_replicate_overrides("ch8_oc_damping", k)
+        key, value = override.split("=")
+        assert key == "station.surface.height_m"
+        shifts.append(round((float(value) - height) / C.REPLICATE_STEP_M))
+    assert shifts == [1, -1, 2, -2]
+
+
 def test_a_failed_or_incomplete_run_never_converges():
     assert C.figures_converged(_figures(status="unstable"), _figures()) == (
         False, ["status"])

@@ -153,15 +153,20 @@ def test_ch9_adaptation_study_rows_and_its_rule():
 
 
 def test_plant_step_halving_applies_the_convergence_rule():
-    """Two plant steps of a short contact run: a row each, one verdict by
-    contact_convergence.figures_converged on exactly those figures."""
+    """Two plant steps of a short contact run, two replicates each: a row of
+    figures per replicate, one verdict by contact_convergence.figures_converged
+    on replicate 0 and one by figures_converged_over_replicates on all."""
     from drake_osc.experiments import contact_convergence as C
 
     example = _load("plant_step_halving.py")
-    runs, verdicts = example.run("ch8_oc_damping", (0.25, 0.125), 2.0)
-    assert [step for step, _ in runs] == [0.25, 0.125]
-    assert all(figures["status"] == "ok" and figures["contact"]
-               for _, figures in runs)
-    (coarse, fine, converged, failed), = verdicts
+    runs, verdicts = example.run("ch8_oc_damping", (0.25, 0.125), 2.0,
+                                 replicates=2)
+    assert list(runs) == [0.25, 0.125]
+    assert all(len(figures) == 2 for figures in runs.values())
+    assert all(f["status"] == "ok" and f["contact"]
+               for figures in runs.values() for f in figures)
+    (coarse, fine, single, replicated), = verdicts
     assert (coarse, fine) == (0.25, 0.125)
-    assert (converged, failed) == C.figures_converged(runs[0][1], runs[1][1])
+    assert single == C.figures_converged(runs[0.25][0], runs[0.125][0])
+    assert replicated == C.figures_converged_over_replicates(runs[0.25],
+                                                             runs[0.125])

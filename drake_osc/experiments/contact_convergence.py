@@ -110,6 +110,69 @@ ABSOLUTE_TOLERANCES = {
 }
 
 
+# The replicated halving rule (figures_converged_over_replicates), fixed
+# before any of its runs: a contact run is chaotic (a 2 µm change of the
+# surface height moves every single-run figure), so a figure's halving is
+# also judged on its mean over replicates (surface_replicate_overrides):
+# converged when the two means differ by less than the rule above allows or
+# by less than REPLICATE_Z standard errors of their difference (ddof 1),
+# i.e. when the step's effect is not told apart from the run's own chaos.
+REPLICATE_STEP_M = 2e-6  # 2 µm: the impact moves by ~0.2 ms
+REPLICATE_Z = 2.0
+
+
+def surface_replicate_overrides(scenario, replicate, step_m=REPLICATE_STEP_M):
+    """The overrides of replicate k of `scenario` (a name, file or
+    Scenario): the surface raised by step_m × (0, 1, −1, 2, −2, ...)[k]
+    (k = 0: as configured, no override). The impact makes a contact run
+    chaotic, so a figure is judged over replicates whose impact differs by a
+    fraction of a tick."""
+    if replicate == 0:
+        return ()
+    shift = (replicate + 1) // 2 * (1 if replicate % 2 else -1)
+    if not hasattr(scenario, "station"):
+        scenario = load_scenario(scenario)
+    height = scenario.station.surface.height_m
+    return (f"station.surface.height_m={height + shift * step_m!r}",)
+
+
+def figures_converged_over_replicates(coarse_runs, fine_runs,
+                                      tolerances=ABSOLUTE_TOLERANCES,
+                                      relative=RELATIVE_TOLERANCE,
+                                      z=REPLICATE_Z):
+    """(converged, [names of the figures that are not]) of two lists of
+    replicate figures ({name: value}, run_figures) at h and h/2: per figure,
+    |mean_h − mean_h/2| < max(relative |mean_h/2|, absolute,
+    z sqrt(s_h²/n_h + s_h/2²/n_h/2)) with the sample variances s² (ddof 1).
+    A figure None (never settled) in every replicate of both steps matches;
+    None in some only does not. Not converged: a run that is not "ok" or
+    fewer than two replicates at a step."""
+    runs = list(coarse_runs) + list(fine_runs)
+    if any(r.get("status", "ok") != "ok" for r in runs):
+        return False, ["status"]
+    if min(len(coarse_runs), len(fine_runs)) < 2:
+        return False, ["replicates"]
+    failed = []
+    for name, absolute in tolerances.items():
+        values = [[r.get(name) for r in side] for side in (coarse_runs,
+                                                            fine_runs)]
+        flat = [v for side in values for v in side]
+        if all(v is None for v in flat):  # never settled, at both steps
+            continue
+        if any(v is None for v in flat):
+            failed.append(name)
+            continue
+        a, b = (np.asarray(side, dtype=float) for side in values)
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            failed.append(name)
+            continue
+        noise = z * np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
+        if not abs(a.mean() - b.mean()) < max(relative * abs(b.mean()),
+                                              absolute, noise):
+            failed.append(name)
+    return not failed, failed
+
+
 def plant_step_ms(scenario):
     """The plant step [ms] a scenario (diagrams/NAME.yaml) ships with."""
     return round(load_scenario(scenario).station.plant_time_step_s * 1e3, 9)
