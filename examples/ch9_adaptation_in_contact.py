@@ -36,6 +36,22 @@ Run:  python examples/ch9_adaptation_in_contact.py --duration 8
           fixed_truth_viscous fixed_truth_dry desired_standstill \
           --set "controller.k=[108,108,108,64,64,64]"   # k_φ above the limit
 
+Which joint's dry friction compensation breaks the contact: the rows
+fixed_truth_dry_joint1 ... 6 compensate every joint's true viscous friction
+(fixed_truth_viscous, which holds the contact) and the true Coulomb +
+static friction of joint j only. The rule (joint_finding), fixed before
+these rows ran: joint j's dry compensation breaks the contact when its
+row's in-contact fraction, averaged over the replicates, is below
+contact_convergence.HOLDS_CONTACT_FRACTION (95 %); "a nearly still joint
+breaks it" is measured when at least one joint breaks it and every joint
+that does is stuck (true |q̇_j| < STILL_RAD_S) in contact more often than
+the median joint of fixed_truth_viscous. Every row also prints the joints'
+stuck fractions.
+
+    python examples/ch9_adaptation_in_contact.py --replicates 3 \
+        --only fixed_truth_viscous fixed_truth_dry_joint1 ... _joint6 \
+        --set "controller.k=[108,108,108,64,64,64]"
+
 The remedy the rows led to is the scenario ch9_adaptive_desired_sign
 (its comments say why each of its changes).
 """
@@ -79,6 +95,10 @@ class Variant:
     theta_hat_initial_truth: start θ̂ at the truth (Table 5.2): True, or
       the blocks of it to take ("viscous", "coulomb", "static"; the others
       0).
+    dry_truth_joints: with theta_hat_initial_truth True, the joints
+      (1-based) whose Coulomb and static blocks start at the truth; the
+      other joints' are 0 (every joint's viscous block is the truth). Empty:
+      every joint's.
     true_velocity: the adapter's velocity input is the truth plant's joint
       velocity (cheat.state), not q̂̇: with the adaptation off, f̂ is then
       the exact model friction J⁻ᵀ W_j(q̇) θ (a diagnostic, not a controller).
@@ -91,6 +111,7 @@ class Variant:
     f_hat_to: tuple = F_HAT_CONSUMERS
     theta_hat_initial_truth: typing.Union[bool, tuple] = False
     true_velocity: bool = False
+    dry_truth_joints: tuple = ()
 
     def needs_own_wiring(self):
         return (self.gate is not None or self.true_velocity
@@ -106,6 +127,9 @@ DESIRED_SIGN = ("controller.friction.sign_velocity=desired",)
 # drake_osc.systems.friction_adapter), fixed before the variants ran.
 STANDSTILL_RAD_S = 0.02
 STANDSTILL = (f"controller.friction.sign_standstill_rad_s={STANDSTILL_RAD_S}",)
+# A joint is stuck while its true speed is below this [rad/s] (the observed
+# velocity's noise at rest; joint_finding's rule).
+STILL_RAD_S = 0.01
 VARIANTS = (
     Variant("ch8", "ch8_oc_damping: no friction adaptation",
             scenario=REFERENCE_SCENARIO),
@@ -159,6 +183,10 @@ VARIANTS = (
             "true θ, the sign columns at q̇_d, 0 within the band",
             (FROZEN,) + DESIRED_SIGN + STANDSTILL,
             theta_hat_initial_truth=True),
+    *(Variant(f"fixed_truth_dry_joint{j}", "adaptation off, θ̂ = the true "
+              f"viscous block and joint {j}'s true Coulomb and static",
+              (FROZEN,), theta_hat_initial_truth=True, dry_truth_joints=(j,))
+      for j in range(1, 7)),
     Variant("standstill", "(5.53), the sign columns 0 within the band",
             STANDSTILL),
     Variant("desired_standstill", "(7.43), the sign columns at q̇_d, 0 "
@@ -263,6 +291,10 @@ def scenario_of(variant, duration, extra=()):
         if blocks is not True:
             theta = theta * np.array([[block in blocks] for block in
                                       ("viscous", "coulomb", "static")])
+        if variant.dry_truth_joints:
+            joints = np.isin(np.arange(1, theta.shape[1] + 1),
+                             variant.dry_truth_joints)
+            theta[1:] = theta[1:] * joints
         theta = theta.reshape(-1)
         overrides.append("controller.friction.theta_hat_initial="
                          f"{[float(x) for x in theta]}")
@@ -320,6 +352,13 @@ def row_figures(variant, result):
     row["cs_true"] = float(np.sum(true["coulomb_Nm"]) + np.sum(true["static_Nm"]))
     t_x, x_tilde = logs["observer.x_tilde"]
     window = t_x >= (t_impact + 1.0 if t_impact is not None else np.inf)
+    t_state, state = logs["cheat.state"]
+    in_window = t_state >= (t_impact + 1.0 if t_impact is not None
+                            else np.inf)
+    n_joints = state.shape[0] // 2
+    row["stuck"] = ([float(x) for x in np.mean(np.abs(
+        state[n_joints:, in_window]) < STILL_RAD_S, axis=1)]
+        if np.any(in_window) else None)
     row["x_tilde_z_rms_um"] = (float(1e6 * np.sqrt(np.mean(
         x_tilde[2, window] ** 2))) if np.any(window) else None)
     for key in ("vis", "cs", "corr", "drift"):
@@ -392,6 +431,52 @@ def summary_row(rows):
             f"{passed}/{len(rows)}")
 
 
+def joint_finding(rows):
+    """The per-joint rule of the module doc on the study's rows: None
+    unless fixed_truth_viscous and every fixed_truth_dry_joint row ran;
+    else {"breaks": [joints whose dry compensation breaks the contact],
+    "in_contact": {joint: mean fraction}, "stuck": {joint: fraction of
+    fixed_truth_viscous}, "stuck_median", "still_joint_measured": bool}."""
+    def mean(name, key):
+        values = [r[key] for r in rows if r["variant"] == name
+                  and r[key] is not None]
+        return np.mean(values, axis=0) if values else None
+    stuck = mean("fixed_truth_viscous", "stuck")
+    contact = {j: mean(f"fixed_truth_dry_joint{j}", "in_contact")
+               for j in range(1, 7)}
+    if stuck is None or any(v is None for v in contact.values()):
+        return None
+    breaks = [j for j, value in contact.items()
+              if value < C.HOLDS_CONTACT_FRACTION]
+    median = float(np.median(stuck))
+    return {"breaks": breaks,
+            "in_contact": {j: float(v) for j, v in contact.items()},
+            "stuck": {j: float(stuck[j - 1]) for j in contact},
+            "stuck_median": median,
+            "still_joint_measured": bool(breaks) and all(
+                stuck[j - 1] > median for j in breaks)}
+
+
+def joint_finding_text(finding):
+    """One paragraph of joint_finding's result, every figure from it."""
+    rows = ", ".join(
+        f"joint {j}: in contact {100 * finding['in_contact'][j]:.1f} %, "
+        f"stuck {100 * finding['stuck'][j]:.0f} %" for j in range(1, 7))
+    breaks = finding["breaks"]
+    verdict = (("the dry compensation of joint(s) "
+                + ", ".join(map(str, breaks)) + " alone breaks the contact; "
+                + ("each of them is stuck more often than the median joint "
+                   f"({100 * finding['stuck_median']:.0f} %): a nearly still "
+                   "joint breaks it (measured)"
+                   if finding["still_joint_measured"] else
+                   "not all of them are stuck more often than the median "
+                   f"joint ({100 * finding['stuck_median']:.0f} %): 'a nearly"
+                   " still joint' is not what the rows show"))
+               if breaks else "no single joint's dry compensation breaks the "
+               "contact: it takes several together")
+    return f"Per joint ({rows}): {verdict}."
+
+
 def _number(value, spec):
     """`value` in `spec`; "—" when absent, "inf" past 1e6 (a diverged run)."""
     if value is None:
@@ -417,6 +502,8 @@ def format_row(row):
             f"{_number(row['corr'], '5.2f')} {_number(row['drift'], '5.2f')} "
             f"{_number(row['x_tilde_z_rms_um'], '6.0f')} "
             f"{'yes' if row['meets_targets'] else 'no'}"
+            + ("" if not row.get("stuck") else "  stuck% " + "/".join(
+                f"{100 * x:.0f}" for x in row["stuck"]))
             + ("" if row["status"] == "ok" else f"  [{row['status']}]"))
 
 
@@ -451,6 +538,10 @@ def main():
         print()
         for name in dict.fromkeys(r["variant"] for r in rows):
             print(summary_row([r for r in rows if r["variant"] == name]))
+    finding = joint_finding(rows)
+    if finding is not None:
+        print()
+        print(joint_finding_text(finding))
 
 
 if __name__ == "__main__":

@@ -145,11 +145,47 @@ def test_ch9_adaptation_study_rows_and_its_rule():
     scenario = example.scenario_of(example.VARIANTS[1], 0.8,
                                    ("controller.friction.sign_velocity=desired",))
     assert scenario.controller.friction.sign_velocity == "desired"
+    # One joint's dry truth only: its Coulomb + static block true, the
+    # others 0, every viscous true.
+    joint = example.VARIANTS[[v.name for v in example.VARIANTS].index(
+        "fixed_truth_dry_joint2")]
+    theta = np.array(example.scenario_of(joint, 0.8).controller.friction
+                     .theta_hat_initial).reshape(3, 6)
+    truth = example.true_theta(example.scenario_of(joint, 0.8)).reshape(3, 6)
+    assert np.array_equal(theta[0], truth[0])
+    assert np.array_equal(theta[1:, 1], truth[1:, 1])
+    assert not np.any(np.delete(theta[1:], 1, axis=1))
     good = {"in_contact": 0.97, "mean": -10.2, "std": 3.0, "min": -30.0}
     assert example.meets_targets(good)
     for key, bad in (("in_contact", 0.9), ("mean", -12.0), ("std", 6.0),
                      ("min", -50.0)):
         assert not example.meets_targets({**good, key: bad})
+
+
+def test_ch9_joint_finding_follows_the_rows():
+    """The per-joint rule on made-up rows: a joint that breaks the contact
+    and is stuck more often than the median is measured as 'a nearly still
+    joint'; the same joint moving most of the time is not; no joint
+    breaking it says so."""
+    example = _load("ch9_adaptation_in_contact.py")
+    stuck = [0.1, 0.2, 0.3, 0.7, 0.8, 0.9]
+
+    def rows(contact):
+        return ([{"variant": "fixed_truth_viscous", "stuck": stuck,
+                  "in_contact": 0.99}]
+                + [{"variant": f"fixed_truth_dry_joint{j}", "stuck": stuck,
+                    "in_contact": contact.get(j, 0.99)} for j in range(1, 7)])
+
+    finding = example.joint_finding(rows({5: 0.6}))
+    assert finding["breaks"] == [5] and finding["still_joint_measured"]
+    assert "(measured)" in example.joint_finding_text(finding)
+    finding = example.joint_finding(rows({1: 0.6}))
+    assert finding["breaks"] == [1] and not finding["still_joint_measured"]
+    assert "not what the rows show" in example.joint_finding_text(finding)
+    finding = example.joint_finding(rows({}))
+    assert finding["breaks"] == [] and not finding["still_joint_measured"]
+    assert "it takes several" in example.joint_finding_text(finding)
+    assert example.joint_finding(rows({})[:-1]) is None
 
 
 def test_plant_step_halving_applies_the_convergence_rule():
