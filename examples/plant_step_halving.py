@@ -13,7 +13,9 @@ raised by 2 µm steps (contact_convergence.surface_replicate_overrides); the
 rows are then the replicates' mean and range, and each halving is judged on
 the means too (figures_converged_over_replicates: converged when the step's
 effect is within the rule above or within 2 standard errors of the
-replicates' chaos). Both verdicts are printed.
+replicates' chaos). Both verdicts are printed, and, per step, the RMS of
+the force ripple in the bands of contact_convergence.FORCE_BANDS_HZ: where
+in the spectrum the plant step acts.
 
 Run:  python examples/plant_step_halving.py ch9_adaptive_desired_sign
       python examples/plant_step_halving.py ch8_oc_damping --replicates 3 \\
@@ -80,6 +82,12 @@ def _value(figures_list, key):
             f"[{show(min(values))}, {show(max(values))}]")
 
 
+def _band_mean(figures_list, band):
+    values = [f["force_band_rms_N"][band] for f in figures_list
+              if "force_band_rms_N" in f]
+    return f"{np.mean(values):.2f}" if values else "—"
+
+
 def _verdict(verdict):
     converged, failed = verdict
     return "converged" if converged else (
@@ -115,6 +123,14 @@ def main():
         print(f"{step:g} | " + " | ".join(_value(figures, key)
                                          for key in SHOWN)
               + " | " + ", ".join(sorted({f["status"] for f in figures})))
+    print()
+    print("where the step acts: the ripple of f_z by band [N rms], "
+          "mean over the replicates")
+    bands = C.band_names()
+    print("step [ms] | " + " | ".join(bands))
+    for step, figures in runs.items():
+        print(f"{step:g} | " + " | ".join(_band_mean(figures, band)
+                                         for band in bands))
     for coarse, fine, single, replicated in verdicts:
         line = f"{coarse:g} -> {fine:g} ms: {_verdict(single)} (replicate 0)"
         if replicated is not None:

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_osc.math.signals import high_frequency_rms, lag_at_frequency_s, rms_error
+from drake_osc.math.signals import (band_rms, high_frequency_rms,
+                                   lag_at_frequency_s, rms_error)
 
 DT = 1e-3
 T = np.arange(0, 10, DT)
@@ -31,6 +32,16 @@ def test_high_frequency_rms_separates_the_bands():
     rms = high_frequency_rms(slow + fast, DT, 50.0)[0]
     assert rms == pytest.approx(0.1 / np.sqrt(2), rel=1e-6)
     assert high_frequency_rms(slow, DT, 50.0)[0] < 1e-10
+
+
+def test_band_rms_puts_each_sine_in_its_band():
+    signal = (2.0 * np.sin(2 * np.pi * 25.0 * T)
+              + 0.5 * np.sin(2 * np.pi * 100.0 * T) + 3.0)  # the mean drops
+    rms = band_rms(signal, DT, (0.5, 20.0, 30.0, 60.0, 200.0))[0]
+    assert rms == pytest.approx([0.0, 2.0 / np.sqrt(2), 0.0,
+                                 0.5 / np.sqrt(2)], abs=1e-9)
+    assert np.sum(rms ** 2) == pytest.approx(
+        high_frequency_rms(signal, DT, 0.0)[0] ** 2)
 
 
 def test_lag_at_frequency_ignores_a_bias_and_noise():

@@ -57,6 +57,7 @@ from drake_osc.experiments.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import desired_force_W
 from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.math import signals
 from drake_osc.station.builder import (CONTACT_APPROXIMATIONS, StationConfig,
                                        SurfaceConfig)
 
@@ -80,6 +81,13 @@ DIRECTION_BINS = 12  # 30° sectors of the sliding direction
 # In contact, |f_t|/|f_z| at or above this share of μ_eff: at the friction
 # cone (sliding); below it: inside the cone (sticking).
 SLIDING_RATIO = 0.95
+# The bands of the force ripple's RMS (run_figures' force_band_rms_N) [Hz]:
+# the circle and the slow loop below 20 Hz; 20–30 Hz brackets the wrist
+# observer mode of the analysis (drake-osc stability ch8_oc_damping
+# --arm-axes all: 26.4 Hz); 30–60 Hz the force loop's contact mode (~56 Hz);
+# then up to the 1 kHz control rate's Nyquist frequency (500 Hz), and above
+# it up to the 0.25 ms plant step's (2 kHz).
+FORCE_BANDS_HZ = (0.5, 20.0, 30.0, 60.0, 500.0, 2000.0)
 # the figures' (direction, f_z) series: one sample per this period [s]
 SERIES_PERIOD_S = 5e-3
 
@@ -307,11 +315,19 @@ def run_figures(result):
         f_W[2, steady], dt, above_hz=1.0)
     figures["force_peak_frequency_above_20Hz_Hz"] = dominant_frequency_hz(
         f_W[2, steady], dt, above_hz=20.0)
+    figures["force_band_rms_N"] = dict(zip(
+        band_names(), signals.band_rms(f_W[2, steady], dt,
+                                       FORCE_BANDS_HZ)[0].tolist()))
     stride = max(1, int(round(SERIES_PERIOD_S / dt)))
     figures["series"] = {"direction_deg": direction[::stride].tolist(),
                          "f_z_N": f_W[2, steady][::stride].tolist()}
     return figures
 
+
+
+def band_names(edges_hz=FORCE_BANDS_HZ):
+    """The labels of the bands of `edges_hz`: "lo–hi Hz"."""
+    return [f"{lo:g}–{hi:g} Hz" for lo, hi in zip(edges_hz[:-1], edges_hz[1:])]
 
 
 def dominant_frequency_hz(values, dt, *, above_hz):

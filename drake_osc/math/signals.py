@@ -80,17 +80,30 @@ def judged_lag(estimate, truth, dt, frequency, *, min_amplitude=0.0,
                       error_amplitude, judged)
 
 
-def high_frequency_rms(signal, dt, cutoff_hz):
-    """RMS of the spectral content above cutoff_hz, per row (Parseval)."""
+def _one_sided_power(signal, dt):
+    """(frequencies, power per row) of the mean-removed rows, weighted so
+    that sqrt(sum(power over a band)) is the band's RMS (Parseval)."""
     signal = np.atleast_2d(signal)
     signal = signal - signal.mean(axis=1, keepdims=True)
     n = signal.shape[1]
-    spectrum = np.fft.rfft(signal, axis=1)
-    frequencies = np.fft.rfftfreq(n, dt)
-    power = np.abs(spectrum) ** 2
-    weights = np.full(frequencies.size, 2.0)  # one-sided spectrum
+    power = np.abs(np.fft.rfft(signal, axis=1)) ** 2
+    weights = np.full(power.shape[1], 2.0)  # one-sided spectrum
     weights[0] = 1.0
     if n % 2 == 0:
         weights[-1] = 1.0
-    above = frequencies > cutoff_hz
-    return np.sqrt(np.sum(weights[above] * power[:, above], axis=1)) / n
+    return np.fft.rfftfreq(n, dt), weights * power / n ** 2
+
+
+def high_frequency_rms(signal, dt, cutoff_hz):
+    """RMS of the spectral content above cutoff_hz, per row (Parseval)."""
+    frequencies, power = _one_sided_power(signal, dt)
+    return np.sqrt(np.sum(power[:, frequencies > cutoff_hz], axis=1))
+
+
+def band_rms(signal, dt, edges_hz):
+    """RMS of the spectral content in each band [edges_hz[i], edges_hz[i+1])
+    (Parseval), per row: rows x (len(edges_hz) − 1)."""
+    frequencies, power = _one_sided_power(signal, dt)
+    return np.stack([np.sqrt(np.sum(power[:, (frequencies >= lo)
+                                          & (frequencies < hi)], axis=1))
+                     for lo, hi in zip(edges_hz[:-1], edges_hz[1:])], axis=1)
