@@ -234,6 +234,19 @@ def test_an_experiment_resumes_from_its_finished_runs(tmp_path, monkeypatch):
     assert sum(commits.values()) == 2 and len(commits) == 1
 
 
+def test_the_source_hash_is_the_code_the_process_loaded():
+    """The hash is taken when the package is loaded, not at the first run
+    written: a checkout edited while an experiment runs changes neither what
+    the process records nor which of its own runs (an engine worker's) it
+    reads back."""
+    code = ("import drake_osc.common.provenance as p; "
+            "print(p.source_hash.cache_info().currsize, "
+            "p.provenance.cache_info().currsize)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                         text=True, check=True, cwd=provenance.REPO_ROOT)
+    assert out.stdout.split() == ["1", "1"]
+
+
 def test_an_interrupted_run_is_not_reused_and_stops_the_experiment(tmp_path):
     specs = [runs.RunSpec("a", "ch4_roc", ["duration_s=0.2"]),
              runs.RunSpec("b", "ch3_bd", ["duration_s=0.2"])]

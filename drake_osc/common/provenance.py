@@ -52,7 +52,10 @@ def _source_files():
 @functools.lru_cache(maxsize=1)
 def source_hash():
     """sha256 (hex) of the package's Python files and the robot models,
-    each by its relative path and content (computed once per process)."""
+    each by its relative path and content, computed once per process: when
+    this module is imported (below), i.e. when the process loads the
+    package, so that editing the checkout while it runs changes neither
+    what it records nor which of its own runs it reuses."""
     digest = hashlib.sha256()
     for relative, path in _source_files():
         digest.update(relative.encode() + b"\0")
@@ -112,3 +115,8 @@ def same_code(run_dir):
     source_hash is source_hash()); False without a provenance."""
     record = read_provenance(run_dir)
     return bool(record) and record.get("source_hash") == source_hash()
+
+
+# The code of this process is the code it loaded: record it at import, not at
+# the first run it writes (which may come after the checkout was edited).
+provenance()
