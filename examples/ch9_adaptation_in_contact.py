@@ -45,8 +45,8 @@ row's in-contact fraction, averaged over the replicates, is below
 contact_convergence.HOLDS_CONTACT_FRACTION (95 %); "a nearly still joint
 breaks it" is measured when at least one joint breaks it and every joint
 that does is stuck (true |q̇_j| < STILL_RAD_S) in contact more often than
-the median joint of fixed_truth_viscous. Every row also prints the joints'
-stuck fractions.
+the median joint of fixed_truth_viscous; no verdict when fixed_truth_viscous
+itself is below 95 %. Every row also prints the joints' stuck fractions.
 
     python examples/ch9_adaptation_in_contact.py --replicates 3 \
         --only fixed_truth_viscous fixed_truth_dry_joint1 ... _joint6 \
@@ -435,6 +435,8 @@ def joint_finding(rows):
     """The per-joint rule of the module doc on the study's rows: None
     unless fixed_truth_viscous and every fixed_truth_dry_joint row ran;
     else {"breaks": [joints whose dry compensation breaks the contact],
+    "baseline_in_contact", "baseline_holds" (fixed_truth_viscous' mean;
+    the rule needs it to hold),
     "in_contact": {joint: mean fraction}, "stuck": {joint: fraction of
     fixed_truth_viscous}, "stuck_median", "still_joint_measured": bool}."""
     def mean(name, key):
@@ -446,15 +448,18 @@ def joint_finding(rows):
                for j in range(1, 7)}
     if stuck is None or any(v is None for v in contact.values()):
         return None
+    baseline = mean("fixed_truth_viscous", "in_contact")
     breaks = [j for j, value in contact.items()
               if value < C.HOLDS_CONTACT_FRACTION]
     median = float(np.median(stuck))
-    return {"breaks": breaks,
+    return {"breaks": breaks, "baseline_in_contact": float(baseline),
+            "baseline_holds": bool(baseline >= C.HOLDS_CONTACT_FRACTION),
             "in_contact": {j: float(v) for j, v in contact.items()},
             "stuck": {j: float(stuck[j - 1]) for j in contact},
             "stuck_median": median,
-            "still_joint_measured": bool(breaks) and all(
-                stuck[j - 1] > median for j in breaks)}
+            "still_joint_measured": bool(
+                baseline >= C.HOLDS_CONTACT_FRACTION and breaks
+                and all(stuck[j - 1] > median for j in breaks))}
 
 
 def joint_finding_text(finding):
@@ -463,6 +468,10 @@ def joint_finding_text(finding):
         f"joint {j}: in contact {100 * finding['in_contact'][j]:.1f} %, "
         f"stuck {100 * finding['stuck'][j]:.0f} %" for j in range(1, 7))
     breaks = finding["breaks"]
+    if not finding["baseline_holds"]:
+        return (f"Per joint ({rows}): no verdict, since fixed_truth_viscous "
+                "itself does not hold the contact (in contact "
+                f"{100 * finding['baseline_in_contact']:.1f} %).")
     verdict = (("the dry compensation of joint(s) "
                 + ", ".join(map(str, breaks)) + " alone breaks the contact; "
                 + ("each of them is stuck more often than the median joint "

@@ -186,6 +186,12 @@ def test_ch9_joint_finding_follows_the_rows():
     assert finding["breaks"] == [] and not finding["still_joint_measured"]
     assert "it takes several" in example.joint_finding_text(finding)
     assert example.joint_finding(rows({})[:-1]) is None
+    broken = rows({5: 0.6})
+    broken[0]["in_contact"] = 0.9  # the viscous baseline loses the contact
+    finding = example.joint_finding(broken)
+    assert not finding["baseline_holds"]
+    assert not finding["still_joint_measured"]
+    assert "no verdict" in example.joint_finding_text(finding)
 
 
 def test_plant_step_halving_applies_the_convergence_rule():
