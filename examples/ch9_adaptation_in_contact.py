@@ -50,7 +50,10 @@ itself is below 95 %. Every row also prints the joints' stuck fractions.
 
     python examples/ch9_adaptation_in_contact.py --replicates 3 \
         --only fixed_truth_viscous fixed_truth_dry_joint1 ... _joint6 \
-        --set "controller.k=[108,108,108,64,64,64]"
+        --set "controller.k=[108,108,108,64,64,64]" --rows A.json
+
+or the variants split over processes, each writing its --rows, and then
+`python examples/ch9_adaptation_in_contact.py --join A.json B.json`.
 
 The remedy the rows led to is the scenario ch9_adaptive_desired_sign
 (its comments say why each of its changes).
@@ -59,6 +62,7 @@ The remedy the rows led to is the scenario ch9_adaptive_desired_sign
 import argparse
 import contextlib
 import dataclasses
+import json
 import typing
 from unittest import mock
 
@@ -324,11 +328,11 @@ def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True,
 
 def meets_targets(row):
     """The judging rule (TARGETS) on one row's contact figures."""
-    return (row["in_contact"] is not None
-            and row["in_contact"] >= TARGETS["fraction_in_contact"]
-            and abs(row["mean"] + 10.0) <= TARGETS["mean_error_N"]
-            and row["std"] <= TARGETS["std_N"]
-            and row["min"] >= TARGETS["min_N"])
+    return bool(row["in_contact"] is not None
+                and row["in_contact"] >= TARGETS["fraction_in_contact"]
+                and abs(row["mean"] + 10.0) <= TARGETS["mean_error_N"]
+                and row["std"] <= TARGETS["std_N"]
+                and row["min"] >= TARGETS["min_N"])
 
 
 def row_figures(variant, result):
@@ -535,7 +539,23 @@ def main():
                         metavar="KEY=VALUE",
                         help="change every variant's scenario, e.g. "
                              "station.friction.preset=none (repeatable)")
+    parser.add_argument("--rows", metavar="FILE",
+                        help="also write the rows to FILE (JSON)")
+    parser.add_argument("--join", nargs="+", metavar="FILE",
+                        help="run nothing: print the summaries and the "
+                             "per-joint finding of rows written by --rows "
+                             "(e.g. the variants split over two processes)")
     args = parser.parse_args()
+    if args.join:
+        rows = []
+        for path in args.join:
+            with open(path) as f:
+                rows += json.load(f)
+        print(HEADER)
+        for row in rows:
+            print(format_row(row))
+        print_summaries(rows)
+        return
     print(HEADER, flush=True)
     rows = []
     for damping in {"on": (True,), "off": (False,),
@@ -543,9 +563,19 @@ def main():
         rows += study(args.duration, args.only, args.replicates,
                       progress=lambda row: print(format_row(row), flush=True),
                       damping=damping, overrides=args.set)
-    if args.replicates > 1:
+    if args.rows:
+        with open(args.rows, "w") as f:
+            json.dump(rows, f, indent=1)
+    print_summaries(rows)
+
+
+def print_summaries(rows):
+    """Each variant's summary over its replicates (when it has several),
+    then the per-joint finding (when its rows are all there)."""
+    names = list(dict.fromkeys(r["variant"] for r in rows))
+    if any(sum(r["variant"] == name for r in rows) > 1 for name in names):
         print()
-        for name in dict.fromkeys(r["variant"] for r in rows):
+        for name in names:
             print(summary_row([r for r in rows if r["variant"] == name]))
     finding = joint_finding(rows)
     if finding is not None:

@@ -1,6 +1,7 @@
 """Every example runs, in a short mode, and says what it claims to say."""
 
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -137,6 +138,7 @@ def test_ch9_adaptation_study_rows_and_its_rule():
                                             "fixed_truth_observer_only",
                                             "fixed_truth_dry"]
     assert all(r["status"] == "ok" for r in rows)
+    assert json.loads(json.dumps(rows)) == rows  # --rows / --join
     assert rows[1]["vis"] == pytest.approx(rows[1]["vis_true"])  # θ̂ = θ
     # Some blocks of the truth: θ̂'s viscous 0, its Coulomb + static true.
     assert rows[2]["vis"] == 0.0
