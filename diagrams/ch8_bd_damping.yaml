@@ -10,13 +10,15 @@
 # at 10 mm/s, until the F/T force exceeds 5 N; then damping control
 # (8.46)-(8.47), then force/motion control through the sigmoid (8.49)-(8.51).
 # Velocity: backward difference + 100 Hz low-pass (Sec. 8.4.2).
-# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
-# contact mode (omega h = 0.35) enough to change the force loop's behaviour.
+# Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
+# ch8_oc_damping (its comment: the coarsest step its halving converges at).
+# Its own halving: python examples/plant_step_halving.py ch8_bd_damping
+# --replicates 5 --steps-ms 0.0625 0.03125 --jobs 2 converges.
 description: >-
   Ch. 8 parallel force/motion control, filtered (backward-difference) velocity, damping on impact; Fig. 8.4-8.5, Table 8.2.
 duration_s: 15.0
 station:
-  plant_time_step_s: 0.00025
+  plant_time_step_s: 6.25e-05
   friction:
     preset: thesis
   force_sensor:

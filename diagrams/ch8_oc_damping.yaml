@@ -10,14 +10,18 @@
 # and approaches it in free motion, its reference descending along -Z at 10 mm/s, until the F/T force exceeds 5 N; then damping control
 # (8.46)-(8.47) until the bounces are over, then force/motion control through
 # the sigmoid (8.49)-(8.51).
-# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
-# contact mode enough to change the force loop's behaviour (issue 12's
-# contact_convergence study), and the sensor's axial spring needs < 0.32 ms.
+# Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S): the
+# coarsest step the replicated halving rule calls converged (python
+# examples/plant_step_halving.py ch8_oc_damping --replicates 5 --steps-ms
+# 0.25 0.125 0.0625 0.03125 --jobs 2: 0.125 -> 0.0625 ms not converged, force
+# std and contact losses; 0.0625 -> 0.03125 ms converged). The coarser steps
+# hold the contact better than the converged simulation does. The sensor's
+# axial spring also needs < 0.32 ms.
 description: >-
   Ch. 8 parallel force/motion control, observed velocity, damping control on impact; Fig. 8.1-8.2, Table 8.1.
 duration_s: 15.0
 station:
-  plant_time_step_s: 0.00025
+  plant_time_step_s: 6.25e-05
   friction:
     preset: thesis
   force_sensor:

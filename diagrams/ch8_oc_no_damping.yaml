@@ -10,13 +10,13 @@
 # at 10 mm/s, until the F/T force exceeds 5 N; then straight to
 # force/motion control (with the same sigmoid (8.49)-(8.51)): the only
 # difference from ch8_oc_damping is damping_enabled.
-# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
-# contact mode (omega h = 0.35) enough to change the force loop's behaviour.
+# Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
+# ch8_oc_damping (its comment: the coarsest step its halving converges at).
 description: >-
   Ch. 8 parallel force/motion control, observed velocity, NO damping control; Fig. 8.3.
 duration_s: 15.0
 station:
-  plant_time_step_s: 0.00025
+  plant_time_step_s: 6.25e-05
   friction:
     preset: thesis
   force_sensor:

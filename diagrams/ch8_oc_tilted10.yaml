@@ -23,11 +23,13 @@
 # The surface is centred under the start pose's tool tip (5 mm below it along
 # W's z, 4.92 mm along the normal), as in ch8_oc_damping.
 # tests/test_tilted_surface.py runs it and checks the force along the normal.
+# Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
+# ch8_oc_damping (its comment: the coarsest step its halving converges at).
 description: >-
   Ch. 8 parallel force/motion control on a surface tilted by 10 deg, task frame aligned with the surface, tool weight compensated, no damping control.
 duration_s: 10.0
 station:
-  plant_time_step_s: 0.00025
+  plant_time_step_s: 6.25e-05
   friction:
     preset: thesis
   force_sensor:

@@ -35,13 +35,17 @@
 # at 10 mm/s, until the F/T force exceeds 5 N; then damping control
 # (8.46)-(8.47) until the bounces are over, then force/motion control through
 # the sigmoid (8.49)-(8.51).
-# Plant step 0.25 ms: at 1 ms the implicit contact solver damps the ~56 Hz
-# contact mode (omega h = 0.35) enough to change the force loop's behaviour.
+# Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
+# ch8_oc_damping (its comment: the coarsest step its halving converges at).
+# Its own halving does not converge there: python
+# examples/plant_step_halving.py ch9_adaptive_desired_sign --replicates 5
+# --steps-ms 0.0625 0.03125 --jobs 2 (force std and min move more than the
+# replicates' chaos).
 description: >-
   Ch. 9 adaptive force/motion control with the contact remedy: ch. 7's law, the friction's sign at the desired velocity with a standstill band, the wrist observer gain from the stability analysis (not the thesis' printed controller).
 duration_s: 15.0
 station:
-  plant_time_step_s: 0.00025
+  plant_time_step_s: 6.25e-05
   friction:
     preset: thesis
   force_sensor:

@@ -44,7 +44,8 @@ from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.trajectories import (ForceProfile, Waypoints,
                                          WaypointsTrajectory,
                                          force_profile_trajectory)
-from drake_osc.station.builder import (StationConfig, SurfaceConfig,
+from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
+                                       StationConfig, SurfaceConfig,
                                        make_control_plant, make_station)
 from drake_osc.station.sensors import Encoders, quantize
 from drake_osc.systems.force_motion import (ParallelForceMotionController,
@@ -73,7 +74,7 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     quantities the figures need (normal, start position, force profile)."""
     plant, handles = make_control_plant()
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
-    station_config = StationConfig(plant_time_step_s=0.00025)
+    station_config = StationConfig(plant_time_step_s=CONTACT_PLANT_TIME_STEP_S)
     # The JR3's axial compliance, as in the shipped contact scenarios.
     station_config.force_sensor.axial_stiffness_N_per_m = 2.0e7
     station_config.force_sensor.axial_damping_N_s_per_m = 126.0

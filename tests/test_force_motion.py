@@ -4,7 +4,7 @@ STYLE.md §8.
 
 The closed-loop runs here use a frictionless surface (μ = 0) and the 1 ms plant
 step, so that what they check is the force/motion law and the impact switch in
-a few seconds; the scenarios' sliding friction and 0.25 ms step are run by
+a few seconds; the scenarios' sliding friction and 0.0625 ms step are run by
 `drake-osc run ch8_*` (see the scenario files).
 """
 
@@ -41,7 +41,8 @@ from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
 from drake_osc.systems.reference_source import (TaskReferenceSource,
                                                 connect_reference,
                                                 fix_reference_inputs)
-from drake_osc.station.builder import (DEFAULT_INITIAL_Q, StationConfig,
+from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
+                                       DEFAULT_INITIAL_Q, StationConfig,
                                        make_control_plant)
 from drake_osc.math.trajectories import Circle, CircleTrajectory
 
@@ -542,6 +543,8 @@ def test_contact_scenarios(tip_z, name, source, damping):
     assert surface.stiffness_N_per_m == StationConfig().surface.stiffness_N_per_m
     assert surface.tip_friction_coefficient is None
     assert scenario.station.force_sensor.axial_stiffness_N_per_m == 2e7
+    # the contact tasks' converged plant step
+    assert scenario.station.plant_time_step_s == CONTACT_PLANT_TIME_STEP_S
     controller = scenario.controller
     assert isinstance(controller, ForceMotionController)
     assert controller.desired_force_N == list(CH8_DESIRED_FORCE_N) == [

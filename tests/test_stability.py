@@ -327,7 +327,9 @@ def test_thesis_task_figures(thesis_task):
     default model): K_pf's limit ×2.23, K_if's ×11.7; damping control's
     contact mode (~150 Hz) undamped through the delay, unstable with the
     observer whichever the damping law, stable (K_d ×24–26) as Drake's
-    implicit contact steps the plant at 0.25 ms; K_pf's limit ×2.64 there."""
+    implicit contact steps the plant; K_pf's limit ×2.32 at the scenario's
+    0.0625 ms and ×2.64 at 0.25 ms: the coarser implicit step adds margin
+    (numerical damping), toward the exact ×2.23 as the step shrinks."""
     analysis = FL.analyse_force_loop(thesis_task)
     force = analysis.modes["force_motion"]
     assert force.stable
@@ -343,8 +345,12 @@ def test_thesis_task_figures(thesis_task):
         drake = params.replace(plant_discretization="drake")
         assert FL.gain_margin(drake, "damping_gain_per_s")[0] > 20.0
     drake = thesis_task.replace(plant_discretization="drake")
-    assert FL.gain_margin(drake, "force_k_p")[0] == pytest.approx(2.64,
+    assert drake.plant_time_step_s == pytest.approx(6.25e-5)
+    assert FL.gain_margin(drake, "force_k_p")[0] == pytest.approx(2.32,
                                                                   abs=0.03)
+    coarse = drake.replace(plant_time_step_s=2.5e-4)
+    assert FL.gain_margin(coarse, "force_k_p")[0] == pytest.approx(2.64,
+                                                                   abs=0.03)
 
 
 def test_recommended_gains_have_the_margin(thesis_task):

@@ -65,6 +65,15 @@ from drake_osc.station.sensors import (Encoders, ForceTorqueSensor, ToolContactF
 DEFAULT_INITIAL_Q = list(PUMA560.initial_q_rad)
 
 CONTACT_APPROXIMATIONS = ("sap", "tamsi", "similar", "lagged")
+# The plant step of the contact tasks [s] (the shipped contact scenarios and
+# examples): the coarsest step at which halving it changes ch8_oc_damping's
+# contact figures by no more than the replicates' chaos
+# (experiments.contact_convergence.figures_converged_over_replicates;
+# examples/plant_step_halving.py). At 0.25 ms the same task holds the
+# contact better than the converged simulation does; the JR3's axial spring
+# (ForceSensorConfig) needs < 0.32 ms in any case. The free-motion tasks
+# keep plant_time_step_s = the 1 ms control period.
+CONTACT_PLANT_TIME_STEP_S = 6.25e-5
 SURFACE_CONTACT_MODELS = ("point", "hydroelastic")
 # Upper bounds of the station's physical magnitudes: far beyond any real set-up,
 # below the values whose products overflow inside Drake (a payload of 1e308 kg
