@@ -245,6 +245,11 @@ def test_the_source_hash_is_the_code_the_process_loaded():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True,
                          text=True, check=True, cwd=provenance.REPO_ROOT)
     assert out.stdout.split() == ["1", "1"]
+    # A report's header names the same commit as its runs.
+    header = reproduce.run_header(quick=True, command="x")
+    assert (header["git_commit"], header["git_dirty"]) == (
+        provenance.provenance()["git_commit"],
+        provenance.provenance()["git_dirty"])
 
 
 def test_an_interrupted_run_is_not_reused_and_stops_the_experiment(tmp_path):

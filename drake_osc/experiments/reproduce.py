@@ -55,7 +55,7 @@ import time
 import traceback
 
 from drake_osc.common.files import marked_block, replace_marked_block
-from drake_osc.common.provenance import git_commit, read_provenance
+from drake_osc.common.provenance import provenance, read_provenance
 from drake_osc.loops.engine import Engine, TaskNotStarted
 
 REPORT = "results.md"
@@ -322,7 +322,10 @@ def _default_command(out_dir, quick, only, jobs, plots, seeds=1,
 def run_header(*, quick, command, started=None, wall_time_s=None, jobs=1):
     """The provenance block of a report, as a dict."""
     started = started or datetime.datetime.now(datetime.timezone.utc)
-    commit, dirty = git_commit()
+    # The code this process loaded (its runs' provenance), not the checkout
+    # as it is when the report is written.
+    record = provenance()
+    commit, dirty = record["git_commit"], record["git_dirty"]
     try:
         from importlib.metadata import version
         drake_version = version("drake")
