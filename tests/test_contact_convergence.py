@@ -633,8 +633,10 @@ def test_compliance_steps_are_fixed_before_the_runs():
     from drake_osc.experiments import contact_compliance as CC
     assert not hasattr(CC, "DRIVE_STEPS_MS")
     assert CC.judged_steps(["ch8_oc_damping"], CC.STEPS_MS) == {
-        "ch8_oc_damping": 0.25}
-    with pytest.raises(ValueError, match="plant step 0.25 ms is not among"):
+        "ch8_oc_damping": 0.0625}
+    # the judged step and its half are both run
+    assert {0.0625, 0.03125} <= set(CC.STEPS_MS)
+    with pytest.raises(ValueError, match="plant step 0.0625 ms is not among"):
         CC.judged_steps(["ch8_oc_damping"], (0.125,))
     assert set(CC.QUICK_VARIANTS) <= set(CC.VARIANTS)
     assert CC.VARIANTS["soft_tip"][1] == CC.SOFT_TIP_CONTACT
@@ -649,7 +651,7 @@ def test_contact_compliance_quick_run_judges_the_plant_step(tmp_path):
     assert [r["variant"] for r in saved["rows"]] == list(CC.QUICK_VARIANTS)
     for r in summary["rows"]:
         assert r["status"] == "ok" and r["contact"] is True
-        assert r["judged"] is (r["step_ms"] == 0.25)
+        assert r["judged"] is (r["step_ms"] == C.plant_step_ms(r["scenario"]))
     assert summary["sentences"] == CC.compliance_sentences(summary["rows"])
     assert saved["readme"]["lines"][0].startswith("Point contact, "
                                                   f"{C.DEFAULT_APPROXIMATION}")

@@ -20,7 +20,7 @@ the evidence whether they matter). ch8_bd_damping and ch9_adaptive
 
 Every run at every step of STEPS_MS, and every variant judged alike by
 rules fixed before the runs (compliance_judgements): at the scenario's own
-plant step (contact_convergence.plant_step_ms, 0.25 ms; the row's "judged")
+plant step (contact_convergence.plant_step_ms, 0.0625 ms; the row's "judged")
 whether the run holds the contact (contact_convergence.holds_contact: in
 contact at least HOLDS_CONTACT_FRACTION of the time from
 metrics.SETTLED_AFTER_IMPACT_S after the impact, at the plant rate), whether
@@ -30,7 +30,7 @@ converged by issue 12's rule (contact_convergence.figures_converged). The
 claims (compliance_claims) and the findings' sentences
 (compliance_sentences) are those judgements.
 
-Quick: the defaults and the soft tip, 0.25 ms, 2 s (no halving: a smoke
+Quick: the defaults and the soft tip, 0.0625 ms, 2 s (no halving: a smoke
 test).
 """
 
@@ -42,8 +42,8 @@ from drake_osc.loops import metrics as M
 SCENARIO = "ch8_oc_damping"
 # the other contact scenarios: the defaults and the softest drives only
 OTHER_SCENARIOS = ("ch8_bd_damping", "ch9_adaptive")
-STEPS_MS = (0.25, 0.125, 0.0625)
-QUICK_STEPS_MS = (0.25,)
+STEPS_MS = (0.25, 0.125, 0.0625, 0.03125)
+QUICK_STEPS_MS = (0.0625,)
 QUICK_DURATION_S = 2.0
 DRIVE_STIFFNESSES = (1e5, 3e4)  # N m/rad, joints 1–3
 DRIVE_DAMPING = 20.0  # N m s/rad: ζ ≈ 0.03–0.05 of the drive modes
