@@ -558,6 +558,20 @@ def test_contact_scenarios(tip_z, name, source, damping):
     assert raw["controller"]["_tag"] == "!ForceMotionController"
 
 
+def test_the_wrist_gain_scenario_is_ch8_with_the_analysis_gain_only():
+    """ch8_oc_damping_wrist_gain = ch8_oc_damping with k_φ 64 /s: every
+    other field equal, and 64 above the analysis' wrist observer limit."""
+    from drake_osc.analysis import force_loop as FL
+
+    wrist = S.load_scenario("ch8_oc_damping_wrist_gain")
+    thesis = S.load_scenario("ch8_oc_damping",
+                             ["controller.k=[108,108,108,64,64,64]"])
+    assert dc.replace(wrist, description=thesis.description) == thesis
+    limit = FL.orientation_observer_gain_limit(
+        FL.force_loop_parameters(S.load_scenario("ch8_oc_damping")))
+    assert np.all((np.asarray(limit) > 32.0) & (np.asarray(limit) < 64.0))
+
+
 # --- (d) closed loop ------------------------------------------------------------
 
 def _contact_scenario(duration, **controller):

@@ -36,6 +36,9 @@ from drake_osc.loops.scenario import load_scenario, scenario_names
 
 CONTACT_RUNS = {  # scenario -> its column of common.thesis.THESIS_CONTACT
     "ch8_oc_damping": "Table 8.1",
+    # Not the thesis' gains: the orientation observer gain of the stability
+    # analysis (diagrams/ch8_oc_damping_wrist_gain.yaml says why).
+    "ch8_oc_damping_wrist_gain": "Table 8.1",
     "ch8_oc_no_damping": "Fig. 8.3",
     "ch8_bd_damping": "Table 8.2",
     "ch9_adaptive": "Table 9.1",
