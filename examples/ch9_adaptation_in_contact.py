@@ -466,6 +466,18 @@ def joint_finding(rows):
                 and all(stuck[j - 1] > median for j in breaks))}
 
 
+def flip_wrench(scenario):
+    """Per joint j, the wrench at the tip [N, N m] of a sign flip of its dry
+    friction compensation, at the start pose (the quasi-static map
+    F = J⁻ᵀ τ): J⁻ᵀ e_j × 2 (τ_cou,j + τ_sti,j), with the truth's Table 5.2
+    levels; rows [force; moment] in W. A 6 × n array."""
+    from drake_osc.analysis.force_loop import start_state
+
+    _, _, state = start_state(scenario.station)
+    theta = true_theta(scenario).reshape(3, -1)
+    return np.asarray(state.J_inv).T * 2.0 * (theta[1] + theta[2])
+
+
 def joint_finding_text(finding):
     """One paragraph of joint_finding's result, every figure from it."""
     rows = ", ".join(
@@ -581,6 +593,12 @@ def print_summaries(rows):
     if finding is not None:
         print()
         print(joint_finding_text(finding))
+        wrench = flip_wrench(load_scenario(SCENARIO))
+        print("A sign flip of each joint's dry compensation as a wrench at "
+              "the tip (start pose, F = J⁻ᵀ τ; f_d is −10 N): " + ", ".join(
+                  f"joint {j}: f_z {w[2]:+.1f} N, moment "
+                  f"[{w[3]:+.2f}, {w[4]:+.2f}, {w[5]:+.2f}] N m"
+                  for j, w in enumerate(wrench.T, start=1)) + ".")
 
 
 if __name__ == "__main__":

@@ -196,6 +196,21 @@ def test_ch9_joint_finding_follows_the_rows():
     assert "no verdict" in example.joint_finding_text(finding)
 
 
+def test_ch9_flip_wrench_is_the_torque_step_through_the_jacobian():
+    """J(q0)ᵀ W = diag(2 (τ_cou + τ_sti)): each column of the flip wrench is
+    exactly joint j's dry-compensation step, seen at the tip."""
+    from drake_osc.analysis.force_loop import start_state
+
+    example = _load("ch9_adaptation_in_contact.py")
+    scenario = load_scenario(example.SCENARIO)
+    wrench = example.flip_wrench(scenario)
+    _, _, state = start_state(scenario.station)
+    theta = example.true_theta(scenario).reshape(3, -1)
+    np.testing.assert_allclose(np.asarray(state.J).T @ wrench,
+                               np.diag(2.0 * (theta[1] + theta[2])),
+                               atol=1e-9)
+
+
 def test_plant_step_halving_applies_the_convergence_rule():
     """Two plant steps of a short contact run, two replicates each: a row of
     figures per replicate, one verdict by contact_convergence.figures_converged

@@ -1131,6 +1131,24 @@ def _desired_force_magnitude(controller):
     return float(np.linalg.norm(controller.desired_force_N))
 
 
+def start_state(station):
+    """(control plant, its handles, the OperationalSpaceState) of a
+    StationConfig at its start pose as the encoders read it (q(0) quantized
+    to their counts), where the controller starts and the analysis
+    linearizes."""
+    from drake_osc.math.opspace import OperationalSpaceModel
+    from drake_osc.station.builder import make_control_plant
+    from drake_osc.station.sensors import quantize
+
+    plant, handles = make_control_plant(station.robot_description())
+    model = OperationalSpaceModel(plant, handles.tool_tip_frame)
+    counts_per_radian = np.abs(np.asarray(
+        station.encoders.counts_per_degree, dtype=float)) * 180.0 / np.pi
+    q0 = quantize(np.asarray(station.initial_q_rad, dtype=float),
+                  counts_per_radian)
+    return plant, handles, model.evaluate(q0)
+
+
 def force_loop_parameters(scenario, *, arm_axes="translation",
                           observer_model="dynamic",
                           plant_discretization="exact",
@@ -1158,9 +1176,6 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
     axis.
     """
     from drake_osc.loops.force_motion import ForceMotionController
-    from drake_osc.math.opspace import OperationalSpaceModel
-    from drake_osc.station.builder import make_control_plant
-    from drake_osc.station.sensors import quantize
     from drake_osc.systems.joint_velocity_source import quantization_variance
 
     controller = scenario.controller
@@ -1177,14 +1192,9 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
     if not station.surface.enabled:
         raise ValueError("station.surface.enabled = false: the force loop "
                          "needs a contact (allowed: true)")
-    robot = station.robot_description()
-    plant, handles = make_control_plant(robot)
-    model = OperationalSpaceModel(plant, handles.tool_tip_frame)
+    plant, handles, state = start_state(station)
     counts_per_radian = np.abs(np.asarray(
         station.encoders.counts_per_degree, dtype=float)) * 180.0 / np.pi
-    q0 = quantize(np.asarray(station.initial_q_rad, dtype=float),
-                  counts_per_radian)
-    state = model.evaluate(q0)
     tool_mass, _ = handles.mass_beyond_sensor(plant.CreateDefaultContext())
     payload = float(station.payload.mass_kg)
     Lambda = np.array(state.Lambda)
