@@ -33,6 +33,7 @@ import numpy as np
 from drake_osc.experiments import contact_convergence as C
 from drake_osc.experiments.runs import RunSpec, on_engine, run_specs
 from drake_osc.loops.engine import Engine
+from drake_osc.loops.scenario import load_scenario
 
 SHOWN = ("fraction_in_contact", "contact_losses", "force_mean_N",
          "force_std_N", "force_min_N", "force_max_N")
@@ -46,11 +47,12 @@ def run(name, steps_ms=(0.25, 0.125, 0.0625), duration_s=C.DURATION_S,
     the replicated rule (figures_converged_over_replicates; else None).
     Runs are written to (and reused from) out_dir/runs/; jobs > 1 runs them
     on a LocalCluster of that many workers."""
+    configured = load_scenario(name, list(overrides))  # --set included
     specs = {step: [RunSpec(f"{step:g}ms_r{k}", name, list(overrides) + [
         f"duration_s={duration_s!r}",
         f"station.plant_time_step_s={step * 1e-3!r}",
-        *C.surface_replicate_overrides(name, k)]) for k in range(replicates)]
-        for step in steps_ms}
+        *C.surface_replicate_overrides(configured, k)])
+        for k in range(replicates)] for step in steps_ms}
     with contextlib.ExitStack() as stack:
         if out_dir is None:
             out_dir = stack.enter_context(tempfile.TemporaryDirectory())
