@@ -408,15 +408,58 @@ def test_study_claims_follow_the_rules():
         "scenario": C.CHATTER_SCENARIO, "contact_model": "point",
         "approximation": C.DEFAULT_APPROXIMATION, "mu": C.DEFAULT_MU,
         "step_ms": 0.25, "half_ms": 0.125, "converged": True, "failed": []}]
+    means = {name: [1.0, 1.0] for name in ("fraction_in_contact",
+                                            "contact_losses", "force_std_N",
+                                            "force_min_N")}
+    summary["replicated_convergence"] = [{
+        "scenario": C.CHATTER_SCENARIO, "step_ms": 0.25, "half_ms": 0.125,
+        "replicates": 5, "converged": True, "failed": [], "means": means}]
     claims = C.study_claims(summary)
-    assert [c["confirmed"] for c in claims] == [True, True, True]
+    assert [c["confirmed"] for c in claims] == [True, True, True, True]
     assert f"({C.DEFAULT_APPROXIMATION}" not in claims[0]["claim"]
     assert C.DEFAULT_APPROXIMATION in claims[0]["claim"]
+    assert "over 5 replicates: converged" in claims[3]["simulation"]
     summary["convergence"][0].update(converged=False, failed=["force_std_N"])
+    summary["replicated_convergence"][0].update(converged=False,
+                                                failed=["contact_losses"])
     summary["runs"][C._label(C._key(summary))]["fraction_in_contact"] = 0.5
     summary["friction_sweep"][0]["fraction_in_contact"] = 0.2
-    assert [c["confirmed"] for c in C.study_claims(summary)] == [
-        False, False, False]
+    claims = C.study_claims(summary)
+    assert [c["confirmed"] for c in claims] == [False, False, False, False]
+    assert "not converged (contact_losses)" in claims[3]["simulation"]
+    # replicates at another step than the default's do not confirm it
+    summary["replicated_convergence"][0].update(converged=True, failed=[],
+                                                step_ms=0.125)
+    assert not C.study_claims(summary)[3]["confirmed"]
+    del summary["replicated_convergence"]
+    assert C.study_claims(summary)[3]["simulation"] == "not run"
+
+
+def test_replicated_rows_judge_the_ladder_run_with_its_replicates():
+    """Replicate 0 is the ladder's run: the rows group it with the
+    replicate keys of its step, and judge h → h/2 over them."""
+    def key(step, k=None):
+        base = ("ch8_oc_damping", "point", C.DEFAULT_APPROXIMATION, step,
+                C.DEFAULT_MU, "thesis")
+        return base if k is None else base + (k,)
+    figures = {}
+    for step, losses in ((0.0625, (30, 31, 29)), (0.03125, (32, 31, 33))):
+        for k, n in enumerate(losses):
+            figures[key(step, k or None)] = _figures(contact_losses=n)
+    rows = C.replicated_rows(figures, [key(s, k) for s in (0.0625, 0.03125)
+                                       for k in (1, 2)])
+    (row,) = rows
+    assert (row["step_ms"], row["half_ms"], row["replicates"]) == (
+        0.0625, 0.03125, 3)
+    assert row["means"]["contact_losses"] == [30.0, 32.0]
+    assert (row["converged"], row["failed"]) == C.figures_converged_over_replicates(
+        [figures[key(0.0625, k or None)] for k in range(3)],
+        [figures[key(0.03125, k or None)] for k in range(3)])
+    assert C._label(key(0.0625, 2)).endswith("_r2")
+    assert C._label(key(0.0625)) == C._label(key(0.0625)[:6])
+    spec = C._spec(key(0.0625, 2), 6.6)
+    assert any(o.startswith("station.surface.height_m=")
+               for o in spec.overrides)
 
 
 # -- a quick run --------------------------------------------------------------
@@ -432,7 +475,9 @@ def test_quick_run(tmp_path):
         f"ch8_oc_damping__point_{a}_125us",
         f"ch8_oc_damping__hydroelastic_{a}_250us",
         f"ch8_oc_damping__hydroelastic_{a}_125us",
-        f"ch8_oc_damping__point_{a}_250us_mu0"}
+        f"ch8_oc_damping__point_{a}_250us_mu0",
+        f"ch8_oc_damping__point_{a}_250us_r1",
+        f"ch8_oc_damping__point_{a}_125us_r1"}
     for label, run in summary["runs"].items():
         assert run["status"] == "ok", label
         # the truth port sees the hydroelastic contact too
@@ -445,6 +490,10 @@ def test_quick_run(tmp_path):
                      "force_std_N", "impact_time_s"):
             assert run[name] == pytest.approx(metrics[name]), (label, name)
     assert len(summary["convergence"]) == 2
+    (replicated,) = summary["replicated_convergence"]
+    assert (replicated["step_ms"], replicated["half_ms"],
+            replicated["replicates"]) == (0.25, 0.125, 2)
+    assert any("over replicates" in c["claim"] for c in summary["claims"])
     sweep = {row["mu"]: row for row in summary["friction_sweep"]}
     assert sweep[0.0]["mu_effective"] == 0.0
     if "median_tangential_normal_ratio" in sweep[0.0]["sliding"]:
@@ -457,7 +506,7 @@ def test_quick_run(tmp_path):
         assert os.path.isfile(tmp_path / name)
     assert summary["cause"].startswith("(Quick runs")
     assert C.verdict_sentence(summary) in summary["cause"]
-    assert len(summary["claims"]) == 3
+    assert len(summary["claims"]) == 4
     # README's section: a row per convergence pair, the sweep, the figures
     section = saved["readme"]
     rows = [line for line in section["lines"]

@@ -42,9 +42,20 @@ A step the configuration cannot run (the JR3's axial spring of the contact
 scenarios is explicit: h < 0.32 ms) is recorded as "not runnable" with the
 reason, and its halving is not converged.
 
+Replicates. A contact run is chaotic: a 2 µm change of the surface height
+moves every single-run figure by more than the rule above allows. So the
+default configuration of each scenario (point contact, the default
+approximation and μ) also runs REPLICATES times at its plant step h and at
+h/2, the surface moved by surface_replicate_overrides, and its halving is
+judged on the replicates' means (replicated_rows,
+figures_converged_over_replicates: converged when the means differ by less
+than the rule allows or by less than REPLICATE_Z standard errors of their
+difference). The claims hold both verdicts.
+
 Quick: ch8_oc_damping only, 0.25 and 0.125 ms, point and hydroelastic, μ 0
-and 0.2, 2 s (the impact and 0.4 s of force statistics): a smoke test of the
-whole pipeline and of the rules, not a convergence result.
+and 0.2, one more replicate of the point contact at both steps, 2 s (the
+impact and 0.4 s of force statistics): a smoke test of the whole pipeline
+and of the rules, not a convergence result.
 """
 
 import inspect
@@ -66,13 +77,21 @@ CONTACT_MODELS = ("point", "hydroelastic")
 DEFAULT_APPROXIMATION = StationConfig().discrete_contact_approximation
 OTHER_APPROXIMATIONS = tuple(a for a in CONTACT_APPROXIMATIONS
                              if a != DEFAULT_APPROXIMATION)
-STEPS_MS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+STEPS_MS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
 QUICK_STEPS_MS = (0.25, 0.125)
 OTHER_STEPS_MS = (0.25, 0.125)
 CHATTER_SCENARIO = "ch8_oc_damping"
 DEFAULT_MU = SurfaceConfig().friction_coefficient
 FRICTION_SWEEP = (0.0, 0.05, 0.1, 0.2, 0.4)
-FRICTION_STEPS_MS = (0.25, 0.125)
+# the μ sweep at the chatter scenario's own plant step and its half
+FRICTION_STEPS_MS = (0.0625, 0.03125)
+# Replicates of the default configuration (point contact, the default
+# approximation and μ) of each scenario at its plant step h and at h/2, the
+# surface moved by surface_replicate_overrides; replicate 0 is the ladder's
+# run. The claim "converged over replicates" is judged on them
+# (figures_converged_over_replicates), fixed before their runs.
+REPLICATES = 5
+QUICK_REPLICATES = 2
 # Impact at ~0.58 s; force statistics from 1 s after it; the circle is 5 s.
 DURATION_S = 6.6
 QUICK_DURATION_S = 2.0
@@ -360,17 +379,21 @@ def impact_errors_mm(result, t_impact):
 # -- the runs ------------------------------------------------------------------
 
 def _label(key):
-    scenario, model, approximation, step_ms, mu, joint_friction = key
+    """A run key's directory name: (scenario, model, approximation, step,
+    μ, joint friction[, replicate])."""
+    scenario, model, approximation, step_ms, mu, joint_friction = key[:6]
     label = f"{scenario}__{model}_{approximation}_{step_ms * 1e3:g}us"
     if mu != DEFAULT_MU:
         label += f"_mu{mu:g}"
     if joint_friction != "thesis":
         label += f"_jointfriction_{joint_friction}"
+    if len(key) > 6 and key[6]:
+        label += f"_r{key[6]}"
     return label
 
 
 def _spec(key, duration):
-    scenario, model, approximation, step_ms, mu, joint_friction = key
+    scenario, model, approximation, step_ms, mu, joint_friction = key[:6]
     overrides = [f"duration_s={duration}",
                  f"station.plant_time_step_s={step_ms * 1e-3:.10g}",
                  f"station.surface.contact_model={model}",
@@ -379,13 +402,16 @@ def _spec(key, duration):
         overrides.append(f"station.surface.friction_coefficient={mu:g}")
     if joint_friction != "thesis":
         overrides.append(f"station.friction.preset={joint_friction}")
+    if len(key) > 6:
+        overrides += surface_replicate_overrides(scenario, key[6])
     return RunSpec(_label(key), scenario, overrides)
 
 
 def plan(quick):
-    """The study's run keys: {"ladder": [...], "other": [...], "friction":
-    [...], "control": [...]}; a key is (scenario, contact model,
-    approximation, step [ms], μ, joint-friction preset)."""
+    """The study's run keys: {"ladder": [...], "replicates": [...], "other":
+    [...], "friction": [...], "control": [...]}; a key is (scenario, contact
+    model, approximation, step [ms], μ, joint-friction preset), a replicate's
+    has the replicate number (≥ 1) as a seventh element."""
     if quick:
         scenarios, steps, others, other_steps = (
             (CHATTER_SCENARIO,), QUICK_STEPS_MS, (), ())
@@ -396,9 +422,20 @@ def plan(quick):
         sweep, sweep_steps = FRICTION_SWEEP, FRICTION_STEPS_MS
         control = [(CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION,
                     FRICTION_STEPS_MS[0], DEFAULT_MU, "none")]
+    replicates = QUICK_REPLICATES if quick else REPLICATES
+    replicated = {s: (steps[:2] if quick else (plant_step_ms(s),
+                                               plant_step_ms(s) / 2))
+                  for s in scenarios}
+    for s, pair in replicated.items():
+        if not set(pair) <= set(steps):
+            raise ValueError(f"{s}: its plant step and half {pair} ms must "
+                             f"be among the ladder's steps {steps}")
     return {
         "ladder": [(s, m, DEFAULT_APPROXIMATION, h, DEFAULT_MU, "thesis")
                    for s in scenarios for m in CONTACT_MODELS for h in steps],
+        "replicates": [(s, "point", DEFAULT_APPROXIMATION, h, DEFAULT_MU,
+                        "thesis", k) for s, pair in replicated.items()
+                       for h in pair for k in range(1, replicates)],
         "other": [(s, m, a, h, DEFAULT_MU, "thesis") for s in scenarios
                   for m in CONTACT_MODELS for a in others for h in other_steps],
         "friction": [(CHATTER_SCENARIO, "point", DEFAULT_APPROXIMATION, h, mu,
@@ -437,6 +474,39 @@ def convergence_rows(figures_by_key, keys):
     return rows
 
 
+def replicated_rows(figures_by_key, replicate_keys):
+    """Per scenario of the replicate keys: its default configuration's
+    halving h → h/2 judged over the replicates (replicate 0, the ladder's
+    run, and the replicate keys): {"scenario", "step_ms", "half_ms",
+    "replicates", "converged", "failed", "means": {figure: [at h, at
+    h/2]}}."""
+    groups = {}
+    for key in replicate_keys:
+        groups.setdefault(key[0], {}).setdefault(key[3], [key[:6]]).append(
+            key)
+    rows = []
+    for scenario, by_step in groups.items():
+        h, half = sorted(by_step, reverse=True)
+        runs = [[figures_by_key[k] for k in by_step[step]]
+                for step in (h, half)]
+        converged, failed = figures_converged_over_replicates(*runs)
+        means = {name: [_mean_of(side, name) for side in runs]
+                 for name in ("fraction_in_contact", "contact_losses",
+                              "force_std_N", "force_min_N")}
+        rows.append({"scenario": scenario, "step_ms": h, "half_ms": half,
+                     "replicates": min(len(side) for side in runs),
+                     "converged": converged, "failed": failed,
+                     "means": means})
+    return rows
+
+
+def _mean_of(figures_list, name):
+    values = [f.get(name) for f in figures_list]
+    if any(v is None for v in values):
+        return None
+    return float(np.mean(values))
+
+
 def default_configuration():
     """The configuration the study judges (summary["default"]): the chatter
     scenario as shipped (its plant step and f_d), point contact, the
@@ -453,7 +523,8 @@ def run(out_dir, *, quick=False, progress=None):
     runs = plan(quick)
     duration = QUICK_DURATION_S if quick else DURATION_S
     keys = list(dict.fromkeys(k for group in ("friction", "control", "ladder",
-                                              "other") for k in runs[group]))
+                                              "replicates", "other")
+                              for k in runs[group]))
     figures = {}
     for key in keys:  # one at a time: only the figures are kept, not the logs
         spec = _spec(key, duration)
@@ -474,6 +545,8 @@ def run(out_dir, *, quick=False, progress=None):
     rows = convergence_rows(figures, ladder_and_other + runs["friction"])
     summary["convergence"] = rows
     summary["configurations"] = configuration_verdicts(rows)
+    summary["replicated_convergence"] = replicated_rows(figures,
+                                                        runs["replicates"])
     summary["friction_sweep"] = [
         {"mu": k[4], "mu_effective": figures[k].get("mu_contact"),
          "step_ms": k[3], "joint_friction": k[5],
@@ -538,6 +611,13 @@ def readme_section(summary):
             f"{row['half_ms']:g} | {'yes' if row['converged'] else '**no**'} "
             f"| {', '.join(row['failed']) or '—'} | "
             f"{_n(row.get('wall_s_per_sim_s'), 2)} |")
+    replicated = summary.get("replicated_convergence") or []
+    if replicated:
+        lines += ["", "Over replicates (the surface moved by "
+                  f"{REPLICATE_STEP_M * 1e6:g} µm steps; converged when the "
+                  "means differ by less than the rule allows or by less than "
+                  f"{REPLICATE_Z:g} standard errors of their difference): "
+                  + "; ".join(replicated_text(r) for r in replicated) + "."]
     lines += ["", f"Tip–surface friction ({d['scenario']}, "
               f"{d['contact_model']} contact, {d['approximation']}; μ the "
               "surface's, μ_eff what Drake applies at the contact, "
@@ -571,7 +651,8 @@ def study_claims(summary):
     rule, h → h/2) on every scenario run; it holds the contact
     (HOLDS_CONTACT_FRACTION) on every scenario run; tip friction does not
     break the contact (every μ of the sweep, at every step of it, holds it
-    on CHATTER_SCENARIO)."""
+    on CHATTER_SCENARIO); it is converged over replicates at its own step
+    (replicated_rows) on every scenario run."""
     d = summary["default"]
     rows = [r for r in summary["convergence"]
             if r["contact_model"] == d["contact_model"] and r["mu"] == d["mu"]
@@ -610,7 +691,35 @@ def study_claims(summary):
                  f"sweep holds it on {CHATTER_SCENARIO})",
         "simulation": "; ".join(texts) or "not run",
         "confirmed": bool(holds) and all(h is True for h in holds)})
+    replicated = summary.get("replicated_convergence") or []
+    claims.append({
+        "claim": f"the default contact configuration {where} is converged "
+                 "over replicates (h → h/2: the means within the rule or "
+                 f"{REPLICATE_Z:g} standard errors of the replicates' chaos)",
+        "simulation": "; ".join(replicated_text(r) for r in replicated)
+                      or "not run",
+        "confirmed": bool(replicated) and all(r["converged"] and
+                                              r["step_ms"] == d["step_ms"]
+                                              for r in replicated)})
     return claims
+
+
+def replicated_text(row):
+    """One scenario's replicated halving, every figure from `row`."""
+    means = row["means"]
+
+    def pair(name, show):
+        a, b = means[name]
+        return ("–" if a is None or b is None else
+                f"{show(a)} → {show(b)}")
+    return (f"{row['scenario']} {row['step_ms']:g} → {row['half_ms']:g} ms "
+            f"over {row['replicates']} replicates: "
+            + ("converged" if row["converged"] else
+               "not converged (" + ", ".join(row["failed"]) + ")")
+            + f"; in contact {pair('fraction_in_contact', percent)}, "
+            f"losses {pair('contact_losses', lambda v: f'{v:.1f}')}, "
+            f"std {pair('force_std_N', lambda v: f'{v:.2f} N')}, "
+            f"min {pair('force_min_N', lambda v: f'{v:.1f} N')}")
 
 
 def configuration_verdicts(rows):
