@@ -1138,14 +1138,12 @@ def start_state(station):
     linearizes."""
     from drake_osc.math.opspace import OperationalSpaceModel
     from drake_osc.station.builder import make_control_plant
-    from drake_osc.station.sensors import quantize
+    from drake_osc.station.sensors import counts_per_radian, quantize
 
     plant, handles = make_control_plant(station.robot_description())
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
-    counts_per_radian = np.abs(np.asarray(
-        station.encoders.counts_per_degree, dtype=float)) * 180.0 / np.pi
     q0 = quantize(np.asarray(station.initial_q_rad, dtype=float),
-                  counts_per_radian)
+                  counts_per_radian(station.encoders.counts_per_degree))
     return plant, handles, model.evaluate(q0)
 
 
@@ -1176,6 +1174,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
     axis.
     """
     from drake_osc.loops.force_motion import ForceMotionController
+    from drake_osc.station.sensors import counts_per_radian
     from drake_osc.systems.joint_velocity_source import quantization_variance
 
     controller = scenario.controller
@@ -1193,8 +1192,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         raise ValueError("station.surface.enabled = false: the force loop "
                          "needs a contact (allowed: true)")
     plant, handles, state = start_state(station)
-    counts_per_radian = np.abs(np.asarray(
-        station.encoders.counts_per_degree, dtype=float)) * 180.0 / np.pi
+    counts = counts_per_radian(station.encoders.counts_per_degree)
     tool_mass, _ = handles.mass_beyond_sensor(plant.CreateDefaultContext())
     payload = float(station.payload.mass_kg)
     Lambda = np.array(state.Lambda)
@@ -1207,7 +1205,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
             "sliding_direction_deg", sliding_direction_deg, units="deg"))
         friction = -station.surface.contact_mu() * np.array(
             [math.cos(angle), math.sin(angle), 0.0])
-    variance = quantization_variance(counts_per_radian,
+    variance = quantization_variance(counts,
                                      station.encoders.noise_std_counts)
     J = state.J
     sensor = station.force_sensor
@@ -1236,7 +1234,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         plant_discretization=plant_discretization,
         encoder_noise_cov=J @ np.diag(variance) @ J.T,
         encoder_count_z_m=float(np.sqrt(np.sum(
-            (state.R_WE[:, 2] @ J[:3] / counts_per_radian) ** 2))),
+            (state.R_WE[:, 2] @ J[:3] / counts) ** 2))),
         desired_force_N=force, damping_enabled=controller.damping_enabled)
 
 

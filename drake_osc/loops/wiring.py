@@ -12,6 +12,7 @@ import dataclasses
 import numpy as np
 
 from drake_osc.common import validation
+from drake_osc.station.sensors import counts_per_radian
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
 from drake_osc.systems.joint_velocity_source import (ACCELERATION_SCALE_RAD_S2,
@@ -128,8 +129,8 @@ def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
         logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
     elif kind in ("kalman", "levant", "model_kalman"):
         encoders = parts.scenario.station.encoders
-        noise = dict(counts_per_radian=np.abs(encoders.counts_per_degree)
-                     * 180.0 / np.pi,
+        noise = dict(counts_per_radian=counts_per_radian(
+                         encoders.counts_per_degree),
                      noise_std_counts=encoders.noise_std_counts)
         tuning = (getattr(config, "velocity_source_tuning", None)
                   or VelocitySourceTuning())

@@ -24,6 +24,12 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 _FORCE_FIRST = np.array([3, 4, 5, 0, 1, 2])
 
 
+def counts_per_radian(counts_per_degree):
+    """c = |counts per degree| · 180/π, per joint: the encoders' resolution
+    in counts per radian (station.encoders.counts_per_degree)."""
+    return np.abs(np.asarray(counts_per_degree, dtype=float)) * 180.0 / np.pi
+
+
 def quantize(q, counts_per_radian):
     """q_measured = round(q · c) / c: an encoder of c counts per radian.
 
@@ -69,7 +75,7 @@ class Encoders(LeafSystem):
             raise ValueError(
                 f"encoders.noise_std_counts = {noise_std_counts}: must be >= 0")
         self._n = counts_per_degree.size
-        self._counts_per_radian = np.abs(counts_per_degree) * 180.0 / np.pi
+        self._counts_per_radian = counts_per_radian(counts_per_degree)
         self._noise_std = noise_std_counts / self._counts_per_radian
         self._noisy = bool(np.any(self._noise_std > 0))
         self._seed = seed
