@@ -57,6 +57,17 @@ or the variants split over processes, each writing its --rows, and then
 
 The remedy the rows led to is the scenario ch9_adaptive_desired_sign
 (its comments say why each of its changes).
+
+Does a ramped sign help (desired_standstill_ramp against
+desired_standstill, the sign columns' step at the band's edge replaced by
+a ramp of RAMP_RAD_S)? The rule (ramp_finding), fixed before its judged
+rows ran: over the same replicates, the ramp helps when its means meet at
+least as many of the four targets as the step's and its mean in-contact
+fraction is higher and its mean std lower.
+
+    python examples/ch9_adaptation_in_contact.py --replicates 3 \
+        --duration 15 --only desired_standstill desired_standstill_ramp \
+        --set "controller.k=[108,108,108,64,64,64]"
 """
 
 import argparse
@@ -131,6 +142,12 @@ DESIRED_SIGN = ("controller.friction.sign_velocity=desired",)
 # drake_osc.systems.friction_adapter), fixed before the variants ran.
 STANDSTILL_RAD_S = 0.02
 STANDSTILL = (f"controller.friction.sign_standstill_rad_s={STANDSTILL_RAD_S}",)
+# The ramp of the sign columns above the band [rad/s] (sign_ramp_rad_s): the
+# Coulomb and Stribeck compensation reverses over 0.02-0.07 rad/s of q̇_d
+# instead of in one tick. 2.5x the band; the one value screened (replicates
+# 0 and 1 of desired_standstill_ramp, 15 s) before the rule below was fixed.
+RAMP_RAD_S = 0.05
+RAMP = (f"controller.friction.sign_ramp_rad_s={RAMP_RAD_S}",)
 # A joint is stuck while its true speed is below this [rad/s] (the observed
 # velocity's noise at rest; joint_finding's rule).
 STILL_RAD_S = 0.01
@@ -195,6 +212,9 @@ VARIANTS = (
             STANDSTILL),
     Variant("desired_standstill", "(7.43), the sign columns at q̇_d, 0 "
             "within the band", DESIRED_LAW + DESIRED_SIGN + STANDSTILL),
+    Variant("desired_standstill_ramp", "(7.43), the sign columns at q̇_d, "
+            "0 within the band, ramped to ±1 above it",
+            DESIRED_LAW + DESIRED_SIGN + STANDSTILL + RAMP),
 )
 
 
@@ -328,11 +348,7 @@ def run_variant(variant, duration, replicate=0, out_dir=None, *, damping=True,
 
 def meets_targets(row):
     """The judging rule (TARGETS) on one row's contact figures."""
-    return bool(row["in_contact"] is not None
-                and row["in_contact"] >= TARGETS["fraction_in_contact"]
-                and abs(row["mean"] + 10.0) <= TARGETS["mean_error_N"]
-                and row["std"] <= TARGETS["std_N"]
-                and row["min"] >= TARGETS["min_N"])
+    return bool(row["in_contact"] is not None and _targets_met(row) == 4)
 
 
 def row_figures(variant, result):
@@ -466,6 +482,51 @@ def joint_finding(rows):
                 and all(stuck[j - 1] > median for j in breaks))}
 
 
+def _targets_met(row):
+    """How many of the four targets (TARGETS) a row (or a row of means)
+    meets."""
+    return sum((row["in_contact"] >= TARGETS["fraction_in_contact"],
+                abs(row["mean"] + 10.0) <= TARGETS["mean_error_N"],
+                row["std"] <= TARGETS["std_N"],
+                row["min"] >= TARGETS["min_N"]))
+
+
+def ramp_finding(rows, step="desired_standstill",
+                 ramp="desired_standstill_ramp"):
+    """The ramp rule of the module doc: None unless both variants ran on
+    the same replicates; else {"helps": bool, "means": {variant: {figure:
+    mean}}, "targets_met": {variant: count}}."""
+    figures = ("in_contact", "mean", "std", "min")
+    by_variant = {name: [r for r in rows if r["variant"] == name]
+                  for name in (step, ramp)}
+    replicates = [sorted(r["replicate"] for r in by_variant[name])
+                  for name in (step, ramp)]
+    if not by_variant[step] or replicates[0] != replicates[1] or any(
+            r[f] is None for name in (step, ramp) for r in by_variant[name]
+            for f in figures):
+        return None
+    means = {name: {f: float(np.mean([r[f] for r in by_variant[name]]))
+                    for f in figures} for name in (step, ramp)}
+    met = {name: _targets_met(means[name]) for name in (step, ramp)}
+    return {"helps": bool(met[ramp] >= met[step]
+                          and means[ramp]["in_contact"]
+                          > means[step]["in_contact"]
+                          and means[ramp]["std"] < means[step]["std"]),
+            "means": means, "targets_met": met,
+            "replicates": len(replicates[0])}
+
+
+def ramp_finding_text(finding):
+    """One sentence of ramp_finding's result, every figure from it."""
+    parts = [f"{name}: in contact {100 * m['in_contact']:.1f} %, std "
+             f"{m['std']:.2f} N, min {m['min']:.1f} N, "
+             f"{finding['targets_met'][name]} of 4 targets"
+             for name, m in finding["means"].items()]
+    return (f"The sign ramp over {finding['replicates']} replicates ("
+            + "; ".join(parts) + "): the ramp "
+            + ("helps" if finding["helps"] else "does not help") + ".")
+
+
 def flip_wrench(scenario):
     """Per joint j, the wrench at the tip [N, N m] of a sign flip of its dry
     friction compensation, at the start pose (the quasi-static map
@@ -589,6 +650,10 @@ def print_summaries(rows):
         print()
         for name in names:
             print(summary_row([r for r in rows if r["variant"] == name]))
+    ramp = ramp_finding(rows)
+    if ramp is not None:
+        print()
+        print(ramp_finding_text(ramp))
     finding = joint_finding(rows)
     if finding is not None:
         print()

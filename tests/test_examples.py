@@ -196,6 +196,35 @@ def test_ch9_joint_finding_follows_the_rows():
     assert "no verdict" in example.joint_finding_text(finding)
 
 
+def test_ch9_ramp_finding_follows_the_rows():
+    """The ramp rule on made-up rows: more contact and less std with no
+    target lost helps; a target lost, or more std, does not; different
+    replicates give no verdict."""
+    example = _load("ch9_adaptation_in_contact.py")
+
+    def rows(step, ramp):
+        return [{"variant": name, "replicate": k, **figures}
+                for name, figures in (("desired_standstill", step),
+                                      ("desired_standstill_ramp", ramp))
+                for k in range(2)]
+
+    step = {"in_contact": 0.94, "mean": -10.0, "std": 7.7, "min": -238.0}
+    better = {"in_contact": 0.968, "mean": -10.0, "std": 4.8, "min": -145.0}
+    finding = example.ramp_finding(rows(step, better))
+    assert finding["helps"] and finding["targets_met"] == {
+        "desired_standstill": 1, "desired_standstill_ramp": 3}
+    assert "the ramp helps" in example.ramp_finding_text(finding)
+    lost_mean = {**step, "in_contact": 0.945, "std": 7.0, "mean": -12.0}
+    finding = example.ramp_finding(rows(step, lost_mean))
+    assert not finding["helps"] and finding["targets_met"][
+        "desired_standstill_ramp"] == 0
+    more_std = {**better, "std": 8.0}
+    finding = example.ramp_finding(rows(step, more_std))
+    assert not finding["helps"]
+    assert "does not help" in example.ramp_finding_text(finding)
+    assert example.ramp_finding(rows(step, better)[:3]) is None
+
+
 def test_ch9_flip_wrench_is_the_torque_step_through_the_jacobian():
     """J(q0)ᵀ W = diag(2 (τ_cou + τ_sti)): each column of the flip wrench is
     exactly joint j's dry-compensation step, seen at the tip."""

@@ -58,13 +58,19 @@ def sgn(x):
     return np.array([1.0 if v > 0 else (-1.0 if v < 0 else 0.0) for v in x])
 
 
-def written_out_regressor(qdot_viscous, qdot_sign, band=0.0):
+def written_out_regressor(qdot_viscous, qdot_sign, band=0.0, ramp=0.0):
     """(7.10) / (5.13) entry by entry; the sign columns 0 where |qdot_sign|
-    <= band (> 0: FrictionAdaptationConfig.sign_standstill_rad_s)."""
+    <= band (> 0: FrictionAdaptationConfig.sign_standstill_rad_s), rising
+    linearly to +/-1 at band + ramp (> 0: sign_ramp_rad_s)."""
     n = len(qdot_sign)
     W = np.zeros((n, 3 * n))
     for j in range(n):
-        s = sgn([qdot_sign[j]])[0] if abs(qdot_sign[j]) > band else 0.0
+        speed = abs(qdot_sign[j])
+        if ramp > 0.0:
+            share = min(max((speed - band) / ramp, 0.0), 1.0)
+        else:
+            share = 1.0 if speed > band else 0.0
+        s = sgn([qdot_sign[j]])[0] * share
         W[j, j] = qdot_viscous[j]
         W[j, n + j] = s
         W[j, 2 * n + j] = s * math.exp(-DECAY * qdot_sign[j] ** 2)
@@ -120,6 +126,38 @@ def test_standstill_band_zeroes_the_sign_columns_only():
             THETA_HAT, Q, Q_PREVIOUS, QDOT_HAT_PREVIOUS, K_ad=K_AD,
             decay=DECAY, time_step=DT, freeze_speed=0.0, nonnegative=False,
             qdot_sign_previous=QDOT_DESIRED_PREVIOUS, sign_standstill=0.07),
+        THETA_HAT - K_AD * (W.T @ D_q), rtol=1e-13)
+
+
+def test_sign_ramp_rises_from_the_band_to_full_compensation():
+    qdot = np.array([0.5, -0.02, 0.0, 0.03, -0.045, 0.07, -0.1])
+    np.testing.assert_allclose(standstill_sign(qdot, 0.02, 0.05),
+                               [1.0, 0.0, 0.0, 0.2, -0.5, 1.0, -1.0],
+                               rtol=1e-12)
+    np.testing.assert_allclose(standstill_sign(qdot, 0.0, 0.05),
+                               [1.0, -0.4, 0.0, 0.6, -0.9, 1.0, -1.0],
+                               rtol=1e-12)
+    qdot_d = np.array([0.4, -0.03, 0.1, 0.05, 0.02, 0.0])
+    qdot6 = qdot[:6]
+    W = written_out_regressor(qdot6, qdot_d, band=0.02, ramp=0.05)
+    assert 0 < np.count_nonzero(np.abs(W[:, 6:12]) % 1.0) < 6  # ramped joints
+    np.testing.assert_allclose(
+        mixed_friction_regressor(qdot6, qdot_d, DECAY, sign_standstill=0.02,
+                                 sign_ramp=0.05), W, rtol=1e-14)
+    np.testing.assert_allclose(
+        friction_estimate(THETA_HAT, qdot6, DECAY, qdot_sign=qdot_d,
+                          sign_standstill=0.02, sign_ramp=0.05),
+        W @ THETA_HAT, rtol=1e-14)
+    D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
+    W = written_out_regressor(QDOT_DESIRED_PREVIOUS, QDOT_DESIRED_PREVIOUS,
+                              band=0.01, ramp=0.2)
+    np.testing.assert_allclose(
+        desired_adaptation_step(
+            THETA_HAT, Q, Q_PREVIOUS, QDOT_HAT_PREVIOUS,
+            QDOT_DESIRED_PREVIOUS, K_ad=K_AD, decay=DECAY, time_step=DT,
+            freeze_speed=0.0, nonnegative=False,
+            qdot_sign_previous=QDOT_DESIRED_PREVIOUS, sign_standstill=0.01,
+            sign_ramp=0.2),
         THETA_HAT - K_AD * (W.T @ D_q), rtol=1e-13)
 
 
@@ -382,6 +420,8 @@ def test_freeze_stops_the_standstill_drift_of_remark_13():
      r"sign_velocity = 'observed'.*'law', 'desired'"),
     (dict(sign_standstill_rad_s=-0.01),
      r"sign_standstill_rad_s = -0.01: allowed one finite number >= 0"),
+    (dict(sign_ramp_rad_s=float("nan")),
+     r"sign_ramp_rad_s = nan: allowed one finite number >= 0"),
     (dict(enabled="yes"), r"enabled = 'yes': allowed true or false"),
 ])
 def test_bad_config_names_the_field(changes, match):
@@ -576,15 +616,16 @@ def test_system_desired_update_and_outputs(model, trajectory):
         adapter.get_output_port_tau_f_hat().Eval(context), tau, rtol=1e-9)
 
 
-def test_system_sign_at_the_desired_velocity(model, trajectory):
+@pytest.mark.parametrize("band, ramp", [(0.07, 0.0), (0.02, 0.1)])
+def test_system_sign_at_the_desired_velocity(model, trajectory, band, ramp):
     """law observed with sign_velocity desired and a standstill band: the
-    sign columns at qd_d = J^-1 xd_d (0 within the band), in the update (the
-    previous tick's qd_d) and in tau_f_hat (this tick's); the viscous
-    column and D_q stay (5.53)'s."""
-    band = 0.07
+    sign columns at qd_d = J^-1 xd_d (0 within the band, ramped above it),
+    in the update (the previous tick's qd_d) and in tau_f_hat (this
+    tick's); the viscous column and D_q stay (5.53)'s."""
     config = FrictionAdaptationConfig(
         K_ad=K_AD.tolist(), nonnegative=False, freeze_speed_rad_s=0.0,
-        sign_velocity="desired", sign_standstill_rad_s=band)
+        sign_velocity="desired", sign_standstill_rad_s=band,
+        sign_ramp_rad_s=ramp)
     adapter = FrictionAdapter(config, time_step=DT)
     assert adapter.get_input_port_xdot_d() is not None
     xdot_d_index = adapter.get_input_port_xdot_d().get_index()
@@ -601,7 +642,8 @@ def test_system_sign_at_the_desired_velocity(model, trajectory):
                               qdot_desired=QDOT_DESIRED_PREVIOUS)
     D_q = Q - Q_PREVIOUS - QDOT_HAT_PREVIOUS * DT
     W_previous = written_out_regressor(QDOT_HAT_PREVIOUS,
-                                       QDOT_DESIRED_PREVIOUS, band=band)
+                                       QDOT_DESIRED_PREVIOUS, band=band,
+                                       ramp=ramp)
     values = adapter.EvalUniquePeriodicDiscreteUpdate(context)
     np.testing.assert_allclose(
         values.get_vector(adapter.theta_hat_state_index()).value(),
@@ -610,7 +652,8 @@ def test_system_sign_at_the_desired_velocity(model, trajectory):
     np.testing.assert_allclose(
         values.get_vector(adapter.qdot_desired_previous_state_index()).value(),
         qdot_d, rtol=1e-9, atol=1e-12)
-    tau = written_out_regressor(QDOT_HAT, qdot_d, band=band) @ THETA_HAT
+    tau = written_out_regressor(QDOT_HAT, qdot_d, band=band,
+                                ramp=ramp) @ THETA_HAT
     np.testing.assert_allclose(
         adapter.get_output_port_tau_f_hat().Eval(context), tau, rtol=1e-9)
     # With the printed sign (the law's q̂̇) the estimate differs.

@@ -110,51 +110,61 @@ DEFAULT_FREEZE_SPEED = 1e-3  # [rad/s]
 # Regressor, estimate, gains.
 # ---------------------------------------------------------------------------
 
-def standstill_sign(qdot, standstill=0.0):
-    """sgn(qd) of (2.6), set to 0 where |qd| <= standstill [rad/s] (>= 0; 0:
-    the printed sgn, 0 only at qd = 0 exactly)."""
+def standstill_sign(qdot, standstill=0.0, ramp=0.0):
+    """sgn(qd) of (2.6) with a standstill band and a ramp [rad/s] (each >= 0):
+
+        s(qd) = sgn(qd) sat((|qd| - standstill) / ramp),  sat(u) = min(max(u, 0), 1)
+
+    ramp = 0: the step, s = sgn(qd) where |qd| > standstill, 0 elsewhere;
+    both 0: the printed sgn (0 only at qd = 0 exactly). The ramp spreads the
+    Coulomb and Stribeck compensation's reversal over the velocity range
+    (standstill, standstill + ramp] instead of one tick (a smooth friction
+    compensation in the sense of the thesis' reference [34])."""
     qdot = np.asarray(qdot, dtype=float)
     s = np.sign(qdot)
+    if ramp > 0.0:
+        return s * np.clip((np.abs(qdot) - standstill) / ramp, 0.0, 1.0)
     return s * (np.abs(qdot) > standstill) if standstill > 0.0 else s
 
 
-def _columns(qdot_viscous, qdot_sign, decay, standstill=0.0):
+def _columns(qdot_viscous, qdot_sign, decay, standstill=0.0, ramp=0.0):
     """The diagonals of the three blocks of W_j (5.13)/(7.10), each (n,)."""
-    s = standstill_sign(qdot_sign, standstill)
+    s = standstill_sign(qdot_sign, standstill, ramp)
     return qdot_viscous, s, s * np.exp(-decay * qdot_sign * qdot_sign)
 
 
 def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
-                             sign_standstill=0.0):
+                             sign_standstill=0.0, sign_ramp=0.0):
     """W_j(qhd, qd_d) of (7.10), n x 3n:
     [diag(qd_viscous), diag(sgn qd_sign), diag(sgn(qd_sign) exp(-tau_dec qd_sign^2))].
 
     With qdot_viscous = qdot_sign = qd it is W_j(qd) of (5.13)
-    (friction.friction_regressor). sign_standstill: sgn is 0 where |qd_sign|
-    <= it (standstill_sign).
+    (friction.friction_regressor). sign_standstill, sign_ramp: the sign's
+    band and ramp (standstill_sign).
     """
     c1, c2, c3 = _columns(np.asarray(qdot_viscous, dtype=float),
                           np.asarray(qdot_sign, dtype=float),
-                          np.asarray(decay, dtype=float), sign_standstill)
+                          np.asarray(decay, dtype=float), sign_standstill,
+                          sign_ramp)
     return np.hstack([np.diag(c1), np.diag(c2), np.diag(c3)])
 
 
 def _regressor_transpose_times(qdot_viscous, qdot_sign, decay, v,
-                               standstill=0.0):
+                               standstill=0.0, ramp=0.0):
     """W_j^T v without forming W_j (its blocks are diagonal)."""
-    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay, standstill)
+    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay, standstill, ramp)
     return np.concatenate([c1 * v, c2 * v, c3 * v])
 
 
 def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
-                      qdot_sign=None, sign_standstill=0.0):
+                      qdot_sign=None, sign_standstill=0.0, sign_ramp=0.0):
     """tau_f_hat = W_j(qd) theta_hat (5.19), (6.7) [N m].
 
     qdot_viscous: the velocity of the viscous column if it differs from qdot,
     i.e. (7.11) tau_f_hat = W_j(qhd, qd_d) theta_hat with qdot = qhd and
     qdot_viscous = qd_d. qdot_sign: the velocity of the sign (Coulomb and
     Stribeck) columns if it differs from qdot (sign_velocity "desired": qd_d);
-    sign_standstill: those columns are 0 where |qdot_sign| <= it
+    sign_standstill, sign_ramp: those columns' band and ramp
     (standstill_sign). theta_hat: 3n; qdot: n.
     """
     qdot = np.asarray(qdot, dtype=float)
@@ -163,7 +173,8 @@ def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
                           else np.asarray(qdot_viscous, dtype=float),
                           qdot if qdot_sign is None
                           else np.asarray(qdot_sign, dtype=float),
-                          np.asarray(decay, dtype=float), sign_standstill)
+                          np.asarray(decay, dtype=float), sign_standstill,
+                          sign_ramp)
     return c1 * theta[0] + c2 * theta[1] + c3 * theta[2]
 
 
@@ -235,7 +246,7 @@ def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
                              K_ad, decay, time_step,
                              freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
                              error_projection=None, qdot_sign_previous=None,
-                             sign_standstill=0.0):
+                             sign_standstill=0.0, sign_ramp=0.0):
     """theta_hat(t) by (5.53), chapter 5, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt
@@ -251,21 +262,23 @@ def observed_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous, *,
     D_q -> P D_q (motion_subspace_projector: the motion-subspace error of
     FrictionAdaptationConfig.error_subspace = "motion"). qdot_sign_previous:
     None (the sign columns at qhd(t - dt), as printed) or the velocity they
-    take instead (sign_velocity "desired": qd_d(t - dt)); sign_standstill:
-    those columns are 0 where |that velocity| <= it (standstill_sign).
+    take instead (sign_velocity "desired": qd_d(t - dt)); sign_standstill,
+    sign_ramp: those columns' band and ramp in that velocity
+    (standstill_sign).
     """
     return desired_adaptation_step(
         theta_hat, q, q_previous, qdot_hat_previous, qdot_hat_previous,
         K_ad=K_ad, decay=decay, time_step=time_step, freeze_speed=freeze_speed,
         nonnegative=nonnegative, error_projection=error_projection,
-        qdot_sign_previous=qdot_sign_previous, sign_standstill=sign_standstill)
+        qdot_sign_previous=qdot_sign_previous, sign_standstill=sign_standstill,
+        sign_ramp=sign_ramp)
 
 
 def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
                             qdot_desired_previous, *, K_ad, decay, time_step,
                             freeze_speed=DEFAULT_FREEZE_SPEED, nonnegative=True,
                             error_projection=None, qdot_sign_previous=None,
-                            sign_standstill=0.0):
+                            sign_standstill=0.0, sign_ramp=0.0):
     """theta_hat(t) by (7.43), chapter 7, from theta_hat(t - dt):
 
         D_q = q(t) - q(t - dt) - qhd(t - dt) dt                  (as (5.53))
@@ -276,7 +289,8 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
     joint velocity (the viscous column); qdot_hat_previous: the observer's
     qhd(t - dt) (the sign columns and D_q). Joint j is frozen while
     |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments (and
-    error_projection: D_q -> P D_q, qdot_sign_previous, sign_standstill) as
+    error_projection: D_q -> P D_q, qdot_sign_previous, sign_standstill,
+    sign_ramp) as
     observed_adaptation_step.
     """
     qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
@@ -287,15 +301,16 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
         D_q = np.asarray(error_projection) @ D_q
     qdot_sign = (qdot_prev if qdot_sign_previous is None
                  else np.asarray(qdot_sign_previous, dtype=float))
-    increment = -K_ad * _regressor_transpose_times(qdot_d_prev, qdot_sign, decay,
-                                                   D_q, sign_standstill)
+    increment = -K_ad * _regressor_transpose_times(
+        qdot_d_prev, qdot_sign, decay, D_q, sign_standstill, sign_ramp)
     return _finish(theta_hat, increment, qdot_d_prev, freeze_speed, nonnegative)
 
 
 def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
                              xdot_desired, tracking_error, J_inv, *, K_ad, K_f,
                              decay, time_step, freeze_speed=DEFAULT_FREEZE_SPEED,
-                             nonnegative=True, qdot_sign=None, sign_standstill=0.0):
+                             nonnegative=True, qdot_sign=None,
+                             sign_standstill=0.0, sign_ramp=0.0):
     """theta_hat after one explicit Euler step of (6.5), chapter 6:
 
         r = (xd_d - xhd) + K_f e,   xhd = J qd_f                 (6.3), (6.4)
@@ -315,7 +330,7 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
     increment = (time_step * K_ad) * _regressor_transpose_times(
         qdot_f, qdot_f if qdot_sign is None else np.asarray(qdot_sign,
                                                             dtype=float),
-        decay, np.asarray(J_inv) @ r, sign_standstill)
+        decay, np.asarray(J_inv) @ r, sign_standstill, sign_ramp)
     increment[2 * qdot_f.size:] = 0.0  # Remark 11: no stiction column.
     return _finish(theta_hat, increment, qdot_f, freeze_speed, nonnegative)
 
@@ -378,6 +393,14 @@ class FrictionAdaptationConfig:
     contact; a band of 0.02 rad/s restores it (with the observer's
     orientation gain above the limit drake-osc stability prints)."""
 
+    sign_ramp_rad_s: float = 0.0
+    """The Coulomb and Stribeck columns rise linearly from 0 at
+    sign_standstill_rad_s to +/-1 at sign_standstill_rad_s + this [rad/s],
+    >= 0 (standstill_sign; 0: a step at the band's edge). NOT in the thesis:
+    a smooth friction compensation (the thesis' reference [34]). The step
+    reverses the whole dry compensation within one tick; the ramp spreads
+    it over the time the sign velocity takes to cross the ramp."""
+
     nonnegative: bool = True
     """Clip theta_hat at 0 after each tick (not in the thesis)."""
 
@@ -420,9 +443,9 @@ class FrictionAdaptationConfig:
                                units="rad/s")
         validation.choice(f"{owner}.sign_velocity", self.sign_velocity,
                           SIGN_VELOCITIES)
-        validation.finite_real(f"{owner}.sign_standstill_rad_s",
-                               self.sign_standstill_rad_s, at_least=0.0,
-                               units="rad/s")
+        for name in ("sign_standstill_rad_s", "sign_ramp_rad_s"):
+            validation.finite_real(f"{owner}.{name}", getattr(self, name),
+                                   at_least=0.0, units="rad/s")
         validation.choice(f"{owner}.error_subspace", self.error_subspace,
                           ERROR_SUBSPACES)
         axes = validation.real_vector(f"{owner}.motion_axes_T",
@@ -543,6 +566,7 @@ class FrictionAdapter(LeafSystem):
                                if config.error_subspace == "motion" else None)
         self._sign_desired = config.sign_velocity == "desired"
         self._sign_standstill = float(config.sign_standstill_rad_s)
+        self._sign_ramp = float(config.sign_ramp_rad_s)
         # qd_d = J^-1 xd_d is read for the viscous column (law desired) or
         # for the sign columns (sign_velocity desired).
         uses_desired = law == "desired" or self._sign_desired
@@ -718,7 +742,8 @@ class FrictionAdapter(LeafSystem):
             theta, qdot, self._decay,
             qdot_viscous=qdot_desired if self._law == "desired" else None,
             qdot_sign=qdot_desired if self._sign_desired else None,
-            sign_standstill=self._sign_standstill))
+            sign_standstill=self._sign_standstill,
+            sign_ramp=self._sign_ramp))
 
     def _CalcFHat(self, context, output: BasicVector):
         output.SetFromVector(operational_friction(
@@ -751,7 +776,8 @@ class FrictionAdapter(LeafSystem):
         options = dict(K_ad=self._K_ad, decay=self._decay,
                        time_step=self._time_step, freeze_speed=self._freeze,
                        nonnegative=self._nonnegative,
-                       sign_standstill=self._sign_standstill)
+                       sign_standstill=self._sign_standstill,
+                       sign_ramp=self._sign_ramp)
         if law == "filtered":
             if adapting:
                 state = self._opspace(context)
