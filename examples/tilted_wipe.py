@@ -28,6 +28,13 @@ mean force error and the fraction in contact, at the plant step) and the
 wipe's tracking.
 
 Run:  python examples/tilted_wipe.py --tilt-deg 10 --duration 5
+
+Two options separate the causes of a bouncing contact:
+      --orientation-observer-gain 64              (the wrist observer mode)
+      --friction-preset none --orientation-observer-gain 64   (joint friction)
+64 /s is above the limit `drake-osc stability ch8_oc_damping` prints; the
+truth arm without joint friction needs it, since at the thesis' 32 /s the
+wrist observer mode is held only by that friction.
 """
 
 import argparse
@@ -69,12 +76,17 @@ def surface_normal(tilt_deg):
     return np.array([0.0, -np.sin(tilt), np.cos(tilt)])
 
 
-def build(*, tilt_deg=10.0, gap_mm=5.0):
+def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
+          orientation_observer_gain=None):
     """The closed loop; returns (diagram, loggers, task) with task the
-    quantities the figures need (normal, start position, force profile)."""
+    quantities the figures need (normal, start position, force profile).
+    friction_preset: the truth arm's joint friction (station.friction.preset);
+    orientation_observer_gain: the observer's k on the three orientation
+    axes [1/s] (None: the thesis' (8.45))."""
     plant, handles = make_control_plant()
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
     station_config = StationConfig(plant_time_step_s=CONTACT_PLANT_TIME_STEP_S)
+    station_config.friction.preset = friction_preset
     # The JR3's axial compliance, as in the shipped contact scenarios.
     station_config.force_sensor.axial_stiffness_N_per_m = 2.0e7
     station_config.force_sensor.axial_damping_N_s_per_m = 126.0
@@ -109,9 +121,11 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     station = make_station(station_config)
     builder.AddNamedSystem("station", station.diagram)
     opspace = builder.AddNamedSystem("opspace", OperationalSpaceDynamics(model))
+    k = list(thesis.CH8_OC_K)
+    if orientation_observer_gain is not None:
+        k[3:] = [float(orientation_observer_gain)] * 3
     observer = builder.AddNamedSystem("observer", VelocityObserver(
-        time_step=TIME_STEP, k=thesis.CH8_OC_K, k_i=thesis.CH8_OC_K_I,
-        integrator="euler"))
+        time_step=TIME_STEP, k=k, k_i=thesis.CH8_OC_K_I, integrator="euler"))
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=TIME_STEP, config=config.impact,
         damping_enabled=config.damping_enabled))
@@ -165,9 +179,10 @@ def build(*, tilt_deg=10.0, gap_mm=5.0):
     return diagram, loggers, {"normal": n, "force": force}
 
 
-def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0):
-    """Simulates the wipe; returns its contact and tracking figures (dict)."""
-    diagram, loggers, task = build(tilt_deg=tilt_deg, gap_mm=gap_mm)
+def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0, **options):
+    """Simulates the wipe; returns its contact and tracking figures (dict).
+    options: build's friction_preset and orientation_observer_gain."""
+    diagram, loggers, task = build(tilt_deg=tilt_deg, gap_mm=gap_mm, **options)
     simulator = Simulator(diagram)
     simulator.AdvanceTo(duration)
     context = simulator.get_context()
@@ -212,9 +227,17 @@ def main(argv=None):
                         help="tool tip's start above the surface [mm]")
     parser.add_argument("--duration", type=float, default=5.0,
                         help="simulated seconds (the wipe ends at 4.5 s)")
+    parser.add_argument("--friction-preset", default="thesis",
+                        help="the truth arm's joint friction "
+                             "(station.friction.preset; default thesis)")
+    parser.add_argument("--orientation-observer-gain", type=float,
+                        help="the observer's k on the orientation axes "
+                             "[1/s] (default: the thesis' 32)")
     args = parser.parse_args(argv)
     figures = run(tilt_deg=args.tilt_deg, gap_mm=args.gap_mm,
-                  duration=args.duration)
+                  duration=args.duration,
+                  friction_preset=args.friction_preset,
+                  orientation_observer_gain=args.orientation_observer_gain)
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float)
               else f"{key}: {value}")

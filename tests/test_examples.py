@@ -126,6 +126,27 @@ def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
     assert normal @ [0.0, 0.0, 1.0] == pytest.approx(np.cos(np.deg2rad(10.0)))
 
 
+def test_tilted_wipe_options_reach_the_truth_arm_and_the_observer():
+    """--friction-preset and --orientation-observer-gain (the wipe's two
+    diagnostics) change the station's joint friction and the observer's k
+    on the orientation axes only; a bad preset is refused by name."""
+    example = _load("tilted_wipe.py")
+    diagram, _, _ = example.build(friction_preset="none",
+                                  orientation_observer_gain=64.0)
+    friction = diagram.GetSubsystemByName("station").GetSubsystemByName(
+        "joint_friction")._params
+    assert not np.any(np.concatenate([friction.viscous, friction.coulomb,
+                                      friction.static]))
+    k = diagram.GetSubsystemByName("observer")._k
+    np.testing.assert_array_equal(k[3:], [64.0] * 3)
+    np.testing.assert_array_equal(k[:3], example.thesis.CH8_OC_K[:3])
+    default, _, _ = example.build()
+    assert np.any(default.GetSubsystemByName("station").GetSubsystemByName(
+        "joint_friction")._params.coulomb)
+    with pytest.raises(ValueError, match="station.friction.preset = 'dry'"):
+        example.build(friction_preset="dry")
+
+
 def test_ch9_adaptation_study_rows_and_its_rule():
     """The ch. 9 study runs a variant with its own wiring (f̂ to the observer
     only) and one by configuration, and its judging rule is the issue's
