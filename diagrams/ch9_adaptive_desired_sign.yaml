@@ -3,15 +3,23 @@
 # examples/ch9_adaptation_in_contact.py: compensating the TRUE Coulomb +
 # static friction by sgn(qhd) (or by sgn(qd_d)) breaks the ch. 9 contact,
 # compensating the viscous part alone does not, and a standstill band on the
-# sign restores it (the study's fixed_truth_* rows; likely: a joint meant to
-# be nearly still gets +/- its breakaway torque on every sign flip). Four
-# changes, each a configuration of the library:
+# sign restores it (the study's fixed_truth_* rows). Five changes, each a
+# configuration of the library:
 #  * friction.law desired: ch. 7's (7.43), the viscous column at qd_d;
 #  * friction.sign_velocity desired: the Coulomb and Stribeck columns at
 #    qd_d = J^-1 xd_d too (noise-free: no flip on estimate noise);
 #  * friction.sign_standstill_rad_s 0.02: those columns 0 for a joint meant
 #    to be still (Remark 13's standstill applied to the compensation; twice
 #    the observed velocity's noise at rest, ~0.01 rad/s);
+#  * friction.sign_ramp_rad_s 0.05: those columns rise linearly from 0 at
+#    0.02 rad/s to +/-1 at 0.07 rad/s instead of stepping (a smooth
+#    compensation, the thesis' ref. [34]). Judged by a rule fixed before
+#    its rows ran (ramp_finding): python
+#    examples/ch9_adaptation_in_contact.py --replicates 3 --duration 15
+#    --only desired_standstill desired_standstill_ramp --set
+#    "controller.k=[108,108,108,64,64,64]" prints "the ramp helps" (in
+#    contact 95.0 -> 96.8 %, std 7.06 -> 4.77 N, min -218.7 -> -141.5 N);
+#    the min target (-44 N) is still not met;
 #  * the observer's orientation gain k 32 -> 64 /s: with its friction
 #    compensated, the wrist's observer mode is unstable at the thesis' 32
 #    (drake-osc stability ch9_adaptive --arm-axes all: rho 1.005 at 26 Hz;
@@ -37,12 +45,12 @@
 # the sigmoid (8.49)-(8.51).
 # Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
 # ch8_oc_damping (its comment: the coarsest step its halving converges at).
-# Its own halving does not converge there: python
+# Its own halving, without the sign ramp, did not converge there: python
 # examples/plant_step_halving.py ch9_adaptive_desired_sign --replicates 5
-# --steps-ms 0.0625 0.03125 --jobs 2 (force std and min move more than the
-# replicates' chaos).
+# --steps-ms 0.0625 0.03125 --jobs 2 (force std and min moved more than the
+# replicates' chaos); with the ramp it has not been run yet.
 description: >-
-  Ch. 9 adaptive force/motion control with the contact remedy: ch. 7's law, the friction's sign at the desired velocity with a standstill band, the wrist observer gain from the stability analysis (not the thesis' printed controller).
+  Ch. 9 adaptive force/motion control with the contact remedy: ch. 7's law, the friction's sign at the desired velocity with a standstill band and a ramp, the wrist observer gain from the stability analysis (not the thesis' printed controller).
 duration_s: 15.0
 station:
   plant_time_step_s: 6.25e-05
@@ -84,5 +92,6 @@ controller: !ForceMotionController
     law: desired
     sign_velocity: desired
     sign_standstill_rad_s: 0.02
+    sign_ramp_rad_s: 0.05
     K_ad: [500.0]
     decay: 1.0
