@@ -37,6 +37,10 @@ def main():
     parser.add_argument("other", help="the reproduce.json to merge in")
     parser.add_argument("--why", required=True,
                         help="why these results are merged, for README")
+    parser.add_argument("--only", action="append", metavar="NAME",
+                        help="merge only this experiment of `other` "
+                             "(repeatable; default: every one, e.g. not an "
+                             "interrupted one beside a finished one)")
     parser.add_argument("--seeds-only", action="store_true",
                         help="merge only the seed statistics of a --seeds N "
                              "run onto the sample's claims")
@@ -45,6 +49,12 @@ def main():
         sample = json.load(f)
     with open(args.other, encoding="utf-8") as f:
         other = json.load(f)
+    if args.only:
+        unknown = set(args.only) - {e["name"] for e in other["experiments"]}
+        if unknown:
+            parser.error(f"--only {sorted(unknown)}: not in {args.other}")
+        other = dict(other, experiments=[e for e in other["experiments"]
+                                         if e["name"] in args.only])
     merge = (reproduce.merge_seed_statistics if args.seeds_only
              else reproduce.merge_into_summary)
     merged = merge(sample, other, why=args.why)
