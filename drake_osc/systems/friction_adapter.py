@@ -118,8 +118,9 @@ def standstill_sign(qdot, standstill=0.0, ramp=0.0):
     ramp = 0: the step, s = sgn(qd) where |qd| > standstill, 0 elsewhere;
     both 0: the printed sgn (0 only at qd = 0 exactly). The ramp spreads the
     Coulomb and Stribeck compensation's reversal over the velocity range
-    (standstill, standstill + ramp] instead of one tick (a smooth friction
-    compensation in the sense of the thesis' reference [34])."""
+    (standstill, standstill + ramp] instead of a step at one velocity (a
+    smooth friction compensation in the sense of the thesis' reference
+    [34])."""
     qdot = np.asarray(qdot, dtype=float)
     s = np.sign(qdot)
     if ramp > 0.0:
@@ -290,8 +291,7 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
     qhd(t - dt) (the sign columns and D_q). Joint j is frozen while
     |qd_d,j(t - dt)| < freeze_speed (Remark 13). Other arguments (and
     error_projection: D_q -> P D_q, qdot_sign_previous, sign_standstill,
-    sign_ramp) as
-    observed_adaptation_step.
+    sign_ramp) as observed_adaptation_step.
     """
     qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
     qdot_d_prev = np.asarray(qdot_desired_previous, dtype=float)
