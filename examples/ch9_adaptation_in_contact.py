@@ -68,6 +68,20 @@ fraction is higher and its mean std lower.
     python examples/ch9_adaptation_in_contact.py --replicates 3 \
         --duration 15 --only desired_standstill desired_standstill_ramp \
         --set "controller.k=[108,108,108,64,64,64]"
+
+Does the step act through the blamed joint (BLAMED_JOINT, 3)? Rows
+fixed_truth_dry_joint3_band and _ramp compensate every joint's true viscous
+friction and joint 3's true Coulomb + static with the sign at q̇_d and the
+band, stepped or ramped. The rule (blamed_joint_finding), fixed before
+they ran, on the replicates' mean in contact against
+contact_convergence.HOLDS_CONTACT_FRACTION: the band holds → "the step does
+not break it"; only the ramp holds → "the step breaks it, the ramp restores
+it"; neither → "neither restores it".
+
+    python examples/ch9_adaptation_in_contact.py --replicates 3 \
+        --duration 8 --only fixed_truth_dry_joint3_band \
+        fixed_truth_dry_joint3_ramp \
+        --set "controller.k=[108,108,108,64,64,64]"
 """
 
 import argparse
@@ -148,6 +162,10 @@ STANDSTILL = (f"controller.friction.sign_standstill_rad_s={STANDSTILL_RAD_S}",)
 # 0 and 1 of desired_standstill_ramp, 15 s) before the rule below was fixed.
 RAMP_RAD_S = 0.05
 RAMP = (f"controller.friction.sign_ramp_rad_s={RAMP_RAD_S}",)
+# The joint whose dry compensation alone broke the contact in the per-joint
+# rows (joint_finding, last stop's note: 76 % in contact); the step/ramp rows
+# below take it.
+BLAMED_JOINT = 3
 # A joint is stuck while its true speed is below this [rad/s] (the observed
 # velocity's noise at rest; joint_finding's rule).
 STILL_RAD_S = 0.01
@@ -208,6 +226,13 @@ VARIANTS = (
               f"viscous block and joint {j}'s true Coulomb and static",
               (FROZEN,), theta_hat_initial_truth=True, dry_truth_joints=(j,))
       for j in range(1, 7)),
+    *(Variant(f"fixed_truth_dry_joint{BLAMED_JOINT}_{shape}", "adaptation "
+              f"off, θ̂ = the true viscous block and joint {BLAMED_JOINT}'s "
+              "true Coulomb and static, the sign columns at q̇_d, 0 within "
+              "the band" + (", ramped above it" if extra else ""),
+              (FROZEN,) + DESIRED_SIGN + STANDSTILL + extra,
+              theta_hat_initial_truth=True, dry_truth_joints=(BLAMED_JOINT,))
+      for shape, extra in (("band", ()), ("ramp", RAMP))),
     Variant("standstill", "(5.53), the sign columns 0 within the band",
             STANDSTILL),
     Variant("desired_standstill", "(7.43), the sign columns at q̇_d, 0 "
@@ -491,6 +516,39 @@ def _targets_met(row):
                 row["min"] >= TARGETS["min_N"]))
 
 
+def blamed_joint_finding(rows):
+    """The blamed-joint rule of the module doc: None unless both rows ran;
+    else {"band", "ramp": mean in-contact fractions, "verdict": "band
+    restores" | "ramp restores" | "neither restores"}."""
+    means = {}
+    for shape in ("band", "ramp"):
+        values = [r["in_contact"] for r in rows
+                  if r["variant"] == f"fixed_truth_dry_joint{BLAMED_JOINT}_{shape}"
+                  and r["in_contact"] is not None]
+        if not values:
+            return None
+        means[shape] = float(np.mean(values))
+    holds = {k: v >= C.HOLDS_CONTACT_FRACTION for k, v in means.items()}
+    verdict = ("band restores" if holds["band"] else "ramp restores"
+               if holds["ramp"] else "neither restores")
+    return {**means, "verdict": verdict}
+
+
+def blamed_joint_finding_text(finding):
+    """One sentence of blamed_joint_finding's result, from it."""
+    shares = (f"band {100 * finding['band']:.1f} %, ramp "
+              f"{100 * finding['ramp']:.1f} % in contact")
+    return {"band restores": f"Joint {BLAMED_JOINT}'s true dry compensation "
+            f"with the sign at q̇_d ({shares}): the band alone holds the "
+            "contact, so the step at the band's edge does not break it.",
+            "ramp restores": f"Joint {BLAMED_JOINT}'s true dry compensation "
+            f"with the sign at q̇_d ({shares}): the step at the band's edge "
+            "breaks the contact and the ramp restores it.",
+            "neither restores": f"Joint {BLAMED_JOINT}'s true dry "
+            f"compensation with the sign at q̇_d ({shares}): neither the "
+            "band nor the ramp holds the contact."}[finding["verdict"]]
+
+
 def ramp_finding(rows, step="desired_standstill",
                  ramp="desired_standstill_ramp"):
     """The ramp rule of the module doc: None unless both variants ran on
@@ -650,6 +708,10 @@ def print_summaries(rows):
         print()
         for name in names:
             print(summary_row([r for r in rows if r["variant"] == name]))
+    blamed = blamed_joint_finding(rows)
+    if blamed is not None:
+        print()
+        print(blamed_joint_finding_text(blamed))
     ramp = ramp_finding(rows)
     if ramp is not None:
         print()

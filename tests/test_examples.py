@@ -246,6 +246,41 @@ def test_ch9_ramp_finding_follows_the_rows():
     assert example.ramp_finding(rows(step, better)[:3]) is None
 
 
+def test_ch9_blamed_joint_rows_and_their_rule():
+    """The blamed joint's band and ramp rows: only that joint's dry blocks
+    at the truth, the sign at q̇_d with the band, the ramp in one of them;
+    the rule's three verdicts on made-up rows."""
+    example = _load("ch9_adaptation_in_contact.py")
+    by_name = {v.name: v for v in example.VARIANTS}
+    j = example.BLAMED_JOINT
+    band = example.scenario_of(by_name[f"fixed_truth_dry_joint{j}_band"], 0.8)
+    ramp = example.scenario_of(by_name[f"fixed_truth_dry_joint{j}_ramp"], 0.8)
+    for scenario in (band, ramp):
+        friction = scenario.controller.friction
+        theta = np.array(friction.theta_hat_initial).reshape(3, 6)
+        assert not np.any(np.delete(theta[1:], j - 1, axis=1))
+        assert np.all(theta[1:, j - 1] > 0.0)
+        assert friction.sign_velocity == "desired" and not friction.enabled
+        assert friction.sign_standstill_rad_s == example.STANDSTILL_RAD_S
+    assert band.controller.friction.sign_ramp_rad_s == 0.0
+    assert ramp.controller.friction.sign_ramp_rad_s == example.RAMP_RAD_S
+
+    def rows(band_share, ramp_share):
+        return [{"variant": f"fixed_truth_dry_joint{j}_{shape}",
+                 "in_contact": share}
+                for shape, share in (("band", band_share),
+                                     ("ramp", ramp_share))]
+
+    for shares, verdict, words in (
+            ((0.97, 0.98), "band restores", "does not break it"),
+            ((0.80, 0.97), "ramp restores", "the ramp restores it"),
+            ((0.80, 0.90), "neither restores", "neither the band")):
+        finding = example.blamed_joint_finding(rows(*shares))
+        assert finding["verdict"] == verdict
+        assert words in example.blamed_joint_finding_text(finding)
+    assert example.blamed_joint_finding(rows(0.9, 0.9)[:1]) is None
+
+
 def test_ch9_flip_wrench_is_the_torque_step_through_the_jacobian():
     """J(q0)ᵀ W = diag(2 (τ_cou + τ_sti)): each column of the flip wrench is
     exactly joint j's dry-compensation step, seen at the tip."""
