@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from drake_osc.math.signals import (band_rms, high_frequency_rms,
+                                    reversal_times,
                                    lag_at_frequency_s, rms_error)
 
 DT = 1e-3
@@ -77,3 +78,15 @@ def test_judged_lag_keeps_the_sign_and_judges_only_small_errors():
     assert np.isnan(lag.lag_s[2]) and np.isnan(lag.lag_s[3])
     np.testing.assert_allclose(lag.truth_amplitude[:3], 1.0, rtol=1e-6)
     np.testing.assert_allclose(lag.error_amplitude[2], 0.5, rtol=1e-6)
+
+
+def test_reversal_times_see_the_motion_not_its_vibration():
+    t = np.arange(0.0, 2.0, DT)
+    motion = np.sin(2.0 * np.pi * 0.5 * t)  # reverses at 1 s (and 0, 2 s)
+    vibration = 0.2 * np.sin(2.0 * np.pi * 25.0 * t)
+    raw = np.flatnonzero(np.diff(np.sign(motion + vibration)) != 0)
+    assert raw.size > 3  # the vibration crosses zero near each reversal
+    reversals = reversal_times(t, motion + vibration, 0.04)
+    assert reversals.size == 1
+    assert reversals[0] == pytest.approx(1.0, abs=0.02)
+

@@ -163,6 +163,20 @@ def test_contact_episode_figures_count_losses():
     assert M.contact_episode_figures(t, f_z, t_from=1.0)["contact_losses"] == 0
 
 
+def test_contact_flights_are_the_losses_with_their_reimpacts():
+    t = np.arange(12) * 1e-3
+    f_z = np.array([0.0, -5.0, -5.0, 0.0, 0.0, -40.0, -9.0, -5.0, -0.2,
+                    -8.0, -5.0, 0.0])
+    flights = M.contact_flights(t, f_z, t_from=0.0, peak_window_s=2e-3)
+    assert [f["start_s"] for f in flights] == pytest.approx([3e-3, 8e-3, 11e-3])
+    assert [f["duration_s"] for f in flights] == pytest.approx([2e-3, 1e-3,
+                                                                1e-3])
+    assert [f["reimpact_peak_N"] for f in flights] == [-40.0, -8.0, None]
+    assert len(flights) == M.contact_episode_figures(
+        t, f_z, t_from=0.0)["contact_losses"]
+    assert len(M.contact_flights(t, f_z, t_from=4e-3)) == 2
+
+
 def test_direction_bins_split_sliding_and_sticking():
     direction = np.array([-170.0, -160.0, 10.0, 20.0])
     f_W = np.array([[1.0, 3.0, 0.0, 0.0],   # ratio 0.1, 0.3; out; 0

@@ -147,6 +147,43 @@ def test_tilted_wipe_options_reach_the_truth_arm_and_the_observer():
         example.build(friction_preset="dry")
 
 
+def test_contact_flights_example_names_the_joints_that_reversed(tmp_path,
+                                                                 capsys):
+    """A made-up run: two flights from 1 s after the impact, the longer one
+    0.1 s after joint 2 reverses, the other after no reversal; the example
+    sorts them by duration and names joint 2 for the first only. A run
+    without an impact is refused."""
+    from drake_osc.loops.runner import write_outputs
+
+    example = _load("contact_flights.py")
+    dt = 1e-4
+    t = np.arange(0.0, 3.0, dt)
+    f_W = np.zeros((6, t.size))
+    f_W[2] = -10.0 * (t >= 0.5)
+    f_W[2, (t >= 2.0) & (t < 2.05)] = 0.0   # 50 ms flight, after joint 2
+    f_W[2, (t >= 2.05) & (t < 2.052)] = -80.0  # its re-impact
+    f_W[2, (t >= 1.7) & (t < 1.71)] = 0.0   # 10 ms flight, no reversal
+    state = np.zeros((12, t.size))
+    state[6:] = 0.1
+    state[7] = np.where(t < 1.9, 0.1, -0.1)  # joint 2 reverses at 1.9 s
+    metrics = {"impact_time_s": 0.5, "contact_losses": 2, "force_min_N": -80.0}
+    write_outputs(str(tmp_path), metrics, {
+        "cheat.f_contact_W.plant_rate": (t, f_W), "cheat.state": (t, state)})
+    example.main([str(tmp_path), "--top", "2"])
+    lines = capsys.readouterr().out.splitlines()
+    assert "at 2.000 s for 50.0 ms, re-impact -80.0 N" in lines[1]
+    assert lines[1].endswith("before: 2")
+    assert "at 1.700 s for 10.0 ms" in lines[2]
+    assert lines[2].endswith("before: none")
+    with pytest.raises(ValueError, match="no impact"):
+        example.flights_with_reversals({"impact_time_s": None}, {})
+    # A scenario is simulated first (here: to just past the settled window).
+    metrics, flights = example.run("ch8_oc_damping", duration=1.7)
+    assert metrics["impact_time_s"] < 0.7
+    assert len(flights) <= metrics["contact_losses"]
+    assert all(f["start_s"] >= metrics["impact_time_s"] + 1.0 for f in flights)
+
+
 def test_ch9_adaptation_study_rows_and_its_rule():
     """The ch. 9 study runs a variant with its own wiring (f̂ to the observer
     only) and one by configuration, and its judging rule is the issue's

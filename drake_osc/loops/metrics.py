@@ -149,3 +149,32 @@ def contact_episode_figures(times, f_contact_z, t_from):
     return {"time_in_contact_s": float(inside.sum() * dt),
             "fraction_in_contact": float(inside.mean()),
             "contact_losses": int(np.sum(inside[:-1] & ~inside[1:]))}
+
+
+def contact_flights(times, f_contact_z, t_from, *, peak_window_s=0.01):
+    """The flights along z (N) that start at t >= t_from: each maximal run of
+    samples out of contact (in_contact) that follows one in contact, as
+    {"start_s", "duration_s" (samples times the sample period),
+    "reimpact_peak_N": the force of largest magnitude in the peak_window_s
+    after the flight ends (None when the run ends in flight)}, in time
+    order. Their number is contact_episode_figures' contact_losses."""
+    times = np.asarray(times, dtype=float)
+    force = np.asarray(f_contact_z, dtype=float)
+    inside = in_contact(force)
+    dt = times[1] - times[0] if times.size > 1 else 0.0
+    leaves = np.flatnonzero(inside[:-1] & ~inside[1:]) + 1
+    returns = np.flatnonzero(~inside[:-1] & inside[1:]) + 1
+    flights = []
+    for k in leaves[times[leaves] >= t_from - 1e-9]:
+        later = returns[returns > k]
+        end = int(later[0]) if later.size else times.size
+        peak = None
+        if later.size:
+            window = (times >= times[end]) & (times < times[end] + peak_window_s)
+            values = force[window]
+            peak = float(values[np.argmax(np.abs(values))])
+        flights.append({"start_s": float(times[k]),
+                        "duration_s": float((end - k) * dt),
+                        "reimpact_peak_N": peak})
+    return flights
+

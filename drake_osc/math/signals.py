@@ -8,7 +8,9 @@ Pure numpy over logged samples (uniform sample period dt):
   * high_frequency_rms(signal, dt, cutoff_hz): RMS of the part of a signal above
     a frequency (FFT, mean removed), per row; the vibration measure;
   * judged_lag(estimate, truth, dt, f0): the lag where it means something
-    (LagFigures: the truth's and the error's amplitudes at f0 too).
+    (LagFigures: the truth's and the error's amplitudes at f0 too);
+  * reversal_times(times, x, smoothing_s): when a motion reverses, its
+    vibration averaged out.
 """
 
 import dataclasses as dc
@@ -107,3 +109,24 @@ def band_rms(signal, dt, edges_hz):
     return np.stack([np.sqrt(np.sum(power[:, (frequencies >= lo)
                                           & (frequencies < hi)], axis=1))
                      for lo, hi in zip(edges_hz[:-1], edges_hz[1:])], axis=1)
+
+
+
+def reversal_times(times, x, smoothing_s, *, merge_s=None):
+    """The times where x (one row of samples) changes sign once averaged over
+    smoothing_s (a centred moving average): when a motion reverses, not
+    its vibration. Sign changes closer than merge_s (default: smoothing_s)
+    to the previous one count as one, at the first."""
+    times = np.asarray(times, dtype=float)
+    x = np.asarray(x, dtype=float)
+    dt = times[1] - times[0] if times.size > 1 else 1.0
+    width = max(int(round(smoothing_s / dt)), 1)
+    averaged = np.convolve(x, np.ones(width) / width, mode="same")
+    changes = times[np.flatnonzero(np.diff(np.sign(averaged)) != 0) + 1]
+    merge_s = smoothing_s if merge_s is None else merge_s
+    reversals, last = [], -np.inf
+    for t in changes:
+        if t - last > merge_s:
+            reversals.append(float(t))
+        last = t
+    return np.asarray(reversals)
