@@ -45,10 +45,12 @@
 # the sigmoid (8.49)-(8.51).
 # Plant step 0.0625 ms (station.builder.CONTACT_PLANT_TIME_STEP_S), as
 # ch8_oc_damping (its comment: the coarsest step its halving converges at).
-# Its own halving, without the sign ramp, did not converge there: python
+# Its own halving converges there over replicates: python
 # examples/plant_step_halving.py ch9_adaptive_desired_sign --replicates 5
-# --steps-ms 0.0625 0.03125 --jobs 2 (force std and min moved more than the
-# replicates' chaos); with the ramp it has not been run yet.
+# --steps-ms 0.0625 0.03125 prints "0.0625 -> 0.03125 ms: ... over
+# replicates: converged" (in contact 96.8 -> 96.5 %, std 5.41 -> 5.58 N,
+# min -144.7 -> -147.2 N; at 552baeb). Without the sign ramp it did not
+# (force std and min moved more than the replicates' chaos).
 description: >-
   Ch. 9 adaptive force/motion control with the contact remedy: ch. 7's law, the friction's sign at the desired velocity with a standstill band and a ramp, the wrist observer gain from the stability analysis (not the thesis' printed controller).
 duration_s: 15.0
