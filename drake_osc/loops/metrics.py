@@ -157,7 +157,8 @@ def contact_flights(times, f_contact_z, t_from, *, peak_window_s=0.01):
     {"start_s", "duration_s" (samples times the sample period),
     "reimpact_peak_N": the force of largest magnitude in the peak_window_s
     after the flight ends (None when the run ends in flight)}, in time
-    order. Their number is contact_episode_figures' contact_losses."""
+    order. They are contact_episode_figures' contact_losses, except that a
+    flight starting on the window's first sample counts here only."""
     times = np.asarray(times, dtype=float)
     force = np.asarray(f_contact_z, dtype=float)
     inside = in_contact(force)
