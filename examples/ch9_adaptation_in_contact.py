@@ -158,7 +158,7 @@ STANDSTILL_RAD_S = 0.02
 STANDSTILL = (f"controller.friction.sign_standstill_rad_s={STANDSTILL_RAD_S}",)
 # The ramp of the sign columns above the band [rad/s] (sign_ramp_rad_s): the
 # Coulomb and Stribeck compensation reverses over 0.02-0.07 rad/s of q̇_d
-# instead of in one tick. 2.5x the band; the one value screened (replicates
+# instead of stepping at 0.02 rad/s. 2.5x the band; the one value screened (replicates
 # 0 and 1 of desired_standstill_ramp, 15 s) before the rule below was fixed.
 RAMP_RAD_S = 0.05
 RAMP = (f"controller.friction.sign_ramp_rad_s={RAMP_RAD_S}",)
