@@ -44,7 +44,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_osc.common import thesis
+from drake_osc.common import thesis, validation
 from drake_osc.loops.force_motion import ForceMotionController
 from drake_osc.loops.metrics import contact_force_figures, in_contact
 from drake_osc.math.opspace import OperationalSpaceModel
@@ -77,12 +77,16 @@ def surface_normal(tilt_deg):
 
 
 def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
-          orientation_observer_gain=None):
+          orientation_observer_gain=None,
+          force_range_N=(FORCE_START_N, FORCE_END_N)):
     """The closed loop; returns (diagram, loggers, task) with task the
     quantities the figures need (normal, start position, force profile).
     friction_preset: the truth arm's joint friction (station.friction.preset);
+    force_range_N: the pressing force's ramp, (start, end) [N], each > 0;
     orientation_observer_gain: the observer's k on the three orientation
     axes [1/s] (None: the thesis' (8.45))."""
+    force_start, force_end = validation.real_vector(
+        "force_range_N", force_range_N, 2, above=0.0, units="N")
     plant, handles = make_control_plant()
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
     station_config = StationConfig(plant_time_step_s=CONTACT_PLANT_TIME_STEP_S)
@@ -109,12 +113,12 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
         rpy_offsets_deg=[[tilt_deg, 0.0, 0.0]] * 3), start.p_WE, start.R_WE)
     force = ForceProfile(
         times_s=[WIPE_START_S, WIPE_END_S],
-        values_N=[(-FORCE_START_N * n).tolist(), (-FORCE_END_N * n).tolist()])
+        values_N=[(-force_start * n).tolist(), (-force_end * n).tolist()])
     # No damping control on impact (ForceMotionController's default; its
     # docstring gives the evidence): the approach hands over to force/motion
     # control through the sigmoid.
     config = ForceMotionController(
-        desired_force_N=(-FORCE_START_N * n).tolist(), integrator="euler")
+        desired_force_N=(-force_start * n).tolist(), integrator="euler")
     config.validate()
 
     builder = DiagramBuilder()
@@ -181,7 +185,8 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
 
 def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0, **options):
     """Simulates the wipe; returns its contact and tracking figures (dict).
-    options: build's friction_preset and orientation_observer_gain."""
+    options: build's friction_preset, orientation_observer_gain and
+    force_range_N."""
     diagram, loggers, task = build(tilt_deg=tilt_deg, gap_mm=gap_mm, **options)
     simulator = Simulator(diagram)
     simulator.AdvanceTo(duration)
@@ -233,11 +238,17 @@ def main(argv=None):
     parser.add_argument("--orientation-observer-gain", type=float,
                         help="the observer's k on the orientation axes "
                              "[1/s] (default: the thesis' 32)")
+    parser.add_argument("--force-range-n", type=float, nargs=2,
+                        default=[FORCE_START_N, FORCE_END_N],
+                        metavar=("START", "END"),
+                        help="the pressing force's ramp [N] (default "
+                             f"{FORCE_START_N:g} {FORCE_END_N:g})")
     args = parser.parse_args(argv)
     figures = run(tilt_deg=args.tilt_deg, gap_mm=args.gap_mm,
                   duration=args.duration,
                   friction_preset=args.friction_preset,
-                  orientation_observer_gain=args.orientation_observer_gain)
+                  orientation_observer_gain=args.orientation_observer_gain,
+                  force_range_N=tuple(args.force_range_n))
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float)
               else f"{key}: {value}")

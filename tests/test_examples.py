@@ -127,9 +127,10 @@ def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
 
 
 def test_tilted_wipe_options_reach_the_truth_arm_and_the_observer():
-    """--friction-preset and --orientation-observer-gain (the wipe's two
-    diagnostics) change the station's joint friction and the observer's k
-    on the orientation axes only; a bad preset is refused by name."""
+    """--friction-preset, --orientation-observer-gain and --force-range-n
+    (the wipe's diagnostics) change the station's joint friction, the
+    observer's k on the orientation axes only and the force profile; bad
+    values are refused by name."""
     example = _load("tilted_wipe.py")
     diagram, _, _ = example.build(friction_preset="none",
                                   orientation_observer_gain=64.0)
@@ -145,6 +146,11 @@ def test_tilted_wipe_options_reach_the_truth_arm_and_the_observer():
         "joint_friction")._params.coulomb)
     with pytest.raises(ValueError, match="station.friction.preset = 'dry'"):
         example.build(friction_preset="dry")
+    _, _, task = example.build(force_range_N=(10.0, 20.0))
+    n = task["normal"]
+    np.testing.assert_allclose(task["force"].values_N, [-10.0 * n, -20.0 * n])
+    with pytest.raises(ValueError, match=r"force_range_N\[1\] = -1.0"):
+        example.build(force_range_N=(10.0, -1.0))
 
 
 def test_contact_flights_example_names_the_joints_that_reversed(tmp_path,
