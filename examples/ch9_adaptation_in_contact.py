@@ -476,6 +476,14 @@ def summary_row(rows):
             f"{passed}/{len(rows)}")
 
 
+def variant_mean(rows, name, key):
+    """The mean of `key` over variant `name`'s rows that have it (per entry,
+    for a list-valued key); None when no row has it."""
+    values = [r[key] for r in rows if r["variant"] == name
+              and r[key] is not None]
+    return np.mean(values, axis=0) if values else None
+
+
 def joint_finding(rows):
     """The per-joint rule of the module doc on the study's rows: None
     unless fixed_truth_viscous and every fixed_truth_dry_joint row ran;
@@ -484,16 +492,12 @@ def joint_finding(rows):
     the rule needs it to hold),
     "in_contact": {joint: mean fraction}, "stuck": {joint: fraction of
     fixed_truth_viscous}, "stuck_median", "still_joint_measured": bool}."""
-    def mean(name, key):
-        values = [r[key] for r in rows if r["variant"] == name
-                  and r[key] is not None]
-        return np.mean(values, axis=0) if values else None
-    stuck = mean("fixed_truth_viscous", "stuck")
-    contact = {j: mean(f"fixed_truth_dry_joint{j}", "in_contact")
+    stuck = variant_mean(rows, "fixed_truth_viscous", "stuck")
+    contact = {j: variant_mean(rows, f"fixed_truth_dry_joint{j}", "in_contact")
                for j in range(1, 7)}
     if stuck is None or any(v is None for v in contact.values()):
         return None
-    baseline = mean("fixed_truth_viscous", "in_contact")
+    baseline = variant_mean(rows, "fixed_truth_viscous", "in_contact")
     breaks = [j for j, value in contact.items()
               if value < C.HOLDS_CONTACT_FRACTION]
     median = float(np.median(stuck))
@@ -520,14 +524,12 @@ def blamed_joint_finding(rows):
     """The blamed-joint rule of the module doc: None unless both rows ran;
     else {"band", "ramp": mean in-contact fractions, "verdict": "band
     restores" | "ramp restores" | "neither restores"}."""
-    means = {}
-    for shape in ("band", "ramp"):
-        values = [r["in_contact"] for r in rows
-                  if r["variant"] == f"fixed_truth_dry_joint{BLAMED_JOINT}_{shape}"
-                  and r["in_contact"] is not None]
-        if not values:
-            return None
-        means[shape] = float(np.mean(values))
+    means = {shape: variant_mean(
+        rows, f"fixed_truth_dry_joint{BLAMED_JOINT}_{shape}", "in_contact")
+        for shape in ("band", "ramp")}
+    if any(value is None for value in means.values()):
+        return None
+    means = {shape: float(value) for shape, value in means.items()}
     holds = {k: v >= C.HOLDS_CONTACT_FRACTION for k, v in means.items()}
     verdict = ("band restores" if holds["band"] else "ramp restores"
                if holds["ramp"] else "neither restores")

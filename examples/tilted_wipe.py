@@ -29,9 +29,10 @@ wipe's tracking.
 
 Run:  python examples/tilted_wipe.py --tilt-deg 10 --duration 5
 
-Two options separate the causes of a bouncing contact:
+Three options separate the causes of a bouncing contact:
       --orientation-observer-gain 64              (the wrist observer mode)
       --friction-preset none --orientation-observer-gain 64   (joint friction)
+      --force-range-n 10 20                       (the pressing force)
 64 /s is above the limit `drake-osc stability ch8_oc_damping` prints; the
 truth arm without joint friction needs it, since at the thesis' 32 /s the
 wrist observer mode is held only by that friction.
@@ -54,7 +55,7 @@ from drake_osc.math.trajectories import (ForceProfile, Waypoints,
 from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
                                        StationConfig, SurfaceConfig,
                                        make_control_plant, make_station)
-from drake_osc.station.sensors import Encoders, quantize
+from drake_osc.station.sensors import counts_per_radian, quantize
 from drake_osc.systems.force_motion import (ParallelForceMotionController,
                                             sensor_pose_in_tool_frame)
 from drake_osc.systems.impact import ImpactDampingSwitch
@@ -82,9 +83,9 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     """The closed loop; returns (diagram, loggers, task) with task the
     quantities the figures need (normal, start position, force profile).
     friction_preset: the truth arm's joint friction (station.friction.preset);
-    force_range_N: the pressing force's ramp, (start, end) [N], each > 0;
     orientation_observer_gain: the observer's k on the three orientation
-    axes [1/s] (None: the thesis' (8.45))."""
+    axes [1/s] (None: the thesis' (8.45)); force_range_N: the pressing
+    force's ramp, (start, end) [N], each > 0."""
     force_start, force_end = validation.real_vector(
         "force_range_N", force_range_N, 2, above=0.0, units="N")
     plant, handles = make_control_plant()
@@ -96,9 +97,8 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     station_config.force_sensor.axial_damping_N_s_per_m = 126.0
     station_config.validate()
     # The task starts where the encoders say the tool is, as on the hardware.
-    counts = Encoders(station_config.encoders.counts_per_degree)
     q0 = quantize(np.asarray(station_config.initial_q_rad),
-                  counts.counts_per_radian())
+                  counts_per_radian(station_config.encoders.counts_per_degree))
     start = model.evaluate(q0)
     n = surface_normal(tilt_deg)
     center = start.p_WE - 1e-3 * gap_mm * n  # the tip is gap_mm above it
