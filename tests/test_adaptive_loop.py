@@ -28,7 +28,7 @@ from drake_osc.loops.adaptive import (
 from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
 from drake_osc.systems.friction_adapter import FrictionAdapter
 from drake_osc.systems.reference_source import REFERENCE_PORTS, TaskReferenceSource
-from drake_osc.loops.registry import CONTROLLER_KINDS
+from drake_osc.loops.registry import controller_kinds
 from drake_osc.loops.runner import run, theta_hat_variation
 from drake_osc.loops.scenario import (
     Scenario,
@@ -49,9 +49,9 @@ SHORT_RUN = [f"duration_s={DURATION}", f"metrics.error_window_s=[{WINDOW_START},
 # --- configuration --------------------------------------------------------------
 
 def test_the_scenario_registry_knows_both_loops():
-    assert CONTROLLER_KINDS[AdaptiveObserverController] is \
+    assert controller_kinds()[AdaptiveObserverController] is \
         add_adaptive_observer_controller
-    assert CONTROLLER_KINDS[FilteredAdaptiveController] is \
+    assert controller_kinds()[FilteredAdaptiveController] is \
         add_filtered_adaptive_controller
 
 

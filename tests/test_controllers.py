@@ -346,8 +346,10 @@ def _loop_parts(config, *, duration, pose_offset=np.zeros(6),
     trajectory = CircleTrajectory(scenario.trajectory,
                                   start.p_WE + pose_offset[:3],
                                   R_offset @ start.R_WE)
-    parts = LoopParts(scenario, station, control_plant, handles, model,
-                      trajectory, q0_measured)
+    parts = LoopParts(station=station, station_config=scenario.station,
+                      control_plant=control_plant, handles=handles, model=model,
+                      trajectory=trajectory, q0_measured=q0_measured,
+                      scenario=scenario)
     return builder, parts
 
 

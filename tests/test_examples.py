@@ -357,3 +357,25 @@ def test_plant_step_halving_applies_the_convergence_rule():
     assert single == C.figures_converged(runs[0.25][0], runs[0.125][0])
     assert replicated == C.figures_converged_over_replicates(runs[0.25],
                                                              runs[0.125])
+
+
+def test_your_task_space_controller_tracks_the_circle():
+    """A user's TaskSpaceController subclass on the front end: the PD with
+    the observer's velocity follows the 50 mm circle within a few mm, and
+    without its stiffness it does not."""
+    example = _load("your_task_space_controller.py")
+    errors = example.run(duration=4.0)
+    assert max(errors["position_mm"]) < 8.0
+    assert max(errors["orientation_deg"]) < 4.0
+    limp = example.run(duration=4.0, k_p=0.0)
+    assert max(limp["position_mm"]) > 20.0
+
+
+def test_your_joint_space_controller_reaches_the_step():
+    """A user's joint-space LeafSystem on the front end's q_measured, qdot_hat
+    and opspace: PD + gravity settles on a 5° step of every joint, within
+    the joints' stiction (the wrist's gains are low)."""
+    example = _load("your_joint_space_controller.py")
+    result = example.run(duration=3.0)
+    assert max(result["final_error_deg"][:3]) < 0.5
+    assert max(result["final_error_deg"]) < 2.0

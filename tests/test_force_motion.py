@@ -25,7 +25,7 @@ from drake_osc.loops.force_motion import (
     ForceMotionController,
     add_force_motion_controller,
 )
-from drake_osc.loops.registry import CONTROLLER_KINDS
+from drake_osc.loops.registry import controller_kinds
 from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.force_motion import (
     ForceMotionParameters,
@@ -83,7 +83,7 @@ def tip_z():
 def test_force_motion_controller_is_a_registered_kind():
     """ForceMotionController is in the registry and the scenario's controller
     union (YAML `!ForceMotionController`)."""
-    assert CONTROLLER_KINDS[ForceMotionController] is add_force_motion_controller
+    assert controller_kinds()[ForceMotionController] is add_force_motion_controller
     field = {f.name: f for f in dc.fields(S.Scenario)}["controller"]
     assert ForceMotionController in typing.get_args(field.type)
 

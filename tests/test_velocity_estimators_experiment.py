@@ -1,6 +1,6 @@
 """The `velocity_estimators` experiment (issue 15): its open-loop replay
 reproduces the closed loop's own estimate bit for bit, and its quick mode
-runs and reports every source of wiring.VELOCITY_SOURCES."""
+runs and reports every source of front_end.VELOCITY_SOURCES."""
 
 import json
 import os

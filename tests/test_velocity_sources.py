@@ -5,7 +5,7 @@ samples, and ModelBasedKalmanVelocity (nominal dynamics + applied force,
 friction unmodelled). Layers: (a) ports and feedthrough, (b) one tick against
 the formula written out here, (c) a sinusoid through the PUMA's encoder
 quantization with a bound derived here,
-(d) a 2 s closed loop of ch4_roc with each kind of wiring.VELOCITY_SOURCES."""
+(d) a 2 s closed loop of ch4_roc with each kind of front_end.VELOCITY_SOURCES."""
 
 import numpy as np
 import pytest
@@ -13,7 +13,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_osc.loops import runner
 from drake_osc.loops.scenario import load_scenario
-from drake_osc.loops.wiring import VELOCITY_SOURCES
+from drake_osc.loops.front_end import VELOCITY_SOURCES
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.station import puma560
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant

@@ -29,6 +29,30 @@ class YamlInputError(ValueError):
     """Input that is not the YAML its schema allows; the message says where."""
 
 
+def register_tagged(registry, tag, config_class, value, *, where, replace):
+    """registry[config_class] = value, for a kind a scenario names by the YAML
+    tag `!tag`: config_class must be a dataclass named `tag` (Drake's YAML
+    reads a tag as the class name), and a tag already in `registry` is
+    refused unless `replace` (which drops the old class). `where` opens
+    each error message (e.g. "register_controller('X')")."""
+    if not (isinstance(config_class, type)
+            and dataclasses.is_dataclass(config_class)):
+        raise ValueError(f"{where}: config_class = {config_class!r}; allowed: "
+                         "a dataclass type")
+    if config_class.__name__ != tag:
+        raise ValueError(
+            f"{where}: the config class is named {config_class.__name__!r}; "
+            f"the YAML tag is the class's name, so use tag "
+            f"{config_class.__name__!r} or rename the class")
+    same_tag = [c for c in registry if c.__name__ == tag]
+    if same_tag and not replace:
+        raise ValueError(f"{where}: the tag is taken (by {same_tag[0].__module__}"
+                         f".{tag}); pass replace=True to replace it")
+    for old in same_tag:
+        del registry[old]
+    registry[config_class] = value
+
+
 class _DuplicateKeyChecker(yaml.SafeLoader):
     """Composes the node tree (tags kept, nothing constructed) and rejects a
     mapping that repeats a key."""

@@ -84,11 +84,9 @@ def on_engine(engine):
 def simulate_run_task(scenario_yaml, name):
     """One run on an engine's worker: {"metrics.json", "log.npz"} as bytes
     (runner.run writing into a temporary directory of the worker)."""
-    from pydrake.common.yaml import yaml_load_typed
+    from drake_osc.loops.scenario import scenario_from_yaml
 
-    from drake_osc.loops.scenario import Scenario
-
-    scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
+    scenario = scenario_from_yaml(scenario_yaml)
     with tempfile.TemporaryDirectory(prefix="drake_osc_run_") as directory:
         runner.run(scenario, name=name, out_dir=directory)
         files = {}

@@ -2,7 +2,7 @@
 
     drake-osc experiment velocity_estimators [--quick] [--out DIR]
 
-The sources are the kinds of loops.wiring.VELOCITY_SOURCES: the ch. 4
+The sources are the kinds of loops.front_end.VELOCITY_SOURCES: the ch. 4
 model-based observer, the backward difference + 100 Hz Butterworth, the
 steady-state Kalman filter on a constant-acceleration model
 (systems.kalman_velocity), Levant's second-order differentiator
@@ -16,7 +16,7 @@ Open loop: the robust observer-controller (ch4_roc) tracks the circle once
 per case; every source is then fed the SAME logged encoder samples (and the
 sources that integrate the dynamics the same logged force command) in a
 replay diagram (a zero-order hold of the logged q_measured and F_command,
-OperationalSpaceDynamics, the sources wired by wiring.add_velocity_source,
+OperationalSpaceDynamics, the sources wired by front_end.add_velocity_source,
 exactly as in a loop), so every estimator sees identical data; observer_ch5
 is replayed with its own adapter (fed the same q_measured, opspace and its
 own q̂̇, as loops.wiring.attach_observer_friction_adapter wires it), so its f̂
@@ -66,8 +66,9 @@ from drake_osc.experiments.verdicts import (CONFIRMED, NOT_CONFIRMED,
                                             LATE_MS, NOT_LATE_MS, delay_claim,
                                             ratio_claim, weakest)
 from drake_osc.loops.scenario import load_scenario
-from drake_osc.loops.wiring import (VELOCITY_SOURCES, add_opspace,
-                                    add_velocity_source)
+from drake_osc.loops.front_end import (VELOCITY_SOURCES, add_opspace,
+                                       add_velocity_source,
+                                       velocity_source_config)
 from drake_osc.math import signals as analysis
 from drake_osc.systems.friction_adapter import (FrictionAdapter,
                                                 thesis_adaptation_config)
@@ -140,7 +141,8 @@ def replay_estimates(result, kinds=VELOCITY_SOURCES):
         if kind in FORCE_KINDS and force is None:
             continue
         _, system, _, estimate = add_velocity_source(
-            builder, parts, "observer" if kind == CH5 else kind, config,
+            builder, parts, velocity_source_config(
+                config, "observer" if kind == CH5 else kind),
             opspace, force, name=kind)
         systems[kind] = system
         loggers[kind] = LogVectorOutput(

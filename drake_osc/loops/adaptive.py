@@ -28,9 +28,9 @@ at θ̂(0) = 0, so f̂ = 0 (Table 5.3, Sec. 6.4.1, Table 7.3).
 import dataclasses as dc
 
 from drake_osc.common import thesis, validation
+from drake_osc.loops.front_end import check_filter_cutoff
 from drake_osc.loops.observer_based import (ObserverController,
-                                            add_observer_controller,
-                                            check_filter_cutoff)
+                                            add_observer_controller)
 from drake_osc.loops.wiring import (add_friction_adapter,
                                     add_task_space_controller,
                                     attach_observer_friction_adapter,

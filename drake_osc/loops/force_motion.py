@@ -24,10 +24,11 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 
 from drake_osc.common import thesis, validation
-from drake_osc.loops.observer_based import (check_filter_cutoff,
-                                            check_observer_options)
-from drake_osc.loops.wiring import (VELOCITY_SOURCES, VelocitySourceTuning,
-                                    add_task_space_controller,
+from drake_osc.loops.front_end import (VelocitySourceTuning,
+                                       check_filter_cutoff,
+                                       check_observer_options,
+                                       velocity_source_kinds)
+from drake_osc.loops.wiring import (add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
 from drake_osc.math.tool_weight import nominal_tool_weight
@@ -89,7 +90,7 @@ class ForceMotionController:
     k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
     integrator, estimation_error: the observer's, as in ObserverController.
     velocity_source_tuning: the "kalman"/"levant"/"model_kalman" sources'
-      tuning rule (wiring.VelocitySourceTuning), as in ObserverController.
+      tuning rule (front_end.VelocitySourceTuning), as in ObserverController.
     desired_force_N: f_d in the scenario's task frame P (task_frame; W by
       default) [N], the force the tool exerts on the surface (pressing down,
       or into a surface whose outward normal is P's z: z < 0); the desired
@@ -184,7 +185,7 @@ class ForceMotionController:
         self.law_parameters()
         check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
-                          VELOCITY_SOURCES)
+                          velocity_source_kinds())
         self.velocity_source_tuning.validate()
         check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.damping_enabled", self.damping_enabled)

@@ -10,33 +10,14 @@
 import dataclasses as dc
 
 from drake_osc.common import thesis, validation
-from drake_osc.loops.wiring import (VELOCITY_SOURCES, VelocitySourceTuning,
-                                    add_task_space_controller,
-                                    add_velocity_source)
+from drake_osc.loops.front_end import (VelocitySourceTuning,
+                                       add_velocity_source,
+                                       check_filter_cutoff,
+                                       check_observer_options,
+                                       velocity_source_config,
+                                       velocity_source_kinds)
+from drake_osc.loops.wiring import add_task_space_controller
 from drake_osc.systems.observer_controller import ObserverBasedController
-from drake_osc.systems.velocity_estimators import (ESTIMATION_ERRORS,
-                                                   INTEGRATORS)
-
-
-def check_observer_options(config):
-    """Validates the observer fields a loop config shares with
-    ObserverController: k, k_i, integrator, estimation_error and, if present,
-    initial_q_hat_offset_rad."""
-    for name in ("k", "k_i"):
-        validation.task_gains(f"controller.{name}", getattr(config, name))
-    validation.choice("controller.integrator", config.integrator, INTEGRATORS)
-    validation.choice("controller.estimation_error", config.estimation_error,
-                      ESTIMATION_ERRORS)
-    if hasattr(config, "initial_q_hat_offset_rad"):
-        validation.real_vector("controller.initial_q_hat_offset_rad",
-                               config.initial_q_hat_offset_rad, 6, units="rad")
-
-
-def check_filter_cutoff(value):
-    """The backward difference's low-pass cutoff: (0, 500) Hz, below Nyquist
-    at the 1 kHz control rate."""
-    validation.finite_real("controller.filter_cutoff_hz", value, above=0.0,
-                           below=500.0, units="Hz")
 
 
 @dc.dataclass
@@ -58,7 +39,7 @@ class ObserverController:
       observer starts at the measurement; non-zero to test convergence from a
       wrong initial estimate). Observer only.
     velocity_source_tuning: the tuning rule of the "kalman", "levant" and
-      "model_kalman" sources (wiring.VelocitySourceTuning).
+      "model_kalman" sources (front_end.VelocitySourceTuning).
     """
     velocity_source: str = "observer"
     k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_ND))
@@ -79,7 +60,7 @@ class ObserverController:
             validation.task_gains(f"controller.{name}", getattr(self, name))
         check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
-                          VELOCITY_SOURCES)
+                          velocity_source_kinds())
         self.velocity_source_tuning.validate()
         check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.monitor_backward_difference",
@@ -111,8 +92,8 @@ def add_observer_controller(builder, parts, config: ObserverController):
     if (config.monitor_backward_difference
             and config.velocity_source != "backward_difference"):
         name, monitor, logs, _ = add_velocity_source(
-            builder, parts, "backward_difference", config, systems["opspace"],
-            name="bd_monitor")
+            builder, parts, velocity_source_config(config, "backward_difference"),
+            systems["opspace"], name="bd_monitor")
         systems[name] = monitor
         systems["logged_outputs"][name] = logs
     return systems

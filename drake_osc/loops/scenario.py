@@ -31,15 +31,12 @@ from drake_osc.common.typed_yaml import (YamlInputError, check_schema,
                                         parse_yaml_value, read_yaml_file)
 from drake_osc.loops.metrics import PLANT_RATE_CONTACT_LOG
 from drake_osc.loops.reference_ideal import ReferenceIdeal
-from drake_osc.loops.registry import CONTROLLER_KINDS, ControllerConfig
+from drake_osc.loops.registry import add_function_of, controller_config_type
+from drake_osc.loops.front_end import FrontEndError, task_space_setup
 from drake_osc.loops.wiring import LoopParts
-from drake_osc.math.opspace import (OperationalSpaceModel,
-                                    SingularConfigurationError)
-from drake_osc.math.trajectories import (Circle, TaskFrame, TrajectoryConfig,
-                                         make_task_trajectory, make_trajectory)
-from drake_osc.station.builder import (StationConfig, make_control_plant,
-                                       make_station)
-from drake_osc.station.sensors import quantize
+from drake_osc.math.trajectories import (Circle, TaskFrame,
+                                         trajectory_config_type)
+from drake_osc.station.builder import StationConfig, make_station
 
 
 # The longest run a scenario may ask for [s]: 27 simulated hours, far beyond
@@ -68,9 +65,10 @@ class Scenario:
     description: str = ""
     duration_s: float = 10.0
     station: StationConfig = dc.field(default_factory=StationConfig)
-    trajectory: TrajectoryConfig = dc.field(default_factory=Circle)
+    trajectory: trajectory_config_type() = dc.field(default_factory=Circle)
     task_frame: TaskFrame = dc.field(default_factory=TaskFrame)
-    controller: ControllerConfig = dc.field(default_factory=ReferenceIdeal)
+    controller: controller_config_type() = dc.field(
+        default_factory=ReferenceIdeal)
     metrics: MetricsConfig = dc.field(default_factory=MetricsConfig)
     log_period_s: float = 1e-3
 
@@ -207,6 +205,24 @@ def _dump_with_tags(data):
     return yaml.dump(_restore_tags(data), Dumper=_TagDumper)
 
 
+def follow_registries():
+    """Sets the Scenario schema's `controller` and `trajectory` field types
+    to the Unions of the kinds registered now (registry.register_controller,
+    trajectories.register_trajectory): what Drake's YAML and check_schema
+    read. Every load calls it."""
+    for name, field_type in (("controller", controller_config_type()),
+                             ("trajectory", trajectory_config_type())):
+        Scenario.__annotations__[name] = field_type
+        Scenario.__dataclass_fields__[name].type = field_type
+
+
+def scenario_from_yaml(text):
+    """The Scenario of resolved YAML text (as a sweep or reproduce task
+    carries it), read with the registries' kinds."""
+    follow_registries()
+    return yaml_load_typed(schema=Scenario, data=text)
+
+
 def load_scenario(name_or_file, overrides=()):
     """Loads and validates a scenario; `overrides` are 'key.path=value' strings.
 
@@ -214,6 +230,7 @@ def load_scenario(name_or_file, overrides=()):
     the --set item, the field, the value and what is allowed.
     """
     path = scenario_path(name_or_file)
+    follow_registries()
     try:
         data = read_yaml_file(path)
         check_schema(data, Scenario)
@@ -257,25 +274,6 @@ class ClosedLoop:
         self.loggers = loggers
 
 
-def singular_start_message(model, q0):
-    """Why the start pose q0 is unusable: cond(J) there, and the joint whose
-    move of 0.2 rad lowers it most."""
-    condition = model.condition_number(q0)
-    best, best_condition = None, condition
-    for joint in range(len(q0)):
-        for step in (0.2, -0.2):
-            q = np.array(q0, dtype=float)
-            q[joint] += step
-            c = model.condition_number(q)
-            if c < best_condition:
-                best, best_condition = joint, c
-    hint = (f"; moving joint {best + 1} (now {q0[best]:.4f} rad) by 0.2 rad "
-            f"lowers it to {best_condition:.3g}" if best is not None else "")
-    return (f"station.initial_q_rad: {np.round(q0, 4).tolist()}: the start pose "
-            f"is singular, cond(J) = {condition:.3g} (allowed <= "
-            f"{model.max_condition_number:.3g}){hint}")
-
-
 def build_closed_loop(scenario: Scenario, *, meshcat=None,
                       add_probes=None) -> ClosedLoop:
     """Station + controller + loggers, in one named Diagram; with a `meshcat`
@@ -287,22 +285,13 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None,
     builder = DiagramBuilder()
     station = make_station(scenario.station)
     builder.AddNamedSystem("station", station.diagram)
-    control_plant, handles = make_control_plant(
-        scenario.station.robot_description())
-    model = OperationalSpaceModel(control_plant, handles.tool_tip_frame)
-    # The task starts where the encoders say the tool is, as on the hardware.
-    q0_measured = quantize(np.asarray(scenario.station.initial_q_rad),
-                           station.encoders.counts_per_radian())
     try:
-        start = model.evaluate(q0_measured)
-    except SingularConfigurationError:
-        raise ScenarioError(singular_start_message(model, q0_measured)) from None
-    trajectory = make_task_trajectory(
-        make_trajectory(scenario.trajectory, start.p_WE, start.R_WE),
-        scenario.task_frame, start.p_WE)
-    parts = LoopParts(scenario, station, control_plant, handles, model,
-                      trajectory, q0_measured)
-    add_controller = CONTROLLER_KINDS[type(scenario.controller)]
+        setup = task_space_setup(station, trajectory=scenario.trajectory,
+                                 task_frame=scenario.task_frame)
+    except FrontEndError as e:
+        raise ScenarioError(str(e)) from None
+    parts = LoopParts(**vars(setup), scenario=scenario)
+    add_controller = add_function_of(scenario.controller)
     systems = add_controller(builder, parts, scenario.controller)
 
     loggers = {}

@@ -224,12 +224,10 @@ def simulate_task(scenario_yaml, name, log_dir=None):
     summary = {"worker": f"{socket.gethostname()}:{os.getpid()}", "log_dir": None,
                "provenance": provenance()}
     try:
-        from pydrake.common.yaml import yaml_load_typed
-
         from drake_osc.loops import runner
-        from drake_osc.loops.scenario import Scenario
+        from drake_osc.loops.scenario import scenario_from_yaml
 
-        scenario = yaml_load_typed(schema=Scenario, data=scenario_yaml)
+        scenario = scenario_from_yaml(scenario_yaml)
         result = runner.run(scenario, name=name, out_dir=log_dir)
         if log_dir is not None:
             write_text_atomic(os.path.join(log_dir, "scenario.yaml"), scenario_yaml)

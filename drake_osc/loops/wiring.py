@@ -1,5 +1,5 @@
-"""The wiring every closed loop shares: its parts, the per-tick
-operational-space model, the task reference, the velocity source and the
+"""The wiring every closed loop of a scenario shares: its parts, the
+task-space front end with a controller (drake_osc.loops.front_end) and the
 friction adapter, each added, named and connected in one place.
 
 Each function adds systems to a DiagramBuilder that already holds the station
@@ -11,48 +11,19 @@ import dataclasses
 
 import numpy as np
 
-from drake_osc.common import validation
-from drake_osc.station.sensors import counts_per_radian
+from drake_osc.loops.front_end import (VELOCITY_SOURCES, TaskSpaceSetup,
+                                       VelocitySourceTuning,
+                                       add_task_space_front_end,
+                                       connect_task_space_controller,
+                                       velocity_source_config)
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
-from drake_osc.systems.joint_velocity_source import (ACCELERATION_SCALE_RAD_S2,
-                                                     ACCELERATION_TIME_S)
-from drake_osc.systems.kalman_velocity import KalmanVelocity
-from drake_osc.systems.levant_differentiator import LevantDifferentiator
-from drake_osc.systems.model_based_kalman import (ModelBasedKalmanVelocity,
-                                                  friction_acceleration_scale)
-from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.systems.reference_source import (TaskReferenceSource,
-                                                connect_reference)
-from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity,
-                                                   VelocityObserver)
+from drake_osc.systems.reference_source import connect_reference
 
-VELOCITY_SOURCES = ("observer", "backward_difference", "kalman", "levant",
-                    "model_kalman")
-
-
-@dataclasses.dataclass
-class VelocitySourceTuning:
-    """The tuning rule of the "kalman", "levant" and "model_kalman" velocity
-    sources (YAML `controller.velocity_source_tuning`): a joint may gain or
-    lose acceleration_scale_rad_s2 within acceleration_time_s.
-
-    kalman: white jerk of PSD (a/τ)² τ (KalmanVelocity); levant: Lipschitz
-    constant L = a/τ of the second derivative (LevantDifferentiator);
-    model_kalman: the unmodelled acceleration's correlation time τ (its size
-    comes from the Coulomb friction at the start pose). The defaults are
-    joint_velocity_source's (200 rad/s³): see there for why.
-    """
-    acceleration_scale_rad_s2: float = ACCELERATION_SCALE_RAD_S2
-    acceleration_time_s: float = ACCELERATION_TIME_S
-
-    def validate(self, prefix="controller.velocity_source_tuning"):
-        validation.finite_real(f"{prefix}.acceleration_scale_rad_s2",
-                               self.acceleration_scale_rad_s2, above=0.0,
-                               at_most=1e4, units="rad/s^2")
-        validation.finite_real(f"{prefix}.acceleration_time_s",
-                               self.acceleration_time_s, above=0.0,
-                               at_most=10.0, units="s")
+__all__ = ["VELOCITY_SOURCES", "VelocitySourceTuning", "LoopParts",
+           "add_task_space_controller", "check_friction_config",
+           "add_friction_adapter", "attach_observer_friction_adapter",
+           "with_controller_motion_axes"]
 
 # How a loop's returned dict names the logged friction estimates
 # ("<system>.<port>"), for the runner's metrics.
@@ -61,147 +32,39 @@ TAU_F_HAT_LOG = "friction_adapter.tau_f_hat"
 
 
 @dataclasses.dataclass
-class LoopParts:
-    """What a controller builder needs: the scenario, the station (already in
-    the builder), the nominal control plant and its handles, the
-    operational-space model, the task trajectory and the first encoder
-    sample."""
-    scenario: object
-    station: object
-    control_plant: object
-    handles: object
-    model: object
-    trajectory: object
-    q0_measured: object
-
-    def control_period(self):
-        return self.scenario.station.control_period_s
-
-
-def add_opspace(builder, parts):
-    """Adds "opspace" (OperationalSpaceDynamics) fed by the station's q_measured."""
-    opspace = builder.AddNamedSystem("opspace",
-                                     OperationalSpaceDynamics(parts.model))
-    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
-                    opspace.get_input_port_q_measured())
-    return opspace
-
-
-def add_task_reference(builder, parts, *systems):
-    """Adds "task_reference" (a TaskReferenceSource of parts.trajectory) and
-    connects its X_WEd, xdot_d, xddot_d to those inputs of each of `systems`."""
-    source = builder.AddNamedSystem("task_reference",
-                                    TaskReferenceSource(parts.trajectory))
-    for system in systems:
-        connect_reference(builder, source, system)
-    return source
-
-
-def add_velocity_source(builder, parts, kind, config, opspace, force_port=None,
-                        *, name=None):
-    """Adds the velocity source `kind` fed by q_measured and opspace.
-
-    kind "observer": a VelocityObserver named "observer" with config.k, k_i,
-    estimation_error, integrator (and initial_q_hat_offset_rad if the config
-    has one), integrating the force of `force_port`; kind
-    "backward_difference": a BackwardDifferenceVelocity at
-    config.filter_cutoff_hz; kind "kalman": a KalmanVelocity, its
-    measurement noise from the scenario's encoders (counts, noise); kind
-    "levant": a LevantDifferentiator; kind "model_kalman": a
-    ModelBasedKalmanVelocity, integrating the force of `force_port`, its
-    process noise from the Coulomb friction at the start pose
-    (friction_acceleration_scale). The three take their tuning from
-    config.velocity_source_tuning (a VelocitySourceTuning; its defaults when
-    the config has none).
-    Returns (name, system, output ports to log,
-    "<name>.<port>" of the joint velocity estimate). `name` defaults to kind.
-    """
-    time_step = parts.control_period()
-    name = name or kind
-    if kind == "observer":
-        source = builder.AddNamedSystem(name, VelocityObserver(
-            time_step=time_step, k=config.k, k_i=config.k_i,
-            estimation_error=config.estimation_error,
-            integrator=config.integrator,
-            initial_q_hat_offset=getattr(config, "initial_q_hat_offset_rad",
-                                         None)))
-        builder.Connect(force_port, source.get_input_port_F_command())
-        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
-    elif kind in ("kalman", "levant", "model_kalman"):
-        encoders = parts.scenario.station.encoders
-        noise = dict(counts_per_radian=counts_per_radian(
-                         encoders.counts_per_degree),
-                     noise_std_counts=encoders.noise_std_counts)
-        tuning = (getattr(config, "velocity_source_tuning", None)
-                  or VelocitySourceTuning())
-        scale, tau = (tuning.acceleration_scale_rad_s2,
-                      tuning.acceleration_time_s)
-        if kind == "kalman":
-            system = KalmanVelocity(time_step=time_step, **noise,
-                                    acceleration_scale=scale,
-                                    acceleration_time=tau)
-        elif kind == "model_kalman":
-            system = ModelBasedKalmanVelocity(
-                time_step=time_step, **noise,
-                unmodelled_acceleration=friction_acceleration_scale(
-                    parts.model.evaluate(parts.q0_measured)),
-                acceleration_time=tau)
-        else:
-            system = LevantDifferentiator(time_step=time_step,
-                                          lipschitz=scale / tau)
-        source = builder.AddNamedSystem(name, system)
-        if kind == "model_kalman":
-            builder.Connect(force_port, source.get_input_port_F_command())
-        logs, estimate = ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
-    else:
-        source = builder.AddNamedSystem(name, BackwardDifferenceVelocity(
-            time_step=time_step, cutoff_hz=config.filter_cutoff_hz))
-        logs = ["xdot_hat", "qdot_filtered", "qdot_backward_difference",
-                "x_tilde"]
-        estimate = "qdot_filtered"
-    builder.Connect(parts.station.diagram.GetOutputPort("q_measured"),
-                    source.get_input_port_q_measured())
-    builder.Connect(opspace.get_output_port_opspace(),
-                    source.get_input_port_opspace())
-    return name, source, logs, f"{name}.{estimate}"
+class LoopParts(TaskSpaceSetup):
+    """What a controller builder of a scenario needs: the TaskSpaceSetup
+    (station already in the builder, its configuration, the nominal control
+    plant and its handles, the operational-space model, the task trajectory
+    and the first encoder sample) and the scenario itself."""
+    scenario: object = None
 
 
 def add_task_space_controller(builder, parts, controller, *, velocity_source,
                               config, observer_force=None, logged):
     """Adds the loop every task-space controller sits in and returns its systems.
 
-    Adds and names "opspace" (OperationalSpaceDynamics of q_measured),
-    "controller" (`controller`, a TaskSpaceController), "task_reference"
-    (TaskReferenceSource of parts.trajectory) and the velocity source
-    `velocity_source` ("observer", integrating the controller's output port
-    `observer_force`, or "backward_difference"; add_velocity_source with
-    `config`); connects opspace, the reference, x̂̇ (and x̃, if the controller
-    takes it) to the controller and its actuation to the station.
+    Adds the front end of parts (front_end.add_task_space_front_end: "opspace",
+    "task_reference" and the velocity source `velocity_source` with the
+    velocity gains of `config`, front_end.velocity_source_config) and
+    "controller" (`controller`, a TaskSpaceController), and connects them
+    (front_end.connect_task_space_controller; a force-driven source
+    integrates the controller's output port `observer_force`).
 
     Returns {"opspace", "task_reference", "controller", <source name>: the
     systems, "logged_outputs": {source: its logs, "controller": `logged`},
     "velocity_estimate": "<source>.<port>" of the joint velocity estimate}.
     """
-    opspace = add_opspace(builder, parts)
+    front_end = add_task_space_front_end(
+        builder, parts.station, setup=parts,
+        velocity=velocity_source_config(config, velocity_source))
     controller = builder.AddNamedSystem("controller", controller)
-    reference = add_task_reference(builder, parts, controller)
-    builder.Connect(opspace.get_output_port_opspace(),
-                    controller.get_input_port_opspace())
-    builder.Connect(controller.get_output_port_actuation(),
-                    parts.station.diagram.GetInputPort("actuation"))
-    force_port = (controller.GetOutputPort(observer_force)
-                  if observer_force is not None else None)
-    name, source, logs, estimate = add_velocity_source(
-        builder, parts, velocity_source, config, opspace, force_port)
-    builder.Connect(source.get_output_port_xdot_hat(),
-                    controller.get_input_port_xdot_hat())
-    if controller.HasInputPort("x_tilde"):
-        builder.Connect(source.get_output_port_x_tilde(),
-                        controller.GetInputPort("x_tilde"))
-    return {"opspace": opspace, "task_reference": reference, name: source,
-            "controller": controller,
-            "logged_outputs": {name: logs, "controller": list(logged)},
-            "velocity_estimate": estimate}
+    connect_task_space_controller(builder, front_end, controller,
+                                  observer_force=observer_force or "F_command")
+    return {**front_end.systems, "controller": controller,
+            "logged_outputs": {**front_end.logged_outputs,
+                               "controller": list(logged)},
+            "velocity_estimate": front_end.velocity_estimate}
 
 
 def check_friction_config(config, allowed_laws, tag):

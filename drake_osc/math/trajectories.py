@@ -93,6 +93,7 @@ import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_osc.common.typed_yaml import register_tagged
 from drake_osc.common.validation import choice, finite_real, real_vector
 from drake_osc.math.vectors import cross3
 
@@ -481,22 +482,55 @@ class WaypointsTrajectory:
 
 
 TrajectoryConfig = typing.Union[Circle, Waypoints, Hold]
-"""A scenario's `trajectory:`. Circle FIRST: yaml_load_typed reads an untagged
-mapping as the first member, which keeps untagged scenario files valid."""
+"""The built-in trajectory configs. Circle FIRST: yaml_load_typed reads an
+untagged mapping as the first member, which keeps untagged scenario files
+valid. trajectory_config_type() adds those registered since."""
 
-_TRAJECTORY_TYPES = ((Circle, CircleTrajectory), (Waypoints, WaypointsTrajectory),
-                     (Hold, HoldTrajectory))
+# config class -> trajectory class, in registration order.
+_TRAJECTORIES = {}
+
+
+def register_trajectory(tag, config_class, trajectory_class, *, replace=False):
+    """Makes `config_class` (a dataclass with validate(field), named `tag`:
+    Drake's YAML reads a tag as the class name) a trajectory a scenario names
+    by `!tag`; trajectory_class(config, p_W0, R_W0) is its trajectory from
+    the start pose, with pose_and_derivatives(t) -> OperationalReference.
+    A tag already registered is refused unless `replace`."""
+    where = f"register_trajectory({tag!r})"
+    if not callable(getattr(trajectory_class, "pose_and_derivatives", None)):
+        raise ValueError(f"{where}: trajectory_class {trajectory_class!r} has "
+                         "no pose_and_derivatives(t)")
+    register_tagged(_TRAJECTORIES, tag, config_class, trajectory_class,
+                    where=where, replace=replace)
+
+
+def trajectory_config_type():
+    """The scenario's `trajectory` field type: the Union of the registered
+    configs (Circle first)."""
+    return typing.Union[tuple(_TRAJECTORIES)]
+
+
+def is_trajectory_config(value):
+    """Whether `value` is a config of a registered trajectory."""
+    return type(value) in _TRAJECTORIES
+
+
+for _config, _trajectory in ((Circle, CircleTrajectory),
+                             (Waypoints, WaypointsTrajectory),
+                             (Hold, HoldTrajectory)):
+    register_trajectory(_config.__name__, _config, _trajectory)
 
 
 def make_trajectory(config, p_W0, R_W0):
-    """The trajectory (CircleTrajectory, WaypointsTrajectory or HoldTrajectory)
-    of a Circle, Waypoints or Hold config, from the start pose (p_W0, R_W0)."""
-    for config_type, trajectory_type in _TRAJECTORY_TYPES:
-        if type(config) is config_type:
-            return trajectory_type(config, p_W0, R_W0)
-    raise ValueError(
-        f"trajectory = {config!r} (a {type(config).__name__}): allowed "
-        + ", ".join(c.__name__ for c, _ in _TRAJECTORY_TYPES))
+    """The trajectory of a registered config (Circle: CircleTrajectory,
+    Waypoints: WaypointsTrajectory, Hold: HoldTrajectory, ...), from the
+    start pose (p_W0, R_W0)."""
+    trajectory_class = _TRAJECTORIES.get(type(config))
+    if trajectory_class is None:
+        raise ValueError(
+            f"trajectory = {config!r} (a {type(config).__name__}): allowed "
+            + ", ".join(c.__name__ for c in _TRAJECTORIES))
+    return trajectory_class(config, p_W0, R_W0)
 
 
 # --------------------------------------------------------------------------

@@ -575,7 +575,25 @@ def _check_axial_spring_step(plant, handles, compliance, h):
 
 @dc.dataclass
 class Station:
-    """The built station: `diagram` plus the handles tests and metrics need."""
+    """The built station (make_station): `diagram`, the truth, plus the handles
+    tests and metrics need, and the StationConfig it was built from.
+
+    The diagram's ports (units SI; the controller may read only the first two):
+
+    | port | direction | size | meaning |
+    |---|---|---|---|
+    | q_measured | output | 6 | encoder joint angles [rad]: quantized to encoders.counts_per_degree, with encoders.noise_std_counts of noise redrawn each control period |
+    | F_S | output | 6 | the wrist F/T sensor's [f; m] [N, N m] in its frame S: the force the tool exerts on the sensor, tool inertia included, tared at the start pose (force_sensor.tare) |
+    | actuation | input | 6 | joint torque command [N m], held for command_delay_s and saturated at torque_limit_Nm |
+    | cheat.state | output | 12 | the true link [q; v] [rad, rad/s] |
+    | cheat.friction_torque | output | 6 | the true joint friction torque [N m] |
+    | cheat.f_contact_W | output | 3 | the true contact force on the tool [N] in W |
+    | cheat.actuation_applied | output | 6 | the torque the drives applied, after saturation [N m] |
+    | contact_results | output | abstract | the plant's ContactResults |
+    | query_object | output | abstract | the scene graph's QueryObject (visualizers) |
+
+    The "cheat." ports are the simulation's truth, for metrics and plots, never
+    for a controller."""
     diagram: object
     plant: object
     handles: object
@@ -584,6 +602,7 @@ class Station:
     ft_sensor: object
     friction_parameters: FrictionParameters
     X_W_surface: object
+    config: StationConfig
 
 
 def make_station(config: StationConfig, *, builder=None) -> Station:
@@ -753,4 +772,4 @@ def make_station(config: StationConfig, *, builder=None) -> Station:
     if builder is not None:
         builder.AddSystem(diagram)
     return Station(diagram, plant, handles, friction, encoders, ft_sensor,
-                   friction_parameters, X_W_surface)
+                   friction_parameters, X_W_surface, config)
