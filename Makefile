@@ -1,10 +1,12 @@
-# The two commands of the README's quick start. Each makes the virtual environment
-# it needs (.venv, with drake_osc installed in editable mode) on first use.
+# The two commands of the README's quick start, and `docs`. Each makes the
+# virtual environment it needs (.venv, with drake_osc installed in editable mode)
+# on first use.
 VENV := .venv
 PY := $(VENV)/bin/python
 OUT ?= out/experiments/tracking_tables
+DOCS_OUT ?= docs/_build
 
-.PHONY: run test clean
+.PHONY: run test docs clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -18,5 +20,17 @@ run: $(VENV)/.installed
 test: $(VENV)/.installed
 	$(PY) -m pytest -q
 
+# The API reference, from the docstrings: $(DOCS_OUT)/index.html opens on the
+# package's overview (drake_osc/__init__.py). The pages of an earlier build are
+# removed first (only those: DOCS_OUT may hold other files). pdoc imports every
+# module, so a module that fails to import fails this. docs/templates shows each
+# docstring as written (plain text, not Markdown). The data packages
+# drake_osc.models and drake_osc.diagrams have no __init__.py: pdoc skips them.
+docs: $(VENV)/.installed
+	rm -rf $(DOCS_OUT)/index.html $(DOCS_OUT)/search.js $(DOCS_OUT)/drake_osc.html \
+		$(DOCS_OUT)/drake_osc
+	$(PY) -m pdoc --template-directory docs/templates --output-directory $(DOCS_OUT) \
+		drake_osc
+
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out docs/_build
