@@ -1,4 +1,21 @@
 """drake_osc: the observer-based operational-space controllers of Xia (2007) as
-Drake systems, on a simulated PUMA 560 with friction, encoders and an F/T sensor."""
+Drake systems, on a simulated PUMA 560 with friction, encoders and an F/T sensor.
+
+The subpackages and the command line:
+
+drake_osc.common       the thesis' numbers, input checks, strict YAML, package data
+drake_osc.math         pure math, no systems: opspace quantities, friction, signals
+drake_osc.station      the simulated robot (PUMA 560), its sensors, the control plant
+drake_osc.systems      the controller side's LeafSystems: estimators and controllers
+drake_osc.loops        closed loops: scenarios, builders, runner, metrics, sweeps
+drake_osc.experiments  the thesis' experiments, one module each, and `reproduce`
+drake_osc.analysis     linear models of the loops: the ch. 8 force loop's stability
+drake_osc.viz          pictures: run plots, the Meshcat replay, the diagram graph
+drake_osc.cli          the `drake-osc` command
+
+The model files and scenarios ship as the data packages drake_osc.models and
+drake_osc.diagrams (models/ and diagrams/ in the repository), found by
+drake_osc.common.resources. A system's docstring opens with its equations,
+numbered as in the thesis."""
 
 __version__ = "0.1.0"

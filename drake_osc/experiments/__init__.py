@@ -1,9 +1,10 @@
-"""The thesis' experiments, one module each (tracking_tables, velocity_quality,
-gain_vibration, contact_tables, friction_ch5, friction_ch6, friction_ch7, the
-last three sharing friction_chapters), their explicit registry
-(registry.EXPERIMENTS), what they share (runs: running their scenarios;
-report: one experiment's results.md / results.json and its tables) and
-`reproduce` (every experiment, one report)."""
+"""The thesis' experiments and the issues' studies of them, one module each
+(NAMES below, in report order; friction_ch5, friction_ch6 and friction_ch7
+share friction_chapters), their explicit registry (registry.EXPERIMENTS), what
+they share (runs: running their scenarios; report: one experiment's
+results.md / results.json and its tables; verdicts: the comparison claims'
+verdicts) and `reproduce` (every experiment, one report; seeds: the claims
+over many simulated robots, --seeds N)."""
 
 # The experiments by name, in report order: registry.EXPERIMENTS imports one
 # module of this name each; kept here, without imports, so that the command
