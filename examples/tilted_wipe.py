@@ -2,16 +2,17 @@
 surface, the tool turned to the surface normal, pressing with a force that
 ramps from 5 N to 15 N.
 
-No thesis circle and no scenario file: the diagram is wired system by system
-with the reference ports that any planner could drive,
+No thesis circle and no scenario file: the task-space front end
+(drake_osc.loops.front_end: opspace, the waypoint reference, the velocity
+observer) and the ch. 8 force/motion systems wired by hand,
 
-    TaskReferenceSource(WaypointsTrajectory) ── X_WEd, xdot_d, xddot_d ──┐
+    front end ── opspace, X_WEd, xdot_d, xddot_d, x̂̇, x̃ ──────────────────┐
     TrajectorySource(force profile) ─────────── f_d_W ────────────────────┤
-    station ── q_measured ─► OperationalSpaceDynamics ─► VelocityObserver ┤
-            ── F_S ────────► ImpactDampingSwitch ── mode, blend ──────────┤
+    station ── F_S ────────► ImpactDampingSwitch ── mode, blend ──────────┤
                              (f_d_W too: |f_d| for the switch's rest test)
                                         ParallelForceMotionController ◄───┘
-                                          └ actuation ─► station
+                                          └ actuation ─► station,
+                                            F_observer ─► the observer
 
 The tool tip starts `gap_mm` above a surface tilted by `tilt_deg` about W's x
 axis (so the wipe along x stays in the surface). Over the first 0.5 s the
@@ -33,6 +34,10 @@ Three options separate the causes of a bouncing contact:
       --orientation-observer-gain 64              (the wrist observer mode)
       --friction-preset none --orientation-observer-gain 64   (joint friction)
       --force-range-n 10 20                       (the pressing force)
+and one tries a remedy for the joint friction at the default force:
+      --friction-compensation --orientation-observer-gain 64
+(ch. 9's adaptation, as ch9_adaptive_desired_sign configures it with its
+wrist observer gain).
 64 /s is above the limit `drake-osc stability ch8_oc_damping` prints; the
 truth arm without joint friction needs it, since at the thesis' 32 /s the
 wrist observer mode is held only by that friction.
@@ -47,28 +52,34 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from drake_osc.common import thesis, validation
 from drake_osc.loops.force_motion import ForceMotionController
+from drake_osc.loops.front_end import (VelocitySourceConfig,
+                                       add_task_space_front_end,
+                                       connect_task_space_controller,
+                                       measured_start, nominal_model)
 from drake_osc.loops.metrics import contact_force_figures, in_contact
-from drake_osc.math.opspace import OperationalSpaceModel
+from drake_osc.loops.wiring import attach_observer_friction_adapter
 from drake_osc.math.trajectories import (ForceProfile, Waypoints,
-                                         WaypointsTrajectory,
                                          force_profile_trajectory)
 from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
                                        StationConfig, SurfaceConfig,
-                                       make_control_plant, make_station)
-from drake_osc.station.sensors import counts_per_radian, quantize
+                                       make_station)
 from drake_osc.systems.force_motion import (ParallelForceMotionController,
                                             sensor_pose_in_tool_frame)
+from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
 from drake_osc.systems.impact import ImpactDampingSwitch
-from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
-from drake_osc.systems.reference_source import (TaskReferenceSource,
-                                                connect_reference)
-from drake_osc.systems.velocity_estimators import VelocityObserver
 
 TIME_STEP = 1e-3  # the controllers' period [s]
 TURN_END_S = 0.5  # the tool is turned to the normal by then
 WIPE_START_S, WIPE_END_S = 1.5, 4.5
 WIPE_LENGTH_M = 0.10
 FORCE_START_N, FORCE_END_N = 5.0, 15.0
+# --friction-compensation: ch. 9's adaptation as diagrams/
+# ch9_adaptive_desired_sign.yaml configures it (its header gives the evidence
+# for each choice): ch. 7's law, the sign at the desired velocity with a
+# standstill band and a ramp.
+FRICTION_COMPENSATION = FrictionAdaptationConfig(
+    law="desired", sign_velocity="desired", sign_standstill_rad_s=0.02,
+    sign_ramp_rad_s=0.05, K_ad=[500.0], decay=1.0)
 
 
 def surface_normal(tilt_deg):
@@ -79,27 +90,27 @@ def surface_normal(tilt_deg):
 
 def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
           orientation_observer_gain=None,
-          force_range_N=(FORCE_START_N, FORCE_END_N)):
+          force_range_N=(FORCE_START_N, FORCE_END_N),
+          friction_compensation=False):
     """The closed loop; returns (diagram, loggers, task) with task the
     quantities the figures need (normal, start position, force profile).
     friction_preset: the truth arm's joint friction (station.friction.preset);
     orientation_observer_gain: the observer's k on the three orientation
     axes [1/s] (None: the thesis' (8.45)); force_range_N: the pressing
-    force's ramp, (start, end) [N], each > 0."""
+    force's ramp, (start, end) [N], each > 0; friction_compensation: the
+    ch. 9 friction adaptation of ch9_adaptive_desired_sign
+    (FRICTION_COMPENSATION) feeding f̂ to the observer and the controller."""
     force_start, force_end = validation.real_vector(
         "force_range_N", force_range_N, 2, above=0.0, units="N")
-    plant, handles = make_control_plant()
-    model = OperationalSpaceModel(plant, handles.tool_tip_frame)
     station_config = StationConfig(plant_time_step_s=CONTACT_PLANT_TIME_STEP_S)
     station_config.friction.preset = friction_preset
     # The JR3's axial compliance, as in the shipped contact scenarios.
     station_config.force_sensor.axial_stiffness_N_per_m = 2.0e7
     station_config.force_sensor.axial_damping_N_s_per_m = 126.0
     station_config.validate()
-    # The task starts where the encoders say the tool is, as on the hardware.
-    q0 = quantize(np.asarray(station_config.initial_q_rad),
-                  counts_per_radian(station_config.encoders.counts_per_degree))
-    start = model.evaluate(q0)
+    # The surface is placed from where the encoders say the tool starts.
+    _, start = measured_start(station_config,
+                              nominal_model(station_config)[2])
     n = surface_normal(tilt_deg)
     center = start.p_WE - 1e-3 * gap_mm * n  # the tip is gap_mm above it
     station_config.surface = SurfaceConfig(
@@ -107,10 +118,10 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
         height_m=float(center[2]))
 
     # The task: turn to the normal, hold, wipe along x; press harder and harder.
-    path = WaypointsTrajectory(Waypoints(
+    path = Waypoints(
         times_s=[TURN_END_S, WIPE_START_S, WIPE_END_S],
         offsets_m=[[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [WIPE_LENGTH_M, 0.0, 0.0]],
-        rpy_offsets_deg=[[tilt_deg, 0.0, 0.0]] * 3), start.p_WE, start.R_WE)
+        rpy_offsets_deg=[[tilt_deg, 0.0, 0.0]] * 3)
     force = ForceProfile(
         times_s=[WIPE_START_S, WIPE_END_S],
         values_N=[(-force_start * n).tolist(), (-force_end * n).tolist()])
@@ -120,52 +131,39 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     config = ForceMotionController(
         desired_force_N=(-force_start * n).tolist(), integrator="euler")
     config.validate()
-
-    builder = DiagramBuilder()
-    station = make_station(station_config)
-    builder.AddNamedSystem("station", station.diagram)
-    opspace = builder.AddNamedSystem("opspace", OperationalSpaceDynamics(model))
     k = list(thesis.CH8_OC_K)
     if orientation_observer_gain is not None:
         k[3:] = [float(orientation_observer_gain)] * 3
-    observer = builder.AddNamedSystem("observer", VelocityObserver(
-        time_step=TIME_STEP, k=k, k_i=thesis.CH8_OC_K_I, integrator="euler"))
+
+    builder = DiagramBuilder()
+    station = make_station(station_config, builder=builder)
+    front = add_task_space_front_end(
+        builder, station, trajectory=path, velocity=VelocitySourceConfig(
+            kind="observer", k=k, k_i=list(thesis.CH8_OC_K_I),
+            integrator="euler"))
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=TIME_STEP, config=config.impact,
         damping_enabled=config.damping_enabled))
     controller = builder.AddNamedSystem(
         "controller", ParallelForceMotionController(
             time_step=TIME_STEP, parameters=config.law_parameters(),
-            X_TS=sensor_pose_in_tool_frame(handles)))
-    reference = builder.AddNamedSystem("task_reference",
-                                       TaskReferenceSource(path))
+            X_TS=sensor_pose_in_tool_frame(front.setup.handles)))
+    connect_task_space_controller(builder, front, controller,
+                                  observer_force="F_observer")
     desired_force = builder.AddNamedSystem(
         "desired_force", TrajectorySource(force_profile_trajectory(force)))
-
-    q_measured = station.diagram.GetOutputPort("q_measured")
-    F_S = station.diagram.GetOutputPort("F_S")
-    builder.Connect(q_measured, opspace.get_input_port_q_measured())
-    builder.Connect(q_measured, observer.get_input_port_q_measured())
-    for system in (observer, controller):
-        builder.Connect(opspace.get_output_port_opspace(),
-                        system.get_input_port_opspace())
-    connect_reference(builder, reference, controller)
     for system in (controller, switch):  # both follow the force profile
         builder.Connect(desired_force.get_output_port(),
                         system.get_input_port_f_d_W())
-    builder.Connect(F_S, switch.get_input_port_F_S())
-    builder.Connect(F_S, controller.get_input_port_F_S())
+        builder.Connect(front.output("F_S"), system.get_input_port_F_S())
     builder.Connect(switch.get_output_port_mode(), controller.get_input_port_mode())
     builder.Connect(switch.get_output_port_blend(),
                     controller.get_input_port_blend())
-    builder.Connect(observer.get_output_port_xdot_hat(),
-                    controller.get_input_port_xdot_hat())
-    builder.Connect(observer.get_output_port_x_tilde(),
-                    controller.get_input_port_x_tilde())
-    builder.Connect(controller.get_output_port_F_observer(),
-                    observer.get_input_port_F_command())
-    builder.Connect(controller.get_output_port_actuation(),
-                    station.diagram.GetInputPort("actuation"))
+    if friction_compensation:
+        attach_observer_friction_adapter(
+            builder, front.setup, {**front.systems, "controller": controller,
+                                   "logged_outputs": {}},
+            FRICTION_COMPENSATION)
 
     loggers = {
         "f_contact_W": LogVectorOutput(
@@ -185,8 +183,8 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
 
 def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0, **options):
     """Simulates the wipe; returns its contact and tracking figures (dict).
-    options: build's friction_preset, orientation_observer_gain and
-    force_range_N."""
+    options: build's friction_preset, orientation_observer_gain,
+    force_range_N and friction_compensation."""
     diagram, loggers, task = build(tilt_deg=tilt_deg, gap_mm=gap_mm, **options)
     simulator = Simulator(diagram)
     simulator.AdvanceTo(duration)
@@ -224,6 +222,63 @@ def run(*, tilt_deg=10.0, gap_mm=5.0, duration=5.0, **options):
     return figures
 
 
+# The friction-compensation study (--friction-study), its rule fixed before
+# its runs: three start gaps as replicates (the contact is chaotic), each
+# configuration at the default 5 -> 15 N profile and the thesis' friction.
+STUDY_GAPS_MM = (4.9, 5.0, 5.1)
+STUDY_CONFIGURATIONS = {
+    "thesis_gains": {},
+    "wrist_gain_64": {"orientation_observer_gain": 64.0},
+    "compensated_wrist_gain_64": {"orientation_observer_gain": 64.0,
+                                  "friction_compensation": True},
+}
+# The issue's contact targets: in contact >= 95 %, mean force within 1.5 N.
+HELD_OUT_OF_CONTACT = 0.05
+HELD_MEAN_ERROR_N = 1.5
+STUDY_FIGURES = ("out_of_contact_fraction_during_ramp",
+                 "normal_force_rms_error_during_ramp_N",
+                 "last_second_normal_force_mean_error_N",
+                 "last_second_fraction_in_contact")
+
+
+def friction_study(*, duration=5.0, tilt_deg=10.0, configurations=None):
+    """{configuration: {figure: mean over STUDY_GAPS_MM}} of the
+    configurations of STUDY_CONFIGURATIONS (or the names given)."""
+    rows = {}
+    for name in configurations or STUDY_CONFIGURATIONS:
+        runs = [run(tilt_deg=tilt_deg, gap_mm=gap, duration=duration,
+                    **STUDY_CONFIGURATIONS[name]) for gap in STUDY_GAPS_MM]
+        rows[name] = {figure: float(np.mean([r[figure] for r in runs]))
+                      for figure in STUDY_FIGURES}
+    return rows
+
+
+def holds_the_ramp(row):
+    """The rule: out of contact <= 5 % of the ramp, and over the last second
+    in contact >= 95 % with the mean force within 1.5 N (means over the
+    gaps)."""
+    return (row["out_of_contact_fraction_during_ramp"] <= HELD_OUT_OF_CONTACT
+            and row["last_second_fraction_in_contact"] >= 1 - HELD_OUT_OF_CONTACT
+            and abs(row["last_second_normal_force_mean_error_N"])
+            <= HELD_MEAN_ERROR_N)
+
+
+def friction_finding(rows, remedy="compensated_wrist_gain_64",
+                     baseline="thesis_gains"):
+    """The sentence the study prints: whether `remedy` holds the ramp (by
+    holds_the_ramp) and whether it is off the surface less than `baseline`
+    over the ramp."""
+    off = {name: rows[name]["out_of_contact_fraction_during_ramp"]
+           for name in (remedy, baseline)}
+    verdict = "holds the 5 -> 15 N ramp" if holds_the_ramp(rows[remedy]) \
+        else "does not hold the 5 -> 15 N ramp"
+    change = "less" if off[remedy] < off[baseline] else "not less"
+    return (f"Friction compensation ({remedy}) {verdict}: off the surface "
+            f"{100 * off[remedy]:.1f} % of the ramp against {baseline}'s "
+            f"{100 * off[baseline]:.1f} % ({change}), means over gaps "
+            + ", ".join(f"{g:g}" for g in STUDY_GAPS_MM) + " mm.")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tilt-deg", type=float, default=10.0,
@@ -238,17 +293,34 @@ def main(argv=None):
     parser.add_argument("--orientation-observer-gain", type=float,
                         help="the observer's k on the orientation axes "
                              "[1/s] (default: the thesis' 32)")
+    parser.add_argument("--friction-compensation", action="store_true",
+                        help="adapt and compensate the joint friction as "
+                             "ch9_adaptive_desired_sign (ch. 9)")
     parser.add_argument("--force-range-n", type=float, nargs=2,
                         default=[FORCE_START_N, FORCE_END_N],
                         metavar=("START", "END"),
                         help="the pressing force's ramp [N] (default "
                              f"{FORCE_START_N:g} {FORCE_END_N:g})")
+    parser.add_argument("--friction-study", action="store_true",
+                        help="run the friction-compensation study "
+                             "(STUDY_CONFIGURATIONS over STUDY_GAPS_MM) and "
+                             "print its rows and finding")
     args = parser.parse_args(argv)
+    if args.friction_study:
+        rows = friction_study(duration=args.duration, tilt_deg=args.tilt_deg)
+        print("| configuration | " + " | ".join(STUDY_FIGURES) + " |")
+        print("|---" * (len(STUDY_FIGURES) + 1) + "|")
+        for name, row in rows.items():
+            print(f"| {name} | " + " | ".join(f"{row[f]:.4g}"
+                                               for f in STUDY_FIGURES) + " |")
+        print(friction_finding(rows))
+        return
     figures = run(tilt_deg=args.tilt_deg, gap_mm=args.gap_mm,
                   duration=args.duration,
                   friction_preset=args.friction_preset,
                   orientation_observer_gain=args.orientation_observer_gain,
-                  force_range_N=tuple(args.force_range_n))
+                  force_range_N=tuple(args.force_range_n),
+                  friction_compensation=args.friction_compensation)
     for key, value in figures.items():
         print(f"{key}: {value:.4g}" if isinstance(value, float)
               else f"{key}: {value}")

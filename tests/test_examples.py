@@ -379,3 +379,42 @@ def test_your_joint_space_controller_reaches_the_step():
     result = example.run(duration=3.0)
     assert max(result["final_error_deg"][:3]) < 0.5
     assert max(result["final_error_deg"]) < 2.0
+
+
+def test_tilted_wipe_friction_finding_follows_the_rows():
+    """The wipe's friction-compensation rule, on made-up rows: each part of
+    holds_the_ramp flips the verdict, and the comparison follows the data."""
+    example = _load("tilted_wipe.py")
+    held = {"out_of_contact_fraction_during_ramp": 0.01,
+            "normal_force_rms_error_during_ramp_N": 1.0,
+            "last_second_normal_force_mean_error_N": -0.2,
+            "last_second_fraction_in_contact": 1.0}
+    bouncing = dict(held, out_of_contact_fraction_during_ramp=0.6)
+    rows = {"compensated_wrist_gain_64": held, "thesis_gains": bouncing}
+    assert "holds the 5 -> 15 N ramp: off the surface 1.0 %" in \
+        example.friction_finding(rows)
+    assert "(less)" in example.friction_finding(rows)
+    for change in ({"out_of_contact_fraction_during_ramp": 0.06},
+                   {"last_second_fraction_in_contact": 0.94},
+                   {"last_second_normal_force_mean_error_N": 1.6}):
+        rows["compensated_wrist_gain_64"] = dict(held, **change)
+        assert "does not hold" in example.friction_finding(rows)
+    rows["compensated_wrist_gain_64"] = dict(held, **{
+        "out_of_contact_fraction_during_ramp": 0.7})
+    assert "(not less)" in example.friction_finding(rows)
+
+
+def test_tilted_wipe_friction_compensation_wires_the_adapter():
+    """--friction-compensation: the adapter's f̂ feeds the observer and the
+    controller (as ch. 9's loop); without it there is no adapter."""
+    example = _load("tilted_wipe.py")
+    diagram, _, _ = example.build(friction_compensation=True)
+    adapter = diagram.GetSubsystemByName("friction_adapter")
+    fed_by_f_hat = {
+        (system.get_name(), system.get_input_port(index).get_name())
+        for (system, index), (source, output) in diagram.connection_map().items()
+        if source is adapter
+        and source.get_output_port(output).get_name() == "f_hat"}
+    assert fed_by_f_hat == {("observer", "f_hat"), ("controller", "f_hat")}
+    plain, _, _ = example.build()
+    assert not plain.HasSubsystemNamed("friction_adapter")

@@ -218,28 +218,46 @@ def singular_start_message(model, q0):
             f"{model.max_condition_number:.3g}){hint}")
 
 
+def measured_start(station_config, model):
+    """(q0_measured, the OperationalSpaceState of `model` there): the first
+    encoder sample of a station built from `station_config`, i.e. its
+    initial_q_rad quantized to the encoders' counts, where the controller
+    side believes the tool starts (as on the hardware). A script may place
+    its task (a surface, a target) from it before building the station.
+
+    Raises FrontEndError when that pose is singular."""
+    q0_measured = quantize(
+        np.asarray(station_config.initial_q_rad, dtype=float),
+        counts_per_radian(station_config.encoders.counts_per_degree))
+    try:
+        return q0_measured, model.evaluate(q0_measured)
+    except SingularConfigurationError:
+        raise FrontEndError(singular_start_message(model, q0_measured)) from None
+
+
+def nominal_model(station_config):
+    """(control plant, handles, OperationalSpaceModel of its tool tip): the
+    controllers' nominal model of the station's robot (make_control_plant)."""
+    control_plant, handles = make_control_plant(
+        station_config.robot_description())
+    return (control_plant, handles,
+            OperationalSpaceModel(control_plant, handles.tool_tip_frame))
+
+
 def task_space_setup(station, station_config=None, *, trajectory=None,
                      task_frame=None):
     """The TaskSpaceSetup of `station` (a make_station Station; its config,
-    or `station_config`): the nominal control plant of the station's robot,
-    q0_measured = the encoders' quantization of the initial pose, and the
-    task trajectory: `trajectory` a TrajectoryConfig (Circle, Waypoints,
-    Hold; default a Circle) read in `task_frame` (a TaskFrame; None: W) from
-    the tool pose at q0_measured, or any object with pose_and_derivatives(t)
-    (used as it is).
+    or `station_config`): the nominal model of the station's robot
+    (nominal_model), q0_measured (measured_start) and the task trajectory:
+    `trajectory` a registered trajectory config (Circle, Waypoints, Hold,
+    ...; default a Circle) read in `task_frame` (a TaskFrame; None: W) from
+    the tool pose at q0_measured, or any object with
+    pose_and_derivatives(t) (used as it is).
 
     Raises FrontEndError when the start pose is singular."""
     station_config = station_config or station.config
-    control_plant, handles = make_control_plant(
-        station_config.robot_description())
-    model = OperationalSpaceModel(control_plant, handles.tool_tip_frame)
-    # The task starts where the encoders say the tool is, as on the hardware.
-    q0_measured = quantize(np.asarray(station_config.initial_q_rad, dtype=float),
-                           station.encoders.counts_per_radian())
-    try:
-        start = model.evaluate(q0_measured)
-    except SingularConfigurationError:
-        raise FrontEndError(singular_start_message(model, q0_measured)) from None
+    control_plant, handles, model = nominal_model(station_config)
+    q0_measured, start = measured_start(station_config, model)
     if trajectory is None:
         trajectory = Circle()
     if is_trajectory_config(trajectory):
