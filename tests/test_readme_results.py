@@ -27,7 +27,9 @@ def test_readmes_results_tables_match_the_committed_sample():
         "and copy out/reproduce/reproduce.json to the sample")
 
 
-def test_write_readme_results_replaces_only_the_marked_block(tmp_path):
+def test_write_readme_results_replaces_only_the_marked_block(tmp_path,
+                                                             monkeypatch):
+    monkeypatch.chdir(tmp_path)  # out_dir and the document as a command names them
     summary = {"header": {"command": "drake-osc reproduce", "mode": "quick",
                           "date_utc": "d", "wall_time_s": 1.0, "cpus": 2,
                           "git_commit": "abcdef0123", "drake": "1.51.1"},
@@ -46,6 +48,16 @@ def test_write_readme_results_replaces_only_the_marked_block(tmp_path):
         in text
     assert "| fake | c | t | s | **no** | not confirmed | — |" in text
     assert "commit abcdef0, drake 1.51.1." in text
+    # Its links go from the document's directory to out_dir.
+    (tmp_path / "docs").mkdir()
+    results = tmp_path / "docs" / "RESULTS.md"
+    results.write_text(f"{reproduce.README_BEGIN}\n{reproduce.README_END}\n")
+    reproduce.write_readme_results(os.path.join("docs", "RESULTS.md"), summary,
+                                   "out/r")
+    text = results.read_text()
+    assert "[fake/results.md](../out/r/fake/results.md)" in text
+    assert "Generated from `out/r/reproduce.json`" in text  # as the command said
+    assert reproduce.links_of("/abs/out", "docs/RESULTS.md") == "/abs/out"
     (tmp_path / "plain.md").write_text("no markers\n")
     with pytest.raises(ValueError, match="no results markers"):
         reproduce.write_readme_results(str(tmp_path / "plain.md"), summary, "o")

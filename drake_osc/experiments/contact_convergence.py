@@ -586,7 +586,7 @@ def _rule_text():
 
 
 def readme_section(summary):
-    """What README's generated results show of this experiment
+    """What the generated results (docs/RESULTS.md) show of this experiment
     (reproduce.readme_results): the convergence of every configuration
     (h → h/2, the figures outside the rule), the μ sweep and the chatter's
     cause (chatter_cause), every number from `summary`, and the two

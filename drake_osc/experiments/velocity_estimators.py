@@ -579,7 +579,7 @@ def ranking_and_remarks(summary):
 
 
 def readme_section(summary):
-    """What README's generated results show of this experiment
+    """What the generated results (docs/RESULTS.md) show of this experiment
     (reproduce.readme_results): a title, Markdown lines (a table per case
     and source: mean RMS error, max |bias|, mean ripple, signed lag range, cost,
     closed-loop max position error; then a paragraph of the ranking and the
