@@ -146,3 +146,32 @@ def test_saved_scenario_reads_back_equal(tmp_path, name):
         pytest.fail(f"shipped scenario {name} does not load: {e}")
     path = save_scenario(scenario, str(tmp_path))
     assert load_scenario(path) == scenario
+
+
+def test_contact_figure_follows_the_task_normal_and_the_force_profile(
+        tmp_path):
+    """A 5 -> 20 N ramp pressed into a surface tilted by 20°, the task in its
+    frame: the figure shows the force along the surface normal and the
+    desired ramp along it, not W's z against the constant desired_force_N."""
+    scenario = load_scenario("ch8_oc_tilted10", [
+        "station.surface.roll_deg=20", "task_frame.rpy_deg=[20, 0, 0]",
+        "controller.desired_force_N=[0, 0, -5]",
+        "controller.force_profile={times_s: [1.0, 3.0], "
+        "values_N: [[0, 0, -5], [0, 0, -20]]}"])
+    n = np.array([0.0, -np.sin(np.radians(20)), np.cos(np.radians(20))])
+    times = np.arange(0.0, 4.0, 1e-3)
+    pressing = np.interp(times, [1.0, 3.0], [5.0, 20.0])
+    f = -np.outer(n, pressing)  # the tool presses along -n
+    f[:, times < 0.5] = 0.0
+    data = plotting.RunData({"contact": True, "impact_time_s": 0.5},
+                            {"cheat.f_contact_W": (times, f)},
+                            scenario=scenario)
+    t_impact, axis_name, series = plotting.contact_force_series(data)
+    assert t_impact == 0.5 and "normal" in axis_name
+    curves = {label: values for label, _, values, _, _ in series}
+    true = curves["true contact force n·f (cheat.f_contact_W)"]
+    desired = curves["desired n·f_d"]
+    np.testing.assert_allclose(true[times >= 0.5], -pressing[times >= 0.5],
+                               atol=1e-9)
+    np.testing.assert_allclose(desired, -pressing, atol=1e-9)
+    assert _is_png(plotting.plot_contact_force(data, str(tmp_path / "c.png")))

@@ -203,6 +203,11 @@ class ForceMotionController:
             check_friction_config(self.friction, ("observed", "desired"),
                                   "ForceMotionController")
 
+    def desired_force_W(self, times, R_WP=None):
+        """f_d [N] in W at `times` (3 x N): the force profile, or the constant
+        desired_force_N, read in the task frame R_WP (None: W)."""
+        return desired_force_W(self, times, R_WP)
+
     def law_parameters(self, R_WP=None):
         """The ForceMotionParameters of this configuration, its desired force
         R_WP desired_force_N (R_WP: the task frame's rotation, 3x3; None: W)."""

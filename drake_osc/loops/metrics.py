@@ -82,6 +82,28 @@ def contact_force_log(logs):
     return logs.get(PLANT_RATE_CONTACT_LOG, logs.get("cheat.f_contact_W"))
 
 
+def contact_normal(scenario):
+    """n: the outward normal in W of the scenario's surface (W's z on a flat
+    one), along which the contact figures and plots take the force."""
+    from drake_osc.station.builder import surface_pose
+
+    return surface_pose(scenario.station.surface).rotation().matrix()[:, 2]
+
+
+def desired_force_along(scenario, times, axis):
+    """axis · f_d(t) [N] at `times`: the controller's desired force in W, its
+    profile or constant read in the task frame (a controller config with a
+    desired_force_W(times, R_WP) method), or zeros for a controller without
+    one."""
+    desired_force_W = getattr(scenario.controller, "desired_force_W", None)
+    times = np.asarray(times, dtype=float)
+    if desired_force_W is None:
+        return np.zeros(times.size)
+    task_frame = scenario.task_frame
+    R_WP = None if task_frame.is_identity() else task_frame.rotation()
+    return np.asarray(axis, dtype=float) @ desired_force_W(times, R_WP)
+
+
 def in_contact(f_normal):
     """True where |f_n| > CONTACT_THRESHOLD_N (f_n: the true contact force
     along the surface normal, any sign convention)."""

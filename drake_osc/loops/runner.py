@@ -21,11 +21,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_osc.loops import metrics as M
-from drake_osc.loops.force_motion import (ForceMotionController,
-                                          desired_force_W, task_frame_rotation)
 from drake_osc.common.files import write_atomically, write_json_atomically
 from drake_osc.loops.scenario import ScenarioError, build_closed_loop
-from drake_osc.station.builder import surface_pose
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
 MAX_POSITION_ERROR = 0.2  # m
@@ -314,12 +311,9 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
         # Along the surface's outward normal n (W's z on a flat surface):
         # f_n = n · f_contact and the desired force's n component.
         t_c, f_c = M.contact_force_log(logs)
-        n = surface_pose(scenario.station.surface).rotation().matrix()[:, 2]
-        desired_n = (n @ desired_force_W(scenario.controller, t_c,
-                                         task_frame_rotation(scenario))
-                     if isinstance(scenario.controller, ForceMotionController)
-                     else 0.0)
-        result.update(M.contact_force_figures(t_c, n @ f_c, desired_n))
+        n = M.contact_normal(scenario)
+        result.update(M.contact_force_figures(
+            t_c, n @ f_c, M.desired_force_along(scenario, t_c, n)))
     return result
 
 

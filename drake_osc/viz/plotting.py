@@ -596,12 +596,30 @@ def plot_friction_coefficients(data, path):
     return _save(fig, path)
 
 
-def _desired_force(data):
+def _contact_axis(data):
+    """(n, its name): the scenario's surface normal in W (metrics.
+    contact_normal: the axis of the run's contact figures), or W's z when
+    the run's scenario is unknown."""
+    if data.scenario is None:
+        return np.array([0.0, 0.0, 1.0]), "z in W"
+    from drake_osc.loops.metrics import contact_normal
+
+    n = contact_normal(data.scenario)
+    name = ("z in W" if np.allclose(n, [0.0, 0.0, 1.0])
+            else "along the surface normal n = [" + ", ".join(
+                f"{v:.3f}" for v in n) + "]")
+    return n, name
+
+
+def _desired_force_along(data, times, n):
+    """n · f_d(t) of the run's scenario (its force profile or constant, in
+    its task frame: metrics.desired_force_along), or None without one."""
     controller = getattr(data.scenario, "controller", None)
-    desired = getattr(controller, "desired_force_N", None)
-    if desired is None:
+    if getattr(controller, "desired_force_W", None) is None:
         return None
-    return np.asarray(desired, dtype=float)
+    from drake_osc.loops.metrics import desired_force_along
+
+    return desired_force_along(data.scenario, times, n)
 
 
 def _sensor_force_W(data, times):
@@ -623,39 +641,55 @@ def _sensor_force_W(data, times):
     return out
 
 
-def plot_contact_force(data, path, *, zoom_before_s=0.02, zoom_after_s=0.15):
-    """Figs. 8.1/8.4: the contact force along z vs time (upper panel) and
-    immediately after the impact (lower panel, as the thesis' lower graphs);
-    the true contact force and the F/T sensor's estimate of it."""
+def contact_force_series(data):
+    """(t_impact, the axis' name, [(label, times, values, color, width)]) of
+    the contact-force figure: the true contact force along the surface
+    normal n, the sensor's estimate of it and the desired n·f_d(t), each
+    that the run has; None without contact."""
     if not data.has("cheat.f_contact_W"):
         return None
     from drake_osc.loops.metrics import in_contact as touching
 
     times, f = data.logs["cheat.f_contact_W"]
-    in_contact = np.flatnonzero(touching(f[2]))
+    n, axis_name = _contact_axis(data)
+    f_n = n @ f[:3]
+    in_contact = np.flatnonzero(touching(f_n))
     if in_contact.size == 0:
         return None
     t_impact = float(data.metrics.get("impact_time_s") or times[in_contact[0]])
     sensor = _sensor_force_W(data, times)
-    desired = _desired_force(data)
-    series = [("true contact force f_z (cheat.f_contact_W)", times, f[2], "C0",
+    desired = _desired_force_along(data, times, n)
+    series = [("true contact force n·f (cheat.f_contact_W)", times, f_n, "C0",
                1.0)]
     if sensor is not None:
-        series.append(("F/T sensor, −(R_WS f_S)_z", times, sensor[2], "C1", 0.7))
+        series.append(("F/T sensor, −n·(R_WS f_S)", times, n @ sensor, "C1",
+                       0.7))
+    if desired is not None:
+        series.append(("desired n·f_d", times, desired, "k", 0.8))
+    return t_impact, axis_name, series
+
+
+def plot_contact_force(data, path, *, zoom_before_s=0.02, zoom_after_s=0.15):
+    """Figs. 8.1/8.4: the contact force along the surface normal n (W's z on
+    a flat surface) vs time (upper panel) and immediately after the impact
+    (lower panel, as the thesis' lower graphs): contact_force_series."""
+    found = contact_force_series(data)
+    if found is None:
+        return None
+    t_impact, axis_name, series = found
     fig, (ax, zoom) = plt.subplots(2, 1, figsize=(10, 7.5),
                                    gridspec_kw={"height_ratios": (3, 2)})
     t0, t1 = t_impact - zoom_before_s, t_impact + zoom_after_s
     for label, t, y, color, lw in series:
-        _plot(ax, t, y, color=color, lw=lw, label=label)
+        style = dict(color=color, lw=lw, ls="--" if color == "k" else "-")
+        _plot(ax, t, y, label=label, **style)
         sel = (t >= t0) & (t <= t1)
-        zoom.plot(t[sel], y[sel], color=color, lw=lw, marker=".", ms=2)
+        zoom.plot(t[sel], y[sel], marker="." if color != "k" else None, ms=2,
+                  **style)
     for axis in (ax, zoom):
-        if desired is not None:
-            axis.axhline(desired[2], color="k", ls="--", lw=0.8,
-                         label=f"desired f_d,z = {desired[2]:g} N")
         axis.axvline(t_impact, color="C3", lw=0.6, ls=":")
         axis.set_xlabel("time [s]")
-        axis.set_ylabel("force on the surface, z in W [N]")
+        axis.set_ylabel(f"force on the surface, {axis_name} [N]")
         axis.grid(True, lw=0.3)
     ax.axvspan(t0, t1, color="C3", alpha=0.12)
     ax.legend(fontsize=8, loc="best")
@@ -676,7 +710,7 @@ def plot_contact_force(data, path, *, zoom_before_s=0.02, zoom_after_s=0.15):
     fig.suptitle(f"{data.name}: contact force on the surface"
                  + (f"\n{', '.join(figures)}" if figures else ""), fontsize=10)
     _footnote(fig, data, ["the force the tool exerts on the surface: "
-                          + "pressing gives f_z < 0"])
+                          + "pressing gives n·f < 0"])
     _layout(fig, top=0.9, hspace=0.35)
     return _save(fig, path)
 
