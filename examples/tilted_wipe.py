@@ -37,7 +37,14 @@ Three options separate the causes of a bouncing contact:
 and one tries a remedy for the joint friction at the default force:
       --friction-compensation --orientation-observer-gain 64
 (ch. 9's adaptation, as ch9_adaptive_desired_sign configures it with its
-wrist observer gain).
+wrist observer gain). `--friction-study` judges it by a rule fixed before
+its runs (friction_finding); at 5cadc1e, `python examples/tilted_wipe.py
+--friction-study --duration 5` printed "Friction compensation
+(compensated_wrist_gain_64) does not hold the 5 -> 15 N ramp: off the
+surface 65.5 % of the ramp against thesis_gains's 67.0 % (less)" (the
+wrist gain alone: 64.5 %; over the last second all three held). Not
+verified: the likeliest reason is that the adaptation, from θ̂ = 0 with
+ch. 9's K_ad, has not converged within this 5 s task.
 64 /s is above the limit `drake-osc stability ch8_oc_damping` prints; the
 truth arm without joint friction needs it, since at the thesis' 32 /s the
 wrist observer mode is held only by that friction.
