@@ -17,11 +17,11 @@ is the wall time per task of `--noop` tasks that do nothing, through the same
 Engine.map (submit, schedule, return, as_completed), on a 2-worker cluster.
 Prints one JSON document (also written to OUT/scaling.json).
 
-README's "Scaling" block is generated from such a document:
+The "Scaling" block of docs/RESULTS.md is generated from such a document:
 
-    .venv/bin/python benchmarks/sweep_scaling.py --from tests/data/sweep_scaling.json --readme README.md
+    .venv/bin/python benchmarks/sweep_scaling.py --from tests/data/sweep_scaling.json --readme docs/RESULTS.md
 
-(readme_lines; tests/test_sweep.py checks that README's block is the stored
+(readme_lines; tests/test_sweep.py checks that the block is the stored
 document's). Its projection to 1000 runs is arithmetic on the measured CPU
 time per simulated second and overhead per task, stated as such.
 """
@@ -98,7 +98,7 @@ def _duration_text(seconds):
 
 
 def readme_lines(result):
-    """README's block of a scaling document: the measured table and the
+    """The results' block of a scaling document: the measured table and the
     projection of PROJECTED_RUNS runs (CPU s per simulated s from the
     sweeps' mean task CPU time, plus the overhead per task)."""
     sweeps = result["sweeps"]
@@ -160,7 +160,8 @@ def main(argv=None):
     parser.add_argument("--from", dest="from_json", default=None,
                         help="a scaling.json to render instead of measuring")
     parser.add_argument("--readme", default=None,
-                        help="write README's Scaling block from the result")
+                        help="write the Scaling block of this file "
+                             "(docs/RESULTS.md) from the result")
     args = parser.parse_args(argv)
     if args.from_json:
         with open(args.from_json, encoding="utf-8") as f:

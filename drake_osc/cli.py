@@ -8,12 +8,12 @@
                               [--scheduler tcp://HOST:PORT]
     drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N] [--seeds N]
                         [--scheduler tcp://HOST:PORT]
-                        [--no-plots] [--report-only] [--readme README.md]
+                        [--no-plots] [--report-only] [--readme docs/RESULTS.md]
     drake-osc graph NAME|FILE.yaml [--out FILE.svg] [--max-depth N] [--set ...]
     drake-osc plot RUN_DIR [--out DIR]
     drake-osc replay RUN_DIR [--out FILE.html]
     drake-osc bench [--quick] [--repeats N] [--duration S] [--only LABEL ...]
-                    [--out DIR] [--readme README.md] [--from bench.json]
+                    [--out DIR] [--readme docs/RESULTS.md] [--from bench.json]
     drake-osc sweep NAME|FILE.yaml [--grid KEY=V1,V2,... ...] [--seeds A:B]
                     [--seed-key KEY] [--duration S] [--set ...] [--out DIR]
                     [--scheduler tcp://HOST:PORT] [--workers N] [--keep-logs]
@@ -120,10 +120,10 @@ def _parser():
                                 "2007+N-1; default 1: the experiments' own)")
     reproduce.add_argument("--no-plots", action="store_true",
                            help="skip the figures of the runs")
-    reproduce.add_argument("--readme", default=None, metavar="README.md",
+    reproduce.add_argument("--readme", default=None, metavar="FILE.md",
                            help="also write the results tables of this file "
-                                "(between its results markers) from "
-                                "DIR/reproduce.json")
+                                "(docs/RESULTS.md; between its results "
+                                "markers) from DIR/reproduce.json")
     reproduce.add_argument("--report-only", action="store_true",
                            help="rewrite DIR/results.md from DIR's outputs, "
                                 "run nothing")
@@ -217,9 +217,9 @@ def _add_sweep_parser(commands):
                             "references are added)")
     bench.add_argument("--out", default=None,
                        help="output directory (default: out/bench)")
-    bench.add_argument("--readme", default=None, metavar="README.md",
-                       help="also write the table into README.md's bench "
-                            "section (between its markers)")
+    bench.add_argument("--readme", default=None, metavar="FILE.md",
+                       help="also write the table into this file's bench "
+                            "section (docs/RESULTS.md; between its markers)")
     bench.add_argument("--from", dest="from_json", default=None,
                        metavar="bench.json",
                        help="run nothing: print (and with --readme write) an "

@@ -1,6 +1,6 @@
 """`drake-osc bench`: the per-system accounting, the stack selection, and a
 quick run through the command (no timing is asserted: speed is measured by
-the benchmark itself, README's table)."""
+the benchmark itself, docs/RESULTS.md's table)."""
 
 import json
 import os
@@ -123,14 +123,14 @@ def test_bad_bench_arguments_are_one_line_errors(tmp_path, capsys, argv, field):
 
 
 SAMPLE = os.path.join(os.path.dirname(__file__), "data", "bench_sample.json")
-README = os.path.join(os.path.dirname(__file__), os.pardir, "README.md")
+RESULTS = os.path.join(os.path.dirname(__file__), os.pardir, "docs", "RESULTS.md")
 
 
-def test_readme_bench_section_is_what_the_command_writes_from_the_sample():
+def test_the_bench_section_is_what_the_command_writes_from_the_sample():
     with open(SAMPLE) as f:
         sample = json.load(f)
     assert not sample["quick"] and sample["repeats"] >= 3
-    with open(README, encoding="utf-8") as f:
+    with open(RESULTS, encoding="utf-8") as f:
         _, block, _ = marked_block(f.read(), B.README_BEGIN, B.README_END)
     assert block.strip("\n").splitlines() == B.readme_lines(sample)
 

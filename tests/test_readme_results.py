@@ -1,6 +1,6 @@
-"""README's results tables are generated (`drake-osc reproduce --readme`),
-not typed: they match what the command writes from the committed sample of
-the full run's reproduce.json."""
+"""The results tables of docs/RESULTS.md are generated (`drake-osc reproduce
+--readme docs/RESULTS.md`), not typed: they match what the command writes
+from the committed sample of the full run's reproduce.json."""
 
 import json
 import os
@@ -11,20 +11,23 @@ from drake_osc.experiments import reproduce
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")
-README = os.path.join(ROOT, "README.md")
+RESULTS = os.path.join(ROOT, "docs", "RESULTS.md")
 
 
-def test_readmes_results_tables_match_the_committed_sample():
+def test_the_results_tables_match_the_committed_sample():
     with open(SAMPLE, encoding="utf-8") as f:
         sample = json.load(f)
-    with open(README, encoding="utf-8") as f:
+    with open(RESULTS, encoding="utf-8") as f:
         text = f.read()
     block = text.split(reproduce.README_BEGIN, 1)[1].split(reproduce.README_END, 1)[0]
-    expected = "\n".join(reproduce.readme_results(sample, "out/reproduce"))
+    # The links go from docs/ to the repository's out/reproduce.
+    expected = "\n".join(reproduce.readme_results(
+        sample, "out/reproduce", links_to="../out/reproduce"))
     assert block.strip("\n") == expected, (
-        "README's results differ from tests/data/reproduce_sample.json: run "
-        "drake-osc reproduce --report-only --out out/reproduce --readme README.md "
-        "and copy out/reproduce/reproduce.json to the sample")
+        "docs/RESULTS.md's results differ from tests/data/reproduce_sample.json: "
+        "run drake-osc reproduce --report-only --out out/reproduce --readme "
+        "docs/RESULTS.md in the repository's root and copy "
+        "out/reproduce/reproduce.json to the sample")
 
 
 def test_write_readme_results_replaces_only_the_marked_block(tmp_path,

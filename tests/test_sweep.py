@@ -243,8 +243,8 @@ def test_reproduce_seeds_must_be_positive():
     assert result.stderr.strip() == "drake-osc: error: --seeds 0: must be >= 1"
 
 
-def test_readmes_scaling_block_is_the_stored_document():
-    """README's Scaling block is readme_lines of the stored measurement
+def test_the_scaling_block_is_the_stored_document():
+    """docs/RESULTS.md's Scaling block is readme_lines of the stored measurement
     (tests/data/sweep_scaling.json), not typed; its projection is the
     stated arithmetic."""
     import importlib.util
@@ -259,7 +259,7 @@ def test_readmes_scaling_block_is_the_stored_document():
     with open(os.path.join(root, "tests", "data", "sweep_scaling.json"),
               encoding="utf-8") as f:
         data = json.load(f)
-    with open(os.path.join(root, "README.md"), encoding="utf-8") as f:
+    with open(os.path.join(root, "docs", "RESULTS.md"), encoding="utf-8") as f:
         _, block, _ = marked_block(f.read(), module.README_BEGIN,
                                    module.README_END)
     assert block.strip("\n").splitlines() == module.readme_lines(data)

@@ -307,8 +307,8 @@ def test_scenario_builds_the_compensation_in_front_of_switch_and_controller():
 # contact, tip friction 0.2) the tool bounces on the flat surface as well
 # (contact_convergence, contact_compliance): over this window the flat task
 # (this scenario at 0°) holds −6.4 N, 10° −5.3 N and 20° −5.4 N for the
-# −10 N set-point (examples/tilted_surface.py; README, "A task on a tilted
-# surface"). What the task frame must deliver is that the tilt costs the
+# −10 N set-point (examples/tilted_surface.py; docs/RESULTS.md, "The task on a
+# tilted surface"). What the task frame must deliver is that the tilt costs the
 # force loop nothing beyond the flat task's own: the 10° mean within
 # TILT_COST_TOLERANCE_N of the 0° one, both within
 # NORMAL_FORCE_TOLERANCE_N of the set-point. With the task in W's frame
@@ -336,8 +336,8 @@ def test_force_holds_its_set_point_along_the_normal_of_a_10_degree_surface():
     print(f"10° surface, {TILTED_DURATION_S} s: {wall:.1f} s wall; {figures}")
 
 
-def test_readmes_tilted_surface_block_is_the_stored_study():
-    """README's table and sentence are readme_lines of the stored study
+def test_the_tilted_surface_block_is_the_stored_study():
+    """docs/RESULTS.md's table and sentence are readme_lines of the stored study
     (tests/data/tilted_surface_study.json), not typed."""
     import json
 
@@ -350,7 +350,7 @@ def test_readmes_tilted_surface_block_is_the_stored_study():
     assert {(r["task"], r["tilt_deg"]) for r in data["rows"]} == {
         (task, tilt) for task, _, _ in example.STUDY_TASKS
         for tilt in example.STUDY_TILTS_DEG}
-    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+    with open(os.path.join(ROOT, "docs", "RESULTS.md"), encoding="utf-8") as f:
         _, block, _ = marked_block(f.read(), example.README_BEGIN,
                                    example.README_END)
     assert block.strip("\n").splitlines() == example.readme_lines(data)

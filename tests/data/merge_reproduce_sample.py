@@ -1,4 +1,4 @@
-"""Adds an experiment's newer results to README's sample of reproduce.json.
+"""Adds an experiment's newer results to the results' sample of reproduce.json.
 
     drake-osc reproduce --quick --only velocity_estimators --no-plots \
         --out /tmp/ve_reproduce
@@ -10,15 +10,15 @@ and only its seed statistics are put on the sample's claims of the same
 experiment and id (reproduce.merge_seed_statistics).
 
 tests/data/reproduce_sample.json is a copy of the last full run's
-out/reproduce/reproduce.json (README, "Results"). An experiment added since
+out/reproduce/reproduce.json (docs/RESULTS.md). An experiment added since
 (velocity_estimators, issue 15) is merged into it from another reproduce
 run's reproduce.json (reproduce.merge_into_summary: it replaces or appends
 that run's experiments and records its command, mode, date and commit under
-"merged", which README's generated block states); then README's results
+"merged", which the generated block states); then docs/RESULTS.md's results
 block is rewritten from the merged sample (reproduce.write_readme_results,
 links to out/reproduce as the full run's), so that
 tests/test_readme_results.py holds. A full `drake-osc reproduce --out
-out/reproduce --readme README.md` replaces all of it.
+out/reproduce --readme docs/RESULTS.md` replaces all of it.
 """
 
 import argparse
@@ -29,14 +29,17 @@ from drake_osc.experiments import reproduce
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")
-README = os.path.join(ROOT, "README.md")
+RESULTS = os.path.join(ROOT, "docs", "RESULTS.md")
+# The full run's --out, as a link from docs/ ("../out/reproduce").
+LINKS_TO = os.path.relpath(os.path.join(ROOT, "out", "reproduce"),
+                           os.path.dirname(RESULTS)).replace(os.sep, "/")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("other", help="the reproduce.json to merge in")
     parser.add_argument("--why", required=True,
-                        help="why these results are merged, for README")
+                        help="why these results are merged, for docs/RESULTS.md")
     parser.add_argument("--only", action="append", metavar="NAME",
                         help="merge only this experiment of `other` "
                              "(repeatable; default: every one, e.g. not an "
@@ -61,9 +64,10 @@ def main():
     with open(SAMPLE, "w", encoding="utf-8") as f:
         json.dump(merged, f, indent=2, default=str)
         f.write("\n")
-    reproduce.write_readme_results(README, merged, "out/reproduce")
+    reproduce.write_readme_results(RESULTS, merged, "out/reproduce",
+                                   links_to=LINKS_TO)
     print(SAMPLE)
-    print(README)
+    print(RESULTS)
 
 
 if __name__ == "__main__":
