@@ -89,8 +89,7 @@ def test_force_motion_controller_is_a_registered_kind():
 
 
 def _params(**overrides):
-    values = {"k_s": K_S, "k_nd": K_ND, "k_i": K_I,
-              "force_k_p": [0.05] * 3 + [0] * 3, "force_k_i": [2.0] * 3 + [0] * 3}
+    values = ForceMotionController(k_s=K_S, k_nd=K_ND, k_i=K_I).law_values()
     values.update(overrides)
     return ForceMotionParameters.make(**values)
 

@@ -901,12 +901,14 @@ def test_the_loop_takes_the_motion_axes_from_the_selection():
     """with_controller_motion_axes: sigma = 1 axes of a force/motion
     controller; unchanged for "full" or a controller without a selection;
     a disagreeing value is an error naming the field."""
+    from drake_osc.loops.force_motion import ForceMotionController
     from drake_osc.systems.force_motion import ForceMotionParameters
 
     class WithSelection:
         def parameters(self):
-            return ForceMotionParameters.make(k_s=[1.0] * 6, k_nd=[1.0] * 6,
-                                              sigma_F=(1.0, 1.0, 0.1))
+            return ForceMotionParameters.make(**{
+                **ForceMotionController().law_values(), "k_s": [1.0] * 6,
+                "k_nd": [1.0] * 6, "sigma_F": (1.0, 1.0, 0.1)})
 
     motion = FrictionAdaptationConfig(error_subspace="motion")
     assert with_controller_motion_axes(

@@ -180,14 +180,15 @@ def start_pose():
 def _law_parameters(params):
     optional = ({"damping_law": params.damping_law} if "damping_law" in {
         f.name for f in dc.fields(FM.ForceMotionParameters)} else {})
-    return FM.ForceMotionParameters.make(**optional,
-        k_s=params.k_s, k_nd=params.k_nd, k_i=params.k_i,
-        sigma_F=params.sigma_F, sigma_M=params.sigma_M,
-        desired_force_W=[0.0, 0.0, 0.0], force_k_p=params.force_k_p,
-        force_k_i=params.force_k_i, force_integral_limit_Ns=1e9,
-        damping_gain_per_s=params.damping_gain_per_s,
-        sensor_feedforward=_option(params.sensor_feedforward_sign),
-        observer_force="total")
+    return FM.ForceMotionParameters.make(**{
+        **ForceMotionController().law_values(), **optional,
+        "k_s": params.k_s, "k_nd": params.k_nd, "k_i": params.k_i,
+        "sigma_F": params.sigma_F, "sigma_M": params.sigma_M,
+        "desired_force_W": [0.0, 0.0, 0.0], "force_k_p": params.force_k_p,
+        "force_k_i": params.force_k_i, "force_integral_limit_Ns": 1e9,
+        "damping_gain_per_s": params.damping_gain_per_s,
+        "sensor_feedforward": _option(params.sensor_feedforward_sign),
+        "observer_force": "total"})
 
 
 def _damping_laws():

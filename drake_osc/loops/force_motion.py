@@ -211,11 +211,17 @@ class ForceMotionController:
     def law_parameters(self, R_WP=None):
         """The ForceMotionParameters of this configuration, its desired force
         R_WP desired_force_N (R_WP: the task frame's rotation, 3x3; None: W)."""
+        return ForceMotionParameters.make(**self.law_values(R_WP),
+                                          owner="controller")
+
+    def law_values(self, R_WP=None):
+        """The arguments of ForceMotionParameters.make for this configuration
+        (a dict; the desired force R_WP desired_force_N in W)."""
         desired_force = validation.real_vector(
             "controller.desired_force_N", self.desired_force_N, 3, units="N")
         if R_WP is not None:
             desired_force = np.asarray(R_WP, dtype=float) @ desired_force
-        return ForceMotionParameters.make(
+        return dict(
             k_s=self.k_s, k_nd=self.k_nd, k_i=self.k_i, sigma_F=self.sigma_F,
             sigma_M=self.sigma_M, desired_force_W=desired_force,
             force_k_p=self.force_k_p, force_k_i=self.force_k_i,
@@ -226,7 +232,7 @@ class ForceMotionController:
             approach_max_travel_m=self.approach_max_travel_m,
             gravity_compensation=self.gravity_compensation,
             sensor_feedforward=self.sensor_feedforward,
-            observer_force=self.observer_force, owner="controller")
+            observer_force=self.observer_force)
 
 
 def add_force_motion_controller(builder, parts, config: ForceMotionController):

@@ -123,16 +123,15 @@ class ForceMotionParameters:
     observer_force: str = "total"
 
     @classmethod
-    def make(cls, *, k_s, k_nd, k_i=None, sigma_F=(1.0, 1.0, 0.1),
-             sigma_M=(1.0, 1.0, 1.0), desired_force_W=(0.0, 0.0, -10.0),
-             force_k_p=None, force_k_i=None, force_integral_limit_Ns=2.0,
-             damping_gain_per_s=100.0, approach_speed_m_per_s=0.01,
-             approach_acceleration_m_per_s2=2.0,
-             approach_max_travel_m=0.05, gravity_compensation="full",
-             sensor_feedforward="cancel_contact", observer_force="total",
-             owner="ParallelForceMotionController"):
+    def make(cls, *, k_s, k_nd, k_i, sigma_F, sigma_M, desired_force_W,
+             force_k_p, force_k_i, force_integral_limit_Ns, damping_gain_per_s,
+             approach_speed_m_per_s, approach_acceleration_m_per_s2,
+             approach_max_travel_m, gravity_compensation, sensor_feedforward,
+             observer_force, owner="ParallelForceMotionController"):
         """Validated parameters; ValueError naming the field ("{owner}.{name}")
-        otherwise."""
+        otherwise. No defaults here: the one place they are given is the
+        YAML-facing config (loops.force_motion.ForceMotionController, whose
+        law_values() are these arguments)."""
         def gains(name, value):
             return validation.task_gains(f"{owner}.{name}", value)
 
@@ -140,19 +139,17 @@ class ForceMotionParameters:
             return validation.finite_real(f"{owner}.{name}", value, at_least=0.0)
 
         sigma_F, sigma_M = check_sigmas(sigma_F, sigma_M, prefix=owner)
-        zeros = np.zeros(6)
         return cls(
             k_s=gains("k_s", k_s), k_nd=gains("k_nd", k_nd),
-            k_i=gains("k_i", zeros if k_i is None else k_i),
+            k_i=gains("k_i", k_i),
             sigma_F=sigma_F, sigma_M=sigma_M,
             desired_force_W=validation.real_vector(
                 f"{owner}.desired_force_N", desired_force_W, 3, units="N"),
             force_k_p=validation.real_vector(
-                f"{owner}.force_k_p", zeros if force_k_p is None else force_k_p,
-                6, at_least=0.0, units="1/kg"),
+                f"{owner}.force_k_p", force_k_p, 6, at_least=0.0, units="1/kg"),
             force_k_i=validation.real_vector(
-                f"{owner}.force_k_i", zeros if force_k_i is None else force_k_i,
-                6, at_least=0.0, units="1/(kg s)"),
+                f"{owner}.force_k_i", force_k_i, 6, at_least=0.0,
+                units="1/(kg s)"),
             force_integral_limit_Ns=nonnegative("force_integral_limit_Ns",
                                                 force_integral_limit_Ns),
             damping_gain_per_s=nonnegative("damping_gain_per_s",
