@@ -51,6 +51,7 @@ wrist observer mode is held only by that friction.
 """
 
 import argparse
+import dataclasses
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -87,6 +88,7 @@ FORCE_START_N, FORCE_END_N = 5.0, 15.0
 FRICTION_COMPENSATION = FrictionAdaptationConfig(
     law="desired", sign_velocity="desired", sign_standstill_rad_s=0.02,
     sign_ramp_rad_s=0.05, K_ad=[500.0], decay=1.0)
+CHEAT_TRUE_FRICTION = "cheat_true_friction"
 
 
 def surface_normal(tilt_deg):
@@ -106,7 +108,10 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     axes [1/s] (None: the thesis' (8.45)); force_range_N: the pressing
     force's ramp, (start, end) [N], each > 0; friction_compensation: the
     ch. 9 friction adaptation of ch9_adaptive_desired_sign
-    (FRICTION_COMPENSATION) feeding f̂ to the observer and the controller."""
+    (FRICTION_COMPENSATION) feeding f̂ to the observer and the controller
+    (True), or CHEAT_TRUE_FRICTION: the same compensation with θ̂ fixed at
+    the truth arm's friction parameters (a diagnostic only a simulation
+    can run: what perfect parameters would buy)."""
     force_start, force_end = validation.real_vector(
         "force_range_N", force_range_N, 2, above=0.0, units="N")
     station_config = StationConfig(plant_time_step_s=CONTACT_PLANT_TIME_STEP_S)
@@ -167,10 +172,15 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     builder.Connect(switch.get_output_port_blend(),
                     controller.get_input_port_blend())
     if friction_compensation:
+        compensation = FRICTION_COMPENSATION
+        if friction_compensation == CHEAT_TRUE_FRICTION:
+            true = station.friction_parameters
+            compensation = dataclasses.replace(
+                compensation, enabled=False, theta_hat_initial=[
+                    *true.viscous, *true.coulomb, *true.static])
         attach_observer_friction_adapter(
             builder, front.setup, {**front.systems, "controller": controller,
-                                   "logged_outputs": {}},
-            FRICTION_COMPENSATION)
+                                   "logged_outputs": {}}, compensation)
 
     loggers = {
         "f_contact_W": LogVectorOutput(
@@ -238,6 +248,11 @@ STUDY_CONFIGURATIONS = {
     "wrist_gain_64": {"orientation_observer_gain": 64.0},
     "compensated_wrist_gain_64": {"orientation_observer_gain": 64.0,
                                   "friction_compensation": True},
+    # A diagnostic added after the judged rows, not judged: the same
+    # compensation with the true parameters, not adapted.
+    "true_friction_compensated_wrist_gain_64": {
+        "orientation_observer_gain": 64.0,
+        "friction_compensation": CHEAT_TRUE_FRICTION},
 }
 # The issue's contact targets: in contact >= 95 %, mean force within 1.5 N.
 HELD_OUT_OF_CONTACT = 0.05
@@ -312,15 +327,19 @@ def main(argv=None):
                         help="run the friction-compensation study "
                              "(STUDY_CONFIGURATIONS over STUDY_GAPS_MM) and "
                              "print its rows and finding")
+    parser.add_argument("--only", nargs="+", choices=list(STUDY_CONFIGURATIONS),
+                        help="--friction-study: only these configurations")
     args = parser.parse_args(argv)
     if args.friction_study:
-        rows = friction_study(duration=args.duration, tilt_deg=args.tilt_deg)
+        rows = friction_study(duration=args.duration, tilt_deg=args.tilt_deg,
+                              configurations=args.only)
         print("| configuration | " + " | ".join(STUDY_FIGURES) + " |")
         print("|---" * (len(STUDY_FIGURES) + 1) + "|")
         for name, row in rows.items():
             print(f"| {name} | " + " | ".join(f"{row[f]:.4g}"
                                                for f in STUDY_FIGURES) + " |")
-        print(friction_finding(rows))
+        if {"compensated_wrist_gain_64", "thesis_gains"} <= set(rows):
+            print(friction_finding(rows))
         return
     figures = run(tilt_deg=args.tilt_deg, gap_mm=args.gap_mm,
                   duration=args.duration,
