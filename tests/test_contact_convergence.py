@@ -521,7 +521,7 @@ def test_quick_run(tmp_path):
     assert summary["cause"].startswith("(Quick runs")
     assert C.verdict_sentence(summary) in summary["cause"]
     assert len(summary["claims"]) == 4
-    # README's section: a row per convergence pair, the sweep, the figures
+    # docs/RESULTS.md's section: a row per convergence pair, the sweep, the figures
     section = saved["readme"]
     rows = [line for line in section["lines"]
             if line.startswith("| ch8_oc_damping |")]

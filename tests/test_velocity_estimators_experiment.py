@@ -66,7 +66,7 @@ def test_quick_mode_reports_every_source(tmp_path):
     assert len(claims) == 2 * 2 * len(velocity_estimators.ALTERNATIVES)
     assert {c["verdict"] for c in claims} <= set(verdicts.LEVELS)
     assert all(set(c["per_case"]) == {"f0.5", "f0.5_payload"} for c in claims)
-    # README's section: a row per case and source, the figures, a paragraph
+    # docs/RESULTS.md's section: a row per case and source, the figures, a paragraph
     readme = summary["readme"]
     rows = [line for line in readme["lines"] if line.startswith("| f0.5")]
     assert len(rows) == 2 * len(velocity_estimators.SOURCES)

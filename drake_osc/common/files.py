@@ -11,7 +11,7 @@
                                     clear error, a dead one's claim is taken
                                     over; release() when done
     replace_marked_block(path, begin,   rewrites the lines between two marker
-                         end, lines)    lines of a text file (README's
+                         end, lines)    lines of a text file (docs/RESULTS.md's
                                         generated sections), atomically
 
 Both raise OutputError (a ValueError) with one line naming the path and why.
