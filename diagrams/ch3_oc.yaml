@@ -19,6 +19,9 @@ trajectory:
   frequency_hz: 0.1
   axes: xyz
 controller: !ObserverController
+  # The thesis' filtered velocity beside the observer (monitor_backward_difference,
+  # Figs. 3.5-3.8, 4.3-4.8): the backward difference through 100 Hz (3.64).
+  filter_cutoff_hz: 100.0
   velocity_source: observer
   k_nd: [220, 220, 220, 66, 66, 66]
   k: [200, 200, 200, 60, 60, 60]

@@ -20,6 +20,8 @@ trajectory:
   axes: xyz
 controller: !ObserverController
   velocity_source: backward_difference
+  # (3.64): the backward difference through a 2nd-order 100 Hz Butterworth.
+  filter_cutoff_hz: 100.0
   k_nd: [20, 20, 20, 12, 12, 12]
   k_s: [90, 90, 90, 30, 30, 30]
 metrics:

@@ -42,9 +42,15 @@ its runs (friction_finding); at 5cadc1e, `python examples/tilted_wipe.py
 --friction-study --duration 5` printed "Friction compensation
 (compensated_wrist_gain_64) does not hold the 5 -> 15 N ramp: off the
 surface 65.5 % of the ramp against thesis_gains's 67.0 % (less)" (the
-wrist gain alone: 64.5 %; over the last second all three held). Not
-verified: the likeliest reason is that the adaptation, from θ̂ = 0 with
-ch. 9's K_ad, has not converged within this 5 s task.
+wrist gain alone: 64.5 %; over the last second all three held). It is not
+the adaptation's convergence: the diagnostic row with θ̂ fixed at the truth
+arm's parameters (`--friction-study --only
+true_friction_compensated_wrist_gain_64`, at 5b66046) is off the surface
+60.0 % of the ramp (without joint friction: 2.3 %). Our best explanation,
+not measured further: the compensation's sign is the desired velocity's,
+zero in its standstill band, and along the normal the joints are nearly
+still, so the stiction there, which a 5 N set-point does not overcome, is
+left uncompensated.
 64 /s is above the limit `drake-osc stability ch8_oc_damping` prints; the
 truth arm without joint friction needs it, since at the thesis' 32 /s the
 wrist observer mode is held only by that friction.
@@ -59,7 +65,6 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from drake_osc.common import thesis, validation
-from drake_osc.loops.force_motion import ForceMotionController
 from drake_osc.loops.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,
                                        connect_task_space_controller,
@@ -73,7 +78,6 @@ from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
                                        make_station)
 from drake_osc.systems.force_motion import (ParallelForceMotionController,
                                             sensor_pose_in_tool_frame)
-from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
 from drake_osc.systems.impact import ImpactDampingSwitch
 
 TIME_STEP = 1e-3  # the controllers' period [s]
@@ -85,7 +89,7 @@ FORCE_START_N, FORCE_END_N = 5.0, 15.0
 # ch9_adaptive_desired_sign.yaml configures it (its header gives the evidence
 # for each choice): ch. 7's law, the sign at the desired velocity with a
 # standstill band and a ramp.
-FRICTION_COMPENSATION = FrictionAdaptationConfig(
+FRICTION_COMPENSATION = thesis.adaptation_config(
     law="desired", sign_velocity="desired", sign_standstill_rad_s=0.02,
     sign_ramp_rad_s=0.05, K_ad=[500.0], decay=1.0)
 CHEAT_TRUE_FRICTION = "cheat_true_friction"
@@ -140,7 +144,7 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     # No damping control on impact (ForceMotionController's default; its
     # docstring gives the evidence): the approach hands over to force/motion
     # control through the sigmoid.
-    config = ForceMotionController(
+    config = thesis.force_motion_controller(
         desired_force_N=(-force_start * n).tolist(), integrator="euler")
     config.validate()
     k = list(thesis.CH8_OC_K)

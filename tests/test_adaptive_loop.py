@@ -12,18 +12,20 @@ disabled the two are the same simulation (same gains (5.55) = (7.45)).
 Logging at 10 ms keeps the metrics cheap.
 """
 
+import dataclasses as dc
+
 import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_osc.common.thesis import FILTERED_K, FILTERED_K_AD, THESIS_K_AD
+from drake_osc.common.thesis import (FILTERED_K, FILTERED_K_AD, THESIS_K_AD,
+                                     thesis_adaptive_observer_controller,
+                                     thesis_filtered_adaptive_controller)
 from drake_osc.loops.adaptive import (
     AdaptiveObserverController,
     FilteredAdaptiveController,
     add_adaptive_observer_controller,
     add_filtered_adaptive_controller,
-    thesis_adaptive_observer_controller,
-    thesis_filtered_adaptive_controller,
 )
 from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
 from drake_osc.systems.friction_adapter import FrictionAdapter
@@ -84,24 +86,34 @@ def test_scenarios_hold_the_thesis_setups(name, law):
         FILTERED_K_AD if law == "filtered" else THESIS_K_AD[law]]
 
 
+def _adaptive(**fields):
+    return dc.replace(thesis_adaptive_observer_controller("observed"), **fields)
+
+
+def _filtered(**fields):
+    return dc.replace(thesis_filtered_adaptive_controller(), **fields)
+
+
 @pytest.mark.parametrize("config,match", [
-    (AdaptiveObserverController(k_s=[1.0] * 5),
+    (AdaptiveObserverController(), r"controller\.k_nd is missing: 6 gains"),
+    (FilteredAdaptiveController(), r"controller\.k is missing"),
+    (_adaptive(friction=None), r"controller\.friction = None; allowed"),
+    (_adaptive(k_s=[1.0] * 5),
      r"controller\.k_s = \[1.0, 1.0, 1.0, 1.0, 1.0\] has 5 values: allowed 6"),
-    (AdaptiveObserverController(integrator="rk5"),
+    (_adaptive(integrator="rk5"),
      r"controller\.integrator = 'rk5': allowed 'rk4', 'euler'"),
-    (AdaptiveObserverController(friction=thesis_filtered_adaptive_controller()
-                                .friction),
+    (_adaptive(friction=thesis_filtered_adaptive_controller().friction),
      r"controller.friction.law = 'filtered' is not allowed in "
      r"!AdaptiveObserverController"),
-    (FilteredAdaptiveController(friction=thesis_adaptive_observer_controller(
+    (_filtered(friction=thesis_adaptive_observer_controller(
         "observed").friction), r"controller.friction.law = 'observed'"),
-    (FilteredAdaptiveController(k=0.0),
+    (_filtered(k=0.0),
      r"controller\.k = 0.0: allowed one finite number > 0"),
-    (FilteredAdaptiveController(K_f=[30.0] * 6),
+    (_filtered(K_f=[30.0] * 6),
      r"controller.friction.K_f = .* differs from controller.K_f"),
-    (FilteredAdaptiveController(K_f=[30.0] * 5),
+    (_filtered(K_f=[30.0] * 5),
      r"controller\.K_f = \[30.0(, 30.0){4}\] has 5 values: allowed 6"),
-    (FilteredAdaptiveController(filter_cutoff_hz=600.0),
+    (_filtered(filter_cutoff_hz=600.0),
      r"controller\.filter_cutoff_hz = 600.0: allowed one finite number > 0 "
      r"and < 500"),
 ])
@@ -111,7 +123,7 @@ def test_bad_configs_name_the_field(config, match):
 
 
 def test_friction_errors_carry_the_yaml_path():
-    config = AdaptiveObserverController()
+    config = thesis_adaptive_observer_controller("observed")
     config.friction.K_ad = [1.0, 2.0]
     with pytest.raises(ValueError, match=r"^controller.friction: "
                                          r"FrictionAdaptationConfig\.K_ad = "
@@ -125,7 +137,7 @@ def test_yaml_is_strict_and_overrides_reach_the_adapter():
                         data="friction: {K_adapt: [1]}")
     config = yaml_load_typed(schema=AdaptiveObserverController,
                              data="friction: {law: desired, K_ad: [100]}")
-    assert config.friction.law == "desired" and config.k_s[0] == 97.0
+    assert config.friction.law == "desired" and config.k_s is None  # no default
     scenario = load_scenario("ch7_adaptive", ["controller.friction.K_ad=[500]"])
     assert scenario.controller.friction.K_ad == [500.0]
     with pytest.raises(ScenarioError, match="differs from controller.K_f"):

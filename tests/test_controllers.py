@@ -17,12 +17,12 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem, PortDataType
 from pydrake.systems.primitives import (ConstantValueSource,
                                         ConstantVectorSource, LogVectorOutput)
 
+from drake_osc.common.thesis import observer_controller
 from drake_osc.common.thesis import BD_K_S, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
                                                    ObserverBasedController,
                                                    observer_based_control_law)
-from drake_osc.loops.observer_based import (ObserverController,
-                                            add_observer_controller)
+from drake_osc.loops.observer_based import add_observer_controller
 from drake_osc.loops.wiring import LoopParts
 from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, butterworth2_coefficients
 from drake_osc.math.opspace import OperationalSpaceModel
@@ -312,11 +312,11 @@ def test_backward_difference_x_tilde_is_zero_so_k_i_has_no_effect(model,
 # --- observer_loop --------------------------------------------------------------
 
 def test_observer_controller_config_validation():
-    ObserverController().validate()
+    observer_controller().validate()
     with pytest.raises(ValueError, match="initial_q_hat_offset_rad"):
-        ObserverController(initial_q_hat_offset_rad=[0.0] * 5).validate()
+        observer_controller(initial_q_hat_offset_rad=[0.0] * 5).validate()
     with pytest.raises(ValueError, match="k_s"):
-        ObserverController(k_s=[1.0] * 7).validate()
+        observer_controller(k_s=[1.0] * 7).validate()
 
 
 class _CountingModel(OperationalSpaceModel):
@@ -408,7 +408,7 @@ def _delay(t, estimate, truth, t0):
 
 
 def test_add_observer_controller_names_and_logs():
-    config = ObserverController(k_nd=TEST_K_ND)
+    config = observer_controller(k_nd=TEST_K_ND)
     builder, parts = _loop_parts(config, duration=1.0)
     systems = add_observer_controller(builder, parts, config)
     for name in ("opspace", "task_reference", "observer", "controller"):
@@ -424,7 +424,7 @@ def test_add_observer_controller_names_and_logs():
     assert set(systems["logged_outputs"]["controller"]) == {
         "F_command", "tracking_error"}
 
-    bd_config = ObserverController(velocity_source="backward_difference")
+    bd_config = observer_controller(velocity_source="backward_difference")
     builder, parts = _loop_parts(bd_config, duration=1.0)
     systems = add_observer_controller(builder, parts, bd_config)
     assert "backward_difference" in systems and "observer" not in systems
@@ -479,7 +479,7 @@ POSE_OFFSET = np.array([0.5e-3, -0.5e-3, 0.5e-3, 0.5e-3, -0.5e-3, 0.5e-3])
 def oc_run():
     """Ch. 3 loop, exact model: x_d(0) 0.5 mm / 0.5 mrad away from the start,
     2 s of the circle (3.51), with a BackwardDifferenceVelocity beside it."""
-    config = ObserverController(k_nd=TEST_K_ND)
+    config = observer_controller(k_nd=TEST_K_ND)
     logs, _, _ = _run_loop(config, duration=2.0, pose_offset=POSE_OFFSET,
                            with_bd=True)
     assert not logs["diverged"]
@@ -489,7 +489,7 @@ def oc_run():
 @pytest.fixture(scope="module")
 def oc_offset_run():
     """Ch. 3 loop, exact model, q̂(0) 2 mrad off on each joint, 1.5 s."""
-    config = ObserverController(k_nd=TEST_K_ND,
+    config = observer_controller(k_nd=TEST_K_ND,
                                 initial_q_hat_offset_rad=Q_HAT_OFFSET)
     logs, _, _ = _run_loop(config, duration=1.5)
     assert not logs["diverged"]
@@ -499,7 +499,7 @@ def oc_offset_run():
 @pytest.fixture(scope="module")
 def roc_run():
     """Ch. 4 loop (k_i of (4.34)), exact model, q̂(0) 2 mrad off, 2 s."""
-    config = ObserverController(k_nd=TEST_K_ND, k_i=ROC_K_I,
+    config = observer_controller(k_nd=TEST_K_ND, k_i=ROC_K_I,
                                 initial_q_hat_offset_rad=Q_HAT_OFFSET)
     logs, _, _ = _run_loop(config, duration=2.0)
     assert not logs["diverged"]
@@ -610,13 +610,13 @@ def test_thesis_gains_are_stable_with_one_period_command_delay():
     state = OperationalSpaceModel(plant, handles.tool_tip_frame).evaluate(Q0)
     g = (OC_K_S[3] + OC_K_ND[3]) / np.min(np.linalg.eigvalsh(state.Lambda[3:, 3:]))
     assert g * T == pytest.approx(1.0, abs=0.1)
-    logs, _, _ = _run_loop(ObserverController(), duration=0.4)  # (3.62)
+    logs, _, _ = _run_loop(observer_controller(), duration=0.4)  # (3.62)
     assert not logs["diverged"]
     assert np.max(np.abs(logs["controller.tracking_error"][3:])) < 1e-5
 
 
 def test_backward_difference_loop_tracks():
-    config = ObserverController(velocity_source="backward_difference",
+    config = observer_controller(velocity_source="backward_difference",
                                 k_s=BD_K_S, k_nd=TEST_BD_K_ND)
     logs, _, _ = _run_loop(config, duration=1.0)
     assert not logs["diverged"]

@@ -17,6 +17,7 @@ from pydrake.common.yaml import yaml_load_file
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from drake_osc.common.thesis import force_motion_controller
 from drake_osc.common.thesis import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
                                      CH8_OC_K_ND, CH8_OC_K_S)
 from drake_osc.loops import runner
@@ -89,7 +90,7 @@ def test_force_motion_controller_is_a_registered_kind():
 
 
 def _params(**overrides):
-    values = ForceMotionController(k_s=K_S, k_nd=K_ND, k_i=K_I).law_values()
+    values = force_motion_controller(k_s=K_S, k_nd=K_ND, k_i=K_I).law_values()
     values.update(overrides)
     return ForceMotionParameters.make(**values)
 
@@ -519,11 +520,11 @@ def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
     ("velocity_source", "encoder"), ("gravity_compensation", "none"),
     ("force_integral_limit_Ns", -1.0)])
 def test_config_errors_name_the_field(field, value):
-    ForceMotionController().validate()
-    config = ForceMotionController(**{field: value})
+    force_motion_controller().validate()
+    config = force_motion_controller(**{field: value})
     with pytest.raises(ValueError, match=rf"controller\.{field}"):
         config.validate()
-    config = ForceMotionController()
+    config = force_motion_controller()
     config.impact.settle_time_s = -1.0
     with pytest.raises(ValueError, match=r"controller\.impact\.settle_time_s"):
         config.validate()
@@ -584,7 +585,7 @@ def _contact_scenario(duration, **controller):
                         .translation()[2] - GAP)
     surface.friction_coefficient = 0.0
     scenario.trajectory = Circle(axes="xy", frequency_hz=0.2)
-    scenario.controller = ForceMotionController(**controller)
+    scenario.controller = force_motion_controller(**controller)
     scenario.metrics.error_window_s = [duration / 2, -1.0]
     return scenario
 

@@ -98,7 +98,8 @@ def test_thesis_preset_is_table_5_2():
     np.testing.assert_array_equal(p.coulomb, [4.9, 4.8, 3.0, 1.0, 0.6, 1.2])
     np.testing.assert_array_equal(p.static, [4.1, 4.3, 0.6, 1.5, 0.4, 1.0])
     assert p.decay == 1.0 == thesis.THESIS_DECAY
-    assert FrictionParameters() == p  # the dataclass defaults are the thesis'
+    with pytest.raises(ValueError, match=r"\.viscous is missing"):
+        FrictionParameters().validate()  # a robot's friction is data
     p.validate()
 
 
@@ -156,7 +157,9 @@ def test_yaml_is_strict():
     params = yaml_load_typed(schema=FrictionParameters,
                              data="viscous: [1, 2, 3, 4, 5, 6]\ndecay: 2.0\n")
     assert params.viscous == [1, 2, 3, 4, 5, 6] and params.decay == 2.0
-    assert params.coulomb == THESIS.coulomb
+    assert params.coulomb is None  # not given: missing, not a silent default
+    with pytest.raises(ValueError, match=r"\.coulomb is missing"):
+        params.validate()
     with pytest.raises(RuntimeError, match="viscos"):
         yaml_load_typed(schema=FrictionParameters, data="viscos: [1, 2, 3, 4, 5, 6]\n")
 

@@ -15,7 +15,9 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_osc.common.thesis import (ADAPTIVE_K, ADAPTIVE_K_I, ADAPTIVE_K_ND,
                                      ADAPTIVE_K_S, FILTERED_K_AD, THESIS_K_AD,
-                                     THESIS_K_F)
+                                     THESIS_K_F, adaptation_config,
+                                     force_motion_controller,
+                                     thesis_adaptation_config)
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.math.friction import friction_regressor
 from drake_osc.systems.friction_adapter import (
@@ -30,7 +32,6 @@ from drake_osc.systems.friction_adapter import (
     mixed_friction_regressor,
     observed_adaptation_step,
     operational_friction,
-    thesis_adaptation_config,
 )
 from drake_osc.systems.velocity_estimators import VelocityObserver
 from drake_osc.math.opspace import pose_error
@@ -426,7 +427,7 @@ def test_freeze_stops_the_standstill_drift_of_remark_13():
 ])
 def test_bad_config_names_the_field(changes, match):
     match = r"FrictionAdaptationConfig\." + match
-    config = FrictionAdaptationConfig(**changes)
+    config = adaptation_config(**changes)
     with pytest.raises(ValueError, match=match):
         config.validate()
     with pytest.raises(ValueError, match=match):
@@ -449,7 +450,7 @@ freeze_speed_rad_s: 0.002
     filtered = thesis_adaptation_config("filtered")
     assert filtered.K_ad == [FILTERED_K_AD]
     assert filtered.K_f == [32.0, 37.0, 43.0, 53.0, 77.0, 50.0]      # (6.19)
-    negative_start = FrictionAdaptationConfig(
+    negative_start = adaptation_config(
         nonnegative=False, theta_hat_initial=[-1.0] * 18)
     negative_start.validate()
     with pytest.raises(ValueError, match="law = 'x'"):
@@ -460,7 +461,7 @@ def test_laws_that_need_the_reference_read_it_on_their_inputs(model):
     """The laws "desired" and "filtered" take the task reference on inputs
     (no trajectory argument): left unconnected, the update says which."""
     for law, missing in (("desired", "xdot_d"), ("filtered", "X_WEd")):
-        adapter = FrictionAdapter(FrictionAdaptationConfig(law=law),
+        adapter = FrictionAdapter(adaptation_config(law=law),
                                   time_step=DT)
         context = _adapter_context(adapter, model.evaluate(Q), t=1.0,
                                    reference=None)
@@ -468,7 +469,7 @@ def test_laws_that_need_the_reference_read_it_on_their_inputs(model):
             adapter.EvalUniquePeriodicDiscreteUpdate(context)
     with pytest.raises(ValueError, match=r"FrictionAdapter\.time_step = 0: "
                                          r"allowed one finite number > 0"):
-        FrictionAdapter(FrictionAdaptationConfig(), time_step=0)
+        FrictionAdapter(adaptation_config(), time_step=0)
     with pytest.raises(ValueError, match="FrictionAdaptationConfig"):
         FrictionAdapter("observed", time_step=DT)
 
@@ -491,7 +492,7 @@ EXPECTED_INPUTS = {
 
 @pytest.mark.parametrize("law", LAWS)
 def test_ports_per_law(law):
-    adapter = FrictionAdapter(FrictionAdaptationConfig(law=law), time_step=DT)
+    adapter = FrictionAdapter(adaptation_config(law=law), time_step=DT)
     assert _names(adapter, "input") == EXPECTED_INPUTS[law]
     assert _names(adapter, "output") == ["theta_hat", "tau_f_hat", "f_hat"]
     sizes = {"theta_hat": 18, "tau_f_hat": 6, "f_hat": 6}
@@ -560,7 +561,7 @@ def _updated_theta(adapter, context):
 
 
 def test_system_observed_update_and_outputs(model):
-    config = FrictionAdaptationConfig(K_ad=K_AD.tolist(), nonnegative=False,
+    config = adaptation_config(K_ad=K_AD.tolist(), nonnegative=False,
                                       freeze_speed_rad_s=0.0)
     adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
@@ -591,7 +592,7 @@ def test_system_observed_update_and_outputs(model):
 
 
 def test_system_desired_update_and_outputs(model, trajectory):
-    config = FrictionAdaptationConfig(law="desired", K_ad=K_AD.tolist(),
+    config = adaptation_config(law="desired", K_ad=K_AD.tolist(),
                                       nonnegative=False, freeze_speed_rad_s=0.0)
     adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
@@ -622,7 +623,7 @@ def test_system_sign_at_the_desired_velocity(model, trajectory, band, ramp):
     sign columns at qd_d = J^-1 xd_d (0 within the band, ramped above it),
     in the update (the previous tick's qd_d) and in tau_f_hat (this
     tick's); the viscous column and D_q stay (5.53)'s."""
-    config = FrictionAdaptationConfig(
+    config = adaptation_config(
         K_ad=K_AD.tolist(), nonnegative=False, freeze_speed_rad_s=0.0,
         sign_velocity="desired", sign_standstill_rad_s=band,
         sign_ramp_rad_s=ramp)
@@ -662,7 +663,7 @@ def test_system_sign_at_the_desired_velocity(model, trajectory, band, ramp):
 
 
 def test_system_filtered_update(model, trajectory):
-    config = FrictionAdaptationConfig(law="filtered", K_ad=K_AD.tolist(),
+    config = adaptation_config(law="filtered", K_ad=K_AD.tolist(),
                                       nonnegative=False, freeze_speed_rad_s=0.0)
     adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
@@ -684,7 +685,7 @@ def test_system_filtered_update(model, trajectory):
 
 @pytest.mark.parametrize("law", LAWS)
 def test_disabled_keeps_theta_hat(model, trajectory, law):
-    config = FrictionAdaptationConfig(law=law, enabled=False)
+    config = adaptation_config(law=law, enabled=False)
     adapter = FrictionAdapter(config, time_step=DT)
     state = model.evaluate(Q)
     context = _adapter_context(adapter, state, t=2.0,
@@ -701,7 +702,7 @@ def test_disabled_keeps_theta_hat(model, trajectory, law):
 
 
 def test_opspace_must_match_q_measured(model):
-    adapter = FrictionAdapter(FrictionAdaptationConfig(), time_step=DT)
+    adapter = FrictionAdapter(adaptation_config(), time_step=DT)
     context = _adapter_context(adapter, model.evaluate(Q))
     adapter.get_input_port_q_measured().FixValue(context, Q + 1e-3)
     with pytest.raises(ValueError, match="OperationalSpaceState of the "
@@ -739,7 +740,7 @@ class SyntheticMotion(LeafSystem):
 
 
 def test_simulated_run_is_the_replayed_law(model):
-    config = FrictionAdaptationConfig(theta_hat_initial=[1.0] * 18)
+    config = adaptation_config(theta_hat_initial=[1.0] * 18)
     builder = DiagramBuilder()
     motion = builder.AddSystem(SyntheticMotion())
     opspace = builder.AddSystem(OperationalSpaceDynamics(model))
@@ -866,7 +867,7 @@ def test_observed_step_with_the_motion_subspace_error(model):
         THETA_HAT, Q, Q_PREVIOUS, QDOT_HAT_PREVIOUS, K_ad=K_AD, decay=DECAY,
         time_step=DT, freeze_speed=0.0, nonnegative=False,
         error_projection=P), expected, rtol=1e-13)
-    config = FrictionAdaptationConfig(
+    config = adaptation_config(
         K_ad=K_AD.tolist(), nonnegative=False, freeze_speed_rad_s=0.0,
         error_subspace="motion", motion_axes_T=FORCE_ON_Z)
     adapter = FrictionAdapter(config, time_step=DT)
@@ -894,27 +895,26 @@ def test_observed_step_with_the_motion_subspace_error(model):
 ])
 def test_bad_motion_subspace_config_names_the_field(changes, match):
     with pytest.raises(ValueError, match=match):
-        FrictionAdaptationConfig(**changes).validate()
+        adaptation_config(**changes).validate()
 
 
 def test_the_loop_takes_the_motion_axes_from_the_selection():
     """with_controller_motion_axes: sigma = 1 axes of a force/motion
     controller; unchanged for "full" or a controller without a selection;
     a disagreeing value is an error naming the field."""
-    from drake_osc.loops.force_motion import ForceMotionController
     from drake_osc.systems.force_motion import ForceMotionParameters
 
     class WithSelection:
         def parameters(self):
             return ForceMotionParameters.make(**{
-                **ForceMotionController().law_values(), "k_s": [1.0] * 6,
+                **force_motion_controller().law_values(), "k_s": [1.0] * 6,
                 "k_nd": [1.0] * 6, "sigma_F": (1.0, 1.0, 0.1)})
 
-    motion = FrictionAdaptationConfig(error_subspace="motion")
+    motion = adaptation_config(error_subspace="motion")
     assert with_controller_motion_axes(
         motion, WithSelection()).motion_axes_T == FORCE_ON_Z
     assert with_controller_motion_axes(
-        FrictionAdaptationConfig(), WithSelection()).motion_axes_T == [1.0] * 6
+        adaptation_config(), WithSelection()).motion_axes_T == [1.0] * 6
     assert with_controller_motion_axes(motion, object()) is motion
     agreeing = dataclasses.replace(motion, motion_axes_T=FORCE_ON_Z)
     assert with_controller_motion_axes(
@@ -929,7 +929,7 @@ def test_adapt_gate_holds_theta_hat(model):
     """adapt_input=True declares the optional `adapt` input: 0 holds
     theta_hat (the previous sample still advances), 1 or unconnected adapts;
     without it the ports are those of the law."""
-    config = FrictionAdaptationConfig(K_ad=K_AD.tolist(), nonnegative=False,
+    config = adaptation_config(K_ad=K_AD.tolist(), nonnegative=False,
                                       freeze_speed_rad_s=0.0)
     assert FrictionAdapter(config, time_step=DT).get_input_port_adapt() is None
     adapter = FrictionAdapter(config, time_step=DT, adapt_input=True)

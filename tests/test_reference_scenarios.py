@@ -23,6 +23,14 @@ trajectory: !Waypoints
   offsets_m: [[0, 0, 0], [0.01, 0, 0]]
 controller: !ForceMotionController
   integrator: euler
+  # The thesis' (8.45) and Sec. 8.4's selection: a library config takes them
+  # explicitly.
+  k_nd: [120, 120, 120, 35, 35, 35]
+  k_s: [97, 97, 97, 30, 30, 30]
+  k: [108, 108, 108, 32, 32, 32]
+  k_i: [2000, 2000, 2000, 3000, 3000, 3000]
+  sigma_F: [1.0, 1.0, 0.1]
+  sigma_M: [1.0, 1.0, 1.0]
   force_profile:
     times_s: [0.5, 1.0]
     values_N: [[0, 0, -5], [0, 0, -15]]

@@ -11,13 +11,13 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, PortDataType
 from pydrake.systems.primitives import LogVectorOutput
 
+from drake_osc.common.thesis import adaptation_config
 from drake_osc.common.thesis import OC_K_ND, OC_K_S
 from drake_osc.math.trajectories import (Hold, HoldTrajectory,
                                          OperationalReference, Waypoints,
                                          WaypointsTrajectory)
 from drake_osc.station.builder import DEFAULT_INITIAL_Q
-from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
-                                                FrictionAdapter)
+from drake_osc.systems.friction_adapter import FrictionAdapter
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.systems.reference_source import (REFERENCE_PORTS,
                                                 TaskReferenceSource,
@@ -197,7 +197,7 @@ def test_connect_reference_connects_the_ports_the_system_has(trajectory, law,
     source = builder.AddSystem(TaskReferenceSource(trajectory))
     controller = builder.AddSystem(_controller())
     adapter = builder.AddSystem(FrictionAdapter(
-        FrictionAdaptationConfig(law=law), time_step=T))
+        adaptation_config(law=law), time_step=T))
     connect_reference(builder, source, controller)
     connect_reference(builder, source, adapter)
     for system in (controller, adapter):
@@ -256,13 +256,13 @@ def test_fix_reference_inputs_is_the_connected_source(model, trajectory):
 
 def test_fix_reference_inputs_fixes_only_the_ports_the_system_has(trajectory):
     reference = trajectory.pose_and_derivatives(1.0)
-    adapter = FrictionAdapter(FrictionAdaptationConfig(law="desired"),
+    adapter = FrictionAdapter(adaptation_config(law="desired"),
                               time_step=T)
     context = adapter.CreateDefaultContext()
     fix_reference_inputs(adapter, context, reference)  # no X_WEd, xddot_d here
     np.testing.assert_array_equal(
         adapter.get_input_port_xdot_d().Eval(context), reference.xdot_d)
-    observed = FrictionAdapter(FrictionAdaptationConfig(), time_step=T)
+    observed = FrictionAdapter(adaptation_config(), time_step=T)
     fix_reference_inputs(observed, observed.CreateDefaultContext(), reference)
     controller = _controller()
     context = controller.CreateDefaultContext()

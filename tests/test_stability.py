@@ -11,10 +11,10 @@ import re
 import numpy as np
 import pytest
 
+from drake_osc.common.thesis import force_motion_controller
 from drake_osc import cli
 from drake_osc.analysis import force_loop as FL
 from drake_osc.loops import runner
-from drake_osc.loops.force_motion import ForceMotionController
 from drake_osc.loops.scenario import load_scenario
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.trajectories import OperationalReference
@@ -40,7 +40,7 @@ def corrected_overrides():
     """--set items that make a scenario run the corrected controller, where
     the tree's defaults are not already it (cancelling feed-forward, total
     observer force, lagged contact)."""
-    if ForceMotionController().sensor_feedforward == "cancel_contact":
+    if force_motion_controller().sensor_feedforward == "cancel_contact":
         return []
     return [f"controller.sensor_feedforward={_option(-1.0)}",
             "controller.observer_force=total",
@@ -181,7 +181,7 @@ def _law_parameters(params):
     optional = ({"damping_law": params.damping_law} if "damping_law" in {
         f.name for f in dc.fields(FM.ForceMotionParameters)} else {})
     return FM.ForceMotionParameters.make(**{
-        **ForceMotionController().law_values(), **optional,
+        **force_motion_controller().law_values(), **optional,
         "k_s": params.k_s, "k_nd": params.k_nd, "k_i": params.k_i,
         "sigma_F": params.sigma_F, "sigma_M": params.sigma_M,
         "desired_force_W": [0.0, 0.0, 0.0], "force_k_p": params.force_k_p,

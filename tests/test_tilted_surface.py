@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_osc.loops.force_motion import ForceMotionController, desired_force_W
+from drake_osc.common.thesis import force_motion_controller
+from drake_osc.loops.force_motion import desired_force_W
 from drake_osc.loops.scenario import build_closed_loop, load_scenario
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.tool_weight import (ToolWeight, nominal_tool_weight,
@@ -243,7 +244,7 @@ def test_identity_task_frame_leaves_the_trajectory_unwrapped():
 
 def test_desired_force_and_profile_are_read_in_the_task_frame():
     R_WP = _rpy([20.0, 0.0, 0.0])
-    config = ForceMotionController()
+    config = force_motion_controller()
     np.testing.assert_allclose(config.law_parameters(R_WP).desired_force_W,
                                R_WP @ [0.0, 0.0, -10.0], rtol=0, atol=1e-15)
     np.testing.assert_array_equal(config.law_parameters().desired_force_W,

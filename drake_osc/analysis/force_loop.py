@@ -1219,7 +1219,11 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         sensor_damping_N_s_per_m=sensor.axial_damping_N_s_per_m,
         contact_stiffness_N_per_m=k_c, contact_damping_N_s_per_m=c_c,
         friction_W=friction, k_s=controller.k_s, k_nd=controller.k_nd,
-        k_i=controller.k_i, k=controller.k, sigma_F=controller.sigma_F,
+        k_i=controller.k_i,
+        # k, the observer's gain: unused (and not given) with the backward
+        # difference.
+        k=controller.k if controller.k is not None else np.zeros(6),
+        sigma_F=controller.sigma_F,
         sigma_M=controller.sigma_M, force_k_p=controller.force_k_p,
         force_k_i=controller.force_k_i,
         damping_gain_per_s=controller.damping_gain_per_s,
@@ -1230,7 +1234,9 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         observer_force=observer_force_name(controller.observer_force),
         damping_law=getattr(controller, "damping_law", "literal"),
         observer_integrator=controller.integrator,
-        filter_cutoff_hz=controller.filter_cutoff_hz, arm_axes=arm_axes,
+        **({} if controller.filter_cutoff_hz is None
+           else {"filter_cutoff_hz": controller.filter_cutoff_hz}),
+        arm_axes=arm_axes,
         plant_discretization=plant_discretization,
         encoder_noise_cov=J @ np.diag(variance) @ J.T,
         encoder_count_z_m=float(np.sqrt(np.sum(

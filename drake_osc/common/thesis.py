@@ -143,3 +143,109 @@ TRACKING_TABLES = {
     "4.1": {"ROC": "ch4_roc", "BD": "ch4_bd"},
     "4.2": {"ROC": "ch4_roc_payload", "BD": "ch4_bd_payload"},
 }
+
+
+# ---------------------------------------------------------------------------
+# Presets: the thesis' settings as library configurations (the library's
+# classes take their gains explicitly). Each call returns new objects.
+# ---------------------------------------------------------------------------
+
+def oc_gains():
+    """An ObserverController's fields for the ch. 3-4 observer-controller:
+    (3.62) and the 100 Hz filter of the backward-difference twin."""
+    return dict(k_nd=list(OC_K_ND), k_s=list(OC_K_S), k=list(OC_K),
+                filter_cutoff_hz=BD_CUTOFF_HZ)
+
+
+def bd_gains():
+    """An ObserverController's fields for the ch. 3-4 backward-difference
+    controller: (3.63) and the 100 Hz Butterworth (3.64)."""
+    return dict(velocity_source="backward_difference", k_nd=list(BD_K_ND),
+                k_s=list(BD_K_S), filter_cutoff_hz=BD_CUTOFF_HZ)
+
+
+def ch8_gains():
+    """A ForceMotionController's fields for the ch. 8 task with the observer:
+    gains (8.45), f_d and Σ_F, Σ_M of Sec. 8.4, and the 100 Hz filter."""
+    return dict(k_nd=list(CH8_OC_K_ND), k_s=list(CH8_OC_K_S), k=list(CH8_OC_K),
+                k_i=list(CH8_OC_K_I), filter_cutoff_hz=BD_CUTOFF_HZ,
+                desired_force_N=list(CH8_DESIRED_FORCE_N),
+                sigma_F=list(CH8_SIGMA_F), sigma_M=list(CH8_SIGMA_M))
+
+
+def adaptive_gains():
+    """An AdaptiveObserverController's gains (5.55) = (7.45)."""
+    return dict(k_nd=list(ADAPTIVE_K_ND), k_s=list(ADAPTIVE_K_S),
+                k=list(ADAPTIVE_K), k_i=list(ADAPTIVE_K_I))
+
+
+def thesis_adaptation_config(law):
+    """The FrictionAdaptationConfig of the thesis' `law`: K_ad = 500 (Sec.
+    5.5) / 100 (Sec. 7.5), tau_dec = 1, theta_hat(0) = 0; "filtered": K_f of
+    (6.19) and the ASSUMED K_ad = FILTERED_K_AD (ch. 6 states none). Freeze
+    and clipping at their defaults (the thesis uses neither in its
+    experiments)."""
+    from drake_osc.systems.friction_adapter import (LAWS,
+                                                    FrictionAdaptationConfig)
+
+    if law not in LAWS:
+        raise ValueError(f"law = {law!r} is not allowed; use one of "
+                         f"{', '.join(repr(x) for x in LAWS)}")
+    if law == "filtered":
+        return FrictionAdaptationConfig(law=law, K_ad=[FILTERED_K_AD],
+                                        K_f=list(THESIS_K_F))
+    return FrictionAdaptationConfig(law=law, K_ad=[THESIS_K_AD[law]])
+
+
+def thesis_adaptive_observer_controller(law, *, enabled=True):
+    """The thesis' ch. 5 (law "observed") or ch. 7 (law "desired") controller:
+    gains (5.55) = (7.45), thesis_adaptation_config(law); enabled=False for the
+    no-compensation twin."""
+    from drake_osc.loops.adaptive import AdaptiveObserverController
+
+    friction = thesis_adaptation_config(law)
+    friction.enabled = enabled
+    config = AdaptiveObserverController(**adaptive_gains(), friction=friction)
+    config.validate()
+    return config
+
+
+def thesis_filtered_adaptive_controller(*, enabled=True):
+    """The thesis' ch. 6 controller (Sec. 6.4: k = 50, K_f (6.19), 100 Hz,
+    K_ad = FILTERED_K_AD assumed); enabled=False for the no-compensation twin."""
+    from drake_osc.loops.adaptive import FilteredAdaptiveController
+
+    friction = thesis_adaptation_config("filtered")
+    friction.enabled = enabled
+    config = FilteredAdaptiveController(
+        k=FILTERED_K, K_f=list(THESIS_K_F), filter_cutoff_hz=FILTERED_CUTOFF_HZ,
+        friction=friction)
+    config.validate()
+    return config
+
+
+def observer_controller(**fields):
+    """An ObserverController with the ch. 3 gains (oc_gains) and `fields`
+    over them (e.g. **bd_gains() for the backward-difference controller)."""
+    from drake_osc.loops.observer_based import ObserverController
+
+    return ObserverController(**{**oc_gains(), **fields})
+
+
+def force_motion_controller(**fields):
+    """A ForceMotionController with the ch. 8 task's settings (ch8_gains) and
+    `fields` over them."""
+    from drake_osc.loops.force_motion import ForceMotionController
+
+    return ForceMotionController(**{**ch8_gains(), **fields})
+
+
+def adaptation_config(law="observed", **fields):
+    """thesis_adaptation_config(law) with `fields` over it (an unknown law is
+    kept, for validate() to refuse by name)."""
+    import dataclasses
+
+    from drake_osc.systems.friction_adapter import LAWS
+
+    base = thesis_adaptation_config(law if law in LAWS else "observed")
+    return dataclasses.replace(base, law=law, **fields)

@@ -127,6 +127,11 @@ def time_step(field, value):
 
 def task_gains(field, value, *, positive=False):
     """6 diagonal task-space gains [x y z φx φy φz], each finite and >= 0
-    (> 0 with `positive`) [1/s]."""
+    (> 0 with `positive`) [1/s]; a missing (None) value is an error that
+    says so (a library class takes its gains explicitly)."""
+    if value is None:
+        raise ValueError(f"{field} is missing: 6 gains [1/s], [x y z φx φy "
+                         "φz] (the thesis' are presets in "
+                         "drake_osc.common.thesis)")
     return real_vector(field, value, 6, at_least=None if positive else 0.0,
                        above=0.0 if positive else None, units="1/s")

@@ -70,8 +70,8 @@ from drake_osc.loops.front_end import (VELOCITY_SOURCES, add_opspace,
                                        add_velocity_source,
                                        velocity_source_config)
 from drake_osc.math import signals as analysis
-from drake_osc.systems.friction_adapter import (FrictionAdapter,
-                                                thesis_adaptation_config)
+from drake_osc.common.thesis import thesis_adaptation_config
+from drake_osc.systems.friction_adapter import FrictionAdapter
 
 SCENARIO = "ch4_roc"
 NOISE_BAND_HZ = 20.0  # above the circle's harmonics: "ripple"
@@ -93,11 +93,15 @@ CH5_GAINS = ("k_nd", "k", "k_s", "k_i", "integrator", "estimation_error")
 
 def ch5_controller_override():
     """The --set of the closed-loop observer_ch5 run: the ch. 5 loop
-    (!AdaptiveObserverController, the thesis' law "observed" defaults) with
-    ch4_roc's own gains, read from the scenario (not typed here)."""
+    (!AdaptiveObserverController, the thesis' law "observed",
+    thesis_adaptation_config) with ch4_roc's own gains, read from the
+    scenario (not typed here)."""
     config = load_scenario(SCENARIO).controller
-    fields = ", ".join(f"{name}: {getattr(config, name)!r}".replace("'", "")
-                       for name in CH5_GAINS)
+    friction = thesis_adaptation_config("observed")
+    fields = ", ".join(
+        [f"{name}: {getattr(config, name)!r}".replace("'", "")
+         for name in CH5_GAINS]
+        + [f"friction: {{law: {friction.law}, K_ad: {friction.K_ad!r}}}"])
     return f"controller=!AdaptiveObserverController {{{fields}}}"
 
 

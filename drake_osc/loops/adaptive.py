@@ -26,8 +26,9 @@ at θ̂(0) = 0, so f̂ = 0 (Table 5.3, Sec. 6.4.1, Table 7.3).
 """
 
 import dataclasses as dc
+import typing
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
 from drake_osc.loops.front_end import check_filter_cutoff
 from drake_osc.loops.observer_based import (ObserverController,
                                             add_observer_controller)
@@ -37,8 +38,7 @@ from drake_osc.loops.wiring import (add_friction_adapter,
                                     check_friction_config)
 from drake_osc.systems.filtered_controller import (
     FilteredVelocityAdaptiveController)
-from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
-                                                thesis_adaptation_config)
+from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
 
 OBSERVER_LAWS = ("observed", "desired")
 
@@ -48,8 +48,9 @@ class AdaptiveObserverController:
     """The adaptive observer-controller of ch. 5 ((5.1)-(5.2), (5.21)-(5.24),
     (5.53)) and ch. 7 ((7.1)-(7.2), (7.13)-(7.16), (7.43)): the robust
     observer-controller of ch. 4 with the friction estimate f̂ in the observer
-    and in w_e. Diagonal gains as 6-vectors [x y z φx φy φz] in 1/s; defaults
-    (5.55) = (7.45).
+    and in w_e. Diagonal gains as 6-vectors [x y z φx φy φz] in 1/s, no
+    defaults: the thesis' (5.55) = (7.45) and friction settings are presets
+    (common.thesis.thesis_adaptive_observer_controller).
 
     k_nd, k_s: controller gains (5.21)-(5.24); k: observer gain (5.1);
     k_i: the robust terms +k_i x̃ (5.2) and −k_i x̃ (5.21).
@@ -57,27 +58,26 @@ class AdaptiveObserverController:
       ObserverController (the observer is the ch. 4 one). integrator defaults
       to "euler": ch. 5 builds on ch. 4, whose experiments used Euler
       (Remark 10); ch. 5 and 7 do not say.
-    friction: the FrictionAdapter's configuration; law "observed" (ch. 5,
-      K_ad = 500) or "desired" (ch. 7, K_ad = 100); enabled: false is the
-      "without friction compensation" twin (same wiring, f̂ = 0).
+    friction (required): the FrictionAdapter's configuration; law "observed"
+      (ch. 5, K_ad = 500) or "desired" (ch. 7, K_ad = 100); enabled: false is
+      the "without friction compensation" twin (same wiring, f̂ = 0).
     """
-    k_nd: list[float] = dc.field(
-        default_factory=lambda: list(thesis.ADAPTIVE_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K))
-    k_i: list[float] = dc.field(default_factory=lambda: list(thesis.ADAPTIVE_K_I))
+    k_nd: typing.Optional[list[float]] = None
+    k_s: typing.Optional[list[float]] = None
+    k: typing.Optional[list[float]] = None
+    k_i: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
     integrator: str = "euler"
     estimation_error: str = "linearized"
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
-    friction: FrictionAdaptationConfig = dc.field(
-        default_factory=lambda: thesis_adaptation_config("observed"))
+    friction: typing.Optional[FrictionAdaptationConfig] = None
 
     def observer_controller(self) -> ObserverController:
         """The ch. 4 loop this loop extends (velocity source "observer")."""
         return ObserverController(
-            velocity_source="observer", k_nd=list(self.k_nd), k_s=list(self.k_s),
-            k=list(self.k), k_i=list(self.k_i), integrator=self.integrator,
+            velocity_source="observer", k_nd=_copied(self.k_nd),
+            k_s=_copied(self.k_s), k=_copied(self.k), k_i=list(self.k_i),
+            integrator=self.integrator,
             estimation_error=self.estimation_error,
             initial_q_hat_offset_rad=list(self.initial_q_hat_offset_rad))
 
@@ -87,15 +87,8 @@ class AdaptiveObserverController:
         check_friction_config(self.friction, OBSERVER_LAWS, "AdaptiveObserverController")
 
 
-def thesis_adaptive_observer_controller(law, *, enabled=True):
-    """The thesis' ch. 5 (law "observed") or ch. 7 (law "desired") controller:
-    gains (5.55) = (7.45), thesis_adaptation_config(law); enabled=False for the
-    no-compensation twin."""
-    friction = thesis_adaptation_config(law)
-    friction.enabled = enabled
-    config = AdaptiveObserverController(friction=friction)
-    config.validate()
-    return config
+def _copied(values):
+    return None if values is None else list(values)
 
 
 @dc.dataclass
@@ -103,25 +96,31 @@ class FilteredAdaptiveController:
     """The adaptive controller with filtered velocity of ch. 6: (6.3)-(6.9),
     with θ̂ by (6.5). Defaults: Sec. 6.4.
 
-    k: the scalar gain of kΛr in (6.9) [1/s], > 0 (50).
+    Every field is required (the thesis' Sec. 6.4 settings are a preset,
+    common.thesis.thesis_filtered_adaptive_controller):
+    k: the scalar gain of kΛr in (6.9) [1/s], > 0 (the thesis: 50).
     K_f: the diagonal of K_f in (6.4), (6.9) [1/s], 6 values > 0 (6.19).
     filter_cutoff_hz: the backward difference's 2nd-order Butterworth low-pass
       (3.64) [Hz], in (0, 500) (100: the thesis' ch. 3-4 value, ASSUMED for
       ch. 6, which does not state it).
     friction: the FrictionAdapter's configuration, law "filtered"; its K_f
       must equal K_f (r of (6.4) is shared by (6.5) and (6.9)). K_ad is not
-      given in ch. 6: the default thesis.FILTERED_K_AD = 100 is an assumption.
-      enabled: false is the "without friction compensation" twin (f̂_f = 0,
-      Sec. 6.4.1).
+      given in ch. 6: the preset's common.thesis.FILTERED_K_AD = 100 is an
+      assumption. enabled: false is the "without friction compensation" twin
+      (f̂_f = 0, Sec. 6.4.1).
     """
-    k: float = thesis.FILTERED_K
-    K_f: list[float] = dc.field(default_factory=lambda: list(thesis.THESIS_K_F))
-    filter_cutoff_hz: float = thesis.FILTERED_CUTOFF_HZ
-    friction: FrictionAdaptationConfig = dc.field(
-        default_factory=lambda: thesis_adaptation_config("filtered"))
+    k: typing.Optional[float] = None
+    K_f: typing.Optional[list[float]] = None
+    filter_cutoff_hz: typing.Optional[float] = None
+    friction: typing.Optional[FrictionAdaptationConfig] = None
 
     def validate(self):
         """Raises ValueError naming the field (controller.<field>)."""
+        for name in ("k", "K_f"):
+            if getattr(self, name) is None:
+                raise ValueError(f"controller.{name} is missing: "
+                                 + ("one gain > 0 [1/s]" if name == "k" else
+                                    "6 values > 0 [1/s]"))
         validation.finite_real("controller.k", self.k, above=0.0, units="1/s")
         values = validation.real_vector("controller.K_f", self.K_f, 6,
                                         above=0.0, units="1/s").tolist()
@@ -133,16 +132,6 @@ class FilteredAdaptiveController:
                 f"controller.K_f = {values}: they must be equal (r = ė + K_f e of "
                 "(6.4) is shared by the adaptation (6.5) and the law (6.9)); set "
                 "both")
-
-
-def thesis_filtered_adaptive_controller(*, enabled=True):
-    """The thesis' ch. 6 controller (Sec. 6.4: k = 50, K_f (6.19), 100 Hz,
-    K_ad = FILTERED_K_AD assumed); enabled=False for the no-compensation twin."""
-    friction = thesis_adaptation_config("filtered")
-    friction.enabled = enabled
-    config = FilteredAdaptiveController(friction=friction)
-    config.validate()
-    return config
 
 
 def add_adaptive_observer_controller(builder, parts,

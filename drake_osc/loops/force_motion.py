@@ -23,7 +23,7 @@ import typing
 import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
 from drake_osc.loops.front_end import (VelocitySourceTuning,
                                        check_filter_cutoff,
                                        check_observer_options,
@@ -87,11 +87,13 @@ class ForceMotionController:
     velocity_source: "observer" (8.10)–(8.11) or "backward_difference" (3.64) +
       a 2nd-order Butterworth at filter_cutoff_hz (the thesis' filtered-velocity
       controller; its x̃ ≡ 0, so k_i has no effect there).
-    k_nd, k_s, k, k_i: (8.45) by default [1/s]; (8.52) for the BD controller.
+    k_nd, k_s, k, k_i [1/s]: no defaults but k_i (zeros): the thesis' (8.45),
+      and (8.52) for the BD controller, are presets (common.thesis); k is
+      needed with the observer only.
     integrator, estimation_error: the observer's, as in ObserverController.
     velocity_source_tuning: the "kalman"/"levant"/"model_kalman" sources'
       tuning rule (front_end.VelocitySourceTuning), as in ObserverController.
-    desired_force_N: f_d in the scenario's task frame P (task_frame; W by
+    desired_force_N (required without a force_profile): f_d in the scenario's task frame P (task_frame; W by
       default) [N], the force the tool exerts on the surface (pressing down,
       or into a surface whose outward normal is P's z: z < 0); the desired
       moment is zero. The controller gets f_d_W = R_WP f_d. A constant: the
@@ -148,20 +150,19 @@ class ForceMotionController:
       1e-9 of tests/test_results_unchanged.py.
     """
     velocity_source: str = "observer"
-    k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K))
-    k_i: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_OC_K_I))
+    k_nd: typing.Optional[list[float]] = None
+    k_s: typing.Optional[list[float]] = None
+    k: typing.Optional[list[float]] = None
+    k_i: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
     integrator: str = "rk4"
     estimation_error: str = "linearized"
-    filter_cutoff_hz: float = thesis.BD_CUTOFF_HZ
+    filter_cutoff_hz: typing.Optional[float] = None
     velocity_source_tuning: VelocitySourceTuning = dc.field(
         default_factory=VelocitySourceTuning)
-    desired_force_N: list[float] = dc.field(
-        default_factory=lambda: list(thesis.CH8_DESIRED_FORCE_N))
+    desired_force_N: typing.Optional[list[float]] = None
     force_profile: typing.Optional[ForceProfile] = None
-    sigma_F: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_SIGMA_F))
-    sigma_M: list[float] = dc.field(default_factory=lambda: list(thesis.CH8_SIGMA_M))
+    sigma_F: typing.Optional[list[float]] = None
+    sigma_M: typing.Optional[list[float]] = None
     force_k_p: list[float] = dc.field(
         default_factory=lambda: [0.05, 0.05, 0.05, 0.0, 0.0, 0.0])
     force_k_i: list[float] = dc.field(
@@ -182,18 +183,17 @@ class ForceMotionController:
     def validate(self):
         """Raises ValueError naming the field (controller.<field>); the law's
         constants are checked where they are used, by law_parameters()."""
+        for name, needs in (("desired_force_N", "3 values [N], the force the "
+                             "tool exerts, in the task frame P (or a "
+                             "force_profile)"),
+                            ("sigma_F", "3 values in [0, 1] (1: motion control)"),
+                            ("sigma_M", "3 values in [0, 1] (1: motion control)")):
+            if getattr(self, name) is None and not (
+                    name == "desired_force_N" and self.force_profile):
+                raise ValueError(f"controller.{name} is missing: {needs}")
         self.law_parameters()
-        check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
                           velocity_source_kinds())
-        self.velocity_source_tuning.validate()
-        check_filter_cutoff(self.filter_cutoff_hz)
-        validation.boolean("controller.damping_enabled", self.damping_enabled)
-        if self.force_profile is not None:
-            self.force_profile.validate("controller.force_profile")
-        self.impact.validate(prefix="controller.impact")
-        if self.tool_weight_compensation is not None:
-            self.tool_weight_compensation.validate()
         if self.friction is not None:
             if self.velocity_source != "observer":
                 raise ValueError(
@@ -202,6 +202,25 @@ class ForceMotionController:
                     f"{self.velocity_source!r}")
             check_friction_config(self.friction, ("observed", "desired"),
                                   "ForceMotionController")
+        check_observer_options(
+            self, needs_k=self.velocity_source == "observer")
+        self.velocity_source_tuning.validate()
+        if (self.velocity_source == "backward_difference"
+                or self.filter_cutoff_hz is not None):
+            check_filter_cutoff(self.filter_cutoff_hz)
+        validation.boolean("controller.damping_enabled", self.damping_enabled)
+        if self.force_profile is not None:
+            self.force_profile.validate("controller.force_profile")
+        self.impact.validate(prefix="controller.impact")
+        if self.tool_weight_compensation is not None:
+            self.tool_weight_compensation.validate()
+
+    def desired_force(self):
+        """desired_force_N, or the force profile's first value when only the
+        profile is given (in P, [N])."""
+        if self.desired_force_N is None and self.force_profile is not None:
+            return list(self.force_profile.values_N[0])
+        return self.desired_force_N
 
     def desired_force_W(self, times, R_WP=None):
         """f_d [N] in W at `times` (3 x N): the force profile, or the constant
@@ -218,7 +237,7 @@ class ForceMotionController:
         """The arguments of ForceMotionParameters.make for this configuration
         (a dict; the desired force R_WP desired_force_N in W)."""
         desired_force = validation.real_vector(
-            "controller.desired_force_N", self.desired_force_N, 3, units="N")
+            "controller.desired_force_N", self.desired_force(), 3, units="N")
         if R_WP is not None:
             desired_force = np.asarray(R_WP, dtype=float) @ desired_force
         return dict(

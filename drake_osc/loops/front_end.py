@@ -51,6 +51,9 @@ from drake_osc.math.trajectories import (Circle, TaskFrame,
                                          is_trajectory_config,
                                          make_task_trajectory, make_trajectory)
 from drake_osc.station.builder import make_control_plant
+# The PUMA's published (identified, not the truth arm's) Coulomb levels: the
+# "model_kalman" source's scale of the unmodelled acceleration.
+from drake_osc.station.puma560 import IDENTIFIED_COULOMB
 from drake_osc.station.sensors import counts_per_radian, quantize
 from drake_osc.systems.joint_velocity_source import (ACCELERATION_SCALE_RAD_S2,
                                                      ACCELERATION_TIME_S)
@@ -100,12 +103,14 @@ class VelocitySourceTuning:
                                at_most=10.0, units="s")
 
 
-def check_observer_options(config, prefix="controller"):
+def check_observer_options(config, prefix="controller", *, needs_k=True):
     """Validates the observer fields of `config` (a VelocitySourceConfig or a
-    loop config with the same names): k, k_i, integrator, estimation_error
+    loop config with the same names): k (when needs_k: the velocity source
+    is the observer; else only if given), k_i, integrator, estimation_error
     and, if present, initial_q_hat_offset_rad."""
-    for name in ("k", "k_i"):
-        validation.task_gains(f"{prefix}.{name}", getattr(config, name))
+    if needs_k or config.k is not None:
+        validation.task_gains(f"{prefix}.k", config.k)
+    validation.task_gains(f"{prefix}.k_i", config.k_i)
     validation.choice(f"{prefix}.integrator", config.integrator, INTEGRATORS)
     validation.choice(f"{prefix}.estimation_error", config.estimation_error,
                       ESTIMATION_ERRORS)
@@ -117,7 +122,11 @@ def check_observer_options(config, prefix="controller"):
 
 def check_filter_cutoff(value, field="controller.filter_cutoff_hz"):
     """The backward difference's low-pass cutoff: (0, 500) Hz, below Nyquist
-    at the 1 kHz control rate."""
+    at the 1 kHz control rate; a missing (None) value says so."""
+    if value is None:
+        raise ValueError(f"{field} is missing: the backward difference's "
+                         "low-pass cutoff in (0, 500) Hz (the thesis': "
+                         "drake_osc.common.thesis.BD_CUTOFF_HZ, 100)")
     validation.finite_real(field, value, above=0.0, below=500.0, units="Hz")
 
 
@@ -150,17 +159,8 @@ class VelocitySourceConfig:
         """Raises ValueError naming the field, its value and what is allowed."""
         validation.choice(f"{prefix}.kind", self.kind, velocity_source_kinds())
         if self.kind == "observer":
-            if self.k is None:
-                raise ValueError(
-                    f"{prefix}.k is missing: the observer needs its gain, 6 "
-                    "values [1/s] (e.g. drake_osc.common.thesis.OC_K)")
             check_observer_options(self, prefix)
         if self.kind == "backward_difference":
-            if self.filter_cutoff_hz is None:
-                raise ValueError(
-                    f"{prefix}.filter_cutoff_hz is missing: the backward "
-                    "difference needs its low-pass cutoff in (0, 500) Hz "
-                    "(the thesis': drake_osc.common.thesis.BD_CUTOFF_HZ)")
             check_filter_cutoff(self.filter_cutoff_hz,
                                 f"{prefix}.filter_cutoff_hz")
         self.velocity_source_tuning.validate(f"{prefix}.velocity_source_tuning")
@@ -337,7 +337,8 @@ def _add_model_kalman(builder, setup, velocity, name):
     system = builder.AddNamedSystem(name, ModelBasedKalmanVelocity(
         time_step=setup.control_period(), **_encoder_noise(setup),
         unmodelled_acceleration=friction_acceleration_scale(
-            setup.model.evaluate(setup.q0_measured)),
+            setup.model.evaluate(setup.q0_measured),
+            coulomb=IDENTIFIED_COULOMB),
         acceleration_time=velocity.velocity_source_tuning.acceleration_time_s))
     return system, ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
 

@@ -8,8 +8,9 @@
 """
 
 import dataclasses as dc
+import typing
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
 from drake_osc.loops.front_end import (VelocitySourceTuning,
                                        add_velocity_source,
                                        check_filter_cutoff,
@@ -27,7 +28,9 @@ class ObserverController:
 
     velocity_source: "observer" (3.3)–(3.4)/(4.1)–(4.2) or "backward_difference"
       (3.64) + a 2nd-order Butterworth low-pass at filter_cutoff_hz.
-    k_nd, k_s: controller gains (3.8)–(3.11); k: observer gain (3.3);
+    k_nd, k_s: controller gains (3.8)–(3.11); k: observer gain (3.3), needed
+      with the observer only (no defaults: the thesis' (3.52)-(3.53) are
+      presets, common.thesis.oc_gains);
     k_i: the robust terms +k_i x̃ in (4.2) and −k_i x̃ in (4.4) (zeros: ch. 3).
     integrator: "rk4" (Remark 8) or "euler" over each 1 ms tick.
     estimation_error: "linearized" x̃ = J(q)(q − q̂) (3.49), the thesis' choice,
@@ -42,13 +45,13 @@ class ObserverController:
       "model_kalman" sources (front_end.VelocitySourceTuning).
     """
     velocity_source: str = "observer"
-    k_nd: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_ND))
-    k_s: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K_S))
-    k: list[float] = dc.field(default_factory=lambda: list(thesis.OC_K))
+    k_nd: typing.Optional[list[float]] = None
+    k_s: typing.Optional[list[float]] = None
+    k: typing.Optional[list[float]] = None
     k_i: list[float] = dc.field(default_factory=lambda: [0.0] * 6)
     integrator: str = "rk4"
     estimation_error: str = "linearized"
-    filter_cutoff_hz: float = thesis.BD_CUTOFF_HZ
+    filter_cutoff_hz: typing.Optional[float] = None
     monitor_backward_difference: bool = False
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
@@ -58,11 +61,15 @@ class ObserverController:
     def validate(self):
         for name in ("k_nd", "k_s"):
             validation.task_gains(f"controller.{name}", getattr(self, name))
-        check_observer_options(self)
         validation.choice("controller.velocity_source", self.velocity_source,
                           velocity_source_kinds())
+        check_observer_options(
+            self, needs_k=self.velocity_source == "observer")
         self.velocity_source_tuning.validate()
-        check_filter_cutoff(self.filter_cutoff_hz)
+        if (self.velocity_source == "backward_difference"
+                or self.monitor_backward_difference
+                or self.filter_cutoff_hz is not None):
+            check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.monitor_backward_difference",
                            self.monitor_backward_difference)
 

@@ -15,15 +15,15 @@ docs); the robot's named sets are drake_osc.station.joint_friction's presets.
 """
 
 import dataclasses
+import typing
 
 import numpy as np
 
 from drake_osc.common import validation
 
-from drake_osc.common import thesis
-
-# tau_dec [s^2/rad^2]: the thesis assumes it known (Sec. 5.2.2); see thesis.py.
-DEFAULT_DECAY = thesis.THESIS_DECAY
+# tau_dec [s^2/rad^2]: assumed known (the thesis, Sec. 5.2.2, uses 1 and
+# gives no identified value).
+DEFAULT_DECAY = 1.0
 
 
 def _sgn(x):
@@ -76,20 +76,20 @@ def friction_regressor(qdot, decay):
 class FrictionParameters:
     """The coefficients of (2.5), one entry per joint (joint 1 first).
 
-    The defaults are the thesis' identified values, Table 5.2, with the assumed
-    tau_dec = 1 s^2/rad^2 (the thesis does not give it).
+    No defaults for the coefficients (None until given; validate() names a
+    missing one): a robot's friction is data, e.g. the PUMA 560's as
+    identified in the thesis (station.joint_friction.friction_preset
+    "thesis", from station.puma560.IDENTIFIED_*). tau_dec defaults to the
+    assumed DEFAULT_DECAY.
     """
 
     # tau_vis: viscous coefficients [N m s/rad], >= 0.
-    viscous: list[float] = dataclasses.field(
-        default_factory=lambda: list(thesis.THESIS_VISCOUS))
+    viscous: typing.Optional[list[float]] = None
     # tau_cou: Coulomb levels [N m], >= 0.
-    coulomb: list[float] = dataclasses.field(
-        default_factory=lambda: list(thesis.THESIS_COULOMB))
+    coulomb: typing.Optional[list[float]] = None
     # tau_sti: static (Stribeck) excess over Coulomb [N m], >= 0; the breakaway
     # torque at rest is coulomb + static.
-    static: list[float] = dataclasses.field(
-        default_factory=lambda: list(thesis.THESIS_STATIC))
+    static: typing.Optional[list[float]] = None
     # tau_dec: Stribeck decay [s^2/rad^2], > 0, the same for every joint.
     decay: float = DEFAULT_DECAY
 
@@ -106,6 +106,9 @@ class FrictionParameters:
         `num_joints` entries in each list, finite and >= 0; decay finite and
         > 0."""
         for name, unit in self._UNITS.items():
+            if getattr(self, name) is None:
+                raise ValueError(f"{prefix}.{name} is missing: {num_joints} "
+                                 f"values >= 0 [{unit}], one per joint")
             validation.real_vector(f"{prefix}.{name}", getattr(self, name),
                                    num_joints, at_least=0.0, units=unit)
         validation.finite_real(f"{prefix}.decay", self.decay, above=0.0,

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
 from drake_osc.math.friction import (DEFAULT_DECAY, FrictionParameters,
                                      bristle_gains, elastoplastic_friction_step)
 from drake_osc.station import puma560 as P
@@ -37,8 +37,8 @@ def friction_preset(name: str) -> FrictionParameters:
     """
     if name == "thesis":
         return FrictionParameters(
-            viscous=list(thesis.THESIS_VISCOUS), coulomb=list(thesis.THESIS_COULOMB),
-            static=list(thesis.THESIS_STATIC), decay=DEFAULT_DECAY)
+            viscous=list(P.IDENTIFIED_VISCOUS), coulomb=list(P.IDENTIFIED_COULOMB),
+            static=list(P.IDENTIFIED_STATIC), decay=DEFAULT_DECAY)
     if name == "corke":
         gear = np.abs(P.GEAR_RATIO)
         coulomb_motor = 0.5 * (np.abs(P.MOTOR_COULOMB_POSITIVE)

@@ -87,3 +87,12 @@ QZ = np.zeros(6)
 QR = np.array([0.0, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0])
 QS = np.array([0.0, 0.0, -np.pi / 2, 0.0, 0.0, 0.0])
 QN = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
+
+
+# Joint friction of model (2.5) as Xia identified it on this arm (thesis,
+# Table 5.2), joint 1 first: tau_vis [N m s/rad], tau_cou [N m], tau_sti
+# (the static excess over Coulomb) [N m]. The Stribeck decay tau_dec is not
+# given there; math.friction.DEFAULT_DECAY (1 s^2/rad^2) is assumed.
+IDENTIFIED_VISCOUS = (5.8, 3.7, 6.0, 0.1, 1.9, 0.7)
+IDENTIFIED_COULOMB = (4.9, 4.8, 3.0, 1.0, 0.6, 1.2)
+IDENTIFIED_STATIC = (4.1, 4.3, 0.6, 1.5, 0.4, 1.0)

@@ -84,13 +84,14 @@ Choices where the thesis is silent or ambiguous
 
 import copy
 import dataclasses
+import typing
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
 from drake_osc.math.task_specification import motion_selection
@@ -341,28 +342,31 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
 
 @dataclasses.dataclass
 class FrictionAdaptationConfig:
-    """Parameters of FrictionAdapter. Defaults: the thesis' chapter 5 (5.53)."""
+    """Parameters of FrictionAdapter. No default for the gains (K_ad; K_f for
+    the law "filtered"): the thesis' are presets
+    (common.thesis.thesis_adaptation_config)."""
 
     law: str = "observed"
     """"observed" (5.53), "filtered" (6.5) or "desired" (7.43)."""
 
-    K_ad: list[float] = dataclasses.field(default_factory=lambda: [500.0])
+    K_ad: typing.Optional[list[float]] = None
     """Diagonal of the 3n x 3n adaptation gain: 1 value (all 18 parameters, the
     thesis' form), 3 (per block [viscous, Coulomb, static]) or 18, each >= 0
     (0 freezes that parameter; the thesis requires > 0). In every law
     theta' = -/+ K_ad W_j^T v with v a joint velocity error [rad/s] (qt, or
     J^-1 r), so K_ad is in (N m s/rad)/(rad^2/s^2) . 1/s for the viscous
     entries and (N m)/(rad/s) . 1/s for the others. Thesis: [500] (Sec. 5.5),
-    [100] (Sec. 7.5); ch. 6 gives none (thesis.FILTERED_K_AD = 100 is an
-    assumption)."""
+    [100] (Sec. 7.5); ch. 6 gives none (common.thesis.FILTERED_K_AD = 100
+    is an assumption)."""
 
     decay: float = DEFAULT_DECAY
     """tau_dec of (2.5) [s^2/rad^2], > 0, known (Sec. 5.2.2); 1 in Secs. 5.5,
     6.4.2, 7.5."""
 
-    K_f: list[float] = dataclasses.field(default_factory=lambda: list(thesis.THESIS_K_F))
-    """Law "filtered" only: K_f of (6.4) [1/s], 6 values > 0 [x y z phix phiy
-    phiz]; default (6.19). Must equal the ch. 6 controller's K_f (6.9)."""
+    K_f: typing.Optional[list[float]] = None
+    """Law "filtered" only (required there): K_f of (6.4) [1/s], 6 values > 0
+    [x y z phix phiy phiz]; the thesis' is (6.19). Must equal the ch. 6
+    controller's K_f (6.9)."""
 
     theta_hat_initial: list[float] = dataclasses.field(
         default_factory=lambda: [0.0] * NUM_PARAMETERS)
@@ -427,12 +431,19 @@ class FrictionAdaptationConfig:
         """Raises ValueError naming the field, the value and what is allowed."""
         owner = "FrictionAdaptationConfig"
         validation.choice(f"{owner}.law", self.law, LAWS)
+        if self.K_ad is None:
+            raise ValueError(f"{owner}.K_ad is missing: 1, 3 or 18 values >= 0 "
+                             "(the thesis': [500] in ch. 5, [100] in ch. 7)")
         validation.real_vector(f"{owner}.K_ad", self.K_ad, (1, 3, NUM_PARAMETERS),
                                at_least=0.0)
         validation.finite_real(f"{owner}.decay", self.decay, above=0.0,
                                units="s^2/rad^2")
-        validation.real_vector(f"{owner}.K_f", self.K_f, NUM_JOINTS, above=0.0,
-                               units="1/s")
+        if self.law == "filtered" and self.K_f is None:
+            raise ValueError(f"{owner}.K_f is missing: the law 'filtered' needs "
+                             "K_f of (6.4), 6 values > 0 [1/s]")
+        if self.K_f is not None:
+            validation.real_vector(f"{owner}.K_f", self.K_f, NUM_JOINTS,
+                                   above=0.0, units="1/s")
         for name in ("nonnegative", "enabled"):
             validation.boolean(f"{owner}.{name}", getattr(self, name))
         validation.real_vector(f"{owner}.theta_hat_initial",
@@ -460,19 +471,6 @@ class FrictionAdaptationConfig:
                              "with law 'filtered'; use 'full' (the projection "
                              "is of the observer's D_q, laws 'observed' and "
                              "'desired')")
-
-
-def thesis_adaptation_config(law):
-    """The thesis' settings of `law`: K_ad = 500 (Sec. 5.5) / 100 (Sec. 7.5),
-    tau_dec = 1, theta_hat(0) = 0; "filtered": K_f of (6.19) and the ASSUMED
-    K_ad = thesis.FILTERED_K_AD (ch. 6 states none). Freeze and clipping at their
-    defaults (the thesis uses neither in its experiments)."""
-    if law not in LAWS:
-        raise ValueError(f"law = {law!r} is not allowed; use one of "
-                         f"{', '.join(repr(x) for x in LAWS)}")
-    K_ad = (thesis.FILTERED_K_AD if law == "filtered"
-            else thesis.THESIS_K_AD[law])
-    return FrictionAdaptationConfig(law=law, K_ad=[K_ad])
 
 
 # ---------------------------------------------------------------------------
@@ -556,7 +554,8 @@ class FrictionAdapter(LeafSystem):
         self._law = law
         self._time_step = float(time_step)
         self._K_ad = adaptation_gain_vector(config.K_ad)
-        self._K_f = np.asarray(config.K_f, dtype=float)
+        self._K_f = (None if config.K_f is None
+                     else np.asarray(config.K_f, dtype=float))
         self._decay = float(config.decay)
         self._freeze = float(config.freeze_speed_rad_s)
         self._nonnegative = config.nonnegative

@@ -8,7 +8,6 @@ in ModelBasedKalmanVelocity. SI units.
 
 import numpy as np
 
-from drake_osc.common import thesis
 from drake_osc.systems.joint_velocity_source import (ACCELERATION_TIME_S,
                                                      JointVelocitySource)
 from drake_osc.systems.kalman_velocity import validated_noise_and_gains
@@ -36,9 +35,11 @@ def acceleration_spectral_density(unmodelled_acceleration, acceleration_time):
         * acceleration_time
 
 
-def friction_acceleration_scale(state, coulomb=thesis.THESIS_COULOMB):
+def friction_acceleration_scale(state, coulomb):
     """a_u,j = τ_C,j / A_jj(q) [rad/s²]: the joint acceleration of the
-    largest unmodelled torque, the Coulomb friction (Table 5.2)."""
+    largest unmodelled torque, the Coulomb friction `coulomb` [N m] (6; the
+    PUMA's identified Table 5.2 levels, station.puma560.IDENTIFIED_COULOMB,
+    in the front end's "model_kalman")."""
     return np.asarray(coulomb, dtype=float) / np.diag(state.A)
 
 
