@@ -3,12 +3,13 @@ Drake systems, on a simulated PUMA 560 with friction, encoders and an F/T sensor
 
 The subpackages and the command line:
 
-drake_osc.common       the thesis' numbers, input checks, strict YAML, package data
+drake_osc.common       input checks, strict YAML, atomic files, provenance, package data
 drake_osc.math         pure math, no systems: opspace quantities, friction, signals
 drake_osc.station      the simulated robot (PUMA 560), its sensors, the control plant
 drake_osc.systems      the controller side's LeafSystems: estimators and controllers
 drake_osc.loops        closed loops: scenarios, builders, runner, metrics, sweeps
-drake_osc.experiments  the thesis' experiments, one module each, and `reproduce`
+drake_osc.thesis       the reproduction of the thesis on top of the library: its
+                       numbers and presets, its experiments, `reproduce`
 drake_osc.analysis     linear models of the loops: the ch. 8 force loop's stability
 drake_osc.viz          pictures: run plots, the Meshcat replay, the diagram graph
 drake_osc.cli          the `drake-osc` command

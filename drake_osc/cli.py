@@ -46,7 +46,7 @@ import shlex
 import signal
 import sys
 
-from drake_osc.experiments import NAMES as EXPERIMENT_NAMES
+from drake_osc.thesis import NAMES as EXPERIMENT_NAMES
 
 EXIT_BAD_INPUT = 2
 EXIT_EXPERIMENT_FAILED = 1
@@ -307,8 +307,8 @@ def _say(text):
 
 def _experiment(args):
     from drake_osc.common.files import claim_output_dir
-    from drake_osc.experiments.registry import EXPERIMENTS
-    from drake_osc.experiments.reproduce import plot_experiment
+    from drake_osc.thesis.registry import EXPERIMENTS
+    from drake_osc.thesis.reproduce import plot_experiment
     from drake_osc.loops.scenario import ScenarioError
 
     if args.name not in EXPERIMENTS:
@@ -324,7 +324,7 @@ def _experiment(args):
                 EXPERIMENTS[args.name](out_dir, quick=args.quick,
                                        progress=_say)
             else:
-                from drake_osc.experiments.runs import on_engine
+                from drake_osc.thesis.runs import on_engine
 
                 with engine, on_engine(engine):
                     EXPERIMENTS[args.name](out_dir, quick=args.quick,
@@ -460,8 +460,10 @@ def _run(args):
             print(os.path.join(out_dir, "metrics.json"))
             return stop.exit_code()
         if args.plot:
+            from drake_osc.thesis.presets import register_tracking_maxima
             from drake_osc.viz.plotting import plot_run
 
+            register_tracking_maxima()  # the thesis' tables, dashed
             paths = plot_run(result, out_dir, name=name)
             _say(f"{len(paths)} figures: "
                  + ", ".join(os.path.basename(p) for p in paths))
@@ -505,8 +507,10 @@ def _check_run_dir(run_dir):
 
 def _plot(args):
     from drake_osc.common.files import OutputError, check_output_dir
+    from drake_osc.thesis.presets import register_tracking_maxima
     from drake_osc.viz.plotting import plot_run, run_data
 
+    register_tracking_maxima()  # the thesis' tables, dashed
     _check_run_dir(args.run_dir)
     out_dir = args.out or args.run_dir
     check_output_dir(out_dir)
@@ -590,14 +594,14 @@ def _stability(args):
 
 
 def _reproduce(args, argv):
-    from drake_osc.experiments.reproduce import reproduce, rewrite_report
+    from drake_osc.thesis.reproduce import reproduce, rewrite_report
     from drake_osc.loops.scenario import ScenarioError
 
     _engine_of(args)  # checks --jobs and --scheduler (starts nothing)
     if args.seeds < 1:
         raise ScenarioError(f"--seeds {args.seeds}: must be >= 1")
     if args.readme:
-        from drake_osc.experiments.reproduce import check_readme
+        from drake_osc.thesis.reproduce import check_readme
 
         try:
             check_readme(args.readme)
@@ -614,7 +618,7 @@ def _reproduce(args, argv):
         summary = rewrite_report(out_dir, command=command)
     else:
         from drake_osc.common.files import claim_output_dir
-        from drake_osc.experiments.registry import EXPERIMENTS
+        from drake_osc.thesis.registry import EXPERIMENTS
 
         unknown = [name for name in args.only if name not in EXPERIMENTS]
         if unknown:
@@ -625,7 +629,7 @@ def _reproduce(args, argv):
                                 only=args.only or None, jobs=args.jobs,
                                 plots=not args.no_plots, command=command,
                                 seeds=args.seeds, scheduler=args.scheduler)
-    from drake_osc.experiments.reproduce import interrupted_names
+    from drake_osc.thesis.reproduce import interrupted_names
 
     interrupted, not_run = interrupted_names(summary)
     if interrupted or not_run:
@@ -638,7 +642,7 @@ def _reproduce(args, argv):
              "; the same command resumes from the finished runs")
         return stop.exit_code()
     if args.readme:
-        from drake_osc.experiments.reproduce import write_readme_results
+        from drake_osc.thesis.reproduce import write_readme_results
 
         try:
             _say(f"results tables written to "

@@ -95,7 +95,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
-from drake_osc.experiments import contact_convergence as C
+from drake_osc.thesis import contact_convergence as C
 from drake_osc.loops import force_motion as force_motion_loop
 from drake_osc.loops import wiring
 from drake_osc.loops.runner import run as run_scenario

@@ -25,7 +25,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.common.thesis import OC_K, OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.thesis.presets import OC_K, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.loops.metrics import tracking_errors
 from drake_osc.systems.reference_source import (TaskReferenceSource,

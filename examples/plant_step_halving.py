@@ -30,8 +30,8 @@ import tempfile
 
 import numpy as np
 
-from drake_osc.experiments import contact_convergence as C
-from drake_osc.experiments.runs import RunSpec, on_engine, run_specs
+from drake_osc.thesis import contact_convergence as C
+from drake_osc.thesis.runs import RunSpec, on_engine, run_specs
 from drake_osc.loops.engine import Engine
 from drake_osc.loops.scenario import load_scenario
 

@@ -20,7 +20,7 @@ Run:  python examples/swap_velocity_source.py --duration 6
 import argparse
 import dataclasses
 
-from drake_osc.common.thesis import BD_K_ND, BD_K_S
+from drake_osc.thesis.presets import BD_K_ND, BD_K_S
 from drake_osc.loops.runner import run as run_scenario
 from drake_osc.loops.scenario import load_scenario
 

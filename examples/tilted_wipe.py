@@ -64,7 +64,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
+from drake_osc.thesis import presets as thesis
 from drake_osc.loops.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,
                                        connect_task_space_controller,

@@ -23,7 +23,7 @@ import argparse
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drake_osc.common.thesis import OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.thesis.presets import OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.systems.opspace_dynamics import opspace_value

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_osc.common.thesis import (FILTERED_K, FILTERED_K_AD, THESIS_K_AD,
+from drake_osc.thesis.presets import (FILTERED_K, FILTERED_K_AD, THESIS_K_AD,
                                      thesis_adaptive_observer_controller,
                                      thesis_filtered_adaptive_controller)
 from drake_osc.loops.adaptive import (

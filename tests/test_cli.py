@@ -28,8 +28,8 @@ def test_list_names_every_scenario_file():
 
 def test_experiment_help_lists_every_experiment():
     """`experiment --help` names every experiment of the registry, in its
-    order (drake_osc.experiments.NAMES, the registry's keys)."""
-    from drake_osc.experiments.registry import EXPERIMENTS
+    order (drake_osc.thesis.NAMES, the registry's keys)."""
+    from drake_osc.thesis.registry import EXPERIMENTS
 
     result = _cli("experiment", "--help")
     assert result.returncode == 0

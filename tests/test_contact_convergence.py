@@ -11,7 +11,7 @@ import os
 import numpy as np
 import pytest
 
-from drake_osc.experiments import contact_convergence as C
+from drake_osc.thesis import contact_convergence as C
 from drake_osc.loops import metrics as M
 from drake_osc.loops.scenario import load_scenario
 from drake_osc.station.builder import SurfaceConfig, make_station
@@ -535,7 +535,7 @@ def test_quick_run(tmp_path):
 # -- Fig. 8.3's map (experiments.impact_map) ----------------------------------
 
 def test_impact_map_classes():
-    from drake_osc.experiments.impact_map import classify
+    from drake_osc.thesis.impact_map import classify
     assert classify("unstable", True, 0.9, 3) == "divergence"
     assert classify("error", False, None, 0) == "error"
     assert classify("ok", False, None, 0) == "no contact"
@@ -547,7 +547,7 @@ def test_impact_map_classes():
 
 
 def test_impact_map_false_impacts_are_switch_exits_before_the_contact():
-    from drake_osc.experiments.impact_map import false_impacts
+    from drake_osc.thesis.impact_map import false_impacts
     from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
     t = np.arange(8) * 0.1
     modes = [APPROACH, DAMPING, APPROACH, DAMPING, APPROACH, APPROACH,
@@ -567,7 +567,7 @@ def _cell(velocity, speed, stiffness, damping, cls, bounces=0, **extra):
 def _cells(*pairs):
     """{label: cell} of (speed, class without, class with, bounces
     without, bounces with) pairs."""
-    from drake_osc.experiments.impact_map import _label
+    from drake_osc.thesis.impact_map import _label
     cells = {}
     for speed, off, on, b_off, b_on in pairs:
         for damping, cls, b in ((False, off, b_off), (True, on, b_on)):
@@ -577,7 +577,7 @@ def _cells(*pairs):
 
 
 def test_impact_map_claim_and_sentences_flip_on_the_cells():
-    from drake_osc.experiments.impact_map import map_claims, map_sentences
+    from drake_osc.thesis.impact_map import map_claims, map_sentences
     needed = _cells((30.0, "not held (84 % in contact)",
                      "held after 2 bounces", 5, 2),
                     (10.0, "held", "held", 1, 1))
@@ -617,7 +617,7 @@ def test_impact_map_claim_and_sentences_flip_on_the_cells():
 
 
 def test_impact_map_quick_run(tmp_path):
-    from drake_osc.experiments import impact_map
+    from drake_osc.thesis import impact_map
     summary = impact_map.run(str(tmp_path), quick=True)
     assert len(summary["cells"]) == 2
     for label, cell in summary["cells"].items():
@@ -638,7 +638,7 @@ def test_impact_map_quick_run(tmp_path):
 # -- contact_compliance: every variant judged alike ---------------------------
 
 def _compliance_rows(fractions, step=0.25, judged=True, scenario=None):
-    from drake_osc.experiments import contact_compliance as CC
+    from drake_osc.thesis import contact_compliance as CC
     return [{"scenario": scenario or CC.SCENARIO, "variant": v,
              "step_ms": step, "judged": judged, "status": "ok",
              "contact": True, "fraction_in_contact": f, "contact_losses": 0}
@@ -646,7 +646,7 @@ def _compliance_rows(fractions, step=0.25, judged=True, scenario=None):
 
 
 def test_compliance_judges_every_variant_at_the_same_step():
-    from drake_osc.experiments import contact_compliance as CC
+    from drake_osc.thesis import contact_compliance as CC
     calm = {"defaults": 0.99, "soft_tip": 0.98, "mu0": 0.97,
             "drives_30000": 0.99}
     # the finer, unjudged step does not decide: only its halving is read
@@ -693,7 +693,7 @@ def test_compliance_judges_every_variant_at_the_same_step():
 
 
 def test_compliance_steps_are_fixed_before_the_runs():
-    from drake_osc.experiments import contact_compliance as CC
+    from drake_osc.thesis import contact_compliance as CC
     assert not hasattr(CC, "DRIVE_STEPS_MS")
     assert CC.judged_steps(["ch8_oc_damping"], CC.STEPS_MS) == {
         "ch8_oc_damping": 0.0625}
@@ -703,12 +703,12 @@ def test_compliance_steps_are_fixed_before_the_runs():
         CC.judged_steps(["ch8_oc_damping"], (0.125,))
     assert set(CC.QUICK_VARIANTS) <= set(CC.VARIANTS)
     assert CC.VARIANTS["soft_tip"][1] == CC.SOFT_TIP_CONTACT
-    from drake_osc.experiments.contact_tables import PRE_ISSUE_12_CONTACT
+    from drake_osc.thesis.contact_tables import PRE_ISSUE_12_CONTACT
     assert PRE_ISSUE_12_CONTACT == CC.SOFT_TIP_CONTACT
 
 
 def test_contact_compliance_quick_run_judges_the_plant_step(tmp_path):
-    from drake_osc.experiments import contact_compliance as CC
+    from drake_osc.thesis import contact_compliance as CC
     summary = CC.run(str(tmp_path), quick=True)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert [r["variant"] for r in saved["rows"]] == list(CC.QUICK_VARIANTS)
@@ -738,7 +738,7 @@ def _table_runs(**changes):
 
 
 def test_contact_tables_sentences_flip_on_the_runs():
-    from drake_osc.experiments import contact_tables as T
+    from drake_osc.thesis import contact_tables as T
     runs = _table_runs()
     assert T.contact_sentence(runs).startswith(
         "The contact is held (in contact ≥ 95.0 %) in every run compared")
@@ -783,7 +783,7 @@ def test_contact_tables_sentences_flip_on_the_runs():
 
 @pytest.mark.slow
 def test_contact_tables_quick_run(tmp_path):
-    from drake_osc.experiments import contact_tables as T
+    from drake_osc.thesis import contact_tables as T
     summary = T.run(str(tmp_path), quick=True)
     assert set(summary["runs"]) == set(T.CONTACT_RUNS)
     for name, figures in summary["runs"].items():

@@ -10,8 +10,8 @@ import os
 import numpy as np
 import pytest
 
-from drake_osc.experiments import contact_modes as C
-from drake_osc.experiments.registry import EXPERIMENTS
+from drake_osc.thesis import contact_modes as C
+from drake_osc.thesis.registry import EXPERIMENTS
 from drake_osc.loops import metrics as M
 from drake_osc.loops import runner
 from drake_osc.loops.scenario import load_scenario

@@ -17,8 +17,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem, PortDataType
 from pydrake.systems.primitives import (ConstantValueSource,
                                         ConstantVectorSource, LogVectorOutput)
 
-from drake_osc.common.thesis import observer_controller
-from drake_osc.common.thesis import BD_K_S, OC_K_ND, OC_K_S, ROC_K_I
+from drake_osc.thesis.presets import observer_controller
+from drake_osc.thesis.presets import BD_K_S, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
                                                    ObserverBasedController,
                                                    observer_based_control_law)

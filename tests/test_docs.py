@@ -174,7 +174,7 @@ def test_the_reference_opens_in_a_browser(docs):
     shown = {
         "drake_osc": None,
         "drake_osc.systems.observer_controller": "ObserverBasedController",
-        "drake_osc.experiments.runs": "RunSpec",
+        "drake_osc.thesis.runs": "RunSpec",
     }
     with HeadlessChromium(chromium, width=1200, height=900) as browser:
         browser.load((docs / "index.html").as_uri())

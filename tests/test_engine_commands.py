@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.experiments import runs
+from drake_osc.thesis import runs
 from drake_osc.loops.engine import Engine
 from drake_osc.loops.runner import read_outputs
 

@@ -343,7 +343,7 @@ def test_plant_step_halving_applies_the_convergence_rule():
     """Two plant steps of a short contact run, two replicates each: a row of
     figures per replicate, one verdict by contact_convergence.figures_converged
     on replicate 0 and one by figures_converged_over_replicates on all."""
-    from drake_osc.experiments import contact_convergence as C
+    from drake_osc.thesis import contact_convergence as C
 
     example = _load("plant_step_halving.py")
     runs, verdicts = example.run("ch8_oc_damping", (0.25, 0.125), 2.0,

@@ -15,7 +15,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from drake_osc.common.files import (LOCK_NAME, OutputError, claim_output_dir,
                                     write_atomically)
 from drake_osc.common import provenance
-from drake_osc.experiments import reproduce, runs
+from drake_osc.thesis import reproduce, runs
 from drake_osc.loops import runner
 from drake_osc.loops.runner import read_outputs
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import PortDataType
 
-from drake_osc.common.thesis import FILTERED_K, THESIS_K_F
+from drake_osc.thesis.presets import FILTERED_K, THESIS_K_F
 from drake_osc.systems.filtered_controller import (
     FilteredAdaptiveCommand,
     FilteredVelocityAdaptiveController,

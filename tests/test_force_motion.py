@@ -17,8 +17,8 @@ from pydrake.common.yaml import yaml_load_file
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_osc.common.thesis import force_motion_controller
-from drake_osc.common.thesis import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
+from drake_osc.thesis.presets import force_motion_controller
+from drake_osc.thesis.presets import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
                                      CH8_OC_K_ND, CH8_OC_K_S)
 from drake_osc.loops import runner
 from drake_osc.loops import scenario as S

@@ -10,7 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.common import thesis
+from drake_osc.thesis import presets as thesis
 from drake_osc.station import puma560 as P
 from drake_osc.math.friction import (
     FrictionParameters,

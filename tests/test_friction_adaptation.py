@@ -13,7 +13,7 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_osc.common.thesis import (ADAPTIVE_K, ADAPTIVE_K_I, ADAPTIVE_K_ND,
+from drake_osc.thesis.presets import (ADAPTIVE_K, ADAPTIVE_K_I, ADAPTIVE_K_ND,
                                      ADAPTIVE_K_S, FILTERED_K_AD, THESIS_K_AD,
                                      THESIS_K_F, adaptation_config,
                                      force_motion_controller,

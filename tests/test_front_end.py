@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_osc.common import thesis
+from drake_osc.thesis import presets as thesis
 from drake_osc.loops import front_end as fe
 from drake_osc.math.trajectories import Hold, Waypoints
 from drake_osc.station.builder import StationConfig, make_station

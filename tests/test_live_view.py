@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.experiments.contact_tables import PRE_ISSUE_12_CONTACT
+from drake_osc.thesis.contact_tables import PRE_ISSUE_12_CONTACT
 from drake_osc.loops import live_view
 from drake_osc.loops.runner import json_ready, run
 from drake_osc.loops.scenario import load_scenario

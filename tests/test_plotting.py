@@ -80,13 +80,20 @@ def test_run_directory_without_scenario_yaml_falls_back_honestly(tmp_path,
     assert _is_png(plotting.plot_tracking_errors(data, str(tmp_path / "e.png")))
 
 
-def test_thesis_bounds_only_for_the_exact_thesis_scenario(short_run):
-    from drake_osc.common.thesis import THESIS_TRACKING
+def test_thesis_bounds_only_for_the_exact_thesis_scenario(short_run,
+                                                         monkeypatch):
+    """The library draws no published bounds of its own; with the thesis'
+    lookup registered, only for the exact thesis scenario."""
+    from drake_osc.thesis.presets import (THESIS_TRACKING,
+                                          register_tracking_maxima)
 
     exact = run(load_scenario("ch3_oc", ["duration_s=0.05"]), name="ch3_oc")
-    assert plotting.from_result(exact).thesis_max == THESIS_TRACKING["3.1"]["OC"]
+    monkeypatch.setattr(plotting, "PUBLISHED_MAXIMA", [])
+    assert plotting.from_result(exact).published_max is None
+    register_tracking_maxima()
+    assert plotting.from_result(exact).published_max == THESIS_TRACKING["3.1"]["OC"]
     # The 0.5 Hz variant is not what Table 3.1 measured.
-    assert plotting.from_result(short_run).thesis_max is None
+    assert plotting.from_result(short_run).published_max is None
 
 
 def test_friction_figure_from_a_logged_theta_hat(tmp_path):

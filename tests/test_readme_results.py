@@ -12,7 +12,7 @@ import re
 
 import pytest
 
-from drake_osc.experiments import reproduce
+from drake_osc.thesis import reproduce
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")

@@ -11,8 +11,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, PortDataType
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.common.thesis import adaptation_config
-from drake_osc.common.thesis import OC_K_ND, OC_K_S
+from drake_osc.thesis.presets import adaptation_config
+from drake_osc.thesis.presets import OC_K_ND, OC_K_S
 from drake_osc.math.trajectories import (Hold, HoldTrajectory,
                                          OperationalReference, Waypoints,
                                          WaypointsTrajectory)

@@ -8,7 +8,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from drake_osc.common import thesis, validation
+from drake_osc.common import validation
+from drake_osc.thesis import presets as thesis
 from drake_osc.loops import registry, runner
 from drake_osc.loops.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,

@@ -10,8 +10,8 @@ import sys
 
 import pytest
 
-import drake_osc.experiments
-from drake_osc.experiments import registry, reproduce
+import drake_osc.thesis
+from drake_osc.thesis import registry, reproduce
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -103,11 +103,11 @@ def test_claims_of_the_existing_experiments_shapes():
 
 
 def _entry_function_modules():
-    """{module name: module} of every module of drake_osc.experiments that
+    """{module name: module} of every module of drake_osc.thesis that
     defines an entry function `run(out_dir, *, quick, progress)`."""
     found = {}
-    for info in pkgutil.iter_modules(drake_osc.experiments.__path__):
-        module = importlib.import_module(f"drake_osc.experiments.{info.name}")
+    for info in pkgutil.iter_modules(drake_osc.thesis.__path__):
+        module = importlib.import_module(f"drake_osc.thesis.{info.name}")
         entry = getattr(module, "run", None)
         if callable(entry) and entry.__module__ == module.__name__:
             found[info.name] = module
@@ -185,7 +185,7 @@ def test_reproduce_one_real_quick_experiment_end_to_end(tmp_path):
 def test_the_over_seeds_cell_names_a_mode_other_than_the_verdicts():
     """Seed statistics of quick runs beside full-run verdicts say so; of the
     verdicts' own mode (or of unknown mode) they say nothing more."""
-    from drake_osc.experiments import reproduce as R
+    from drake_osc.thesis import reproduce as R
 
     seeds = {"text": "21/30 seeds", "mode": "quick"}
     assert R._seeds_cell(seeds, "full") == "21/30 seeds (quick-mode runs)"

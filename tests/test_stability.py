@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from drake_osc.common.thesis import force_motion_controller
+from drake_osc.thesis.presets import force_motion_controller
 from drake_osc import cli
 from drake_osc.analysis import force_loop as FL
 from drake_osc.loops import runner

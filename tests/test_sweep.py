@@ -225,7 +225,7 @@ def test_keep_logs_writes_each_runs_directory(engine, tmp_path):
 def test_reproduce_jobs_runs_the_experiments_on_the_engine(tmp_path, monkeypatch):
     """The experiments run in the engine's worker processes: these two exist
     only in this process's registry, so the workers report them unknown."""
-    from drake_osc.experiments import registry, reproduce
+    from drake_osc.thesis import registry, reproduce
 
     def fake(out_dir, *, quick=False, progress=None):
         """Never runs here."""

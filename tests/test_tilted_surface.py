@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
-from drake_osc.common.thesis import force_motion_controller
+from drake_osc.thesis.presets import force_motion_controller
 from drake_osc.loops.force_motion import desired_force_W
 from drake_osc.loops.scenario import build_closed_loop, load_scenario
 from drake_osc.math.opspace import OperationalSpaceModel

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from drake_osc.math import signals
-from drake_osc.experiments import velocity_estimators, verdicts
+from drake_osc.thesis import velocity_estimators, verdicts
 from drake_osc.loops import runner
 from drake_osc.loops.scenario import load_scenario
 from drake_osc.loops.wiring import VELOCITY_SOURCES

@@ -1,5 +1,5 @@
 """Every verdict function on hand-made results: the statistics
-(experiments.verdicts), each experiment's claims, the report's claims table
+(thesis.verdicts), each experiment's claims, the report's claims table
 with the seed statistics, and one short seed sweep end to end."""
 
 import json
@@ -10,7 +10,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from drake_osc.experiments import (
+from drake_osc.thesis import (
     contact_tables,
     friction_ch7,
     friction_chapters,
@@ -21,7 +21,7 @@ from drake_osc.experiments import (
     tracking_tables,
     velocity_quality,
 )
-from drake_osc.experiments import verdicts as V
+from drake_osc.thesis import verdicts as V
 
 
 def metrics(errors, status="ok"):

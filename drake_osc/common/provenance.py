@@ -7,7 +7,7 @@
     same_code(dir)          whether dir's run was made by this source
 
 A stored run is reused only when its resolved scenario AND its source hash
-are this process' (experiments.runs.previous_result, the sweep's cache): a
+are this process' (thesis.runs.previous_result, the sweep's cache): a
 run made by other code is simulated again, and a report can name the commit
 each run it shows was made at (read_provenance). The hash covers what
 decides a run besides its scenario: the package's Python source and the

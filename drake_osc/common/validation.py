@@ -132,6 +132,6 @@ def task_gains(field, value, *, positive=False):
     if value is None:
         raise ValueError(f"{field} is missing: 6 gains [1/s], [x y z φx φy "
                          "φz] (the thesis' are presets in "
-                         "drake_osc.common.thesis)")
+                         "drake_osc.thesis.presets)")
     return real_vector(field, value, 6, at_least=None if positive else 0.0,
                        above=0.0 if positive else None, units="1/s")

@@ -50,7 +50,7 @@ class AdaptiveObserverController:
     observer-controller of ch. 4 with the friction estimate f̂ in the observer
     and in w_e. Diagonal gains as 6-vectors [x y z φx φy φz] in 1/s, no
     defaults: the thesis' (5.55) = (7.45) and friction settings are presets
-    (common.thesis.thesis_adaptive_observer_controller).
+    (thesis.presets.thesis_adaptive_observer_controller).
 
     k_nd, k_s: controller gains (5.21)-(5.24); k: observer gain (5.1);
     k_i: the robust terms +k_i x̃ (5.2) and −k_i x̃ (5.21).
@@ -97,7 +97,7 @@ class FilteredAdaptiveController:
     with θ̂ by (6.5). Defaults: Sec. 6.4.
 
     Every field is required (the thesis' Sec. 6.4 settings are a preset,
-    common.thesis.thesis_filtered_adaptive_controller):
+    thesis.presets.thesis_filtered_adaptive_controller):
     k: the scalar gain of kΛr in (6.9) [1/s], > 0 (the thesis: 50).
     K_f: the diagonal of K_f in (6.4), (6.9) [1/s], 6 values > 0 (6.19).
     filter_cutoff_hz: the backward difference's 2nd-order Butterworth low-pass
@@ -105,7 +105,7 @@ class FilteredAdaptiveController:
       ch. 6, which does not state it).
     friction: the FrictionAdapter's configuration, law "filtered"; its K_f
       must equal K_f (r of (6.4) is shared by (6.5) and (6.9)). K_ad is not
-      given in ch. 6: the preset's common.thesis.FILTERED_K_AD = 100 is an
+      given in ch. 6: the preset's thesis.presets.FILTERED_K_AD = 100 is an
       assumption. enabled: false is the "without friction compensation" twin
       (f̂_f = 0, Sec. 6.4.1).
     """

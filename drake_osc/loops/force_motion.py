@@ -88,7 +88,7 @@ class ForceMotionController:
       a 2nd-order Butterworth at filter_cutoff_hz (the thesis' filtered-velocity
       controller; its x̃ ≡ 0, so k_i has no effect there).
     k_nd, k_s, k, k_i [1/s]: no defaults but k_i (zeros): the thesis' (8.45),
-      and (8.52) for the BD controller, are presets (common.thesis); k is
+      and (8.52) for the BD controller, are presets (thesis.presets); k is
       needed with the observer only.
     integrator, estimation_error: the observer's, as in ObserverController.
     velocity_source_tuning: the "kalman"/"levant"/"model_kalman" sources'

@@ -126,14 +126,14 @@ def check_filter_cutoff(value, field="controller.filter_cutoff_hz"):
     if value is None:
         raise ValueError(f"{field} is missing: the backward difference's "
                          "low-pass cutoff in (0, 500) Hz (the thesis': "
-                         "drake_osc.common.thesis.BD_CUTOFF_HZ, 100)")
+                         "drake_osc.thesis.presets.BD_CUTOFF_HZ, 100)")
     validation.finite_real(field, value, above=0.0, below=500.0, units="Hz")
 
 
 @dc.dataclass
 class VelocitySourceConfig:
     """Which velocity estimate the controller sees, and its gains (no
-    defaults for gains: the thesis' are presets in drake_osc.common.thesis).
+    defaults for gains: the thesis' are presets in drake_osc.thesis.presets).
 
     kind: "observer" (3.3)–(3.4), (4.1)–(4.2): a VelocityObserver of gain k
       [1/s] (6, [x y z φx φy φz]) and robust term k_i [1/s], integrating

@@ -344,7 +344,7 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
 class FrictionAdaptationConfig:
     """Parameters of FrictionAdapter. No default for the gains (K_ad; K_f for
     the law "filtered"): the thesis' are presets
-    (common.thesis.thesis_adaptation_config)."""
+    (thesis.presets.thesis_adaptation_config)."""
 
     law: str = "observed"
     """"observed" (5.53), "filtered" (6.5) or "desired" (7.43)."""
@@ -356,7 +356,7 @@ class FrictionAdaptationConfig:
     theta' = -/+ K_ad W_j^T v with v a joint velocity error [rad/s] (qt, or
     J^-1 r), so K_ad is in (N m s/rad)/(rad^2/s^2) . 1/s for the viscous
     entries and (N m)/(rad/s) . 1/s for the others. Thesis: [500] (Sec. 5.5),
-    [100] (Sec. 7.5); ch. 6 gives none (common.thesis.FILTERED_K_AD = 100
+    [100] (Sec. 7.5); ch. 6 gives none (thesis.presets.FILTERED_K_AD = 100
     is an assumption)."""
 
     decay: float = DEFAULT_DECAY

@@ -77,7 +77,7 @@ class RunData:
     control_plant, tool_tip_frame, tool_body: the nominal kinematics (the
     controllers' plant; the truth plant has the same kinematics);
     scenario: the resolved scenario when known; name: a label for titles;
-    thesis_max: the thesis' published max |e| per axis for this exact scenario
+    published_max: the published max |e| per axis for this exact scenario
     (mm, mm, mm, °, °, °) or None; notes: why something was left out.
     """
     metrics: dict
@@ -88,7 +88,7 @@ class RunData:
     tool_body: object = None
     scenario: object = None
     name: str = "run"
-    thesis_max: list = None
+    published_max: list = None
     notes: list = dc.field(default_factory=list)
 
     def has(self, key):
@@ -113,28 +113,26 @@ def _kinematics():
     return plant, handles
 
 
-def _same_task(scenario, named):
-    """True when `scenario` is the named scenario file up to run length,
-    measurement window and logging (what the thesis' numbers were taken for)."""
-    return (scenario.station == named.station
-            and scenario.trajectory == named.trajectory
-            and scenario.controller == named.controller)
+# Published max |e| to draw beside a run's tracking errors: functions
+# (scenario, scenario name) -> (6 values [mm ×3, ° ×3], label) or None, asked
+# in order (register_published_maxima; the thesis harness adds its tables:
+# drake_osc.thesis.presets.register_tracking_maxima).
+PUBLISHED_MAXIMA = []
 
 
-def thesis_tracking_maxima(scenario, name):
-    """The thesis' max |e| (mm ×3, ° ×3) when `scenario` is exactly one of the
-    scenarios of thesis.TRACKING_TABLES, else None."""
-    try:
-        from drake_osc.common.thesis import THESIS_TRACKING, TRACKING_TABLES
-        from drake_osc.loops.scenario import load_scenario, scenario_names
-    except ImportError:
-        return None
-    for table, rows in TRACKING_TABLES.items():
-        for row, scenario_name in rows.items():
-            if (scenario_name == name and scenario is not None
-                    and name in scenario_names()
-                    and _same_task(scenario, load_scenario(name))):
-                return list(THESIS_TRACKING[table][row]), f"Table {table}, {row}"
+def register_published_maxima(lookup):
+    """Adds `lookup` (scenario, name) -> (values, label) | None to the
+    published maxima the tracking figure draws dashed (once per function)."""
+    if lookup not in PUBLISHED_MAXIMA:
+        PUBLISHED_MAXIMA.append(lookup)
+
+
+def published_maxima(scenario, name):
+    """(values, label) of the first registered lookup that knows this run."""
+    for lookup in PUBLISHED_MAXIMA:
+        found = lookup(scenario, name)
+        if found is not None:
+            return found
     return None
 
 
@@ -147,15 +145,15 @@ def from_result(result, name=None):
                    tool_tip_frame=parts.handles.tool_tip_frame,
                    tool_body=parts.handles.tool_body, scenario=parts.scenario,
                    name=name)
-    _attach_thesis(data)
+    _attach_published(data)
     return data
 
 
-def _attach_thesis(data):
-    found = thesis_tracking_maxima(data.scenario, data.metrics.get("scenario"))
+def _attach_published(data):
+    found = published_maxima(data.scenario, data.metrics.get("scenario"))
     if found is not None:
-        data.thesis_max, label = found
-        data.notes.append(f"dashed: the thesis' max |e| ({label})")
+        data.published_max, label = found
+        data.notes.append(f"dashed: the published max |e| ({label})")
 
 
 def _trajectory_of(scenario, sim_time):
@@ -206,7 +204,7 @@ def from_run_dir(run_dir):
             data.scenario = load_scenario(scenario_file)
             data.trajectory = _trajectory_of(data.scenario,
                                              metrics.get("sim_time_s"))
-            _attach_thesis(data)
+            _attach_published(data)
         elif metrics.get("scenario") in scenario_names():
             named = load_scenario(metrics["scenario"])
             trajectory = _trajectory_of(named, metrics.get("sim_time_s"))
@@ -383,11 +381,11 @@ def plot_tracking_errors(data, path):
         unit = "mm" if i < 3 else "°"
         ax.set_ylabel(f"{POSE_AXES[i]} [{unit}]")
         label = f"max |e| = {maxima[i]:.3f} {unit}"
-        if data.thesis_max is not None:
-            bound = data.thesis_max[i]
+        if data.published_max is not None:
+            bound = data.published_max[i]
             ax.axhline(bound, color="C3", ls="--", lw=0.8)
             ax.axhline(-bound, color="C3", ls="--", lw=0.8)
-            label += f" (thesis {bound:.2f})"
+            label += f" (published {bound:.2f})"
         ax.set_title(label, fontsize=8, loc="right")
         ax.grid(True, lw=0.3)
     for ax in axes[-1]:

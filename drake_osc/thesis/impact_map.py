@@ -32,16 +32,16 @@ where it is the other way round (damping_effects). The claim (Fig. 8.3:
 damping control is needed somewhere on the map, map_claims) and the
 sentences of the report (map_sentences) are computed from the cells.
 
-The runs are local (experiments.runs), like the other experiments': the
+The runs are local (thesis.runs), like the other experiments': the
 sweep engine's rows hold the run metrics, not the switch's log.
 Quick: observed velocity, 30 mm/s, 1e6 N/m, with and without damping.
 """
 
 import numpy as np
 
-from drake_osc.experiments import contact_convergence as C
-from drake_osc.experiments.report import write_results
-from drake_osc.experiments.runs import RunSpec, run_specs
+from drake_osc.thesis import contact_convergence as C
+from drake_osc.thesis.report import write_results
+from drake_osc.thesis.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import desired_force_W
 from drake_osc.systems.impact import APPROACH

@@ -1,6 +1,8 @@
-"""The thesis' experiments and the issues' studies of them, one module each
-(NAMES below, in report order; friction_ch5, friction_ch6 and friction_ch7
-share friction_chapters), their explicit registry (registry.EXPERIMENTS), what
+"""The reproduction of Xia (2007) on top of the library: the thesis' numbers
+and presets (presets: gains, adaptation settings, the published tables), its
+experiments and the studies of them, one module each (NAMES below, in report
+order; friction_ch5, friction_ch6 and friction_ch7 share friction_chapters),
+their explicit registry (registry.EXPERIMENTS), what
 they share (runs: running their scenarios; report: one experiment's
 results.md / results.json and its tables; verdicts: the comparison claims'
 verdicts) and `reproduce` (every experiment, one report; seeds: the claims

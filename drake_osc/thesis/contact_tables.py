@@ -6,7 +6,7 @@ Runs the shipped contact scenarios as they are (diagrams/NAME.yaml; only the
 duration shortened when quick): the observer-controller with and without
 damping control (ch. 8), the backward-difference one with damping (ch. 8)
 and the adaptive one (ch. 9). Beside the thesis' published numbers
-(common.thesis.THESIS_CONTACT: the force's mean and range, the errors at
+(thesis.presets.THESIS_CONTACT: the force's mean and range, the errors at
 impact) each run's contact figures from the true contact force at the plant
 step (the run metrics, metrics.contact_force_figures: fraction in contact,
 contact losses, mean, std, min, max from metrics.SETTLED_AFTER_IMPACT_S
@@ -26,15 +26,15 @@ damping control changes.
 
 import numpy as np
 
-from drake_osc.common.thesis import THESIS_CONTACT
-from drake_osc.experiments import contact_convergence as C
-from drake_osc.experiments.contact_compliance import SOFT_TIP_CONTACT
-from drake_osc.experiments.report import csv, write_results
-from drake_osc.experiments.runs import RunSpec, run_specs
+from drake_osc.thesis.presets import THESIS_CONTACT
+from drake_osc.thesis import contact_convergence as C
+from drake_osc.thesis.contact_compliance import SOFT_TIP_CONTACT
+from drake_osc.thesis.report import csv, write_results
+from drake_osc.thesis.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops.scenario import load_scenario, scenario_names
 
-CONTACT_RUNS = {  # scenario -> its column of common.thesis.THESIS_CONTACT
+CONTACT_RUNS = {  # scenario -> its column of thesis.presets.THESIS_CONTACT
     "ch8_oc_damping": "Table 8.1",
     # Not the thesis' gains: the orientation observer gain of the stability
     # analysis (diagrams/ch8_oc_damping_wrist_gain.yaml says why).

@@ -1,10 +1,18 @@
 """The numbers of Xia (2007), in one place: controller gains, adaptation gains,
-the identified friction, and the tables the experiments compare against.
+the identified friction, the tables the experiments compare against, and
+presets: the thesis' settings as the library's configurations (the library's
+classes take their gains explicitly; these give the thesis').
 
-Every other module imports them from here; none copies them. Diagonal task
-gains are 6-vectors [x y z φx φy φz] in 1/s, as the thesis writes them.
-Where the thesis gives no value, the constant says ASSUMED and why.
+Every other module imports them from here; none copies them (the identified
+friction is the robot's data, station.puma560, named here as the thesis
+names it). Diagonal task gains are 6-vectors [x y z φx φy φz] in 1/s, as the
+thesis writes them. Where the thesis gives no value, the constant says
+ASSUMED and why.
 """
+
+from drake_osc.math.friction import DEFAULT_DECAY
+from drake_osc.station.puma560 import (IDENTIFIED_COULOMB, IDENTIFIED_STATIC,
+                                       IDENTIFIED_VISCOUS)
 
 # ---------------------------------------------------------------------------
 # Chapters 3-4: observer-controller, robust observer-controller, backward
@@ -44,11 +52,12 @@ THESIS_K_F = (32.0, 37.0, 43.0, 53.0, 77.0, 50.0)
 # Ch. 6 does not repeat the backward difference's cutoff: ASSUMED ch. 3-4's.
 FILTERED_CUTOFF_HZ = BD_CUTOFF_HZ
 # tau_dec of (2.5) [s^2/rad^2], known (Sec. 5.2.2): 1 in Secs. 5.5, 6.4.2, 7.5.
-THESIS_DECAY = 1.0
-# Table 5.2: the thesis' identified joint friction, joints 1-6.
-THESIS_VISCOUS = (5.8, 3.7, 6.0, 0.1, 1.9, 0.7)  # N m s/rad
-THESIS_COULOMB = (4.9, 4.8, 3.0, 1.0, 0.6, 1.2)  # N m
-THESIS_STATIC = (4.1, 4.3, 0.6, 1.5, 0.4, 1.0)  # N m (tau_sti)
+THESIS_DECAY = DEFAULT_DECAY
+# Table 5.2: the thesis' identified joint friction, joints 1-6: the PUMA's
+# data, kept with the robot (station.puma560).
+THESIS_VISCOUS = IDENTIFIED_VISCOUS  # N m s/rad
+THESIS_COULOMB = IDENTIFIED_COULOMB  # N m
+THESIS_STATIC = IDENTIFIED_STATIC  # N m (tau_sti)
 
 # ---------------------------------------------------------------------------
 # Chapters 8-9: parallel force/motion control.
@@ -249,3 +258,38 @@ def adaptation_config(law="observed", **fields):
 
     base = thesis_adaptation_config(law if law in LAWS else "observed")
     return dataclasses.replace(base, law=law, **fields)
+
+
+# ---------------------------------------------------------------------------
+# The thesis' maxima beside a run's tracking-error figure.
+# ---------------------------------------------------------------------------
+
+def _same_task(scenario, named):
+    """True when `scenario` is the named scenario file up to run length,
+    measurement window and logging (what the thesis' numbers were taken for)."""
+    return (scenario.station == named.station
+            and scenario.trajectory == named.trajectory
+            and scenario.controller == named.controller)
+
+
+def tracking_maxima(scenario, name):
+    """The thesis' max |e| (mm ×3, ° ×3) and its table's name when `scenario`
+    is exactly one of the scenarios of TRACKING_TABLES, else None: the lookup
+    register_tracking_maxima gives viz.plotting."""
+    from drake_osc.loops.scenario import load_scenario, scenario_names
+
+    for table, rows in TRACKING_TABLES.items():
+        for row, scenario_name in rows.items():
+            if (scenario_name == name and scenario is not None
+                    and name in scenario_names()
+                    and _same_task(scenario, load_scenario(name))):
+                return list(THESIS_TRACKING[table][row]), f"Table {table}, {row}"
+    return None
+
+
+def register_tracking_maxima():
+    """Makes viz.plotting draw the thesis' maxima (tracking_maxima) on the
+    tracking-error figure of the thesis' own scenarios."""
+    from drake_osc.viz import plotting
+
+    plotting.register_published_maxima(tracking_maxima)

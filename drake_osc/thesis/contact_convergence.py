@@ -63,8 +63,8 @@ import os
 
 import numpy as np
 
-from drake_osc.experiments.report import write_results
-from drake_osc.experiments.runs import RunSpec, run_specs
+from drake_osc.thesis.report import write_results
+from drake_osc.thesis.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops.force_motion import desired_force_W
 from drake_osc.loops.scenario import ScenarioError, load_scenario

@@ -6,17 +6,17 @@ difference.
 Runs the observer-controller (OC, ch. 3), the robust observer-controller
 (ROC, ch. 4) and the backward-difference controller (BD) on the thesis'
 circle, with parametric uncertainty and with a 1.5 kg payload, and compares
-the max |e| per axis with the tables (common.thesis.THESIS_TRACKING).
+the max |e| per axis with the tables (thesis.presets.THESIS_TRACKING).
 
 Claims checked: OC's maxima are 1.4–3.5× (3.1) and 2.6–9.5× (3.2) smaller
 than BD's; ROC's 1.7–4.7× (4.1) and 2.8–12.7× (4.2); ROC better than OC under
 both uncertainties.
 """
 
-from drake_osc.common.thesis import THESIS_TRACKING, TRACKING_TABLES
-from drake_osc.experiments.report import AXES, fmt, ratio_range, write_results
-from drake_osc.experiments.runs import RunSpec, quick_overrides, run_specs
-from drake_osc.experiments.verdicts import (
+from drake_osc.thesis.presets import THESIS_TRACKING, TRACKING_TABLES
+from drake_osc.thesis.report import AXES, fmt, ratio_range, write_results
+from drake_osc.thesis.runs import RunSpec, quick_overrides, run_specs
+from drake_osc.thesis.verdicts import (
     Comparison,
     comparison_entry,
     comparison_outcome,
@@ -39,7 +39,7 @@ def run(out_dir, *, quick=False, progress=None):
 
     Claims checked: OC's maxima are 1.4–3.5× (3.1) and 2.6–9.5× (3.2) smaller than
     BD's; ROC's 1.7–4.7× (4.1) and 2.8–12.7× (4.2); ROC better than OC. Each
-    is judged on three levels (experiments.verdicts): confirmed when the
+    is judged on three levels (thesis.verdicts): confirmed when the
     better controller is smaller on every axis and every ratio lies inside
     the thesis' own range; "direction confirmed, magnitude outside it" when
     it is smaller on every axis only; else not confirmed.

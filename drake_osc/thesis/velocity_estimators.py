@@ -39,7 +39,7 @@ adapter).
 
 The thesis' Remarks 5 ("less noisy") and 6 ("no delay") are judged for the
 thesis' observers (ch. 3/4 and ch. 5) against each alternative, open loop,
-in every case (remark_claims, experiments.verdicts' three levels, the
+in every case (remark_claims, thesis.verdicts' three levels, the
 weakest case deciding): Remark 5, the observer's ripple below the
 alternative's on every joint (the thesis states no size: range 1–∞);
 Remark 6 by verdicts.delay_claim, the rule velocity_quality uses too: on
@@ -60,9 +60,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_osc.experiments.report import csv, write_results
-from drake_osc.experiments.runs import RunSpec, after, errors_row, run_specs
-from drake_osc.experiments.verdicts import (CONFIRMED, NOT_CONFIRMED,
+from drake_osc.thesis.report import csv, write_results
+from drake_osc.thesis.runs import RunSpec, after, errors_row, run_specs
+from drake_osc.thesis.verdicts import (CONFIRMED, NOT_CONFIRMED,
                                             LATE_MS, NOT_LATE_MS, delay_claim,
                                             ratio_claim, weakest)
 from drake_osc.loops.scenario import load_scenario
@@ -70,7 +70,7 @@ from drake_osc.loops.front_end import (VELOCITY_SOURCES, add_opspace,
                                        add_velocity_source,
                                        velocity_source_config)
 from drake_osc.math import signals as analysis
-from drake_osc.common.thesis import thesis_adaptation_config
+from drake_osc.thesis.presets import thesis_adaptation_config
 from drake_osc.systems.friction_adapter import FrictionAdapter
 
 SCENARIO = "ch4_roc"

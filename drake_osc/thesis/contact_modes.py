@@ -92,11 +92,11 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.analysis import force_loop as FL
 from drake_osc.common.files import write_atomically
-from drake_osc.experiments.contact_convergence import (direction_bins,
+from drake_osc.thesis.contact_convergence import (direction_bins,
                                                        dominant_frequency_hz,
                                                        sliding_direction_deg)
-from drake_osc.experiments.report import write_results
-from drake_osc.experiments.runs import RunSpec, previous_result, run_specs
+from drake_osc.thesis.report import write_results
+from drake_osc.thesis.runs import RunSpec, previous_result, run_specs
 from drake_osc.loops import metrics as M
 from drake_osc.loops import runner
 from drake_osc.loops.progress import SimulationProgress

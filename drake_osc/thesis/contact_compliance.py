@@ -34,9 +34,9 @@ Quick: the defaults and the soft tip, 0.0625 ms, 2 s (no halving: a smoke
 test).
 """
 
-from drake_osc.experiments import contact_convergence as C
-from drake_osc.experiments.report import write_results
-from drake_osc.experiments.runs import RunSpec, run_specs
+from drake_osc.thesis import contact_convergence as C
+from drake_osc.thesis.report import write_results
+from drake_osc.thesis.runs import RunSpec, run_specs
 from drake_osc.loops import metrics as M
 
 SCENARIO = "ch8_oc_damping"

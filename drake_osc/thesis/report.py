@@ -3,7 +3,7 @@ results.md and results.json, and the numbers and tables in them.
 
 Each experiment builds its results.md as a list of Markdown lines and its
 results.json as a summary dict, and writes both with write_results.
-`drake-osc reproduce` (drake_osc.experiments.reproduce) gathers them into
+`drake-osc reproduce` (drake_osc.thesis.reproduce) gathers them into
 its own report; this module only formats one experiment's.
 """
 
@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from drake_osc.experiments.verdicts import ratios as verdict_ratios
+from drake_osc.thesis.verdicts import ratios as verdict_ratios
 
 # The columns of a max-error row (runs.errors_row), as the thesis' tables.
 AXES = ["e_x [mm]", "e_y [mm]", "e_z [mm]", "e_φx [°]", "e_φy [°]", "e_φz [°]"]

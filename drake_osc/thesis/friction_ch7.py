@@ -15,8 +15,8 @@ than ch. 5.
 
 import numpy as np
 
-from drake_osc.common.thesis import THESIS_FRICTION_TRACKING
-from drake_osc.experiments.friction_chapters import (
+from drake_osc.thesis.presets import THESIS_FRICTION_TRACKING
+from drake_osc.thesis.friction_chapters import (
     INITIAL_WINDOW_S,
     JOINTS,
     block_sums,
@@ -27,10 +27,10 @@ from drake_osc.experiments.friction_chapters import (
     steady_smoothness,
     verdict,
 )
-from drake_osc.experiments.report import (AXES, csv, fmt, joint_table,
+from drake_osc.thesis.report import (AXES, csv, fmt, joint_table,
                                           ratio_range, write_results)
-from drake_osc.experiments.runs import RunSpec, errors_row, run_specs
-from drake_osc.experiments.verdicts import (Comparison, comparison_entry,
+from drake_osc.thesis.runs import RunSpec, errors_row, run_specs
+from drake_osc.thesis.verdicts import (Comparison, comparison_entry,
                                             comparison_outcome, outcome_text)
 from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE
 
@@ -88,7 +88,7 @@ def run(out_dir, *, quick=False, progress=None):
 
     * "ch. 5 and ch. 7 beat ch. 6" (Secs. 6.5, 7.6): the direction holds for
       a chapter when its max errors are smaller than ch. 6's on at least 4 of
-      6 axes, and it is confirmed (experiments.verdicts) when at least 4
+      6 axes, and it is confirmed (thesis.verdicts) when at least 4
       ratios also lie inside the range of the thesis' own table ratios;
     * "ch. 7 adapts more smoothly than ch. 5" (Sec. 7.6, Figs. 5.1 vs 7.1):
       the excess total variation per second of θ̂ over the first

@@ -3,7 +3,7 @@
     drake-osc reproduce [--quick] [--out DIR] [--only NAME ...] [--jobs N]
                         [--seeds N] [--no-plots] [--report-only]
 
-runs each experiment of drake_osc.experiments.registry.EXPERIMENTS, in its
+runs each experiment of drake_osc.thesis.registry.EXPERIMENTS, in its
 order, into DIR/<experiment>/, plots every run directory
 DIR/<experiment>/runs/<label>/ (drake_osc.viz.plotting, PNGs beside the run's
 log), then writes
@@ -12,7 +12,7 @@ log), then writes
                      a summary (status and wall time per experiment); the
                      "Claims" table (experiment, claim, thesis, simulation,
                      confirmed?, verdict: the three levels of
-                     experiments.verdicts where the experiment gives them,
+                     thesis.verdicts where the experiment gives them,
                      over seeds: the statistics of --seeds N); per
                      experiment, its figures and its own results.md;
   DIR/reproduce.json the same in machine-readable form.
@@ -29,7 +29,7 @@ a LocalCluster of N processes on 127.0.0.1); `--scheduler ADDRESS` on an
 existing Dask cluster (tcp:// or tls:// only), each experiment a task whose
 report files come back to DIR (its runs' logs stay on the worker's disk). `--seeds N` (N > 1) also runs
 the tracking and friction comparison claims over N uncertainty seeds
-(experiments.seeds, into DIR/seeds/, resumable) and adds their fraction of
+(thesis.seeds, into DIR/seeds/, resumable) and adds their fraction of
 seeds, Wilson interval, ratio percentiles and verdict to the claims table.
 
 An experiment that raises is reported (status "error", the traceback in
@@ -57,10 +57,11 @@ import traceback
 from drake_osc.common.files import marked_block, replace_marked_block
 from drake_osc.common.provenance import provenance, read_provenance
 from drake_osc.loops.engine import Engine, TaskNotStarted
+from drake_osc.thesis.presets import register_tracking_maxima
 
 REPORT = "results.md"
 SUMMARY = "reproduce.json"
-SEEDS_DIR = "seeds"  # reproduce --seeds N: experiments.seeds' outputs
+SEEDS_DIR = "seeds"  # reproduce --seeds N: thesis.seeds' outputs
 # The statuses of a stop request (SIGINT/SIGTERM): the experiment that was
 # running, and those it kept from starting. Neither is a failure; their
 # finished runs stay in out_dir/<name>/runs/ and are reused by the next call.
@@ -74,9 +75,9 @@ NOT_RUN = "not run"
 
 def experiments():
     """The registry {name: entry function}, in report order
-    (drake_osc.experiments.registry.EXPERIMENTS). Imported when first asked
+    (drake_osc.thesis.registry.EXPERIMENTS). Imported when first asked
     for: importing this module does not import the experiments (nor Drake)."""
-    from drake_osc.experiments import registry
+    from drake_osc.thesis import registry
 
     return registry.EXPERIMENTS
 
@@ -106,6 +107,7 @@ def plot_experiment(experiment_dir, progress=None):
     relative to experiment_dir]}, [notes])."""
     from drake_osc.viz import plotting
 
+    register_tracking_maxima()  # the thesis' tables, dashed
     figures, notes = {}, []
     for run_dir in run_dirs(experiment_dir):
         label = os.path.basename(run_dir)
@@ -209,7 +211,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
               command=None, seeds=1, scheduler=None):
     """Runs the experiments (all, or `only`) into out_dir and writes the report.
     With seeds > 1, also the comparison claims over `seeds` robots
-    (experiments.seeds, into out_dir/seeds/, on `jobs` workers). With
+    (thesis.seeds, into out_dir/seeds/, on `jobs` workers). With
     `scheduler` (tcp:// or tls://, engine.check_scheduler_address) the
     experiments (and the seed runs) are tasks of that existing Dask cluster
     instead of a LocalCluster of `jobs`. Returns the summary dict (also
@@ -264,7 +266,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
                             else _keep_returned_files(task[1], _worker(task)))
     if seeds > 1 and not any(o["status"] in (INTERRUPTED, NOT_RUN)
                              for o in outcomes):
-        from drake_osc.experiments.seeds import seed_statistics
+        from drake_osc.thesis.seeds import seed_statistics
 
         seed_statistics(os.path.join(out_dir, SEEDS_DIR), seeds=seeds, quick=quick,
                         experiments=names,
@@ -529,7 +531,7 @@ def _read_json(path):
 
 
 # **confirmed**, **not confirmed**, and the three levels of
-# experiments.verdicts (**confirmed, within ...**, **direction confirmed, ...**).
+# thesis.verdicts (**confirmed, within ...**, **direction confirmed, ...**).
 _VERDICT = re.compile(r"\*\*(not |direction )?confirmed[^*]*\*\*", re.IGNORECASE)
 
 
@@ -561,7 +563,7 @@ def _confirmed_text(value):
 
 
 def _verdict_text(claim):
-    """A claim's verdict: its three-level one (experiments.verdicts) if the
+    """A claim's verdict: its three-level one (thesis.verdicts) if the
     experiment gave it, else confirmed / not confirmed."""
     if claim.get("verdict"):
         return claim["verdict"]
@@ -570,7 +572,7 @@ def _verdict_text(claim):
 
 def _seed_claims(out_dir, header):
     """{(experiment, claim id): seed statistics} of out_dir/seeds/results.json
-    (experiments.seeds) when the header's run had --seeds > 1, else {}."""
+    (thesis.seeds) when the header's run had --seeds > 1, else {}."""
     if (header.get("seeds") or 1) <= 1:
         return {}
     results = _read_json(os.path.join(out_dir, SEEDS_DIR, "results.json")) or {}
@@ -850,7 +852,7 @@ def claims_by_verdict(experiments):
     """One bullet per verdict (the three levels first, then the two-level
     ones), listing its claims by experiment: the results' summary in words,
     generated from the claims table so that it cannot disagree with it."""
-    from drake_osc.experiments.verdicts import CONFIRMED, DIRECTION, NOT_CONFIRMED
+    from drake_osc.thesis.verdicts import CONFIRMED, DIRECTION, NOT_CONFIRMED
 
     order = [CONFIRMED, "confirmed", DIRECTION, NOT_CONFIRMED, "not confirmed"]
     groups = {}

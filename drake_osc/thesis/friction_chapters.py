@@ -8,9 +8,9 @@ wiring, the adapter disabled) and reports:
   compensation at the end of the run (each scenario's error window, the last
   10 s = two circles), thesis vs simulation, and the claim "compensation makes
   the max errors 2-5x (ch. 5), 3-5x (ch. 6), 1.3-4.7x (ch. 7) smaller"
-  (common.thesis.THESIS_FRICTION_TRACKING, THESIS_COMPENSATION_RATIO);
+  (thesis.presets.THESIS_FRICTION_TRACKING, THESIS_COMPENSATION_RATIO);
 * Tables 5.2, 6.3, 7.2: the identified coefficients per joint, thesis
-  (common.thesis.THESIS_IDENTIFIED) vs θ̂ vs the TRUE coefficients of the
+  (thesis.presets.THESIS_IDENTIFIED) vs θ̂ vs the TRUE coefficients of the
   simulated robot (whose friction is the "thesis" preset, i.e. Table 5.2
   itself);
 * what the hardware could not measure: θ̂ against the truth, the RMS of
@@ -23,20 +23,20 @@ not the ones to compare.
 
 import numpy as np
 
-from drake_osc.common.thesis import (
+from drake_osc.thesis.presets import (
     THESIS_COMPENSATION_RATIO,
     THESIS_FRICTION_TRACKING,
     THESIS_IDENTIFIED,
 )
-from drake_osc.experiments.report import (
+from drake_osc.thesis.report import (
     AXES,
     fmt,
     joint_table,
     ratio_range,
     write_results,
 )
-from drake_osc.experiments.runs import RunSpec, errors_row, quick_overrides, run_specs
-from drake_osc.experiments.verdicts import (
+from drake_osc.thesis.runs import RunSpec, errors_row, quick_overrides, run_specs
+from drake_osc.thesis.verdicts import (
     Comparison,
     comparison_entry,
     comparison_outcome,
@@ -57,8 +57,8 @@ BLOCKS = (("viscous", "viscous_Nms_per_rad", "τ_vis [N m s/rad]"),
           ("static", "static_Nm", "τ_sti [N m]"))
 
 # Per chapter: its scenarios (adaptive, and the adapter disabled), the
-# thesis' tables of common.thesis it is compared with, its claim's range
-# (common.thesis.THESIS_COMPENSATION_RATIO) and section.
+# thesis' tables of thesis.presets it is compared with, its claim's range
+# (thesis.presets.THESIS_COMPENSATION_RATIO) and section.
 CHAPTERS = {
     "ch5": dict(title="Chapter 5: adaptive observer-controller, observed "
                       "velocity (5.53)",

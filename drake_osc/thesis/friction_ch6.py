@@ -6,10 +6,10 @@ filtered (backward-difference) velocity, (6.5) and (6.9).
 Claim checked (Sec. 6.4.2): ch6_adaptive's max errors are 3-5x smaller than
 ch6_no_compensation's (Tables 6.2 vs 6.1). θ̂ is compared with Table 6.3 and
 the truth; ch. 6 adapts no stiction column (Remark 11), and the thesis gives
-no K_ad for it (common.thesis.FILTERED_K_AD, assumed).
+no K_ad for it (thesis.presets.FILTERED_K_AD, assumed).
 """
 
-from drake_osc.experiments.friction_chapters import run_chapter
+from drake_osc.thesis.friction_chapters import run_chapter
 
 
 def run(out_dir, *, quick=False, progress=None):

@@ -10,9 +10,9 @@ joint. Claim checked: BD at (3.62) vibrates (or diverges) where OC does not.
 
 import numpy as np
 
-from drake_osc.common.thesis import OC_K_ND, OC_K_S
-from drake_osc.experiments.report import csv, fmt, write_results
-from drake_osc.experiments.runs import RunSpec, after, run_specs
+from drake_osc.thesis.presets import OC_K_ND, OC_K_S
+from drake_osc.thesis.report import csv, fmt, write_results
+from drake_osc.thesis.runs import RunSpec, after, run_specs
 from drake_osc.math import signals as analysis
 
 VIBRATION_BAND_HZ = 50.0

@@ -9,7 +9,7 @@ against Table 5.2, which is the simulated robot's true friction, and what the
 hardware could not measure (friction_chapters).
 """
 
-from drake_osc.experiments.friction_chapters import run_chapter
+from drake_osc.thesis.friction_chapters import run_chapter
 
 
 def run(out_dir, *, quick=False, progress=None):

@@ -14,9 +14,9 @@ one (Remark 5) and has no delay (Remark 6).
 
 import numpy as np
 
-from drake_osc.experiments.report import fmt, joint_table, write_results
-from drake_osc.experiments.runs import RunSpec, after, run_specs
-from drake_osc.experiments.verdicts import (CONFIRMED, LATE_MS, NOT_LATE_MS,
+from drake_osc.thesis.report import fmt, joint_table, write_results
+from drake_osc.thesis.runs import RunSpec, after, run_specs
+from drake_osc.thesis.verdicts import (CONFIRMED, LATE_MS, NOT_LATE_MS,
                                             delay_claim)
 from drake_osc.math import signals as analysis
 

@@ -20,9 +20,9 @@ results.csv/json (one row per run).
 import os
 
 from drake_osc.common.files import write_atomically
-from drake_osc.experiments import friction_chapters, friction_ch7, tracking_tables
-from drake_osc.experiments.report import AXES
-from drake_osc.experiments.verdicts import (
+from drake_osc.thesis import friction_chapters, friction_ch7, tracking_tables
+from drake_osc.thesis.report import AXES
+from drake_osc.thesis.verdicts import (
     comparison_outcome,
     seed_text,
     seed_verdict,
@@ -139,7 +139,7 @@ def _report(summary):
              "axes the claim needs (holds), and where its ratios also lie inside "
              "the thesis' range (inside), each with its 95 % Wilson interval; "
              "the per-axis ratio worse / better, median (5th–95th percentile). "
-             "Verdict (experiments.verdicts): confirmed when the claim holds on "
+             "Verdict (thesis.verdicts): confirmed when the claim holds on "
              "most robots (Wilson lower bound > 0.5) and the median ratios lie "
              "inside the range; direction confirmed when it holds on most robots "
              "only.", "",
