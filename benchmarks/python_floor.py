@@ -30,7 +30,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_osc.loops import benchmark, runner
+from drake_osc.run import benchmark, runner
 from drake_osc.math import opspace
 
 STATION_SYSTEMS = {"ft_sensor", "joint_friction", "encoders",

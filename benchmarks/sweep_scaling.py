@@ -6,9 +6,9 @@ the engine's overhead per task.
                                                  [--workers 1,2] [--noop 2000]
                                                  [--out out/bench_sweep]
 
-For each worker count: a fresh LocalCluster (drake_osc.loops.engine.Engine)
+For each worker count: a fresh LocalCluster (drake_osc.run.engine.Engine)
 runs `--runs` seeds of `--scenario` for `--duration` simulated seconds each
-(drake_osc.loops.sweep, into a fresh directory: nothing reused); it reports
+(drake_osc.run.sweep, into a fresh directory: nothing reused); it reports
 the cluster's start-up, the sweep's wall time, runs per minute, the mean
 task wall and CPU time (build + simulate + metrics, on the worker: the CPU
 time is what a task costs on an idle core, whatever else the machine runs)
@@ -34,8 +34,8 @@ import statistics
 import sys
 import time
 
-from drake_osc.loops.engine import Engine
-from drake_osc.loops.sweep import resolve_runs, run_sweep
+from drake_osc.run.engine import Engine
+from drake_osc.run.sweep import resolve_runs, run_sweep
 
 
 def noop(i):

@@ -25,7 +25,7 @@
 scenario, overrides applied: `run DIR/scenario.yaml` repeats the run); --plot
 adds the thesis-style figures that apply (drake_osc.viz.plotting), --html a
 self-contained 3D replay DIR/replay.html (drake_osc.viz.replay); --meshcat
-shows the run live in Meshcat while it simulates (drake_osc.loops.live_view),
+shows the run live in Meshcat while it simulates (drake_osc.run.live_view),
 --realtime paces it at real time. `plot` and `replay` do the same for an
 existing run directory (e.g. an experiment's runs/<label>/). `stability`
 prints the linear analysis of a ch. 8/9 scenario's force loop
@@ -182,14 +182,14 @@ def _add_engine_options(parser, jobs_help):
     parser.add_argument("--jobs", type=int, default=1, metavar="N", help=jobs_help)
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="an existing Dask scheduler, tcp:// or tls:// "
-                             "(the sweep's engine, drake_osc.loops.engine)")
+                             "(the sweep's engine, drake_osc.run.engine)")
 
 
 def _engine_of(args):
     """The Engine of --jobs / --scheduler (checked here, before anything is
     simulated), or None for --jobs 1 without a scheduler."""
-    from drake_osc.loops.engine import Engine
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.engine import Engine
+    from drake_osc.run.scenario import ScenarioError
 
     if args.jobs < 1:
         raise ScenarioError(f"--jobs {args.jobs}: must be >= 1")
@@ -205,7 +205,7 @@ def _engine_of(args):
 def _add_sweep_parser(commands):
     bench = commands.add_parser(
         "bench", help="wall time per control tick of every loop, against "
-                      "Drake's C++ inverse-dynamics loop (drake_osc.loops.benchmark)")
+                      "Drake's C++ inverse-dynamics loop (drake_osc.run.benchmark)")
     bench.add_argument("--quick", action="store_true",
                        help="0.2 s, one repeat: a smoke run, no timing claims")
     bench.add_argument("--repeats", type=int, default=None,
@@ -226,7 +226,7 @@ def _add_sweep_parser(commands):
                             "existing result")
     sweep = commands.add_parser(
         "sweep", help="one scenario over a grid of values and seeds, on Dask "
-                      "(drake_osc.loops.sweep)")
+                      "(drake_osc.run.sweep)")
     sweep.add_argument("scenario", help="a scenario name (see `list`) or a .yaml file")
     sweep.add_argument("--grid", action="append", default=[],
                        metavar="KEY=V1,V2,...",
@@ -254,9 +254,9 @@ def _add_sweep_parser(commands):
 
 
 def _sweep(args):
-    from drake_osc.loops.engine import Engine
-    from drake_osc.loops.scenario import ScenarioError
-    from drake_osc.loops.sweep import (DEFAULT_SEED_KEY, parse_grid, parse_seeds,
+    from drake_osc.run.engine import Engine
+    from drake_osc.run.scenario import ScenarioError
+    from drake_osc.run.sweep import (DEFAULT_SEED_KEY, parse_grid, parse_seeds,
                                        resolve_runs, run_sweep)
 
     engine = Engine(workers=args.workers, scheduler=args.scheduler)  # checks both
@@ -309,14 +309,14 @@ def _experiment(args):
     from drake_osc.common.files import claim_output_dir
     from drake_osc.thesis.registry import EXPERIMENTS
     from drake_osc.thesis.reproduce import plot_experiment
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.scenario import ScenarioError
 
     if args.name not in EXPERIMENTS:
         raise ScenarioError(f"unknown experiment {args.name!r}; known: "
                             f"{', '.join(EXPERIMENTS)}")
     engine = _engine_of(args)
     out_dir = args.out or os.path.join("out", "experiments", args.name)
-    from drake_osc.loops.runner import RunInterrupted
+    from drake_osc.run.runner import RunInterrupted
 
     with claim_output_dir(out_dir), _StopOnSignals() as stop:
         try:
@@ -365,7 +365,7 @@ def save_scenario(scenario, out_dir):
 
 
 def _duration_override(duration):
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.scenario import ScenarioError
 
     if duration is None:
         return []
@@ -386,7 +386,7 @@ class _StopOnSignals:
         self.received = None
 
     def __enter__(self):
-        from drake_osc.loops import runner
+        from drake_osc.run import runner
 
         self.received = None
         self._previous = {}
@@ -401,7 +401,7 @@ class _StopOnSignals:
         return self
 
     def __exit__(self, *exc):
-        from drake_osc.loops import runner
+        from drake_osc.run import runner
 
         for signum, previous in self._previous.items():
             signal.signal(signum, previous)
@@ -419,9 +419,9 @@ class _StopOnSignals:
 
 def _run(args):
     from drake_osc.common.files import check_output_dir, claim_output_dir
-    from drake_osc.loops import runner
-    from drake_osc.loops.progress import SimulationProgress
-    from drake_osc.loops.scenario import load_scenario, scenario_notes
+    from drake_osc.run import runner
+    from drake_osc.run.progress import SimulationProgress
+    from drake_osc.run.scenario import load_scenario, scenario_notes
 
     overrides = list(args.set) + _duration_override(args.duration)
     scenario = load_scenario(args.scenario, overrides)
@@ -430,7 +430,7 @@ def _run(args):
     check_output_dir(out_dir)
     meshcat = None
     if args.meshcat or args.meshcat_host is not None:
-        from drake_osc.loops.live_view import open_live_view
+        from drake_osc.run.live_view import open_live_view
 
         meshcat = open_live_view(args.meshcat_host or "localhost", say=_say)
     # bad input found here, before any output
@@ -475,7 +475,7 @@ def _run(args):
             _say(f"3D replay: {path}")
     print(os.path.join(out_dir, "metrics.json"), flush=True)
     if meshcat is not None:
-        from drake_osc.loops.live_view import keep_open
+        from drake_osc.run.live_view import keep_open
 
         keep_open(meshcat, say=_say)
     return 0
@@ -484,8 +484,8 @@ def _run(args):
 def _check_run_dir(run_dir):
     """ScenarioError unless run_dir holds a readable run (metrics.json and a
     non-empty log.npz)."""
-    from drake_osc.loops.runner import read_outputs
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.runner import read_outputs
+    from drake_osc.run.scenario import ScenarioError
 
     if not os.path.isdir(run_dir):
         raise ScenarioError(f"{run_dir}: no such directory; allowed a run "
@@ -548,7 +548,7 @@ def _replay(args):
 
 def _graph(args):
     from drake_osc.viz.graph import GraphvizMissing, write_scenario_graph
-    from drake_osc.loops.scenario import ScenarioError, load_scenario
+    from drake_osc.run.scenario import ScenarioError, load_scenario
 
     if args.max_depth < 0:
         raise ScenarioError(f"--max-depth {args.max_depth}: must be >= 0")
@@ -565,7 +565,7 @@ def _graph(args):
 
 def _stability(args):
     from drake_osc.analysis import force_loop
-    from drake_osc.loops.scenario import ScenarioError, load_scenario
+    from drake_osc.run.scenario import ScenarioError, load_scenario
 
     if not (math.isfinite(args.margin) and args.margin > 1.0):
         raise ScenarioError(f"--margin {args.margin!r}: allowed one finite "
@@ -595,7 +595,7 @@ def _stability(args):
 
 def _reproduce(args, argv):
     from drake_osc.thesis.reproduce import reproduce, rewrite_report
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.scenario import ScenarioError
 
     _engine_of(args)  # checks --jobs and --scheduler (starts nothing)
     if args.seeds < 1:
@@ -664,9 +664,9 @@ def _bench(args):
     from drake_osc.common.files import (claim_output_dir, marked_block,
                                         replace_marked_block,
                                         write_json_atomically)
-    from drake_osc.loops import benchmark
-    from drake_osc.loops.engine import progress_bar
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run import benchmark
+    from drake_osc.run.engine import progress_bar
+    from drake_osc.run.scenario import ScenarioError
 
     if args.readme:  # checked before anything runs
         try:
@@ -726,13 +726,13 @@ def main(argv=None):
     args = _parser().parse_args(argv)
     args.argv = argv
     if args.command == "list":
-        from drake_osc.loops.scenario import scenario_names
+        from drake_osc.run.scenario import scenario_names
 
         print("\n".join(scenario_names()))
         return 0
     from drake_osc.common.files import OutputError
-    from drake_osc.loops.runner import RunInterrupted
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.runner import RunInterrupted
+    from drake_osc.run.scenario import ScenarioError
 
     try:
         if args.command == "reproduce":

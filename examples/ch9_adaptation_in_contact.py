@@ -96,10 +96,10 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
 from drake_osc.thesis import contact_convergence as C
-from drake_osc.loops import force_motion as force_motion_loop
-from drake_osc.loops import wiring
-from drake_osc.loops.runner import run as run_scenario
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import force_motion as force_motion_loop
+from drake_osc.run import wiring
+from drake_osc.run.runner import run as run_scenario
+from drake_osc.run.scenario import load_scenario
 from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
 
 SCENARIO = "ch9_adaptive"

@@ -22,9 +22,9 @@ import os
 
 import numpy as np
 
-from drake_osc.loops import metrics as M
-from drake_osc.loops import runner
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import metrics as M
+from drake_osc.run import runner
+from drake_osc.run.scenario import load_scenario
 from drake_osc.math.signals import reversal_times
 
 SMOOTHING_S = 0.02  # averages out the ~25 Hz wrist vibration, not the task

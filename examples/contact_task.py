@@ -1,7 +1,7 @@
 """A contact task: approach a surface, press with a chosen force, track a circle.
 
 Uses the chapter 8 parallel force/motion controller with the impact/damping
-switch (drake_osc.loops.force_motion) through its scenario, changing only what a user
+switch (drake_osc.run.force_motion) through its scenario, changing only what a user
 changes for a new task, with the same `key=value` overrides as
 `drake-osc run ... --set`:
 
@@ -23,8 +23,8 @@ import os
 import numpy as np
 
 from drake_osc.math.opspace import OperationalSpaceModel
-from drake_osc.loops.runner import run as run_scenario
-from drake_osc.loops.scenario import load_scenario, scenario_names
+from drake_osc.run.runner import run as run_scenario
+from drake_osc.run.scenario import load_scenario, scenario_names
 from drake_osc.station.sensors import Encoders, quantize
 from drake_osc.station.builder import make_control_plant
 

@@ -27,7 +27,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.thesis.presets import OC_K, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import ObserverBasedController
-from drake_osc.loops.metrics import tracking_errors
+from drake_osc.run.metrics import tracking_errors
 from drake_osc.systems.reference_source import (TaskReferenceSource,
                                                 connect_reference)
 from drake_osc.systems.velocity_estimators import VelocityObserver

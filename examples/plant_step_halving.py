@@ -32,8 +32,8 @@ import numpy as np
 
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.runs import RunSpec, on_engine, run_specs
-from drake_osc.loops.engine import Engine
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.engine import Engine
+from drake_osc.run.scenario import load_scenario
 
 SHOWN = ("fraction_in_contact", "contact_losses", "force_mean_N",
          "force_std_N", "force_min_N", "force_max_N")

@@ -2,7 +2,7 @@
 
 Runs the ch. 8 contact task (ch8_oc_damping: the approach, the impact, then
 pressing with 10 N while the tool circles) with the live view of
-drake_osc.loops.live_view on a localhost Meshcat, as `drake-osc run
+drake_osc.run.live_view on a localhost Meshcat, as `drake-osc run
 ch8_oc_damping --meshcat` does, and screenshots the live page at the run's
 end (the arm, the contact force as Drake's ContactVisualizer draws it, the
 desired path in green, the tool tip's trail in orange). Then it writes the
@@ -19,9 +19,9 @@ import os
 import tempfile
 import time
 
-from drake_osc.loops.live_view import start_meshcat
-from drake_osc.loops.runner import run as run_scenario
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.live_view import start_meshcat
+from drake_osc.run.runner import run as run_scenario
+from drake_osc.run.scenario import load_scenario
 from drake_osc.viz.browser import HeadlessChromium, show_animation_time
 from drake_osc.viz.replay import write_replay_html
 

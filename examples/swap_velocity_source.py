@@ -21,8 +21,8 @@ import argparse
 import dataclasses
 
 from drake_osc.thesis.presets import BD_K_ND, BD_K_S
-from drake_osc.loops.runner import run as run_scenario
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.runner import run as run_scenario
+from drake_osc.run.scenario import load_scenario
 
 
 def variants(scenario, duration, *, same_gains=False):

@@ -35,10 +35,10 @@ import os
 import numpy as np
 from pydrake.math import RollPitchYaw
 
-from drake_osc.loops import metrics as M
-from drake_osc.loops.force_motion import desired_force_W, task_frame_rotation
-from drake_osc.loops.runner import run as run_scenario
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import metrics as M
+from drake_osc.run.force_motion import desired_force_W, task_frame_rotation
+from drake_osc.run.runner import run as run_scenario
+from drake_osc.run.scenario import load_scenario
 
 SCENARIO = "ch8_oc_tilted10"
 # The results' study: (label, scenario, the overrides at a tilt T [deg]); the task

@@ -3,7 +3,7 @@ surface, the tool turned to the surface normal, pressing with a force that
 ramps from 5 N to 15 N.
 
 No thesis circle and no scenario file: the task-space front end
-(drake_osc.loops.front_end: opspace, the waypoint reference, the velocity
+(drake_osc.run.front_end: opspace, the waypoint reference, the velocity
 observer) and the ch. 8 force/motion systems wired by hand,
 
     front end ── opspace, X_WEd, xdot_d, xddot_d, x̂̇, x̃ ──────────────────┐
@@ -66,12 +66,12 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 
 from drake_osc.common import validation
 from drake_osc.thesis import presets as thesis
-from drake_osc.loops.front_end import (VelocitySourceConfig,
+from drake_osc.run.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,
                                        connect_task_space_controller,
                                        measured_start, nominal_model)
-from drake_osc.loops.metrics import contact_force_figures, in_contact
-from drake_osc.loops.wiring import attach_observer_friction_adapter
+from drake_osc.run.metrics import contact_force_figures, in_contact
+from drake_osc.run.wiring import attach_observer_friction_adapter
 from drake_osc.math.trajectories import (ForceProfile, Waypoints,
                                          force_profile_trajectory)
 from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,

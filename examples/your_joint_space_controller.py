@@ -20,7 +20,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.thesis import presets as thesis
-from drake_osc.loops.front_end import (VelocitySourceConfig,
+from drake_osc.run.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end)
 from drake_osc.math.trajectories import Hold
 from drake_osc.station.builder import StationConfig, make_station

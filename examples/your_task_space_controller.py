@@ -8,7 +8,7 @@ the model's inertia and gravity:
     F = Λ̂ (ẍ_d + K_d (ẋ_d − x̂̇) + K_p e) + p̂,   e = x_d − x (3.1),   Γ = JᵀF
 
 and the velocity x̂̇ of the thesis' observer (3.3)–(3.4), which integrates
-the same tick's F. The front end (drake_osc.loops.front_end) adds what the
+the same tick's F. The front end (drake_osc.run.front_end) adds what the
 hardware computed from the encoders and the task; one more call connects the
 controller.
 
@@ -24,7 +24,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.thesis import presets as thesis
-from drake_osc.loops.front_end import (VelocitySourceConfig,
+from drake_osc.run.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,
                                        connect_task_space_controller)
 from drake_osc.math.opspace import pose_error

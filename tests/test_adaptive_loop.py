@@ -1,4 +1,4 @@
-"""The adaptive loops of chapters 5-7 (drake_osc.loops.adaptive): configuration,
+"""The adaptive loops of chapters 5-7 (drake_osc.run.adaptive): configuration,
 wiring, and closed-loop friction compensation on the simulated PUMA 560; the
 runner's friction metrics.
 
@@ -21,7 +21,7 @@ from pydrake.common.yaml import yaml_load_typed
 from drake_osc.thesis.presets import (FILTERED_K, FILTERED_K_AD, THESIS_K_AD,
                                      thesis_adaptive_observer_controller,
                                      thesis_filtered_adaptive_controller)
-from drake_osc.loops.adaptive import (
+from drake_osc.run.adaptive import (
     AdaptiveObserverController,
     FilteredAdaptiveController,
     add_adaptive_observer_controller,
@@ -30,9 +30,9 @@ from drake_osc.loops.adaptive import (
 from drake_osc.systems.filtered_controller import FilteredVelocityAdaptiveController
 from drake_osc.systems.friction_adapter import FrictionAdapter
 from drake_osc.systems.reference_source import REFERENCE_PORTS, TaskReferenceSource
-from drake_osc.loops.registry import controller_kinds
-from drake_osc.loops.runner import run, theta_hat_variation
-from drake_osc.loops.scenario import (
+from drake_osc.run.registry import controller_kinds
+from drake_osc.run.runner import run, theta_hat_variation
+from drake_osc.run.scenario import (
     Scenario,
     ScenarioError,
     build_closed_loop,

@@ -215,7 +215,7 @@ def _no_simulation(*args, **kwargs):
 
 def _check_contract(argv, words, workspace, capsys, monkeypatch):
     monkeypatch.chdir(workspace)
-    monkeypatch.setattr("drake_osc.loops.runner.simulate", _no_simulation)
+    monkeypatch.setattr("drake_osc.run.runner.simulate", _no_simulation)
     before = _snapshot(workspace)
     argv = [a.replace("{tmp}", str(workspace)) for a in argv]
     try:

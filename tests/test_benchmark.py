@@ -9,8 +9,8 @@ import pytest
 
 from drake_osc.cli import main
 from drake_osc.common.files import marked_block
-from drake_osc.loops import benchmark as B
-from drake_osc.loops.scenario import ScenarioError
+from drake_osc.run import benchmark as B
+from drake_osc.run.scenario import ScenarioError
 from drake_osc.systems.velocity_estimators import VelocityObserver
 
 

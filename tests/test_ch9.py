@@ -2,8 +2,8 @@
 
 import pytest
 
-from drake_osc.loops.runner import run
-from drake_osc.loops.scenario import ScenarioError, build_closed_loop, load_scenario
+from drake_osc.run.runner import run
+from drake_osc.run.scenario import ScenarioError, build_closed_loop, load_scenario
 from drake_osc.systems.reference_source import REFERENCE_PORTS
 
 

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.loops.scenario import load_scenario, scenario_names
+from drake_osc.run.scenario import load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -130,7 +130,7 @@ def test_adjusted_values_and_suspicious_set_ups_are_said_on_stderr(tmp_path):
     assert metrics["error_window_note"] in notes[0]
     assert metrics["error_window_s"][0] == pytest.approx(0.1, abs=1e-3)
 
-    from drake_osc.loops.scenario import scenario_notes
+    from drake_osc.run.scenario import scenario_notes
 
     assert scenario_notes(load_scenario("ch8_oc_tilted10")) == []
     turned = scenario_notes(load_scenario("ch8_oc_tilted10",

@@ -6,8 +6,8 @@ import pytest
 from pydrake.geometry import Role
 
 from conftest import simulate_with_constant_actuation
-from drake_osc.loops.runner import build
-from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.run.runner import build
+from drake_osc.run.scenario import ScenarioError, load_scenario
 from drake_osc.math import contact_stiffness as H
 from drake_osc.station.builder import (DEFAULT_INITIAL_Q, StationConfig,
                                        make_station)
@@ -167,4 +167,4 @@ def test_bad_drive_settings_are_refused_naming_the_field():
 
 # -- the contact_compliance experiment ----------------------------------------
 # Its rules (every variant judged at the scenario's plant step), sentences and
-# quick run: tests/test_contact_convergence.py.
+# quick run: tests/thesis/test_contact_convergence.py.

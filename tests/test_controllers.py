@@ -22,15 +22,15 @@ from drake_osc.thesis.presets import BD_K_S, OC_K_ND, OC_K_S, ROC_K_I
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
                                                    ObserverBasedController,
                                                    observer_based_control_law)
-from drake_osc.loops.observer_based import add_observer_controller
-from drake_osc.loops.wiring import LoopParts
+from drake_osc.run.observer_based import add_observer_controller
+from drake_osc.run.wiring import LoopParts
 from drake_osc.systems.velocity_estimators import BackwardDifferenceVelocity, butterworth2_coefficients
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
 from drake_osc.systems.reference_source import (TaskReferenceSource,
                                                 connect_reference,
                                                 fix_reference_inputs)
-from drake_osc.loops.scenario import Scenario
+from drake_osc.run.scenario import Scenario
 from drake_osc.station.sensors import quantize
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant, make_station
 from drake_osc.math.trajectories import (Circle, CircleTrajectory, Hold,

@@ -1,6 +1,6 @@
 """`drake-osc experiment --jobs N / --scheduler ADDRESS` and `drake-osc
 reproduce --scheduler ADDRESS` run on the sweep's Dask engine
-(drake_osc.loops.engine): the same tcp/tls-only check and one-line error,
+(drake_osc.run.engine): the same tcp/tls-only check and one-line error,
 and an experiment's runs on a LocalCluster give the files a serial run
 writes."""
 
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from drake_osc.thesis import runs
-from drake_osc.loops.engine import Engine
-from drake_osc.loops.runner import read_outputs
+from drake_osc.run.engine import Engine
+from drake_osc.run.runner import read_outputs
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXPECTED = ("drake-osc: error: --scheduler 'http://10.0.0.5:8786': expected "

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.loops.runner import run
-from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
+from drake_osc.run.runner import run
+from drake_osc.run.scenario import ScenarioError, load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLES = os.path.join(ROOT, "examples")
@@ -159,7 +159,7 @@ def test_contact_flights_example_names_the_joints_that_reversed(tmp_path,
     0.1 s after joint 2 reverses, the other after no reversal; the example
     sorts them by duration and names joint 2 for the first only. A run
     without an impact is refused."""
-    from drake_osc.loops.runner import write_outputs
+    from drake_osc.run.runner import write_outputs
 
     example = _load("contact_flights.py")
     dt = 1e-4

@@ -16,8 +16,8 @@ from drake_osc.common.files import (LOCK_NAME, OutputError, claim_output_dir,
                                     write_atomically)
 from drake_osc.common import provenance
 from drake_osc.thesis import reproduce, runs
-from drake_osc.loops import runner
-from drake_osc.loops.runner import read_outputs
+from drake_osc.run import runner
+from drake_osc.run.runner import read_outputs
 
 
 def _start_run(out_dir, *extra, duration=30.0):
@@ -149,7 +149,7 @@ def test_a_solver_failure_of_the_real_loop_at_t0_is_an_error_with_its_log(
     cannot converge would) on a state that has not diverged: "error", not
     "unstable" (an exception is no evidence of instability), and the run is
     a result with its (empty) log."""
-    from drake_osc.loops.scenario import load_scenario
+    from drake_osc.run.scenario import load_scenario
 
     scenario = load_scenario("ch4_roc", ["duration_s=0.5"])
     loop = runner.build(scenario)
@@ -173,7 +173,7 @@ def test_an_exception_on_a_diverged_state_is_unstable(tmp_path, monkeypatch):
     """The same failure once the divergence monitor finds the state diverged
     (here: a joint speed far beyond its limit) is "unstable", and the message
     gives both the monitor's reason and the exception."""
-    from drake_osc.loops.scenario import load_scenario
+    from drake_osc.run.scenario import load_scenario
 
     scenario = load_scenario("ch4_roc", ["duration_s=0.5"])
     loop = runner.build(scenario)

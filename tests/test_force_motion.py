@@ -1,5 +1,5 @@
 """The parallel force/motion controller of ch. 8 (drake_osc.systems.force_motion), its
-loop (drake_osc.loops.force_motion) and the contact scenarios. Layers (a)-(d) of
+loop (drake_osc.run.force_motion) and the contact scenarios. Layers (a)-(d) of
 STYLE.md §8.
 
 The closed-loop runs here use a frictionless surface (μ = 0) and the 1 ms plant
@@ -20,13 +20,13 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_osc.thesis.presets import force_motion_controller
 from drake_osc.thesis.presets import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
                                      CH8_OC_K_ND, CH8_OC_K_S)
-from drake_osc.loops import runner
-from drake_osc.loops import scenario as S
-from drake_osc.loops.force_motion import (
+from drake_osc.run import runner
+from drake_osc.run import scenario as S
+from drake_osc.run.force_motion import (
     ForceMotionController,
     add_force_motion_controller,
 )
-from drake_osc.loops.registry import controller_kinds
+from drake_osc.run.registry import controller_kinds
 from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.force_motion import (
     ForceMotionParameters,

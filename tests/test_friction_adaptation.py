@@ -829,7 +829,7 @@ def test_observer_adapter_controller_loop_has_no_algebraic_loop(model,
 
 import dataclasses  # noqa: E402
 
-from drake_osc.loops.wiring import with_controller_motion_axes  # noqa: E402
+from drake_osc.run.wiring import with_controller_motion_axes  # noqa: E402
 from drake_osc.systems.friction_adapter import (  # noqa: E402
     motion_subspace_projector)
 

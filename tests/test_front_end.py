@@ -1,4 +1,4 @@
-"""The task-space front end (drake_osc.loops.front_end): its ports as its
+"""The task-space front end (drake_osc.run.front_end): its ports as its
 docstring lists them, the velocity source's gains required by name, and
 clear errors for a wrong port, a source without a force input, a bad
 trajectory and a singular start."""
@@ -8,7 +8,7 @@ import pytest
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_osc.thesis import presets as thesis
-from drake_osc.loops import front_end as fe
+from drake_osc.run import front_end as fe
 from drake_osc.math.trajectories import Hold, Waypoints
 from drake_osc.station.builder import StationConfig, make_station
 

@@ -1,4 +1,4 @@
-"""The live view (drake_osc.loops.live_view): it shows the run and changes no
+"""The live view (drake_osc.run.live_view): it shows the run and changes no
 number of it; --realtime paces the simulation."""
 
 import io
@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from drake_osc.thesis.contact_tables import PRE_ISSUE_12_CONTACT
-from drake_osc.loops import live_view
-from drake_osc.loops.runner import json_ready, run
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import live_view
+from drake_osc.run.runner import json_ready, run
+from drake_osc.run.scenario import load_scenario
 from drake_osc.viz.replay import make_meshcat
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

@@ -10,8 +10,8 @@ drake_osc/station.py); the steady-state maximum errors must agree to within
 
 import numpy as np
 
-from drake_osc.loops.runner import run
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.runner import run
+from drake_osc.run.scenario import load_scenario
 
 
 def _max_errors(plant_time_step):

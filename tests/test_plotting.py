@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from drake_osc.viz import plotting
-from drake_osc.loops.runner import run, write_outputs
-from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
+from drake_osc.run.runner import run, write_outputs
+from drake_osc.run.scenario import ScenarioError, load_scenario, scenario_names
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

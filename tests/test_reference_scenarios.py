@@ -5,8 +5,8 @@ library). Short runs on the default station."""
 import numpy as np
 import pytest
 
-from drake_osc.loops.runner import run
-from drake_osc.loops.scenario import ScenarioError, build_closed_loop, load_scenario
+from drake_osc.run.runner import run
+from drake_osc.run.scenario import ScenarioError, build_closed_loop, load_scenario
 from drake_osc.math.trajectories import (HoldTrajectory, Waypoints,
                                          WaypointsTrajectory)
 

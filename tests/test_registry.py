@@ -1,4 +1,4 @@
-"""The open registries (drake_osc.loops.registry): a controller kind, a
+"""The open registries (drake_osc.run.registry): a controller kind, a
 velocity source and a trajectory defined here, in a test file, are chosen by
 their YAML tags in a scenario file and run; registrations are checked."""
 
@@ -10,12 +10,12 @@ import pytest
 
 from drake_osc.common import validation
 from drake_osc.thesis import presets as thesis
-from drake_osc.loops import registry, runner
-from drake_osc.loops.front_end import (VelocitySourceConfig,
+from drake_osc.run import registry, runner
+from drake_osc.run.front_end import (VelocitySourceConfig,
                                        add_task_space_front_end,
                                        connect_task_space_controller,
                                        velocity_source_kinds)
-from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.run.scenario import ScenarioError, load_scenario
 from drake_osc.math.trajectories import (CircleTrajectory, Circle,
                                          trajectory_config_type)
 from drake_osc.systems.observer_controller import ObserverBasedController
@@ -81,7 +81,7 @@ def registered():
                                  SmallCircleTrajectory)
     yield
     # Leave the registries as the other tests expect them.
-    from drake_osc.loops import front_end
+    from drake_osc.run import front_end
     from drake_osc.math import trajectories
 
     registry._CONTROLLERS.pop(GentleObserverController)

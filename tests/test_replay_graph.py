@@ -11,7 +11,7 @@ import pytest
 
 from conftest import require_program
 from drake_osc.viz import replay
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.scenario import load_scenario
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

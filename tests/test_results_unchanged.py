@@ -35,8 +35,8 @@ import os
 
 import pytest
 
-from drake_osc.loops.runner import json_ready, run
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.runner import json_ready, run
+from drake_osc.run.scenario import load_scenario
 
 DATA_DIR = os.path.join(os.path.dirname(__file__), "data")
 RECORDED = json.load(open(os.path.join(DATA_DIR, "thesis_metrics_2s.json"))

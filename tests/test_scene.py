@@ -11,8 +11,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.visualization import ModelVisualizer
 
 from drake_osc.common.resources import models_dir
-from drake_osc.loops.reference_ideal import solve_ik
-from drake_osc.loops.scenario import (build_closed_loop, load_scenario,
+from drake_osc.run.reference_ideal import solve_ik
+from drake_osc.run.scenario import (build_closed_loop, load_scenario,
                                       scenario_names)
 from drake_osc.station.builder import StationConfig, make_station, surface_pose
 from drake_osc.station.models import LINK_VISUALS, make_parser

@@ -14,8 +14,8 @@ import pytest
 from drake_osc.thesis.presets import force_motion_controller
 from drake_osc import cli
 from drake_osc.analysis import force_loop as FL
-from drake_osc.loops import runner
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import runner
+from drake_osc.run.scenario import load_scenario
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.trajectories import OperationalReference
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant

@@ -10,9 +10,9 @@ import sys
 import psutil
 import pytest
 
-from drake_osc.loops import engine as E
-from drake_osc.loops import sweep as S
-from drake_osc.loops.scenario import ScenarioError
+from drake_osc.run import engine as E
+from drake_osc.run import sweep as S
+from drake_osc.run.scenario import ScenarioError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -12,8 +12,8 @@ import pytest
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_osc.thesis.presets import force_motion_controller
-from drake_osc.loops.force_motion import desired_force_W
-from drake_osc.loops.scenario import build_closed_loop, load_scenario
+from drake_osc.run.force_motion import desired_force_W
+from drake_osc.run.scenario import build_closed_loop, load_scenario
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.tool_weight import (ToolWeight, nominal_tool_weight,
                                         static_weight_wrench,

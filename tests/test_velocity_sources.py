@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_osc.loops import runner
-from drake_osc.loops.scenario import load_scenario
-from drake_osc.loops.front_end import VELOCITY_SOURCES
+from drake_osc.run import runner
+from drake_osc.run.scenario import load_scenario
+from drake_osc.run.front_end import VELOCITY_SOURCES
 from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.station import puma560
 from drake_osc.station.builder import DEFAULT_INITIAL_Q, make_control_plant
@@ -400,7 +400,7 @@ def test_model_kalman_on_a_quantized_sinusoid_is_within_its_bound():
 def test_the_scenario_tuning_reaches_the_kalman_and_levant_sources():
     """controller.velocity_source_tuning sets the rule a, τ of both sources:
     Levant's L = a/τ, and a Kalman gain different from the default's."""
-    from drake_osc.loops.scenario import build_closed_loop, load_scenario
+    from drake_osc.run.scenario import build_closed_loop, load_scenario
 
     def source(kind, *settings):
         scenario = load_scenario("ch4_roc", [

@@ -1173,7 +1173,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
     analysis still uses the start pose, with the contact along the tool's
     axis.
     """
-    from drake_osc.loops.force_motion import ForceMotionController
+    from drake_osc.run.force_motion import ForceMotionController
     from drake_osc.station.sensors import counts_per_radian
     from drake_osc.systems.joint_velocity_source import quantization_variance
 

@@ -73,7 +73,7 @@ point p_0, smoothly over [0, T]:
 circle "xy" lies in P's xy plane and the tool's orientation is R_WP R_W0, so
 a tool that points down along -z_W at the start points along -z_P, into the
 surface. The desired force of a force/motion controller is given in P too
-(f_d_W = R_WP f_d_P: drake_osc.loops.force_motion). rpy_deg = [0, 0, 0] (the
+(f_d_W = R_WP f_d_P: drake_osc.run.force_motion). rpy_deg = [0, 0, 0] (the
 default) leaves every trajectory exactly as it is (make_task_trajectory
 returns it unwrapped).
 

@@ -130,7 +130,7 @@ class ForceMotionParameters:
              observer_force, owner="ParallelForceMotionController"):
         """Validated parameters; ValueError naming the field ("{owner}.{name}")
         otherwise. No defaults here: the one place they are given is the
-        YAML-facing config (loops.force_motion.ForceMotionController, whose
+        YAML-facing config (run.force_motion.ForceMotionController, whose
         law_values() are these arguments)."""
         def gains(name, value):
             return validation.task_gains(f"{owner}.{name}", value)

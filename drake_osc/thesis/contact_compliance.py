@@ -37,7 +37,7 @@ test).
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.report import write_results
 from drake_osc.thesis.runs import RunSpec, run_specs
-from drake_osc.loops import metrics as M
+from drake_osc.run import metrics as M
 
 SCENARIO = "ch8_oc_damping"
 # the other contact scenarios: the defaults and the softest drives only

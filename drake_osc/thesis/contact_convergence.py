@@ -65,9 +65,9 @@ import numpy as np
 
 from drake_osc.thesis.report import write_results
 from drake_osc.thesis.runs import RunSpec, run_specs
-from drake_osc.loops import metrics as M
-from drake_osc.loops.force_motion import desired_force_W
-from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.run import metrics as M
+from drake_osc.run.force_motion import desired_force_W
+from drake_osc.run.scenario import ScenarioError, load_scenario
 from drake_osc.math import signals
 from drake_osc.station.builder import (CONTACT_APPROXIMATIONS, StationConfig,
                                        SurfaceConfig)

@@ -71,7 +71,7 @@ verdicts alone.
 
 Every sentence of results.md that states a finding is chosen by a rule from
 the runs' figures (the *_sentence and *_verdict functions;
-tests/test_contact_modes.py flips each on made-up figures).
+tests/thesis/test_contact_modes.py flips each on made-up figures).
 
 Quick (tests, CI): two runs per study of QUICK_DURATION_S, figures from
 QUICK_SETTLED_AFTER_IMPACT_S after the impact: the pipeline, not a result.
@@ -97,10 +97,10 @@ from drake_osc.thesis.contact_convergence import (direction_bins,
                                                        sliding_direction_deg)
 from drake_osc.thesis.report import write_results
 from drake_osc.thesis.runs import RunSpec, previous_result, run_specs
-from drake_osc.loops import metrics as M
-from drake_osc.loops import runner
-from drake_osc.loops.progress import SimulationProgress
-from drake_osc.loops.scenario import (ScenarioError, build_closed_loop,
+from drake_osc.run import metrics as M
+from drake_osc.run import runner
+from drake_osc.run.progress import SimulationProgress
+from drake_osc.run.scenario import (ScenarioError, build_closed_loop,
                                       load_scenario)
 from drake_osc.systems.impact import FORCE_MOTION, MODE_NAMES
 

@@ -31,8 +31,8 @@ from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.contact_compliance import SOFT_TIP_CONTACT
 from drake_osc.thesis.report import csv, write_results
 from drake_osc.thesis.runs import RunSpec, run_specs
-from drake_osc.loops import metrics as M
-from drake_osc.loops.scenario import load_scenario, scenario_names
+from drake_osc.run import metrics as M
+from drake_osc.run.scenario import load_scenario, scenario_names
 
 CONTACT_RUNS = {  # scenario -> its column of thesis.presets.THESIS_CONTACT
     "ch8_oc_damping": "Table 8.1",

@@ -32,7 +32,7 @@ from drake_osc.thesis.report import (AXES, csv, fmt, joint_table,
 from drake_osc.thesis.runs import RunSpec, errors_row, run_specs
 from drake_osc.thesis.verdicts import (Comparison, comparison_entry,
                                             comparison_outcome, outcome_text)
-from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE
+from drake_osc.run.runner import THETA_HAT_SMOOTHNESS_MEASURE
 
 
 # The runs each chapter's "beats ch. 6" claim compares (labels of run()),

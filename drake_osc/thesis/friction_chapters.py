@@ -42,7 +42,7 @@ from drake_osc.thesis.verdicts import (
     comparison_outcome,
     outcome_text,
 )
-from drake_osc.loops.runner import THETA_HAT_SMOOTHNESS_MEASURE, theta_hat_variation
+from drake_osc.run.runner import THETA_HAT_SMOOTHNESS_MEASURE, theta_hat_variation
 
 QUICK_DURATION_S = 20.0
 QUICK_WINDOW_START_S = 10.0

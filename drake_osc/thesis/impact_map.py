@@ -42,8 +42,8 @@ import numpy as np
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.report import write_results
 from drake_osc.thesis.runs import RunSpec, run_specs
-from drake_osc.loops import metrics as M
-from drake_osc.loops.force_motion import desired_force_W
+from drake_osc.run import metrics as M
+from drake_osc.run.force_motion import desired_force_W
 from drake_osc.systems.impact import APPROACH
 
 VELOCITY_SCENARIOS = {"observed": "ch8_oc_damping",

@@ -210,7 +210,7 @@ def thesis_adaptive_observer_controller(law, *, enabled=True):
     """The thesis' ch. 5 (law "observed") or ch. 7 (law "desired") controller:
     gains (5.55) = (7.45), thesis_adaptation_config(law); enabled=False for the
     no-compensation twin."""
-    from drake_osc.loops.adaptive import AdaptiveObserverController
+    from drake_osc.run.adaptive import AdaptiveObserverController
 
     friction = thesis_adaptation_config(law)
     friction.enabled = enabled
@@ -222,7 +222,7 @@ def thesis_adaptive_observer_controller(law, *, enabled=True):
 def thesis_filtered_adaptive_controller(*, enabled=True):
     """The thesis' ch. 6 controller (Sec. 6.4: k = 50, K_f (6.19), 100 Hz,
     K_ad = FILTERED_K_AD assumed); enabled=False for the no-compensation twin."""
-    from drake_osc.loops.adaptive import FilteredAdaptiveController
+    from drake_osc.run.adaptive import FilteredAdaptiveController
 
     friction = thesis_adaptation_config("filtered")
     friction.enabled = enabled
@@ -236,7 +236,7 @@ def thesis_filtered_adaptive_controller(*, enabled=True):
 def observer_controller(**fields):
     """An ObserverController with the ch. 3 gains (oc_gains) and `fields`
     over them (e.g. **bd_gains() for the backward-difference controller)."""
-    from drake_osc.loops.observer_based import ObserverController
+    from drake_osc.run.observer_based import ObserverController
 
     return ObserverController(**{**oc_gains(), **fields})
 
@@ -244,7 +244,7 @@ def observer_controller(**fields):
 def force_motion_controller(**fields):
     """A ForceMotionController with the ch. 8 task's settings (ch8_gains) and
     `fields` over them."""
-    from drake_osc.loops.force_motion import ForceMotionController
+    from drake_osc.run.force_motion import ForceMotionController
 
     return ForceMotionController(**{**ch8_gains(), **fields})
 
@@ -276,7 +276,7 @@ def tracking_maxima(scenario, name):
     """The thesis' max |e| (mm ×3, ° ×3) and its table's name when `scenario`
     is exactly one of the scenarios of TRACKING_TABLES, else None: the lookup
     register_tracking_maxima gives viz.plotting."""
-    from drake_osc.loops.scenario import load_scenario, scenario_names
+    from drake_osc.run.scenario import load_scenario, scenario_names
 
     for table, rows in TRACKING_TABLES.items():
         for row, scenario_name in rows.items():

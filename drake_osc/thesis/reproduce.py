@@ -24,7 +24,7 @@ one (the preferred form); otherwise every boolean whose key contains
 the values of sibling keys containing "thesis" / "simulation" as the
 thesis / simulation columns.
 
-`--jobs N` runs the experiments on the sweep engine (drake_osc.loops.engine:
+`--jobs N` runs the experiments on the sweep engine (drake_osc.run.engine:
 a LocalCluster of N processes on 127.0.0.1); `--scheduler ADDRESS` on an
 existing Dask cluster (tcp:// or tls:// only), each experiment a task whose
 report files come back to DIR (its runs' logs stay on the worker's disk). `--seeds N` (N > 1) also runs
@@ -56,7 +56,7 @@ import traceback
 
 from drake_osc.common.files import marked_block, replace_marked_block
 from drake_osc.common.provenance import provenance, read_provenance
-from drake_osc.loops.engine import Engine, TaskNotStarted
+from drake_osc.run.engine import Engine, TaskNotStarted
 from drake_osc.thesis.presets import register_tracking_maxima
 
 REPORT = "results.md"
@@ -140,7 +140,7 @@ def run_one(name, experiment_dir, *, quick, plots=True):
         "\n", " ")
     os.makedirs(experiment_dir, exist_ok=True)
     start, cpu_start = time.perf_counter(), time.process_time()
-    from drake_osc.loops.runner import RunInterrupted
+    from drake_osc.run.runner import RunInterrupted
 
     try:
         function(experiment_dir, quick=quick, progress=progress)
@@ -221,7 +221,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     if only:
         unknown = [n for n in only if n not in registry]
         if unknown:
-            from drake_osc.loops.scenario import ScenarioError
+            from drake_osc.run.scenario import ScenarioError
 
             raise ScenarioError(f"unknown experiment {unknown[0]!r}; known: "
                                 f"{', '.join(registry)}")
@@ -238,7 +238,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
     if engine is not None:
         # Longest first (by the previous report's timings in out_dir, unknown
         # ones first), so that the last experiment to start is a short one.
-        # On the sweep engine (drake_osc.loops.engine): a LocalCluster of
+        # On the sweep engine (drake_osc.run.engine): a LocalCluster of
         # `jobs` processes on 127.0.0.1, one experiment per task.
         previous = _previous_wall_times(out_dir)
         order = sorted(tasks, key=lambda task: -previous.get(task[0], 1e9))
@@ -258,7 +258,7 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
                                                 f"{error}"}
         outcomes = [by_name[name] for name in names]
     else:
-        from drake_osc.loops import runner
+        from drake_osc.run import runner
 
         outcomes = []
         for task in tasks:  # a stop request ends the schedule

@@ -19,10 +19,10 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from drake_osc.common.files import write_atomically
 from drake_osc.common.provenance import PROVENANCE, same_code
-from drake_osc.loops import runner
-from drake_osc.loops.engine import TaskNotStarted
-from drake_osc.loops.progress import SimulationProgress
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import runner
+from drake_osc.run.engine import TaskNotStarted
+from drake_osc.run.progress import SimulationProgress
+from drake_osc.run.scenario import load_scenario
 
 
 @dc.dataclass
@@ -67,7 +67,7 @@ _ENGINE = []  # the engine of on_engine, innermost last
 @contextlib.contextmanager
 def on_engine(engine):
     """While active, run_specs simulates the runs it does not reuse as tasks
-    of `engine` (a drake_osc.loops.engine.Engine: a LocalCluster or an
+    of `engine` (a drake_osc.run.engine.Engine: a LocalCluster or an
     existing Dask scheduler, the sweep's), in parallel, instead of one after
     the other in this process: `drake-osc experiment NAME --jobs N` or
     `--scheduler ADDRESS`. Each task carries the resolved scenario as YAML
@@ -84,7 +84,7 @@ def on_engine(engine):
 def simulate_run_task(scenario_yaml, name):
     """One run on an engine's worker: {"metrics.json", "log.npz"} as bytes
     (runner.run writing into a temporary directory of the worker)."""
-    from drake_osc.loops.scenario import scenario_from_yaml
+    from drake_osc.run.scenario import scenario_from_yaml
 
     scenario = scenario_from_yaml(scenario_yaml)
     with tempfile.TemporaryDirectory(prefix="drake_osc_run_") as directory:

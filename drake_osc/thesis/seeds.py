@@ -7,7 +7,7 @@ Tables 3.1-4.2 (and ROC vs OC) and of Tables 5.1-7.3 (and ch. 5 / ch. 7 vs
 ch. 6) is evaluated again on N robots, the uncertainty seeds 2007 ...
 2007 + N - 1 (station.uncertainty.seed; the first is the experiments' own):
 the same runs as the experiment (its RunSpecs, quick or full), on the sweep
-engine (drake_osc.loops.sweep, a LocalCluster of --jobs workers), resumable
+engine (drake_osc.run.sweep, a LocalCluster of --jobs workers), resumable
 (DIR/seeds/runs/). Per claim, verdicts.seed_verdict: the fraction of seeds
 where it holds, with its 95 % Wilson interval, the per-axis ratio median,
 5th and 95th percentiles, and the three-level verdict.
@@ -61,8 +61,8 @@ def seed_statistics(out_dir, *, seeds, quick=False, experiments=None,
     2007 + N - 1, or a range) into out_dir and writes out_dir/results.json
     and results.md; returns the summary dict. `extra_overrides` are added to
     every run (tests shorten the runs with them)."""
-    from drake_osc.loops.engine import Engine
-    from drake_osc.loops.sweep import resolve_runs, run_sweep
+    from drake_osc.run.engine import Engine
+    from drake_osc.run.sweep import resolve_runs, run_sweep
 
     seed_range = range(FIRST_SEED, FIRST_SEED + seeds) if isinstance(seeds, int) \
         else seeds

@@ -2,7 +2,7 @@
 
     drake-osc experiment velocity_estimators [--quick] [--out DIR]
 
-The sources are the kinds of loops.front_end.VELOCITY_SOURCES: the ch. 4
+The sources are the kinds of run.front_end.VELOCITY_SOURCES: the ch. 4
 model-based observer, the backward difference + 100 Hz Butterworth, the
 steady-state Kalman filter on a constant-acceleration model
 (systems.kalman_velocity), Levant's second-order differentiator
@@ -19,7 +19,7 @@ replay diagram (a zero-order hold of the logged q_measured and F_command,
 OperationalSpaceDynamics, the sources wired by front_end.add_velocity_source,
 exactly as in a loop), so every estimator sees identical data; observer_ch5
 is replayed with its own adapter (fed the same q_measured, opspace and its
-own q̂̇, as loops.wiring.attach_observer_friction_adapter wires it), so its f̂
+own q̂̇, as run.wiring.attach_observer_friction_adapter wires it), so its f̂
 is adapted on the same samples from θ̂(0) = 0. Closed loop: ch4_roc with each
 source driving the controller, its gains unchanged; for observer_ch5 the
 ch. 5 loop (!AdaptiveObserverController with ch4_roc's gains and trajectory:
@@ -65,8 +65,8 @@ from drake_osc.thesis.runs import RunSpec, after, errors_row, run_specs
 from drake_osc.thesis.verdicts import (CONFIRMED, NOT_CONFIRMED,
                                             LATE_MS, NOT_LATE_MS, delay_claim,
                                             ratio_claim, weakest)
-from drake_osc.loops.scenario import load_scenario
-from drake_osc.loops.front_end import (VELOCITY_SOURCES, add_opspace,
+from drake_osc.run.scenario import load_scenario
+from drake_osc.run.front_end import (VELOCITY_SOURCES, add_opspace,
                                        add_velocity_source,
                                        velocity_source_config)
 from drake_osc.math import signals as analysis

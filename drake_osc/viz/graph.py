@@ -52,7 +52,7 @@ def render(dot_text, path, *, dot=None, timeout=120):
 
 def write_scenario_graph(scenario, path, *, max_depth=2):
     """Builds the scenario's closed loop and writes its diagram to `path`."""
-    from drake_osc.loops.scenario import build_closed_loop
+    from drake_osc.run.scenario import build_closed_loop
 
     suffix = os.path.splitext(path)[1].lower()
     if suffix not in (".dot", ".gv") and shutil.which("dot") is None:

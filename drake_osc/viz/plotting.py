@@ -101,7 +101,7 @@ class RunData:
 
 def load_logs(path):
     """{name: (times, data)} from a log.npz written by runner.write_outputs."""
-    from drake_osc.loops.runner import read_outputs
+    from drake_osc.run.runner import read_outputs
 
     return read_outputs(os.path.dirname(path) or ".")[1]
 
@@ -160,7 +160,7 @@ def _trajectory_of(scenario, sim_time):
     """The task trajectory exactly as scenario.build_closed_loop makes it."""
     import dataclasses
 
-    from drake_osc.loops.scenario import build_closed_loop
+    from drake_osc.run.scenario import build_closed_loop
 
     if sim_time and sim_time > 0:
         scenario = dataclasses.replace(scenario, duration_s=float(sim_time))
@@ -170,7 +170,7 @@ def _trajectory_of(scenario, sim_time):
 
 def _reproduces_metrics(data, trajectory):
     """Does `trajectory` give the run's recorded max position errors?"""
-    from drake_osc.loops import metrics as M
+    from drake_osc.run import metrics as M
 
     recorded = data.metrics.get("max_abs_position_error_mm")
     window = data.metrics.get("error_window_s")
@@ -188,7 +188,7 @@ def _reproduces_metrics(data, trajectory):
 
 def from_run_dir(run_dir):
     """RunData of a run directory (metrics.json, log.npz, maybe scenario.yaml)."""
-    from drake_osc.loops.scenario import ScenarioError, load_scenario, scenario_names
+    from drake_osc.run.scenario import ScenarioError, load_scenario, scenario_names
 
     with open(os.path.join(run_dir, "metrics.json")) as f:
         metrics = json.load(f)
@@ -303,7 +303,7 @@ def _mask(times, window):
 def _masked_rms(values, mask):
     """Per-row RMS over the masked samples (metrics.rms); NaNs when the mask
     selects none."""
-    from drake_osc.loops import metrics as M
+    from drake_osc.run import metrics as M
 
     if not np.any(mask):
         return np.full(values.shape[0], np.nan)
@@ -349,7 +349,7 @@ def _velocity_estimates(data):
 def tracking_errors(data):
     """(times, e [6, N] in m and rad, description) or None: the true tracking
     error when the trajectory is known, else the controller's logged one."""
-    from drake_osc.loops import metrics as M
+    from drake_osc.run import metrics as M
 
     if data.trajectory is not None and data.has("cheat.state"):
         times, x = data.logs["cheat.state"]
@@ -600,7 +600,7 @@ def _contact_axis(data):
     the run's scenario is unknown."""
     if data.scenario is None:
         return np.array([0.0, 0.0, 1.0]), "z in W"
-    from drake_osc.loops.metrics import contact_normal
+    from drake_osc.run.metrics import contact_normal
 
     n = contact_normal(data.scenario)
     name = ("z in W" if np.allclose(n, [0.0, 0.0, 1.0])
@@ -615,7 +615,7 @@ def _desired_force_along(data, times, n):
     controller = getattr(data.scenario, "controller", None)
     if getattr(controller, "desired_force_W", None) is None:
         return None
-    from drake_osc.loops.metrics import desired_force_along
+    from drake_osc.run.metrics import desired_force_along
 
     return desired_force_along(data.scenario, times, n)
 
@@ -646,7 +646,7 @@ def contact_force_series(data):
     that the run has; None without contact."""
     if not data.has("cheat.f_contact_W"):
         return None
-    from drake_osc.loops.metrics import in_contact as touching
+    from drake_osc.run.metrics import in_contact as touching
 
     times, f = data.logs["cheat.f_contact_W"]
     n, axis_name = _contact_axis(data)

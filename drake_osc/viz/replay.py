@@ -10,7 +10,7 @@ MeshcatVisualizer and a ContactForceArrow) is posed at the logged true joint
 angles (cheat.state) frame by frame inside a Meshcat recording, and
 Meshcat.StaticHtml() writes the page. Why from the log: any run directory can
 be replayed later, offline, without simulating again. To watch a run while it
-simulates, use the live view instead (drake_osc.loops.live_view, `drake-osc
+simulates, use the live view instead (drake_osc.run.live_view, `drake-osc
 run --meshcat`), which puts Drake's visualizers in the closed loop.
 ContactForceArrow is an ordinary LeafSystem and also works inside a live
 diagram (connect the station's cheat.state and cheat.f_contact_W).
@@ -52,7 +52,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_osc.loops.live_view import ToolTipDrawing, set_camera, start_meshcat
+from drake_osc.run.live_view import ToolTipDrawing, set_camera, start_meshcat
 from drake_osc.station.builder import add_surface
 
 FRAMES_PER_SECOND = 30.0
@@ -166,7 +166,7 @@ def _replay_inputs(source):
     notes = []
     if isinstance(source, (str, os.PathLike)):
         from drake_osc.viz.plotting import load_logs
-        from drake_osc.loops.scenario import load_scenario, scenario_names
+        from drake_osc.run.scenario import load_scenario, scenario_names
 
         run_dir = os.fspath(source)
         with open(os.path.join(run_dir, "metrics.json")) as f:

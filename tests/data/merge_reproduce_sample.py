@@ -17,7 +17,7 @@ that run's experiments and records its command, mode, date and commit under
 "merged", which the generated block states); then docs/RESULTS.md's results
 block is rewritten from the merged sample (reproduce.write_readme_results,
 links to out/reproduce as the full run's), so that
-tests/test_readme_results.py holds. A full `drake-osc reproduce --out
+tests/thesis/test_readme_results.py holds. A full `drake-osc reproduce --out
 out/reproduce --readme docs/RESULTS.md` replaces all of it.
 """
 

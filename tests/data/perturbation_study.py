@@ -4,7 +4,7 @@
 
 For each scenario of tests/data/thesis_metrics_2s.json (or the NAMEs given),
 the golden 2 s run (load_scenario(NAME, ["duration_s=2.0"]), then
-drake_osc.loops.runner.run, as tests/data/record_thesis_metrics.py does) is
+drake_osc.run.runner.run, as tests/data/record_thesis_metrics.py does) is
 made once unperturbed and once under each perturbation below, every run in a
 fresh subprocess (numpy reads its CPU dispatch and BLAS threads at import),
 one at a time. The result is written to tests/data/perturbation_study.json.
@@ -218,8 +218,8 @@ def worker(name, q0_offset, out_path):
     """One run in this (fresh) process; its metrics to out_path."""
     import numpy as np
 
-    from drake_osc.loops.runner import json_ready, run
-    from drake_osc.loops.scenario import load_scenario
+    from drake_osc.run.runner import json_ready, run
+    from drake_osc.run.scenario import load_scenario
 
     overrides = ["duration_s=2.0"]
     if q0_offset:

@@ -15,8 +15,8 @@ import json
 import os
 import subprocess
 
-from drake_osc.loops.runner import json_ready, run
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run.runner import json_ready, run
+from drake_osc.run.scenario import load_scenario
 
 DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)),
                     "thesis_metrics_2s.json")

@@ -13,7 +13,7 @@ import pytest
 import drake_osc.thesis
 from drake_osc.thesis import registry, reproduce
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
 
 def _write(path, text):

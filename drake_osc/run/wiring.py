@@ -1,5 +1,5 @@
 """The wiring every closed loop of a scenario shares: its parts, the
-task-space front end with a controller (drake_osc.loops.front_end) and the
+task-space front end with a controller (drake_osc.run.front_end) and the
 friction adapter, each added, named and connected in one place.
 
 Each function adds systems to a DiagramBuilder that already holds the station
@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_osc.loops.front_end import (VELOCITY_SOURCES, TaskSpaceSetup,
+from drake_osc.run.front_end import (VELOCITY_SOURCES, TaskSpaceSetup,
                                        VelocitySourceTuning,
                                        add_task_space_front_end,
                                        connect_task_space_controller,

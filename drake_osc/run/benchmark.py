@@ -39,9 +39,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_osc.loops import runner
+from drake_osc.run import runner
 from drake_osc.common import validation
-from drake_osc.loops.scenario import ScenarioError, load_scenario
+from drake_osc.run.scenario import ScenarioError, load_scenario
 from drake_osc.station.builder import make_station
 
 

@@ -20,9 +20,9 @@ import zipfile
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_osc.loops import metrics as M
+from drake_osc.run import metrics as M
 from drake_osc.common.files import write_atomically, write_json_atomically
-from drake_osc.loops.scenario import ScenarioError, build_closed_loop
+from drake_osc.run.scenario import ScenarioError, build_closed_loop
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
 MAX_POSITION_ERROR = 0.2  # m
@@ -411,7 +411,7 @@ def run_loop(loop, scenario, *, name, out_dir=None, progress=None,
 def run(scenario, *, name, out_dir=None, progress=None, meshcat=None,
         realtime_rate=0.0):
     """Builds, simulates, measures; writes metrics.json and log.npz if out_dir.
-    meshcat: show the run live there (loops.live_view); realtime_rate: see
+    meshcat: show the run live there (run.live_view); realtime_rate: see
     simulate.
 
     Bad input raises ScenarioError before anything is simulated; a run that

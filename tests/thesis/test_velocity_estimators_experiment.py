@@ -11,9 +11,9 @@ import pytest
 
 from drake_osc.math import signals
 from drake_osc.thesis import velocity_estimators, verdicts
-from drake_osc.loops import runner
-from drake_osc.loops.scenario import load_scenario
-from drake_osc.loops.wiring import VELOCITY_SOURCES
+from drake_osc.run import runner
+from drake_osc.run.scenario import load_scenario
+from drake_osc.run.wiring import VELOCITY_SOURCES
 
 
 @pytest.mark.parametrize("kind", ["observer", "kalman", "levant", "model_kalman"])

@@ -24,11 +24,11 @@ import numpy as np
 from pydrake.systems.primitives import TrajectorySource
 
 from drake_osc.common import validation
-from drake_osc.loops.front_end import (VelocitySourceTuning,
+from drake_osc.run.front_end import (VelocitySourceTuning,
                                        check_filter_cutoff,
                                        check_observer_options,
                                        velocity_source_kinds)
-from drake_osc.loops.wiring import (add_task_space_controller,
+from drake_osc.run.wiring import (add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
 from drake_osc.math.tool_weight import nominal_tool_weight

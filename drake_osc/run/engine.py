@@ -79,7 +79,7 @@ def stoppable_task(function, stop_event, *args):
     runner.stop_source."""
     from dask.distributed import Event
 
-    from drake_osc.loops import runner
+    from drake_osc.run import runner
 
     event = Event(stop_event)
     if event.is_set():  # a value, not an exception: workers log those
@@ -90,8 +90,8 @@ def stoppable_task(function, stop_event, *args):
 
 def _bad_input(message):
     """The command line's bad-input error (exit 2), imported when needed:
-    drake_osc.loops.scenario imports Drake."""
-    from drake_osc.loops.scenario import ScenarioError
+    drake_osc.run.scenario imports Drake."""
+    from drake_osc.run.scenario import ScenarioError
 
     return ScenarioError(message)
 
@@ -215,7 +215,7 @@ class Engine:
         closing the generator early cancels the tasks not yet finished."""
         from dask.distributed import wait
 
-        from drake_osc.loops import runner
+        from drake_osc.run import runner
 
         arguments = list(arguments)
         if not arguments:

@@ -8,7 +8,7 @@ names the field. `build_closed_loop(scenario)` wires station, controller and
 loggers in one DiagramBuilder and returns the diagram with its handles.
 
 The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc., one
-of the kinds of drake_osc.loops.registry; the trajectory too:
+of the kinds of drake_osc.run.registry; the trajectory too:
 `trajectory: !Circle {...}` (the default for an untagged mapping),
 `!Waypoints {...}`, `!Hold {}` (drake_osc.math.trajectories), read in the
 scenario's `task_frame` (W by default; TaskFrame: e.g. a tilted surface's
@@ -29,11 +29,11 @@ from drake_osc.common import validation
 from drake_osc.common.resources import diagrams_dir
 from drake_osc.common.typed_yaml import (YamlInputError, check_schema,
                                         parse_yaml_value, read_yaml_file)
-from drake_osc.loops.metrics import PLANT_RATE_CONTACT_LOG
-from drake_osc.loops.reference_ideal import ReferenceIdeal
-from drake_osc.loops.registry import add_function_of, controller_config_type
-from drake_osc.loops.front_end import FrontEndError, task_space_setup
-from drake_osc.loops.wiring import LoopParts
+from drake_osc.run.metrics import PLANT_RATE_CONTACT_LOG
+from drake_osc.run.reference_ideal import ReferenceIdeal
+from drake_osc.run.registry import add_function_of, controller_config_type
+from drake_osc.run.front_end import FrontEndError, task_space_setup
+from drake_osc.run.wiring import LoopParts
 from drake_osc.math.trajectories import (Circle, TaskFrame,
                                          trajectory_config_type)
 from drake_osc.station.builder import StationConfig, make_station
@@ -112,8 +112,8 @@ def scenario_notes(scenario):
     (metrics.effective_error_window), and a force/motion controller whose
     force axis (the task frame's z) is more than FORCE_AXIS_TILT_NOTE_DEG
     from the enabled surface's normal."""
-    from drake_osc.loops import metrics
-    from drake_osc.loops.force_motion import ForceMotionController
+    from drake_osc.run import metrics
+    from drake_osc.run.force_motion import ForceMotionController
     from drake_osc.station.builder import surface_pose
 
     notes = []
@@ -277,7 +277,7 @@ class ClosedLoop:
 def build_closed_loop(scenario: Scenario, *, meshcat=None,
                       add_probes=None) -> ClosedLoop:
     """Station + controller + loggers, in one named Diagram; with a `meshcat`
-    (pydrake.geometry.Meshcat) also the live view (loops.live_view), which
+    (pydrake.geometry.Meshcat) also the live view (run.live_view), which
     changes no simulated number. add_probes(builder, parts, systems) -> {log
     key: logger}, if given, adds what a study measures besides (systems that
     only read the loop, and their loggers), before the diagram is built."""
@@ -323,7 +323,7 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None,
     if add_probes is not None:
         loggers.update(add_probes(builder, parts, systems))
     if meshcat is not None:
-        from drake_osc.loops.live_view import add_live_view
+        from drake_osc.run.live_view import add_live_view
 
         add_live_view(builder, parts, meshcat)
     diagram = builder.Build()

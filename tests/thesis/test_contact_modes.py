@@ -12,9 +12,9 @@ import pytest
 
 from drake_osc.thesis import contact_modes as C
 from drake_osc.thesis.registry import EXPERIMENTS
-from drake_osc.loops import metrics as M
-from drake_osc.loops import runner
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import metrics as M
+from drake_osc.run import runner
+from drake_osc.run.scenario import load_scenario
 
 NAN = float("nan")
 

@@ -1,5 +1,5 @@
 """The open registries: the controller kinds a scenario can name, and (from
-drake_osc.loops.front_end and drake_osc.math.trajectories) the velocity
+drake_osc.run.front_end and drake_osc.math.trajectories) the velocity
 sources and the trajectories.
 
     controller: !ObserverController {...}      -> add_observer_controller
@@ -22,16 +22,16 @@ drake_osc, so register in a module the workers import too).
 import typing
 
 from drake_osc.common.typed_yaml import register_tagged
-from drake_osc.loops.adaptive import (AdaptiveObserverController,
+from drake_osc.run.adaptive import (AdaptiveObserverController,
                                       FilteredAdaptiveController,
                                       add_adaptive_observer_controller,
                                       add_filtered_adaptive_controller)
-from drake_osc.loops.force_motion import (ForceMotionController,
+from drake_osc.run.force_motion import (ForceMotionController,
                                           add_force_motion_controller)
-from drake_osc.loops.front_end import register_velocity_source
-from drake_osc.loops.observer_based import (ObserverController,
+from drake_osc.run.front_end import register_velocity_source
+from drake_osc.run.observer_based import (ObserverController,
                                             add_observer_controller)
-from drake_osc.loops.reference_ideal import ReferenceIdeal, add_reference_ideal
+from drake_osc.run.reference_ideal import ReferenceIdeal, add_reference_ideal
 from drake_osc.math.trajectories import register_trajectory
 
 __all__ = ["register_controller", "register_velocity_source",
@@ -80,7 +80,7 @@ def add_function_of(config):
             f"controller = {type(config).__name__}: not a registered controller "
             "kind; registered: " + ", ".join(
                 f"!{c.__name__}" for c in _CONTROLLERS)
-            + " (drake_osc.loops.registry.register_controller)") from None
+            + " (drake_osc.run.registry.register_controller)") from None
 
 
 for _config_class, _add in ((ReferenceIdeal, add_reference_ideal),

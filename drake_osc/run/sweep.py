@@ -13,7 +13,7 @@ same strict checks as `drake-osc run`): bad input is an error before the
 first simulation. A run is identified by the SHA-256 of its resolved scenario
 YAML (run_id, 16 hex digits).
 
-Runs execute on a drake_osc.loops.engine.Engine (an embedded LocalCluster,
+Runs execute on a drake_osc.run.engine.Engine (an embedded LocalCluster,
 or --scheduler). A task carries the resolved scenario as YAML text and
 returns the metrics (json_ready) and a small summary (worker, task wall and
 CPU time); no
@@ -53,7 +53,7 @@ import yaml
 
 from drake_osc.common.files import write_atomically
 from drake_osc.common.provenance import provenance, source_hash
-from drake_osc.loops.engine import TaskNotStarted, progress_bar
+from drake_osc.run.engine import TaskNotStarted, progress_bar
 
 DEFAULT_SEED_KEY = "station.uncertainty.seed"
 FINISHED = ("ok", "unstable")
@@ -76,7 +76,7 @@ def write_json_atomic(path, value):
 
 
 def _bad_input(message):
-    from drake_osc.loops.scenario import ScenarioError
+    from drake_osc.run.scenario import ScenarioError
 
     return ScenarioError(message)
 
@@ -167,7 +167,7 @@ def run_id_of(scenario_yaml):
 
 
 def _load(scenario, overrides, where):
-    from drake_osc.loops.scenario import ScenarioError, load_scenario
+    from drake_osc.run.scenario import ScenarioError, load_scenario
 
     try:
         return load_scenario(scenario, overrides)
@@ -224,8 +224,8 @@ def simulate_task(scenario_yaml, name, log_dir=None):
     summary = {"worker": f"{socket.gethostname()}:{os.getpid()}", "log_dir": None,
                "provenance": provenance()}
     try:
-        from drake_osc.loops import runner
-        from drake_osc.loops.scenario import scenario_from_yaml
+        from drake_osc.run import runner
+        from drake_osc.run.scenario import scenario_from_yaml
 
         scenario = scenario_from_yaml(scenario_yaml)
         result = runner.run(scenario, name=name, out_dir=log_dir)

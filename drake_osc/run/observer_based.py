@@ -11,13 +11,13 @@ import dataclasses as dc
 import typing
 
 from drake_osc.common import validation
-from drake_osc.loops.front_end import (VelocitySourceTuning,
+from drake_osc.run.front_end import (VelocitySourceTuning,
                                        add_velocity_source,
                                        check_filter_cutoff,
                                        check_observer_options,
                                        velocity_source_config,
                                        velocity_source_kinds)
-from drake_osc.loops.wiring import add_task_space_controller
+from drake_osc.run.wiring import add_task_space_controller
 from drake_osc.systems.observer_controller import ObserverBasedController
 
 

@@ -14,7 +14,7 @@ import pytest
 
 from drake_osc.thesis import reproduce
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 SAMPLE = os.path.join(ROOT, "tests", "data", "reproduce_sample.json")
 RESULTS = os.path.join(ROOT, "docs", "RESULTS.md")
 
@@ -190,14 +190,14 @@ def test_readme_is_at_most_300_lines():
 
 def test_readmes_port_tables_name_every_port_of_the_docstrings():
     """The README's tables of the station's and the front end's ports are the
-    docstrings' (Station, loops.front_end): every port named there is a row
+    docstrings' (Station, run.front_end): every port named there is a row
     here, so that they cannot drift apart."""
-    from drake_osc.loops import front_end
+    from drake_osc.run import front_end
     from drake_osc.station.builder import Station
 
     readme_rows = set(_first_column(_read(README)))
     for where, doc in (("Station", Station.__doc__),
-                       ("drake_osc.loops.front_end", front_end.__doc__)):
+                       ("drake_osc.run.front_end", front_end.__doc__)):
         ports = _first_column(doc)
         assert len(ports) >= 9, (where, ports)
         missing = [p for p in ports if p not in readme_rows]

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from drake_osc.thesis import contact_convergence as C
-from drake_osc.loops import metrics as M
-from drake_osc.loops.scenario import load_scenario
+from drake_osc.run import metrics as M
+from drake_osc.run.scenario import load_scenario
 from drake_osc.station.builder import SurfaceConfig, make_station
 
 

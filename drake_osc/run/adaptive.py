@@ -29,10 +29,10 @@ import dataclasses as dc
 import typing
 
 from drake_osc.common import validation
-from drake_osc.loops.front_end import check_filter_cutoff
-from drake_osc.loops.observer_based import (ObserverController,
+from drake_osc.run.front_end import check_filter_cutoff
+from drake_osc.run.observer_based import (ObserverController,
                                             add_observer_controller)
-from drake_osc.loops.wiring import (add_friction_adapter,
+from drake_osc.run.wiring import (add_friction_adapter,
                                     add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
