@@ -7,7 +7,7 @@
 # sigma_M = I (8.43)-(8.44), the XY circle (8.42): 50 mm, 0.2 Hz
 # (sin(0.4 pi t)), constant orientation; gains (8.45).
 # Task set-up the thesis does not give (drake_osc choices, see
-# drake_osc/loops/force_motion.py and systems/impact.py): the tool tip starts 5 mm above a
+# drake_osc/run/force_motion.py and systems/impact.py): the tool tip starts 5 mm above a
 # hard surface (the station's defaults: a point contact of 1e7 N/m, the Hertz
 # stiffness of the 5 mm steel tip on aluminium at 10 N, Coulomb friction 0.2) and approaches it in free motion, its reference descending along -Z
 # at 10 mm/s, until the F/T force exceeds 5 N; then damping control
