@@ -25,8 +25,12 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 
 import drake_osc  # noqa: E402
-from drake_osc.run import runner  # noqa: E402
-from drake_osc.run.scenario import load_scenario  # noqa: E402
+try:  # drake_osc.run since a646c25; drake_osc.loops in earlier worktrees
+    from drake_osc.run import runner  # noqa: E402
+    from drake_osc.run.scenario import load_scenario  # noqa: E402
+except ImportError:
+    from drake_osc.loops import runner  # noqa: E402
+    from drake_osc.loops.scenario import load_scenario  # noqa: E402
 from drake_osc.math import opspace  # noqa: E402
 from drake_osc.systems import force_motion  # noqa: E402
 from drake_osc.systems import velocity_estimators  # noqa: E402

@@ -7,7 +7,7 @@ drake_osc.common       input checks, strict YAML, atomic files, provenance, pack
 drake_osc.math         pure math, no systems: opspace quantities, friction, signals
 drake_osc.station      the simulated robot (PUMA 560), its sensors, the control plant
 drake_osc.systems      the controller side's LeafSystems: estimators and controllers
-drake_osc.run        closed loops: scenarios, builders, runner, metrics, sweeps
+drake_osc.run          closed loops: the front end, registries, scenarios, runner, sweeps
 drake_osc.thesis       the reproduction of the thesis on top of the library: its
                        numbers and presets, its experiments, `reproduce`
 drake_osc.analysis     linear models of the loops: the ch. 8 force loop's stability

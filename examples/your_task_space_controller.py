@@ -23,10 +23,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_osc.thesis import presets as thesis
 from drake_osc.run.front_end import (VelocitySourceConfig,
-                                       add_task_space_front_end,
-                                       connect_task_space_controller)
+                                     add_task_space_front_end,
+                                     connect_task_space_controller)
 from drake_osc.math.opspace import pose_error
 from drake_osc.math.trajectories import Circle
 from drake_osc.station.builder import StationConfig, make_station
@@ -63,7 +62,8 @@ def build(*, k_p=400.0, k_d=40.0):
     station = make_station(StationConfig(), builder=builder)
     front = add_task_space_front_end(
         builder, station, trajectory=Circle(amplitude_m=0.05, frequency_hz=0.1),
-        velocity=VelocitySourceConfig(kind="observer", k=list(thesis.OC_K)))
+        # The observer's gain k [1/s]: the thesis' (3.62).
+        velocity=VelocitySourceConfig(kind="observer", k=[200.0] * 3 + [60.0] * 3))
     controller = builder.AddNamedSystem("controller", TaskSpacePD(
         time_step=front.setup.control_period(), k_p=[k_p] * 6, k_d=[k_d] * 6))
     connect_task_space_controller(builder, front, controller)

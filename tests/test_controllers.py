@@ -275,7 +275,8 @@ def test_backward_difference_x_tilde_is_zero_so_k_i_has_no_effect(model,
     builder = DiagramBuilder()
     source = builder.AddSystem(ConstantVectorSource(Q))
     opspace = builder.AddSystem(OperationalSpaceDynamics(model))
-    bd = builder.AddSystem(BackwardDifferenceVelocity(time_step=T))
+    bd = builder.AddSystem(BackwardDifferenceVelocity(time_step=T,
+                                                      cutoff_hz=100.0))
     reference = builder.AddSystem(TaskReferenceSource(trajectory))
     with_k_i = builder.AddSystem(_controller(k_i=K_I))
     without_k_i = builder.AddSystem(_controller())
@@ -368,7 +369,7 @@ def _run_loop(config, *, duration, pose_offset=np.zeros(6), with_bd=False):
                                              builder, T)
     if with_bd:  # the thesis' Sec. 3.5.4: BD velocities beside the observer's
         bd = builder.AddNamedSystem("bd_beside", BackwardDifferenceVelocity(
-            time_step=T))
+            time_step=T, cutoff_hz=100.0))
         builder.Connect(station.GetOutputPort("q_measured"),
                         bd.get_input_port_q_measured())
         builder.Connect(systems["opspace"].get_output_port_opspace(),

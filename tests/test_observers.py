@@ -415,7 +415,7 @@ def test_backward_difference_update_is_the_written_out_filter(model):
 
 
 def test_backward_difference_starts_at_rest():
-    bd = BackwardDifferenceVelocity(time_step=T)
+    bd = BackwardDifferenceVelocity(time_step=T, cutoff_hz=100.0)
     context = bd.CreateDefaultContext()
     bd.get_input_port_q_measured().FixValue(context, Q)
     bd.ExecuteInitializationEvents(context)
@@ -433,7 +433,8 @@ def test_backward_difference_sinusoid_response(f_hz):
     omega = 2 * np.pi * f_hz
     builder = DiagramBuilder()
     sine = builder.AddSystem(Sine(amplitude, np.full(6, omega), np.zeros(6)))
-    bd = builder.AddSystem(BackwardDifferenceVelocity(time_step=T))
+    bd = builder.AddSystem(BackwardDifferenceVelocity(time_step=T,
+                                                      cutoff_hz=100.0))
     builder.Connect(sine.get_output_port(0), bd.get_input_port_q_measured())
     log_filtered = LogVectorOutput(bd.get_output_port_qdot_filtered(), builder, T)
     log_raw = LogVectorOutput(bd.get_output_port_qdot_backward_difference(),

@@ -75,8 +75,10 @@ class SmallCircleTrajectory(CircleTrajectory):
 def registered():
     registry.register_controller("GentleObserverController",
                                  GentleObserverController, add_gentle)
-    registry.register_velocity_source("doubled_observer", add_doubled_observer,
-                                      force_driven=True)
+    registry.register_velocity_source(
+        "doubled_observer", add_doubled_observer, force_driven=True,
+        validate=lambda velocity, prefix: validation.task_gains(
+            f"{prefix}.k", velocity.k))
     registry.register_trajectory("SmallCircle", SmallCircle,
                                  SmallCircleTrajectory)
     yield
@@ -127,6 +129,14 @@ def test_an_unknown_tag_lists_the_registered_ones(tmp_path):
     with pytest.raises(ScenarioError, match="!GentleObserverController"):
         load_scenario(_scenario_file(tmp_path, "!NoSuchController {}",
                                      "!Hold {}"))
+
+
+def test_a_registered_velocity_source_is_validated_by_its_own_rule():
+    from drake_osc.run.front_end import VelocitySourceConfig
+
+    with pytest.raises(ValueError, match=r"velocity\.k is missing"):
+        VelocitySourceConfig(kind="doubled_observer").validate()
+    VelocitySourceConfig(kind="doubled_observer", k=[1.0] * 6).validate()
 
 
 def test_the_registries_list_what_was_registered():

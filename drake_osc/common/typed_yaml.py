@@ -48,9 +48,14 @@ def register_tagged(registry, tag, config_class, value, *, where, replace):
     if same_tag and not replace:
         raise ValueError(f"{where}: the tag is taken (by {same_tag[0].__module__}"
                          f".{tag}); pass replace=True to replace it")
-    for old in same_tag:
-        del registry[old]
-    registry[config_class] = value
+    if not same_tag:
+        registry[config_class] = value
+        return
+    # Replaced in place: the first class is still an untagged mapping's.
+    items = [(config_class, value) if c is same_tag[0] else (c, v)
+             for c, v in registry.items()]
+    registry.clear()
+    registry.update(items)
 
 
 class _DuplicateKeyChecker(yaml.SafeLoader):

@@ -94,7 +94,7 @@ def _copied(values):
 @dc.dataclass
 class FilteredAdaptiveController:
     """The adaptive controller with filtered velocity of ch. 6: (6.3)-(6.9),
-    with θ̂ by (6.5). Defaults: Sec. 6.4.
+    with θ̂ by (6.5).
 
     Every field is required (the thesis' Sec. 6.4 settings are a preset,
     thesis.presets.thesis_filtered_adaptive_controller):

@@ -191,6 +191,8 @@ class ForceMotionController:
             if getattr(self, name) is None and not (
                     name == "desired_force_N" and self.force_profile):
                 raise ValueError(f"controller.{name} is missing: {needs}")
+        if self.force_profile is not None:
+            self.force_profile.validate("controller.force_profile")
         self.law_parameters()
         validation.choice("controller.velocity_source", self.velocity_source,
                           velocity_source_kinds())
@@ -209,8 +211,6 @@ class ForceMotionController:
                 or self.filter_cutoff_hz is not None):
             check_filter_cutoff(self.filter_cutoff_hz)
         validation.boolean("controller.damping_enabled", self.damping_enabled)
-        if self.force_profile is not None:
-            self.force_profile.validate("controller.force_profile")
         self.impact.validate(prefix="controller.impact")
         if self.tool_weight_compensation is not None:
             self.tool_weight_compensation.validate()

@@ -27,7 +27,7 @@ The front end's ports (TaskSpaceFrontEnd.output / .input):
 |---|---|---|---|---|
 | q_measured | output | 6 | rad, the encoders' quantized joint angles | station |
 | F_S | output | 6 | [f; m] N, N m, the F/T sensor frame S, tared at the start pose | station |
-| opspace | output | abstract OpSpaceState | x(q), J, Λ, p at q_measured (2.3) | opspace |
+| opspace | output | abstract OperationalSpaceState | x(q), J, A, g, Λ, p at q_measured (2.3) | opspace |
 | X_WEd | output | RigidTransform | the desired tool pose in W | task_reference |
 | xdot_d | output | 6 | the desired twist [m/s; rad/s] in W, translation first | task_reference |
 | xddot_d | output | 6 | its derivative [m/s²; rad/s²] in W | task_reference |
@@ -164,6 +164,9 @@ class VelocitySourceConfig:
             check_filter_cutoff(self.filter_cutoff_hz,
                                 f"{prefix}.filter_cutoff_hz")
         self.velocity_source_tuning.validate(f"{prefix}.velocity_source_tuning")
+        check = _VELOCITY_SOURCES[self.kind][2]
+        if check is not None:
+            check(self, prefix)
 
 
 def velocity_source_config(config, kind=None):
@@ -348,7 +351,7 @@ _VELOCITY_SOURCES = {}
 
 
 def register_velocity_source(kind, add_function, *, force_driven=False,
-                             replace=False):
+                             validate=None, replace=False):
     """Makes `kind` a velocity source VelocitySourceConfig.kind (and a
     controller's YAML `velocity_source`) may name. add_function(builder,
     setup, velocity, name) adds the system named `name` and returns (system,
@@ -356,6 +359,9 @@ def register_velocity_source(kind, add_function, *, force_driven=False,
     port). The system has inputs q_measured and opspace (connected for it)
     and outputs xdot_hat [m/s; rad/s] in W and x_tilde; force_driven: it
     also has an F_command input, the controller's task force of the tick.
+    validate(velocity, prefix), if given, checks the VelocitySourceConfig
+    fields the source reads (raising ValueError naming f"{prefix}.<field>"),
+    as VelocitySourceConfig.validate does for the built-in kinds.
     A kind already registered is refused unless `replace`."""
     if not isinstance(kind, str) or not kind.isidentifier():
         raise ValueError(f"register_velocity_source: kind = {kind!r}; "
@@ -366,7 +372,10 @@ def register_velocity_source(kind, add_function, *, force_driven=False,
     if not callable(add_function):
         raise ValueError(f"register_velocity_source({kind!r}): add_function = "
                          f"{add_function!r}; allowed: a callable")
-    _VELOCITY_SOURCES[kind] = (add_function, bool(force_driven))
+    if validate is not None and not callable(validate):
+        raise ValueError(f"register_velocity_source({kind!r}): validate = "
+                         f"{validate!r}; allowed: a callable or None")
+    _VELOCITY_SOURCES[kind] = (add_function, bool(force_driven), validate)
 
 
 def velocity_source_kinds():
@@ -408,7 +417,7 @@ def add_velocity_source(builder, setup, velocity, opspace, force_port=None, *,
     "<name>.<port>" of the joint velocity estimate). `name` defaults to the
     kind."""
     name = name or velocity.kind
-    add, force_driven = _VELOCITY_SOURCES[velocity.kind]
+    add, force_driven, _ = _VELOCITY_SOURCES[velocity.kind]
     source, logs, estimate = add(builder, setup, velocity, name)
     if force_driven and force_port is not None:
         builder.Connect(force_port, source.GetInputPort("F_command"))
@@ -489,6 +498,10 @@ def add_task_space_front_end(builder: DiagramBuilder, station, *, velocity,
     if setup is None:
         setup = task_space_setup(station, trajectory=trajectory,
                                  task_frame=task_frame)
+    elif trajectory is not None or task_frame is not None:
+        raise FrontEndError("add_task_space_front_end: give a setup or a "
+                            "trajectory and task_frame, not both (the setup "
+                            "holds its trajectory)")
     opspace = add_opspace(builder, setup)
     reference = add_task_reference(builder, setup)
     name, source, logs, estimate = add_velocity_source(builder, setup, velocity,
@@ -504,8 +517,8 @@ def add_task_space_front_end(builder: DiagramBuilder, station, *, velocity,
 def connect_task_space_controller(builder, front_end, controller, *,
                                   observer_force="F_command"):
     """Connects `controller` (in `builder`: a TaskSpaceController, or any
-    system with its port names) to `front_end`: opspace, the reference
-    inputs it has, xdot_hat (and x_tilde, if it takes it) in; its actuation
+    system with its port names) to `front_end`: opspace, and those of the
+    reference inputs, xdot_hat and x_tilde that it has, in; its actuation
     to the station; and, for a force-driven velocity source, its output port
     `observer_force` to the source's F_command (the force the source
     integrates, of the same tick)."""

@@ -29,8 +29,8 @@ class ObserverController:
     velocity_source: "observer" (3.3)–(3.4)/(4.1)–(4.2) or "backward_difference"
       (3.64) + a 2nd-order Butterworth low-pass at filter_cutoff_hz.
     k_nd, k_s: controller gains (3.8)–(3.11); k: observer gain (3.3), needed
-      with the observer only (no defaults: the thesis' (3.52)-(3.53) are
-      presets, thesis.presets.oc_gains);
+      with the observer only (no defaults: the thesis' (3.62) is a preset,
+      thesis.presets.oc_gains);
     k_i: the robust terms +k_i x̃ in (4.2) and −k_i x̃ in (4.4) (zeros: ch. 3).
     integrator: "rk4" (Remark 8) or "euler" over each 1 ms tick.
     estimation_error: "linearized" x̃ = J(q)(q − q̂) (3.49), the thesis' choice,

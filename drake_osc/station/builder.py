@@ -68,7 +68,7 @@ CONTACT_APPROXIMATIONS = ("sap", "tamsi", "similar", "lagged")
 # The plant step of the contact tasks [s] (the shipped contact scenarios and
 # examples): the coarsest step at which halving it changes ch8_oc_damping's
 # contact figures by no more than the replicates' chaos
-# (experiments.contact_convergence.figures_converged_over_replicates;
+# (thesis.contact_convergence.figures_converged_over_replicates;
 # examples/plant_step_halving.py). At 0.25 ms the same task holds the
 # contact better than the converged simulation does; the JR3's axial spring
 # (ForceSensorConfig) needs < 0.32 ms in any case. The free-motion tasks

@@ -77,18 +77,6 @@ PEAK_JOINT_TORQUE = np.array([56.0, 97.0, 48.0, 21.0, 20.0, 21.0])
 # equals 1000, 800, 1000, 1000, 1000, 500 counts per motor revolution times |G|/360.
 ENCODER_COUNTS_PER_DEGREE = np.array([173.92, 239.59, 149.18, 211.21, 199.79, 106.51])
 
-# The thesis' identified joint friction, Table 5.2 (tau_dec = 1 s^2/rad^2).
-THESIS_VISCOUS = np.array([5.8, 3.7, 6.0, 0.1, 1.9, 0.7])  # N m s/rad
-THESIS_COULOMB = np.array([4.9, 4.8, 3.0, 1.0, 0.6, 1.2])  # N m
-THESIS_STATIC = np.array([4.1, 4.3, 0.6, 1.5, 0.4, 1.0])  # N m (tau_sti)
-
-# Named configurations [rad] (RTB).
-QZ = np.zeros(6)
-QR = np.array([0.0, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0])
-QS = np.array([0.0, 0.0, -np.pi / 2, 0.0, 0.0, 0.0])
-QN = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
-
-
 # Joint friction of model (2.5) as Xia identified it on this arm (thesis,
 # Table 5.2), joint 1 first: tau_vis [N m s/rad], tau_cou [N m], tau_sti
 # (the static excess over Coulomb) [N m]. The Stribeck decay tau_dec is not
@@ -96,3 +84,9 @@ QN = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
 IDENTIFIED_VISCOUS = (5.8, 3.7, 6.0, 0.1, 1.9, 0.7)
 IDENTIFIED_COULOMB = (4.9, 4.8, 3.0, 1.0, 0.6, 1.2)
 IDENTIFIED_STATIC = (4.1, 4.3, 0.6, 1.5, 0.4, 1.0)
+
+# Named configurations [rad] (RTB).
+QZ = np.zeros(6)
+QR = np.array([0.0, np.pi / 2, -np.pi / 2, 0.0, 0.0, 0.0])
+QS = np.array([0.0, 0.0, -np.pi / 2, 0.0, 0.0, 0.0])
+QN = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])

@@ -355,7 +355,7 @@ class BackwardDifferenceVelocity(LeafSystem):
     (√2/ω_c)·πf_cT/tan(πf_cT) = 2.18 ms for 100 Hz at 1 kHz.
     """
 
-    def __init__(self, *, time_step, cutoff_hz=100.0):
+    def __init__(self, *, time_step, cutoff_hz):
         super().__init__()
         owner = "BackwardDifferenceVelocity"
         self._time_step = validation.time_step(f"{owner}.time_step", time_step)

@@ -55,7 +55,7 @@ DPI = 110
 POSE_AXES = ("e_x", "e_y", "e_z", "e_φx", "e_φy", "e_φz")
 VELOCITY_AXES = ("v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z")
 JOINTS = tuple(f"joint {i}" for i in range(1, 7))
-RIPPLE_BAND_HZ = 20.0  # as experiments.velocity_quality
+RIPPLE_BAND_HZ = 20.0  # as thesis.velocity_quality
 FRICTION_GROUPS = (("viscous", "viscous_Nms_per_rad", "N·m·s/rad"),
                    ("Coulomb", "coulomb_Nm", "N·m"),
                    ("static", "static_Nm", "N·m"))

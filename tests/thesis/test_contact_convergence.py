@@ -532,7 +532,7 @@ def test_quick_run(tmp_path):
         summary["figures"].values())
 
 
-# -- Fig. 8.3's map (experiments.impact_map) ----------------------------------
+# -- Fig. 8.3's map (thesis.impact_map) ----------------------------------
 
 def test_impact_map_classes():
     from drake_osc.thesis.impact_map import classify

@@ -23,7 +23,7 @@ def _write(path, text):
 
 
 def _fake_outputs(out):
-    """Two experiments' outputs as experiments.py writes them, plus a figure."""
+    """Two experiments' outputs as the thesis harness writes them, plus a figure."""
     _write(os.path.join(out, "fake_tables", "results.json"), json.dumps({
         "quick": True,
         "tables": {"3.1": {"thesis": {"OC": [1, 2]}, "ratio_thesis": [1.4, 3.5],
