@@ -11,7 +11,9 @@ import re
 import numpy as np
 import pytest
 
-from drake_osc.thesis.presets import force_motion_controller
+from drake_osc.thesis.presets import (CH8_OC_K, CH8_OC_K_I, CH8_OC_K_ND,
+                                      CH8_OC_K_S, CH8_SIGMA_F, CH8_SIGMA_M,
+                                      force_motion_controller)
 from drake_osc import cli
 from drake_osc.analysis import force_loop as FL
 from drake_osc.run import runner
@@ -54,10 +56,17 @@ def thesis_task():
                                                   corrected_overrides()))
 
 
+# The thesis' ch. 8 task, (8.45) and Sec. 8.4 (f_d 10 N): the controller's
+# part of ForceLoopParameters, which takes it explicitly.
+THESIS_TASK = dict(k_s=CH8_OC_K_S, k_nd=CH8_OC_K_ND, k_i=CH8_OC_K_I,
+                   k=CH8_OC_K, sigma_F=CH8_SIGMA_F, sigma_M=CH8_SIGMA_M,
+                   desired_force_N=10.0)
+
+
 def _mass(m, **changes):
     """A single mass m [kg] along the force axis: no motion gains, a rigid
     sensor without a tool, no contact unless changed."""
-    values = dict(Lambda_hat=m * np.eye(6), arm_axes="force_axis",
+    values = dict(THESIS_TASK, Lambda_hat=m * np.eye(6), arm_axes="force_axis",
                   sensor_stiffness_N_per_m=None, tool_mass_kg=0.0,
                   contact_stiffness_N_per_m=0.0, contact_damping_N_s_per_m=0.0,
                   k_s=[0.0] * 6, k_nd=[0.0] * 6, k_i=[0.0] * 6,
@@ -214,6 +223,7 @@ def test_linear_controller_is_the_law_to_first_order(start_pose, source,
     which it cancels)."""
     model, q0, state0, X_TS = start_pose
     params = FL.ForceLoopParameters.make(
+        **THESIS_TASK, filter_cutoff_hz=100.0,
         Lambda_hat=state0.Lambda, R_WT=state0.R_WE, arm_axes="all",
         velocity_source=source, observer_integrator=integrator,
         damping_law=damping_law, force_k_p=[0.3] * 3 + [0.0] * 3,
@@ -473,7 +483,8 @@ def test_orientation_observer_limit_brackets_the_wrist_mode(thesis_task):
             worst = FL.pole_mode(poles[np.argmax(np.abs(poles))], T)
             assert 10.0 < worst.frequency_hz < 60.0, worst
     assert FL.orientation_observer_gain_limit(
-        thesis_task.replace(velocity_source="backward_difference")) is None
+        thesis_task.replace(velocity_source="backward_difference",
+                            filter_cutoff_hz=100.0)) is None
 
 
 @pytest.mark.slow

@@ -254,22 +254,22 @@ class ForceLoopParameters:
              command_delay_s=None, plant_time_step_s=None, tool_mass_kg=0.5,
              sensor_stiffness_N_per_m=2e7, sensor_damping_N_s_per_m=126.0,
              contact_stiffness_N_per_m=1e7, contact_damping_N_s_per_m=50.0,
-             friction_W=(0.0, 0.0, 0.0), k_s=(97, 97, 97, 30, 30, 30),
-             k_nd=(120, 120, 120, 35, 35, 35),
-             k_i=(2000, 2000, 2000, 3000, 3000, 3000),
-             k=(108, 108, 108, 32, 32, 32), sigma_F=(1.0, 1.0, 0.1),
-             sigma_M=(1.0, 1.0, 1.0), force_k_p=(0.05,) * 3 + (0.0,) * 3,
+             friction_W=(0.0, 0.0, 0.0), k_s, k_nd, k_i=(0.0,) * 6, k,
+             sigma_F, sigma_M, force_k_p=(0.05,) * 3 + (0.0,) * 3,
              force_k_i=(2.0,) * 3 + (0.0,) * 3, damping_gain_per_s=100.0,
              blend=1.0, sensor_feedforward_sign=-1.0,
              velocity_source="observer", observer_model="dynamic",
              observer_force="total", damping_law="literal",
              observer_integrator="euler",
-             filter_cutoff_hz=100.0, arm_axes="translation",
+             filter_cutoff_hz=None, arm_axes="translation",
              plant_discretization="exact", encoder_noise_cov=None,
-             encoder_count_z_m=0.0, desired_force_N=10.0,
+             encoder_count_z_m=0.0, desired_force_N,
              damping_enabled=True):
-        """Validated parameters (defaults: the thesis' task, (8.45), the
-        station's contact scenarios); ValueError naming the field."""
+        """Validated parameters; ValueError naming the field. The controller's
+        gains (k_s, k_nd, k, sigma_F, sigma_M), the desired force and, with the
+        backward difference, filter_cutoff_hz have no defaults (the thesis'
+        are presets: force_loop_parameters reads them from a scenario); the
+        plant's defaults are the station's contact scenarios'."""
         owner = "ForceLoopParameters"
 
         def matrix6(name, value):
@@ -349,8 +349,10 @@ class ForceLoopParameters:
             observer_integrator=validation.choice(
                 f"{owner}.observer_integrator", observer_integrator,
                 OBSERVER_INTEGRATORS),
-            filter_cutoff_hz=positive("filter_cutoff_hz", filter_cutoff_hz,
-                                      "Hz"),
+            filter_cutoff_hz=(None if filter_cutoff_hz is None
+                              and velocity_source != "backward_difference"
+                              else positive("filter_cutoff_hz",
+                                            filter_cutoff_hz, "Hz")),
             arm_axes=validation.choice(f"{owner}.arm_axes", arm_axes, ARM_AXES),
             plant_discretization=validation.choice(
                 f"{owner}.plant_discretization", plant_discretization,
@@ -1235,9 +1237,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         observer_force=observer_force_name(controller.observer_force),
         damping_law=getattr(controller, "damping_law", "literal"),
         observer_integrator=controller.integrator,
-        **({} if controller.filter_cutoff_hz is None
-           else {"filter_cutoff_hz": controller.filter_cutoff_hz}),
-        arm_axes=arm_axes,
+        filter_cutoff_hz=controller.filter_cutoff_hz, arm_axes=arm_axes,
         plant_discretization=plant_discretization,
         encoder_noise_cov=J @ np.diag(variance) @ J.T,
         encoder_count_z_m=float(np.sqrt(np.sum(
