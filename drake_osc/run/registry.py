@@ -14,9 +14,9 @@ class needs validate() (raising ValueError naming the field). Your own:
 
     register_controller("MyController", MyController, add_my_controller)
 
-after which a scenario may say `controller: !MyController {...}` (in the
-process that registered it: a `sweep --jobs N` worker imports only
-drake_osc, so register in a module the workers import too).
+after which a scenario may say `controller: !MyController {...}` in the
+process that registered it. The Dask workers of `sweep` and `reproduce
+--jobs` are other processes and do not see it (not supported yet).
 """
 
 import typing
