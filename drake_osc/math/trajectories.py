@@ -569,6 +569,11 @@ class TaskFrame:
         """True when P = W (rpy_deg all zero): nothing is turned."""
         return all(float(angle) == 0.0 for angle in self.rpy_deg)
 
+    def rotation_or_none(self):
+        """R_WP, or None when P = W (so W-frame numbers are used exactly as
+        configured)."""
+        return None if self.is_identity() else self.rotation()
+
     def rotation(self):
         """R_WP (3x3 array)."""
         return RollPitchYaw(np.radians(np.asarray(

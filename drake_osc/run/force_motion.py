@@ -25,9 +25,8 @@ from pydrake.systems.primitives import TrajectorySource
 
 from drake_osc.common import validation
 from drake_osc.run.front_end import (VelocitySourceTuning,
-                                       check_filter_cutoff,
-                                       check_observer_options,
-                                       velocity_source_kinds)
+                                     check_velocity_source_fields,
+                                     velocity_source_kinds)
 from drake_osc.run.wiring import (add_task_space_controller,
                                     attach_observer_friction_adapter,
                                     check_friction_config)
@@ -204,12 +203,7 @@ class ForceMotionController:
                     f"{self.velocity_source!r}")
             check_friction_config(self.friction, ("observed", "desired"),
                                   "ForceMotionController")
-        check_observer_options(
-            self, needs_k=self.velocity_source == "observer")
-        self.velocity_source_tuning.validate()
-        if (self.velocity_source == "backward_difference"
-                or self.filter_cutoff_hz is not None):
-            check_filter_cutoff(self.filter_cutoff_hz)
+        check_velocity_source_fields(self)
         validation.boolean("controller.damping_enabled", self.damping_enabled)
         self.impact.validate(prefix="controller.impact")
         if self.tool_weight_compensation is not None:
@@ -318,9 +312,7 @@ def task_frame_rotation(scenario):
     """R_WP of the scenario's task frame, or None when P = W (so the thesis'
     numbers are used exactly as configured)."""
     task_frame = getattr(scenario, "task_frame", None)
-    if task_frame is None or task_frame.is_identity():
-        return None
-    return task_frame.rotation()
+    return None if task_frame is None else task_frame.rotation_or_none()
 
 
 def add_tool_weight_compensation(builder, parts, config, opspace, X_TS):

@@ -69,10 +69,6 @@ from drake_osc.systems.velocity_estimators import (ESTIMATION_ERRORS,
                                                    BackwardDifferenceVelocity,
                                                    VelocityObserver)
 
-# The built-in velocity sources (velocity_source_kinds(): with those
-# registered since).
-VELOCITY_SOURCES = ("observer", "backward_difference", "kalman", "levant",
-                    "model_kalman")
 
 
 class FrontEndError(ValueError):
@@ -128,6 +124,18 @@ def check_filter_cutoff(value, field="controller.filter_cutoff_hz"):
                          "low-pass cutoff in (0, 500) Hz (the thesis': "
                          "drake_osc.thesis.presets.BD_CUTOFF_HZ, 100)")
     validation.finite_real(field, value, above=0.0, below=500.0, units="Hz")
+
+
+def check_velocity_source_fields(config, *, needs_filter=False):
+    """Validates the velocity-source fields of a loop config (its
+    velocity_source already checked): the observer's options (k needed with
+    the observer only), velocity_source_tuning, and filter_cutoff_hz, needed
+    with the backward difference or `needs_filter` and checked if given."""
+    check_observer_options(config, needs_k=config.velocity_source == "observer")
+    config.velocity_source_tuning.validate()
+    if (config.velocity_source == "backward_difference" or needs_filter
+            or config.filter_cutoff_hz is not None):
+        check_filter_cutoff(config.filter_cutoff_hz)
 
 
 @dc.dataclass
@@ -395,6 +403,9 @@ for _kind, _add, _force in (("observer", _add_observer, True),
                             ("levant", _add_levant, False),
                             ("model_kalman", _add_model_kalman, True)):
     register_velocity_source(_kind, _add, force_driven=_force)
+# The built-in velocity sources (velocity_source_kinds(): with those
+# registered since).
+VELOCITY_SOURCES = velocity_source_kinds()
 
 
 def add_velocity_source(builder, setup, velocity, opspace, force_port=None, *,

@@ -99,9 +99,8 @@ def desired_force_along(scenario, times, axis):
     times = np.asarray(times, dtype=float)
     if desired_force_W is None:
         return np.zeros(times.size)
-    task_frame = scenario.task_frame
-    R_WP = None if task_frame.is_identity() else task_frame.rotation()
-    return np.asarray(axis, dtype=float) @ desired_force_W(times, R_WP)
+    return np.asarray(axis, dtype=float) @ desired_force_W(
+        times, scenario.task_frame.rotation_or_none())
 
 
 def in_contact(f_normal):

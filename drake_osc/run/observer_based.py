@@ -12,11 +12,10 @@ import typing
 
 from drake_osc.common import validation
 from drake_osc.run.front_end import (VelocitySourceTuning,
-                                       add_velocity_source,
-                                       check_filter_cutoff,
-                                       check_observer_options,
-                                       velocity_source_config,
-                                       velocity_source_kinds)
+                                     add_velocity_source,
+                                     check_velocity_source_fields,
+                                     velocity_source_config,
+                                     velocity_source_kinds)
 from drake_osc.run.wiring import add_task_space_controller
 from drake_osc.systems.observer_controller import ObserverBasedController
 
@@ -63,13 +62,8 @@ class ObserverController:
             validation.task_gains(f"controller.{name}", getattr(self, name))
         validation.choice("controller.velocity_source", self.velocity_source,
                           velocity_source_kinds())
-        check_observer_options(
-            self, needs_k=self.velocity_source == "observer")
-        self.velocity_source_tuning.validate()
-        if (self.velocity_source == "backward_difference"
-                or self.monitor_backward_difference
-                or self.filter_cutoff_hz is not None):
-            check_filter_cutoff(self.filter_cutoff_hz)
+        check_velocity_source_fields(
+            self, needs_filter=self.monitor_backward_difference)
         validation.boolean("controller.monitor_backward_difference",
                            self.monitor_backward_difference)
 
