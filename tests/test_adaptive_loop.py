@@ -141,7 +141,8 @@ def test_yaml_is_strict_and_overrides_reach_the_adapter():
     scenario = load_scenario("ch7_adaptive", ["controller.friction.K_ad=[500]"])
     assert scenario.controller.friction.K_ad == [500.0]
     with pytest.raises(ScenarioError, match="differs from controller.K_f"):
-        load_scenario("ch6_adaptive", ["controller.K_f=[30, 30, 30, 30, 30, 30]"])
+        load_scenario("ch6_adaptive",
+                      ["controller.K_f=[30, 30, 30, 30, 30, 30]"]).validate()
 
 
 # --- wiring ---------------------------------------------------------------------

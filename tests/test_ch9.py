@@ -49,4 +49,5 @@ def test_ch9_needs_the_observer():
     with pytest.raises(ScenarioError, match=r"controller\.friction: .*needs "
                                             r"velocity_source 'observer', got "
                                             r"'backward_difference'"):
-        load_scenario("ch9_adaptive", ["controller.velocity_source=backward_difference"])
+        load_scenario("ch9_adaptive", [
+            "controller.velocity_source=backward_difference"]).validate()

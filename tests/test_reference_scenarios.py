@@ -91,4 +91,33 @@ def test_observer_and_filtered_loops_hold_the_start_pose(name):
 def test_a_bad_waypoint_is_a_scenario_error_naming_the_field():
     with pytest.raises(ScenarioError, match=r"trajectory\.offsets_m\[1\]"):
         load_scenario("ch4_roc", ["trajectory=!Waypoints {times_s: [0.5, 1.0], "
-                                  "offsets_m: [[0, 0, 0], [0.02, 0]]}"])
+                                  "offsets_m: [[0, 0, 0], [0.02, 0]]}"]
+                      ).validate()
+
+
+def test_a_scenario_is_read_in_one_pass_and_checked_when_built(monkeypatch):
+    """load_scenario reads the file once and builds the Scenario without a
+    dump and re-parse; build_closed_loop checks the values once, and the
+    station and loop builders do not check them again. (A trajectory class
+    checks the config it is made from, as every math object here does.)"""
+    import drake_osc.common.typed_yaml as typed_yaml
+    import drake_osc.run.scenario as scenario_module
+    from drake_osc.run.scenario import Scenario, build_closed_loop
+
+    reads = []
+    read = typed_yaml.read_yaml_file
+    monkeypatch.setattr(scenario_module, "read_yaml_file",
+                        lambda path: reads.append(path) or read(path))
+    scenario = load_scenario("ch4_roc", ["controller.k_s=[1, 2, 3, 4, 5, 6]"])
+    assert len(reads) == 1 and scenario.controller.k_s == [1, 2, 3, 4, 5, 6]
+
+    calls = []
+    for cls in {Scenario, type(scenario.station), type(scenario.controller)}:
+        original = cls.validate
+        monkeypatch.setattr(
+            cls, "validate",
+            lambda self, *a, _o=original, _n=cls.__name__, **k:
+            calls.append(_n) or _o(self, *a, **k))
+    build_closed_loop(scenario)
+    assert sorted(calls) == sorted(["Scenario", type(scenario.station).__name__,
+                                    type(scenario.controller).__name__]), calls

@@ -122,7 +122,8 @@ def test_a_registered_controller_is_chosen_by_its_tag_and_runs(tmp_path):
 def test_a_registered_kind_is_validated_by_its_own_rule(tmp_path):
     with pytest.raises(ScenarioError, match=r"controller\.scale"):
         load_scenario(_scenario_file(
-            tmp_path, "!GentleObserverController {scale: 5.0}", "!Hold {}"))
+            tmp_path, "!GentleObserverController {scale: 5.0}",
+            "!Hold {}")).validate()
 
 
 def test_an_unknown_tag_lists_the_registered_ones(tmp_path):

@@ -187,8 +187,8 @@ def test_failed_and_unstable_runs_are_rows_and_only_finished_ones_are_reused(
     rows = json.loads((tmp_path / "results.json").read_text())["rows"]
     assert [r["status"] for r in rows] == ["ok", "unstable", "error"]
     assert "joint speed" in rows[1]["message"]
-    assert rows[2]["message"].startswith(("RuntimeError", "TypeError",
-                                          "ValueError"))
+    assert rows[2]["message"].startswith(
+        "ScenarioError: no_such_field: unknown field of Scenario")
     # Again: the ok and the unstable runs are reused, the error is retried.
     header = S.run_sweep(runs, tmp_path, engine=engine, name="reference_ideal",
                          progress=False)

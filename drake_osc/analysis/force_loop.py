@@ -1184,7 +1184,7 @@ def force_loop_parameters(scenario, *, arm_axes="translation",
         raise ValueError(
             f"controller: !{type(controller).__name__}: the force-loop "
             "analysis needs a !ForceMotionController (a ch. 8/9 scenario)")
-    controller.validate()  # its gains are required: a missing one by name
+    scenario.validate()  # its gains are required: a missing one by name
     if controller.velocity_source not in VELOCITY_SOURCES:
         raise ValueError(
             f"controller.velocity_source = {controller.velocity_source!r}: the "

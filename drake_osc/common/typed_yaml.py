@@ -6,14 +6,11 @@ the field, the value and what is allowed.
                                    is not UTF-8, a syntax error and a key given
                                    twice are errors naming the file and line
     parse_yaml_value(text, where)   one `--set` value
-    check_schema(data, schema)  the data against a dataclass schema, before
-                                   pydrake's yaml_load_typed reads it: unknown
-                                   keys, a mapping where a number belongs, a
-                                   list of the wrong kind, an unknown tag
-
-pydrake's loader checks the same things but its messages do not always say
-where ("'int' object is not iterable"); check_schema says
-"controller.k: 200: allowed a list of numbers".
+    load_typed(data, schema)    the dataclass object the data describes, in
+                                   one walk that also rejects unknown keys, a
+                                   mapping where a number belongs, a list of
+                                   the wrong kind, an unknown tag: e.g.
+                                   "controller.k: 200: allowed a list of numbers"
 """
 
 import dataclasses
@@ -169,16 +166,23 @@ def _is_float_text(text):
                                         "infinity", "-infinity")
 
 
-def check_schema(data, schema, path=""):
-    """Raises YamlInputError at the first place where `data` (as from
-    yaml_load_data) does not fit `schema` (a dataclass type, or a field
-    annotation): "path: value: allowed ..."."""
+def load_typed(data, schema, path="", default=None):
+    """The `schema` object that `data` (as from yaml_load_data) describes, in
+    one walk that checks as it builds. It merges as pydrake's yaml_load_typed
+    does: a mapping updates the fields of `default` (or of schema()), a list
+    or a scalar replaces the value, a tag chooses a Union's member (none: the
+    first). Raises YamlInputError at the first place where `data` does not
+    fit: "path: value: allowed ...".
+
+    Why not yaml_load_typed: it reads YAML text, so data already read (with
+    `--set` values applied) would be dumped and parsed again; and its
+    messages do not always say where ("'int' object is not iterable")."""
     where = path or "scenario"
     members = _union_members(schema)
     if members is not None:
         options = [m for m in members if m is not type(None)]
         if data is None and type(None) in members:
-            return
+            return None
         classes = {m.__name__: m for m in options if dataclasses.is_dataclass(m)}
         if classes and isinstance(data, dict):
             tag = data.get("_tag", "").lstrip("!") or options[0].__name__
@@ -186,15 +190,16 @@ def check_schema(data, schema, path=""):
                 raise YamlInputError(
                     f"{where}: !{tag}: allowed "
                     + ", ".join(f"!{name}" for name in classes))
-            check_schema(data, classes[tag], path)
-            return
-        check_schema(data, options[0], path)
-        return
+            chosen = classes[tag]
+            return load_typed(data, chosen, path,
+                              default if isinstance(default, chosen) else None)
+        return load_typed(data, options[0], path, default)
     if dataclasses.is_dataclass(schema):
         if not isinstance(data, dict):
             raise YamlInputError(f"{where}: {_shown(data)}: allowed "
                                  f"{_type_name(schema)}")
-        fields = {f.name: f for f in dataclasses.fields(schema)}
+        result = default if default is not None else schema()
+        fields = {f.name for f in dataclasses.fields(schema)}
         hints = typing.get_type_hints(schema)
         for key, value in data.items():
             if key == "_tag":
@@ -203,17 +208,18 @@ def check_schema(data, schema, path=""):
                 raise YamlInputError(
                     f"{path + '.' if path else ''}{key}: unknown field of "
                     f"{schema.__name__}; allowed " + ", ".join(fields))
-            check_schema(value, hints[key], f"{path + '.' if path else ''}{key}")
-        return
+            setattr(result, key, load_typed(
+                value, hints[key], f"{path + '.' if path else ''}{key}",
+                getattr(result, key)))
+        return result
     origin = typing.get_origin(schema)
     if origin in (list, tuple):
         if not isinstance(data, list):
             raise YamlInputError(f"{where}: {_shown(data)}: allowed "
                                  f"{_type_name(schema)}")
         (item,) = typing.get_args(schema)[:1] or (typing.Any,)
-        for i, value in enumerate(data):
-            check_schema(value, item, f"{where}[{i}]")
-        return
+        return [load_typed(value, item, f"{where}[{i}]")
+                for i, value in enumerate(data)]
     if schema is float:
         ok = ((isinstance(data, numbers.Real) and not isinstance(data, bool))
               or (isinstance(data, str) and _is_float_text(data)))
@@ -224,7 +230,10 @@ def check_schema(data, schema, path=""):
     elif schema is str:
         ok = isinstance(data, str)
     else:
-        return  # anything else: pydrake's loader decides
+        raise YamlInputError(f"{where}: a field of type {schema} is not read "
+                             "from YAML here; allowed: dataclasses, lists, "
+                             "numbers, booleans, strings, Optional and Union")
     if not ok:
         raise YamlInputError(f"{where}: {_shown(data)}: allowed "
                              f"{_type_name(schema)}")
+    return schema(data)

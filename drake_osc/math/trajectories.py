@@ -494,7 +494,8 @@ def register_trajectory(tag, config_class, trajectory_class, *, replace=False):
     """Makes `config_class` (a dataclass with validate(field), named `tag`:
     Drake's YAML reads a tag as the class name) a trajectory a scenario names
     by `!tag`; trajectory_class(config, p_W0, R_W0) is its trajectory from
-    the start pose, with pose_and_derivatives(t) -> OperationalReference.
+    the start pose, with pose_and_derivatives(t) -> OperationalReference; it
+    checks its config, as the built-in ones do (config.validate()).
     A tag already registered is refused unless `replace`."""
     where = f"register_trajectory({tag!r})"
     if not callable(getattr(trajectory_class, "pose_and_derivatives", None)):

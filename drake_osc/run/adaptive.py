@@ -151,7 +151,6 @@ def add_adaptive_observer_controller(builder, parts,
     "friction_parameter_estimate" / "friction_torque_estimate": the logged
     θ̂ and τ̂_f as "<system>.<port>".
     """
-    config.validate()
     systems = add_observer_controller(builder, parts, config.observer_controller())
     return attach_observer_friction_adapter(builder, parts, systems,
                                             config.friction)
@@ -173,7 +172,6 @@ def add_filtered_adaptive_controller(builder, parts,
     "backward_difference.qdot_filtered", "friction_parameter_estimate" and
     "friction_torque_estimate", as add_adaptive_observer_controller.
     """
-    config.validate()
     systems = add_task_space_controller(
         builder, parts, FilteredVelocityAdaptiveController(
             time_step=parts.control_period(), k=config.k, K_f=config.K_f),

@@ -264,7 +264,6 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
       "velocity_estimate": "<system>.<port>" of the logged JOINT velocity
         estimate.
     """
-    config.validate()
     station = parts.station.diagram
     time_step = parts.control_period()
     F_S = station.GetOutputPort("F_S")

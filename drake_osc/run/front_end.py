@@ -271,8 +271,7 @@ def task_space_setup(station, station_config=None, *, trajectory=None,
     q0_measured, start = measured_start(station_config, model)
     if trajectory is None:
         trajectory = Circle()
-    if is_trajectory_config(trajectory):
-        trajectory.validate()
+    if is_trajectory_config(trajectory):  # its class checks the config
         trajectory = make_task_trajectory(
             make_trajectory(trajectory, start.p_WE, start.R_WE),
             task_frame or TaskFrame(), start.p_WE)

@@ -83,7 +83,6 @@ def add_observer_controller(builder, parts, config: ObserverController):
       "velocity_estimate": "<system>.<port>" of the logged JOINT velocity
         estimate (observer.qdot_hat or backward_difference.qdot_filtered).
     """
-    config.validate()
     systems = add_task_space_controller(
         builder, parts, ObserverBasedController(
             time_step=parts.control_period(), k_s=config.k_s, k_nd=config.k_nd,

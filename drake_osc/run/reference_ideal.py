@@ -86,7 +86,6 @@ def add_reference_ideal(builder, parts, config: ReferenceIdeal):
     """Adds the ideal-sensor reference controller tracking the IK of
     parts.trajectory from the first encoder sample over the scenario's
     duration; returns the named systems. parts: a wiring.LoopParts."""
-    config.validate()
     station, control_plant = parts.station.diagram, parts.control_plant
     desired_state = joint_trajectory(parts.model, parts.trajectory,
                                      parts.q0_measured, parts.scenario.duration_s,

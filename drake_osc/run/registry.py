@@ -47,6 +47,8 @@ def register_controller(tag, config_class, add_function, *, replace=False):
     """Makes `config_class` a controller kind a scenario names by the YAML tag
     `!tag` (which must be the class's name: Drake's YAML reads a tag as the
     class name), its loop added by add_function(builder, parts, config).
+    add_function is given a config validated already: build_closed_loop
+    checks the Scenario once, config.validate() with it, before it builds.
     A tag already registered is refused unless `replace`."""
     where = f"register_controller({tag!r})"
     if not callable(getattr(config_class, "validate", None)):

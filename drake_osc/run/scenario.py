@@ -1,11 +1,11 @@
 """Scenarios: strict YAML into dataclasses, and the closed loop they describe.
 
 A scenario (diagrams/NAME.yaml) names the simulated robot (StationConfig), the
-task trajectory, one controller and how to measure the run. Loading is strict:
-`pydrake.common.yaml.yaml_load_typed` rejects unknown or mistyped keys, then
-`Scenario.validate()` checks values and lengths; both raise with a message that
-names the field. `build_closed_loop(scenario)` wires station, controller and
-loggers in one DiagramBuilder and returns the diagram with its handles.
+task trajectory, one controller and how to measure the run. Loading is strict
+and reads the file once: `load_scenario` rejects unknown or mistyped keys,
+and `build_closed_loop(scenario)` checks the values (`Scenario.validate()`)
+before it wires station, controller and loggers in one DiagramBuilder; both
+raise with a message that names the field.
 
 The controller is a tagged union: `controller: !ReferenceIdeal {...}` etc., one
 of the kinds of drake_osc.run.registry; the trajectory too:
@@ -20,15 +20,14 @@ import glob
 import os
 
 import numpy as np
-import yaml
-from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_osc.common import validation
 from drake_osc.common.resources import diagrams_dir
-from drake_osc.common.typed_yaml import (YamlInputError, check_schema,
-                                        parse_yaml_value, read_yaml_file)
+from drake_osc.common.typed_yaml import (YamlInputError, load_typed,
+                                        parse_yaml_text, parse_yaml_value,
+                                        read_yaml_file)
 from drake_osc.run.metrics import PLANT_RATE_CONTACT_LOG
 from drake_osc.run.reference_ideal import ReferenceIdeal
 from drake_osc.run.registry import add_function_of, controller_config_type
@@ -36,7 +35,7 @@ from drake_osc.run.front_end import FrontEndError, task_space_setup
 from drake_osc.run.wiring import LoopParts
 from drake_osc.math.trajectories import (Circle, TaskFrame,
                                          trajectory_config_type)
-from drake_osc.station.builder import StationConfig, make_station
+from drake_osc.station.builder import StationConfig, build_station
 
 
 # The longest run a scenario may ask for [s]: 27 simulated hours, far beyond
@@ -174,37 +173,6 @@ def _apply_override(data, key, value_text):
     node[parts[-1]] = parse_yaml_value(value_text, where=key)
 
 
-class _TaggedMapping(dict):
-    """A mapping that yaml_load_data read with a type tag (its "_tag" key)."""
-
-
-def _restore_tags(node):
-    if isinstance(node, dict):
-        items = {k: _restore_tags(v) for k, v in node.items() if k != "_tag"}
-        if "_tag" in node:
-            tagged = _TaggedMapping(items)
-            tagged.tag = node["_tag"]
-            return tagged
-        return items
-    if isinstance(node, list):
-        return [_restore_tags(v) for v in node]
-    return node
-
-
-class _TagDumper(yaml.SafeDumper):
-    pass
-
-
-_TagDumper.add_representer(
-    _TaggedMapping,
-    lambda dumper, data: dumper.represent_mapping(data.tag, dict(data)))
-
-
-def _dump_with_tags(data):
-    """YAML text of data from yaml_load_data, its "_tag" keys as tags again."""
-    return yaml.dump(_restore_tags(data), Dumper=_TagDumper)
-
-
 def follow_registries():
     """Sets the Scenario schema's `controller` and `trajectory` field types
     to the Unions of the kinds registered now (registry.register_controller,
@@ -218,22 +186,31 @@ def follow_registries():
 
 def scenario_from_yaml(text):
     """The Scenario of resolved YAML text (as a sweep or reproduce task
-    carries it), read with the registries' kinds."""
+    carries it, from yaml_dump_typed), read as load_scenario reads a file."""
     follow_registries()
-    return yaml_load_typed(schema=Scenario, data=text)
+    try:
+        return load_typed(parse_yaml_text(text, "scenario"), Scenario)
+    except YamlInputError as e:
+        raise ScenarioError(str(e)) from None
 
 
 def load_scenario(name_or_file, overrides=()):
-    """Loads and validates a scenario; `overrides` are 'key.path=value' strings.
+    """The Scenario of a file (or a name in diagrams/), read once.
 
-    Every error is a ScenarioError whose one line names the file (and line) or
-    the --set item, the field, the value and what is allowed.
-    """
+    One pass: the file's YAML data (typed_yaml.read_yaml_file), each
+    `overrides` item ('key.path=value') set in that data, then one typed walk
+    (typed_yaml.load_typed) that builds the Scenario and checks every key and
+    type. Every error is a ScenarioError whose one line names the file (and
+    line) or the --set item, the field, the value and what is allowed.
+
+    Values (ranges, lengths, what goes with what) are checked once, where
+    they are used: build_closed_loop calls Scenario.validate(). Call it
+    yourself to check a scenario you do not build (sweep does, before it
+    sends its runs out)."""
     path = scenario_path(name_or_file)
     follow_registries()
     try:
         data = read_yaml_file(path)
-        check_schema(data, Scenario)
     except YamlInputError as e:
         raise ScenarioError(str(e) if str(e).startswith(path)
                             else f"{path}: {e}") from None
@@ -243,25 +220,17 @@ def load_scenario(name_or_file, overrides=()):
         key, value = (part.strip() for part in item.split("=", 1))
         try:
             _apply_override(data, key, value)
-            check_schema(data, Scenario)
         except YamlInputError as e:
             raise ScenarioError(f"--set {item}: {e}") from None
-    scenario = _load_typed(data, where=path if not overrides else
-                           f"{path} with --set {' '.join(overrides)}")
-    scenario.validate()
-    return scenario
-
-
-def _load_typed(data, *, where):
     try:
-        return yaml_load_typed(schema=Scenario, data=_dump_with_tags(data))
-    except (RuntimeError, TypeError, ValueError, AssertionError) as e:
-        raise ScenarioError(f"{where}: {_first_line(e)}") from None
-
-
-def _first_line(error):
-    text = str(error).strip()
-    return text.splitlines()[0] if text else type(error).__name__
+        return load_typed(data, Scenario)
+    except YamlInputError as e:
+        # The first key that does not fit: an --set item's own, or the file's.
+        for item in overrides:
+            key = item.split("=", 1)[0].strip()
+            if str(e).startswith((f"{key}:", f"{key}.", f"{key}[")):
+                raise ScenarioError(f"--set {item}: {e}") from None
+        raise ScenarioError(f"{path}: {e}") from None
 
 
 class ClosedLoop:
@@ -281,9 +250,9 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None,
     changes no simulated number. add_probes(builder, parts, systems) -> {log
     key: logger}, if given, adds what a study measures besides (systems that
     only read the loop, and their loggers), before the diagram is built."""
-    scenario.validate()
+    scenario.validate()  # the one check of the values: the parts trust it
     builder = DiagramBuilder()
-    station = make_station(scenario.station)
+    station = build_station(scenario.station)
     builder.AddNamedSystem("station", station.diagram)
     try:
         setup = task_space_setup(station, trajectory=scenario.trajectory,

@@ -170,7 +170,9 @@ def _load(scenario, overrides, where):
     from drake_osc.run.scenario import ScenarioError, load_scenario
 
     try:
-        return load_scenario(scenario, overrides)
+        loaded = load_scenario(scenario, overrides)
+        loaded.validate()  # here, before any run is sent out
+        return loaded
     except ScenarioError as e:
         text = str(e)
         if text.startswith("--set "):  # load_scenario names the override

@@ -606,8 +606,15 @@ class Station:
 
 
 def make_station(config: StationConfig, *, builder=None) -> Station:
-    """Builds the truth station as a Diagram (added to `builder` if given)."""
+    """Builds the truth station as a Diagram (added to `builder` if given),
+    after config.validate()."""
     config.validate()
+    return build_station(config, builder=builder)
+
+
+def build_station(config: StationConfig, *, builder=None) -> Station:
+    """make_station for a config validated already (build_closed_loop's,
+    whose Scenario.validate() checked it): the same station, one check less."""
     h = config.plant_time_step_s
     station_builder = DiagramBuilder()
     plant_config = MultibodyPlantConfig(
