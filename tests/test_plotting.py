@@ -65,14 +65,42 @@ def short_run():
     return run(scenario, name="ch3_oc")
 
 
-def test_run_directory_without_scenario_yaml_falls_back_honestly(tmp_path,
-                                                                  short_run):
-    """An overridden trajectory that diagrams/ch3_oc.yaml cannot reproduce:
-    the figures that need x_d use the logged controller error or are skipped."""
+def test_a_run_directory_gives_the_reference_it_followed_without_a_rebuild(
+        tmp_path, short_run, monkeypatch):
+    """No scenario.yaml, and a trajectory diagrams/ch3_oc.yaml does not have
+    (0.5 Hz): the figures still read the task the run followed, from its
+    log, and nothing is built again."""
+    import drake_osc.run.scenario as scenario_module
+    from drake_osc.run import metrics as M
+
+    def no_rebuild(*args, **kwargs):
+        raise AssertionError("the loop was built again")
+
+    monkeypatch.setattr(scenario_module, "build_closed_loop", no_rebuild)
     write_outputs(str(tmp_path), short_run.metrics, short_run.logs)
     data = plotting.run_data(str(tmp_path))
+    assert data.trajectory is not None and data.scenario is None
+    times, x = data.logs["cheat.state"]
+    errors = M.tracking_errors(data.control_plant, data.tool_tip_frame,
+                               data.trajectory, times, x[:6])
+    window = short_run.metrics["error_window_s"]
+    mask = (times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)
+    assert np.allclose(M.max_abs_errors(errors, mask)[0],
+                       short_run.metrics["max_abs_position_error_mm"],
+                       rtol=0, atol=1e-12)
+    assert _is_png(plotting.plot_pseudo_velocity_errors(
+        data, str(tmp_path / "p.png")))
+
+
+def test_a_log_without_the_reference_falls_back_honestly(tmp_path, short_run):
+    """A log.npz not written by runner.run (no reference.* keys): the figures
+    that need x_d use the logged controller error or are skipped."""
+    logs = {key: value for key, value in short_run.logs.items()
+            if not key.startswith("reference.")}
+    write_outputs(str(tmp_path), short_run.metrics, logs)
+    data = plotting.run_data(str(tmp_path))
     assert data.trajectory is None
-    assert any("does not reproduce" in note for note in data.notes)
+    assert any("no recorded reference" in note for note in data.notes)
     _, _, what = plotting.tracking_errors(data)
     assert "encoder" in what
     assert plotting.plot_pseudo_velocity_errors(data, str(tmp_path / "p.png")) \
@@ -170,8 +198,14 @@ def test_contact_figure_follows_the_task_normal_and_the_force_profile(
     pressing = np.interp(times, [1.0, 3.0], [5.0, 20.0])
     f = -np.outer(n, pressing)  # the tool presses along -n
     f[:, times < 0.5] = 0.0
+    from drake_osc.run.metrics import DESIRED_FORCE_LOG
+
+    # What runner.recorded_reference writes into the run's log.
+    f_d_W = scenario.controller.desired_force_W(
+        times, scenario.task_frame.rotation_or_none())
     data = plotting.RunData({"contact": True, "impact_time_s": 0.5},
-                            {"cheat.f_contact_W": (times, f)},
+                            {"cheat.f_contact_W": (times, f),
+                             DESIRED_FORCE_LOG: (times, f_d_W)},
                             scenario=scenario)
     t_impact, axis_name, series = plotting.contact_force_series(data)
     assert t_impact == 0.5 and "normal" in axis_name

@@ -715,3 +715,60 @@ def force_profile_trajectory(profile, field="force_profile", R_WP=None):
         values = np.vstack([values, values])
     wrenches = np.hstack([values, np.zeros_like(values)])
     return PiecewisePolynomial.FirstOrderHold(list(times), wrenches.T)
+
+
+# --------------------------------------------------------------------------
+# A recorded reference: what a run saves of its task, and reads back.
+
+REFERENCE_LOG_KEYS = ("reference.p_WEd", "reference.R_WEd", "reference.xdot_d",
+                      "reference.xddot_d")
+"""The log keys of a sampled reference: p_WEd (3 x N) [m], R_WEd (9 x N, the
+matrix row by row), xdot_d and xddot_d (6 x N), all in W."""
+
+
+def reference_logs(trajectory, times):
+    """{key: (times, samples)} of `trajectory` at `times` (REFERENCE_LOG_KEYS):
+    what a run's log.npz keeps of its task, so that figures and metrics read
+    the reference instead of building it again."""
+    times = np.asarray(times, dtype=float)
+    samples = [trajectory.pose_and_derivatives(t) for t in times]
+    columns = (
+        [s.p_WEd for s in samples], [np.reshape(s.R_WEd, 9) for s in samples],
+        [s.xdot_d for s in samples], [s.xddot_d for s in samples])
+    rows = (3, 9, 6, 6)
+    return {key: (times, np.array(column, dtype=float).reshape(
+                      times.size, n).T)
+            for key, column, n in zip(REFERENCE_LOG_KEYS, columns, rows)}
+
+
+class RecordedTrajectory:
+    """A trajectory of recorded samples (reference_logs): pose_and_derivatives(t)
+    is the sample at the last recorded time <= t (the first before it), so
+    at the recorded times it is the reference that was run, exactly."""
+
+    def __init__(self, logs):
+        missing = [key for key in REFERENCE_LOG_KEYS if key not in logs]
+        if missing:
+            raise ValueError(f"a recorded reference needs the log keys "
+                             f"{', '.join(REFERENCE_LOG_KEYS)}; missing "
+                             f"{', '.join(missing)}")
+        self.times = np.asarray(logs[REFERENCE_LOG_KEYS[0]][0], dtype=float)
+        if self.times.size == 0:
+            raise ValueError("a recorded reference needs one sample at least")
+        self._p, R, self._v, self._a = (np.asarray(logs[key][1], dtype=float)
+                                        for key in REFERENCE_LOG_KEYS)
+        self._R = R.T.reshape(-1, 3, 3)
+
+    @staticmethod
+    def in_logs(logs):
+        """Whether `logs` hold a recorded reference."""
+        return all(key in logs for key in REFERENCE_LOG_KEYS)
+
+    def _index(self, t):
+        k = np.searchsorted(self.times, t + 1e-12, side="right") - 1
+        return min(max(int(k), 0), self.times.size - 1)
+
+    def pose_and_derivatives(self, t) -> OperationalReference:
+        k = self._index(t)
+        return OperationalReference(self._p[:, k].copy(), self._R[k].copy(),
+                                    self._v[:, k].copy(), self._a[:, k].copy())

@@ -74,6 +74,9 @@ SETTLED_AFTER_IMPACT_S = 1.0
 # The log of the true contact force at every plant step (a run with a
 # surface has it): what the contact figures are computed from.
 PLANT_RATE_CONTACT_LOG = "cheat.f_contact_W.plant_rate"
+# The desired force f_d in W (3 x N) [N] at the log's times, of a run whose
+# controller has one (runner.recorded_reference): what the figures draw.
+DESIRED_FORCE_LOG = "reference.f_d_W"
 
 
 def contact_force_log(logs):

@@ -3,7 +3,8 @@
 `run(scenario, name=..., out_dir=...)` simulates the closed loop, then writes
 `out_dir/metrics.json` (status, timing, tracking errors, velocity-estimate and
 friction figures) and `out_dir/log.npz` (every logged signal `NAME` with its
-sample times `NAME.t`). A run that diverges is a result: status "unstable", its
+sample times `NAME.t`, and the task reference the run followed,
+recorded_reference). A run that diverges is a result: status "unstable", its
 log kept up to the divergence.
 
 Divergence: a non-finite state, a joint speed above MAX_JOINT_SPEED, a tool more
@@ -23,6 +24,7 @@ from pydrake.systems.analysis import Simulator
 from drake_osc.run import metrics as M
 from drake_osc.common.files import write_atomically, write_json_atomically
 from drake_osc.run.scenario import ScenarioError, build_closed_loop
+from drake_osc.math.trajectories import RecordedTrajectory, reference_logs
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
 MAX_POSITION_ERROR = 0.2  # m
@@ -53,6 +55,20 @@ def _divergence(loop, context):
     if error > MAX_POSITION_ERROR:
         return f"tool {error:.3f} m from its desired position"
     return None
+
+
+def recorded_reference(loop, times):
+    """The loop's task reference at `times` (math.trajectories.reference_logs),
+    and the desired force f_d in W ("reference.f_d_W", 3 x N [N]) of a
+    controller that has one: what log.npz keeps, so that figures read the
+    task instead of building the loop again."""
+    logs = reference_logs(loop.parts.trajectory, times)
+    scenario = loop.parts.scenario
+    desired_force_W = getattr(scenario.controller, "desired_force_W", None)
+    if desired_force_W is not None:
+        logs[M.DESIRED_FORCE_LOG] = (times, desired_force_W(
+            times, scenario.task_frame.rotation_or_none()))
+    return logs
 
 
 def _collect_logs(loop, context):
@@ -273,15 +289,17 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     result["error_window_s"] = [
         float(times[mask][0]) if np.any(mask) else None,
         float(times[mask][-1]) if np.any(mask) else None]
+    reference = RecordedTrajectory(logs)  # the task at the state's times
     errors = M.tracking_errors(parts.control_plant, parts.handles.tool_tip_frame,
-                               parts.trajectory, times, x[:n])
+                               reference, times, x[:n])
     pos, ori = M.max_abs_errors(errors, mask)
     result["max_abs_position_error_mm"] = pos
     result["max_abs_orientation_error_deg"] = ori
     t_enc, q_enc = logs["q_measured"]
-    errors_enc = M.tracking_errors(parts.control_plant,
-                                   parts.handles.tool_tip_frame, parts.trajectory,
-                                   t_enc, q_enc)
+    errors_enc = M.tracking_errors(
+        parts.control_plant, parts.handles.tool_tip_frame,
+        reference if np.array_equal(t_enc, times) else parts.trajectory,
+        t_enc, q_enc)
     pos, ori = M.max_abs_errors(errors_enc, M.window_mask(t_enc, window,
                                                           sim_time))
     result["max_abs_position_error_encoder_mm"] = pos
@@ -401,6 +419,7 @@ def run_loop(loop, scenario, *, name, out_dir=None, progress=None,
         loop, scenario.duration_s, progress=progress,
         realtime_rate=realtime_rate)
     logs = _collect_logs(loop, context)
+    logs.update(recorded_reference(loop, logs["cheat.state"][0]))
     metrics = compute_metrics(loop, logs, name=name, sim_time=sim_time,
                               wall_time=wall_time, status=status, message=message)
     if out_dir is not None:

@@ -27,11 +27,11 @@ or returns None when the run has no data for that figure:
 
 Units on the axes as in the thesis: mm and degrees for the pose errors, mm/s
 and °/s for operational velocities, rad/s for joint velocities, N for forces.
-The desired trajectory of a run directory comes from its scenario.yaml; without
-one, from the scenario named in metrics.json, but only when recomputing the
-run's max tracking errors with it reproduces metrics.json (an experiment may
-have overridden the trajectory); otherwise the figures that need it fall back
-to what the run logged (controller.tracking_error) or are skipped.
+The figures read the log and nothing else of the run: the desired trajectory
+and force are the ones the run recorded (runner.recorded_reference: the
+reference.* keys of log.npz); the loop is never built again. A log without
+them (not written by runner.run) falls back to what the run logged
+(controller.tracking_error), or the figure is skipped.
 
 Long series are drawn as a min/max envelope (at most MAX_POINTS points per
 line), which keeps ripple visible and the PNGs cheap; zoom panels are drawn at
@@ -137,10 +137,11 @@ def published_maxima(scenario, name):
 
 
 def from_result(result, name=None):
-    """RunData of a runner.RunResult (its loop knows the trajectory)."""
+    """RunData of a runner.RunResult: its logs, with the recorded reference."""
     parts = result.loop.parts
     name = name or result.metrics.get("scenario", "run")
-    data = RunData(dict(result.metrics), result.logs, trajectory=parts.trajectory,
+    data = RunData(dict(result.metrics), result.logs,
+                   trajectory=_recorded_reference(result.logs),
                    control_plant=parts.control_plant,
                    tool_tip_frame=parts.handles.tool_tip_frame,
                    tool_body=parts.handles.tool_body, scenario=parts.scenario,
@@ -156,67 +157,39 @@ def _attach_published(data):
         data.notes.append(f"dashed: the published max |e| ({label})")
 
 
-def _trajectory_of(scenario, sim_time):
-    """The task trajectory exactly as scenario.build_closed_loop makes it."""
-    import dataclasses
+def _recorded_reference(logs):
+    """The task reference the run followed, as its log recorded it
+    (runner.recorded_reference), or None in a log without it."""
+    from drake_osc.math.trajectories import RecordedTrajectory
 
-    from drake_osc.run.scenario import build_closed_loop
-
-    if sim_time and sim_time > 0:
-        scenario = dataclasses.replace(scenario, duration_s=float(sim_time))
-    loop = build_closed_loop(scenario)
-    return loop.parts.trajectory
-
-
-def _reproduces_metrics(data, trajectory):
-    """Does `trajectory` give the run's recorded max position errors?"""
-    from drake_osc.run import metrics as M
-
-    recorded = data.metrics.get("max_abs_position_error_mm")
-    window = data.metrics.get("error_window_s")
-    if not recorded or not window or None in window or not data.has("cheat.state"):
-        return False
-    times, x = data.logs["cheat.state"]
-    mask = (times >= window[0] - 1e-9) & (times <= window[1] + 1e-9)
-    if not np.any(mask):
-        return False
-    errors = M.tracking_errors(data.control_plant, data.tool_tip_frame, trajectory,
-                               times[mask], x[:6, mask])
-    position = np.abs(errors[:3]).max(axis=1) * 1e3
-    return bool(np.allclose(position, recorded, rtol=1e-6, atol=1e-4))
+    return RecordedTrajectory(logs) if RecordedTrajectory.in_logs(logs) else None
 
 
 def from_run_dir(run_dir):
-    """RunData of a run directory (metrics.json, log.npz, maybe scenario.yaml)."""
-    from drake_osc.run.scenario import ScenarioError, load_scenario, scenario_names
+    """RunData of a run directory: metrics.json, log.npz (with the reference
+    the run followed) and, when there, scenario.yaml. Nothing is built or
+    simulated again."""
+    from drake_osc.run.scenario import ScenarioError, load_scenario
 
     with open(os.path.join(run_dir, "metrics.json")) as f:
         metrics = json.load(f)
     logs = load_logs(os.path.join(run_dir, "log.npz"))
     plant, handles = _kinematics()
     name = metrics.get("scenario") or os.path.basename(os.path.normpath(run_dir))
-    data = RunData(metrics, logs, control_plant=plant,
-                   tool_tip_frame=handles.tool_tip_frame,
+    data = RunData(metrics, logs, trajectory=_recorded_reference(logs),
+                   control_plant=plant, tool_tip_frame=handles.tool_tip_frame,
                    tool_body=handles.tool_body, name=name)
+    if data.trajectory is None:
+        data.notes.append("the log holds no recorded reference (reference.*): "
+                          "figures that need x_d use the logged controller "
+                          "error or are skipped")
     scenario_file = os.path.join(run_dir, "scenario.yaml")
-    try:
-        if os.path.isfile(scenario_file):
+    if os.path.isfile(scenario_file):
+        try:
             data.scenario = load_scenario(scenario_file)
-            data.trajectory = _trajectory_of(data.scenario,
-                                             metrics.get("sim_time_s"))
             _attach_published(data)
-        elif metrics.get("scenario") in scenario_names():
-            named = load_scenario(metrics["scenario"])
-            trajectory = _trajectory_of(named, metrics.get("sim_time_s"))
-            if _reproduces_metrics(data, trajectory):
-                data.trajectory = trajectory
-            else:
-                data.notes.append(
-                    f"the task of diagrams/{metrics['scenario']}.yaml does not "
-                    "reproduce this run's metrics (overridden?): figures that "
-                    "need x_d use the logged controller error or are skipped")
-    except (ScenarioError, ValueError, RuntimeError) as e:
-        data.notes.append(f"scenario not rebuilt: {e}")
+        except ScenarioError as e:
+            data.notes.append(f"scenario.yaml not read: {e}")
     return data
 
 
@@ -610,14 +583,15 @@ def _contact_axis(data):
 
 
 def _desired_force_along(data, times, n):
-    """n · f_d(t) of the run's scenario (its force profile or constant, in
-    its task frame: metrics.desired_force_along), or None without one."""
-    controller = getattr(data.scenario, "controller", None)
-    if getattr(controller, "desired_force_W", None) is None:
-        return None
-    from drake_osc.run.metrics import desired_force_along
+    """n · f_d(t) at `times`, from the run's recorded desired force
+    (metrics.DESIRED_FORCE_LOG: its profile or constant in W), or None
+    without one."""
+    from drake_osc.run.metrics import DESIRED_FORCE_LOG
 
-    return desired_force_along(data.scenario, times, n)
+    if not data.has(DESIRED_FORCE_LOG):
+        return None
+    t_d, f_d = data.logs[DESIRED_FORCE_LOG]
+    return np.asarray(n, dtype=float) @ _on_grid(t_d, f_d, times)
 
 
 def _sensor_force_W(data, times):
