@@ -25,7 +25,7 @@ wiring.attach_observer_friction_adapter), and prints one row per variant:
     x̃_z rms [µm]                       the observer's position error along
                                        the force-controlled axis, same window
 
-The judging rule, fixed before any remedy was run (the issue's targets for
+The judging rule, fixed before any remedy was run (the contact targets for
 ch9_adaptive, 15 s run, from 1 s after the impact): in contact ≥ 95 %,
 |mean + 10 N| ≤ 1.5 N, std ≤ 5 N, min ≥ −44 N; all four. The last column
 says whether a row meets them (rows of shorter runs are screening only).
@@ -104,7 +104,7 @@ from drake_osc.systems.impact import APPROACH, DAMPING, FORCE_MOTION
 
 SCENARIO = "ch9_adaptive"
 REFERENCE_SCENARIO = "ch8_oc_damping"
-# The targets (the judging rule, see the module docstring).
+# The contact targets (the judging rule, see the module docstring).
 TARGETS = {"fraction_in_contact": 0.95, "mean_error_N": 1.5, "std_N": 5.0,
            "min_N": -44.0}
 DRIFT_WINDOW_S = 2.0

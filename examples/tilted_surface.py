@@ -26,7 +26,7 @@ README_BEGIN and README_END from it (readme_lines; tests/test_tilted_surface.py
 checks that the block is readme_lines of the stored JSON). Its
 sentence is computed with a rule fixed before the runs (HOLDS): a task holds
 the set-point when its mean normal force is within 1.5 N of f_d and it is in
-contact ≥ 95 % of the time, the issue's targets.
+contact ≥ 95 % of the time, the contact targets.
 """
 
 import argparse

@@ -1,4 +1,4 @@
-"""The compliances of the station (issue 12, item 3): the contact's material,
+"""The compliances of the station: the contact's material,
 the F/T sensor's axial spring and the compliant joint drives."""
 
 import numpy as np

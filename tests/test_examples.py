@@ -117,7 +117,7 @@ def test_tilted_wipe_example_presses_and_wipes_along_the_surface():
     assert figures["contact"]
     assert 0.3 < figures["impact_time_s"] < 1.5  # 5 mm at 10 mm/s, after the turn
     assert figures["final_mode"] == 2
-    # issue 20's target: it presses at the profile over its last second
+    # the contact target: it presses at the profile over its last second
     assert figures["last_second_fraction_in_contact"] >= 0.95
     assert abs(figures["last_second_normal_force_mean_error_N"]) <= 1.5
     assert figures["wipe_max_abs_error_along_x_mm"] < 10.0
@@ -192,8 +192,8 @@ def test_contact_flights_example_names_the_joints_that_reversed(tmp_path,
 
 def test_ch9_adaptation_study_rows_and_its_rule():
     """The ch. 9 study runs a variant with its own wiring (f̂ to the observer
-    only) and one by configuration, and its judging rule is the issue's
-    four targets: a made-up row passes, and fails on each one alone."""
+    only) and one by configuration, and its judging rule is the
+    four contact targets: a made-up row passes, and fails on each one alone."""
     example = _load("ch9_adaptation_in_contact.py")
     rows = example.run(duration=0.8, only=["thesis",
                                            "fixed_truth_observer_only",

@@ -300,7 +300,7 @@ def test_a_failed_write_leaves_the_previous_file_whole(tmp_path):
     assert os.listdir(tmp_path) == ["metrics.json"]
 
 
-# --- interrupts of the commands that run many runs (issue 21, item 3) --------
+# --- interrupts of the commands that run many runs --------
 
 def _start(*args):
     return subprocess.Popen([sys.executable, "-m", "drake_osc.cli", *args],

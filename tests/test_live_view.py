@@ -10,7 +10,6 @@ import sys
 import numpy as np
 import pytest
 
-from drake_osc.thesis.contact_tables import PRE_ISSUE_12_CONTACT
 from drake_osc.run import live_view
 from drake_osc.run.runner import json_ready, run
 from drake_osc.run.scenario import load_scenario
@@ -28,9 +27,12 @@ def _metrics(result):
 def test_live_view_shows_the_run_and_changes_no_number():
     # 1 s of ch. 8: the approach, the impact at ~0.5 s and pressing on. On
     # the default 1e7 N/m contact the tool bounces and is out of contact at
-    # most of the visualizer's publishes (issue 12); the softer pre-issue-12
-    # contact keeps it on the surface at 1 s, so the contact force is drawn.
-    scenario = ["duration_s=1.0", *PRE_ISSUE_12_CONTACT]
+    # most of the visualizer's publishes; a soft surface (1e6 N/m, Drake's
+    # default tip, a rigid sensor) keeps it on the surface at 1 s, so the
+    # contact force is drawn.
+    scenario = ["duration_s=1.0", "station.surface.stiffness_N_per_m=1e6",
+                "station.surface.tip_point_stiffness_N_per_m=null",
+                "station.force_sensor.axial_stiffness_N_per_m=null"]
     plain = run(load_scenario("ch8_oc_damping", scenario), name="ch8")
     meshcat = make_meshcat()
     live = run(load_scenario("ch8_oc_damping", scenario), name="ch8",

@@ -105,7 +105,7 @@ def test_bad_sweep_input_exits_2_with_one_line_before_running(args, expected,
 
 
 def test_local_cluster_sweep_of_4_runs_then_resume(tmp_path):
-    """The issue's check: 4 runs x 0.5 s on the LocalCluster, then again."""
+    """The sweep's check: 4 runs x 0.5 s on the LocalCluster, then again."""
     out = tmp_path / "roc"
     args = ("sweep", "ch4_roc", "--seeds", "0:4", "--duration", "0.5",
             "--out", str(out))

@@ -346,7 +346,7 @@ MAX_CH9_CONTROLLER_US = 60.0
 
 
 def target_lines(result):
-    """Each target of issue 11 with the measured numbers and met / not met."""
+    """Each performance target with the measured numbers and met / not met."""
     rows = {row["label"]: row for row in result["stacks"]}
     lines = []
     for group, labels in (("free-motion stacks (ch. 3-7)", FREE_MOTION),
@@ -396,5 +396,5 @@ def readme_lines(result):
             + ["", "µs per tick in each system's Python callbacks "
                "(instrumented run; exclusive time):", ""]
             + format_breakdown(result)
-            + ["", "Targets (issue 11):", ""]
+            + ["", "Targets:", ""]
             + target_lines(result))

@@ -202,7 +202,7 @@ class SurfaceConfig:
     tip_point_stiffness_N_per_m: the tip sphere's own point-contact stiffness
       (contact_model "point"), with dissipation_s_per_m, in series with
       stiffness_N_per_m; None: Drake's default (which gave the
-      pre-issue-12 station's 1e6 surface about 5.6e5 N/m); a large value
+      earlier station's 1e6 surface about 5.6e5 N/m); a large value
       (1e9) makes the contact's stiffness that of the surface.
     """
     enabled: bool = False

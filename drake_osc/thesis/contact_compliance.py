@@ -26,7 +26,7 @@ contact at least HOLDS_CONTACT_FRACTION of the time from
 metrics.SETTLED_AFTER_IMPACT_S after the impact, at the plant rate), whether
 that verdict differs from the defaults' on the same scenario, and whether
 it survives halving the step (h → h/2); per step, whether h → h/2 is
-converged by issue 12's rule (contact_convergence.figures_converged). The
+converged by the halving rule (contact_convergence.figures_converged). The
 claims (compliance_claims) and the findings' sentences
 (compliance_sentences) are those judgements.
 
@@ -51,7 +51,7 @@ DRIVE_DAMPING = 20.0  # N m s/rad: ζ ≈ 0.03–0.05 of the drive modes
 # A soft tip on a rigid sensor, as scenario overrides: the SDF's tip (μ 1.0
 # against the surface's 0.2, i.e. 1/3 at the contact, and Drake's default
 # tip stiffness in series with a 1e6 N/m surface: about 5.6e5 N/m) and no
-# axial spring in the sensor. (The station's contact before issue 12.)
+# axial spring in the sensor: the station's earlier, softer contact.
 SOFT_TIP_CONTACT = (
     "station.surface.stiffness_N_per_m=1e6",
     "station.surface.tip_point_stiffness_N_per_m=null",
@@ -278,9 +278,9 @@ def run(out_dir, *, quick=False, progress=None):
                "judged_step_ms": judged, "claims": claims,
                "sentences": sentences,
                "readme": {"title": "contact_compliance: the compliances of "
-                                   "a real set-up (issue 12, item 3)",
+                                   "a real set-up",
                           "lines": lines}}
-    lines = ["# Contact compliance (issue 12, item 3)", "", *lines, "",
+    lines = ["# Contact compliance", "", *lines, "",
              "| claim | simulation | confirmed |", "|---|---|---|"]
     lines += [f"| {c['claim']} | {c['simulation']} | "
               f"**{'yes' if c['confirmed'] else 'no'}** |" for c in claims]
@@ -295,7 +295,7 @@ def _table(rows, duration, quick):
              f"{M.SETTLED_AFTER_IMPACT_S:g} s after the impact; judged (*): "
              "the scenario's own plant step, where a run holds the contact "
              f"when in contact ≥ {C.percent(C.HOLDS_CONTACT_FRACTION)}; "
-             "converged: h → h/2 by issue 12's rule (the figures outside "
+             "converged: h → h/2 by the halving rule (the figures outside "
              "it).", "",
              "| scenario | variant | h [ms] | status | in contact | mean [N] "
              "| std [N] | min [N] | contact losses | e_x, e_y at impact [mm] "

@@ -119,7 +119,8 @@ COUPLING_APPROXIMATION = "lagged"
 COUPLING_MUS = (0.0, 0.1, 0.2, 0.4, 0.6)
 COUPLING_DURATION_S = 7.0  # the impact, 1 s to settle, one 5 s circle
 VARIANT_MU = 0.4
-# name -> (what it changes, overrides). The first is the issue's; the second
+# name -> (what it changes, overrides). The first was asked for (the wrist's
+# motion gains doubled); the second
 # was picked with the linear model before any run (doubling k_s, k_nd of
 # the wrist leaves its spectral radius at every direction within 0.002;
 # doubling the wrist's observer gain k damps the friction-free wrist mode).

@@ -624,7 +624,7 @@ def readme_section(summary):
     figures = [{"title": f"estimate − truth per source, {label}",
                 "path": case["figure"]}
                for label, case in summary["cases"].items() if "figure" in case]
-    return {"title": "Velocity estimators (issue 15)", "lines": lines,
+    return {"title": "Velocity estimators", "lines": lines,
             "figures": figures}
 
 

@@ -125,7 +125,7 @@ def ratio_claim(better, worse, lo, hi, *, min_axes=6, better_status="ok",
         return RatioOutcome([math.nan] * n, 0, 0, False, False, NOT_CONFIRMED,
                             reason)
     if worse_status != "ok":
-        reason = (f"the worse run diverged: no errors to compare (a claim "
+        reason = ("the worse run diverged: no errors to compare (a claim "
                   "about error sizes, not about stability)"
                   if worse_status == "unstable"
                   else f"the worse run is {worse_status or 'missing'}")

@@ -11,7 +11,7 @@ experiment and id (reproduce.merge_seed_statistics).
 
 tests/data/reproduce_sample.json is a copy of the last full run's
 out/reproduce/reproduce.json (docs/RESULTS.md). An experiment added since
-(velocity_estimators, issue 15) is merged into it from another reproduce
+(velocity_estimators) is merged into it from another reproduce
 run's reproduce.json (reproduce.merge_into_summary: it replaces or appends
 that run's experiments and records its command, mode, date and commit under
 "merged", which the generated block states); then docs/RESULTS.md's results

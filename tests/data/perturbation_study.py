@@ -15,16 +15,16 @@ The perturbations (PERTURBATIONS):
   q0+1e-12,       station.initial_q_rad + / - 1e-12 rad on every joint, through
   q0-1e-12        load_scenario's override list (the --set path); the
                   encoders' reading of it, hence the task's start, is unchanged
-  npy_issue21     NPY_DISABLE_CPU_FEATURES="AVX2 FMA3 AVX512F AVX512_SKX", the
-                  value of issue 21. numpy >= 2.4 names its dispatch targets
+  npy_no_avx2     NPY_DISABLE_CPU_FEATURES="AVX2 FMA3 AVX512F AVX512_SKX", the
+                  features a faster CPU has and a slower one lacks. numpy >= 2.4 names its dispatch targets
                   X86_V3, X86_V4, ...: there these names are ignored (an
                   ImportWarning) and nothing changes, so also
-  npy_no_x86v3    NPY_DISABLE_CPU_FEATURES = the issue's names + "X86_V3 X86_V4
+  npy_no_x86v3    NPY_DISABLE_CPU_FEATURES = npy_no_avx2's names + "X86_V3 X86_V4
                   AVX512_ICL AVX512_SPR", which changes the dispatch on numpy
                   before and after 2.4 (unknown names are only warned about)
   threads1,       OMP_NUM_THREADS = OPENBLAS_NUM_THREADS = 1, resp. 2
   threads2
-  blas_sandybridge OPENBLAS_CORETYPE=Sandybridge (other BLAS kernels; issue 21:
+  blas_sandybridge OPENBLAS_CORETYPE=Sandybridge (other BLAS kernels;
                   some machines set it, a golden test must not care)
 Each worker records what numpy and OpenBLAS report at run time (the disabled
 dispatch targets, the BLAS core and threads), to show the perturbation took.
@@ -75,9 +75,9 @@ CHANGED = 2.0              # the spread of a changed non-number
 KNOBS = ("NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES",
          "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
          "OPENBLAS_CORETYPE")
-ISSUE21_FEATURES = "AVX2 FMA3 AVX512F AVX512_SKX"
-# The issue's names and numpy >= 2.4's dispatch targets; .ci/run uses it too.
-NO_X86V3_FEATURES = ISSUE21_FEATURES + " X86_V3 X86_V4 AVX512_ICL AVX512_SPR"
+NO_AVX2_FEATURES = "AVX2 FMA3 AVX512F AVX512_SKX"
+# The dispatch names of numpy < 2.4 and numpy >= 2.4's dispatch targets; .ci/run uses it too.
+NO_X86V3_FEATURES = NO_AVX2_FEATURES + " X86_V3 X86_V4 AVX512_ICL AVX512_SPR"
 Q0_OFFSET_RAD = 1e-12
 
 # name -> (environment set, offset of initial_q_rad [rad])
@@ -86,7 +86,7 @@ PERTURBATIONS = {
     "repeat": ({}, 0.0),
     "q0+1e-12": ({}, +Q0_OFFSET_RAD),
     "q0-1e-12": ({}, -Q0_OFFSET_RAD),
-    "npy_issue21": ({"NPY_DISABLE_CPU_FEATURES": ISSUE21_FEATURES}, 0.0),
+    "npy_no_avx2": ({"NPY_DISABLE_CPU_FEATURES": NO_AVX2_FEATURES}, 0.0),
     "npy_no_x86v3": ({"NPY_DISABLE_CPU_FEATURES": NO_X86V3_FEATURES}, 0.0),
     "threads1": ({"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}, 0.0),
     "threads2": ({"OMP_NUM_THREADS": "2", "OPENBLAS_NUM_THREADS": "2"}, 0.0),
