@@ -46,7 +46,7 @@ controller: !ForceMotionController
   k_nd: [20, 20, 20, 12, 12, 12]
   k_s: [90, 90, 90, 30, 30, 30]
   k_i: [100, 100, 100, 120, 120, 120]
-  desired_force_N: [0.0, 0.0, -10.0]
+  desired_force_P: {times_s: [0.0], values_N: [[0.0, 0.0, -10.0]]}
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: true

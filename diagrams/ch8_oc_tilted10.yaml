@@ -7,7 +7,7 @@
 #   roll_deg): the circle lies in the surface plane, the reference turns the
 #   tool by 10 deg over 0.4 s so its z axis (the force-controlled axis of
 #   sigma_F, in the tool frame) is the surface's inward normal, and
-#   desired_force_N = [0, 0, -10] is read in P: 10 N along the normal, the
+#   desired_force_P = [0, 0, -10] N is read in P: 10 N along the normal, the
 #   approach along it too (drake_osc/math/trajectories.py, TaskFrame).
 # - no damping control on impact (damping_enabled: false): the sampled
 #   damping loop is unstable in contact (`drake-osc stability
@@ -61,7 +61,7 @@ controller: !ForceMotionController
   k_s: [97, 97, 97, 30, 30, 30]
   k_i: [2000, 2000, 2000, 3000, 3000, 3000]
   integrator: euler
-  desired_force_N: [0.0, 0.0, -10.0]
+  desired_force_P: {times_s: [0.0], values_N: [[0.0, 0.0, -10.0]]}
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: false

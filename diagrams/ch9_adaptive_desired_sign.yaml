@@ -86,7 +86,7 @@ controller: !ForceMotionController
   # Ch. 8 runs ch. 4's robust observer (Sec. 8.2.1 "as with before"), which
   # the thesis integrated by Euler (Remark 10).
   integrator: euler
-  desired_force_N: [0.0, 0.0, -10.0]
+  desired_force_P: {times_s: [0.0], values_N: [[0.0, 0.0, -10.0]]}
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: true

@@ -7,7 +7,8 @@ changes for a new task, with the same `key=value` overrides as
 
     station.surface.height_m       where the surface is (here: a gap below the
                                    tool tip's start, or an absolute height)
-    controller.desired_force_N     f_d in W; pressing down is f_z < 0
+    controller.desired_force_P     f_d(t) in W (the task frame); one point is
+                                   a constant; pressing down is f_z < 0
     duration_s
 
 It prints the contact figures of the run (impact time and peak, settling
@@ -51,7 +52,8 @@ def run(*, scenario=SCENARIO, gap_mm=None, surface_height_m=None, force_N=10.0,
     if scenario not in scenario_names():
         raise ValueError(f"scenario {scenario!r} not found; known: "
                          f"{', '.join(scenario_names())}")
-    overrides = [f"controller.desired_force_N=[0.0, 0.0, {-abs(force_N)!r}]"]
+    overrides = ["controller.desired_force_P={times_s: [0.0], values_N: "
+                 f"[[0.0, 0.0, {-abs(force_N)!r}]]}}"]
     if duration is not None:
         overrides.append(f"duration_s={duration!r}")
     base = load_scenario(scenario, overrides)

@@ -146,7 +146,7 @@ def build(*, tilt_deg=10.0, gap_mm=5.0, friction_preset="thesis",
     # docstring gives the evidence): the approach hands over to force/motion
     # control through the sigmoid.
     config = thesis.force_motion_controller(
-        desired_force_N=(-force_start * n).tolist(), integrator="euler")
+        desired_force_P=force, integrator="euler")
     config.validate()
     k = list(thesis.CH8_OC_K)
     if orientation_observer_gain is not None:
@@ -259,7 +259,7 @@ STUDY_CONFIGURATIONS = {
         "orientation_observer_gain": 64.0,
         "friction_compensation": CHEAT_TRUE_FRICTION},
 }
-# The contact targets: in contact >= 95 %, mean force within 1.5 N.
+# The contact targets: in contact >= 95 %, mean force within 1.5 N.
 HELD_OUT_OF_CONTACT = 0.05
 HELD_MEAN_ERROR_N = 1.5
 STUDY_FIGURES = ("out_of_contact_fraction_during_ramp",

@@ -350,7 +350,7 @@ def _loop_parts(config, *, duration, pose_offset=np.zeros(6),
     parts = LoopParts(station=station, station_config=scenario.station,
                       control_plant=control_plant, handles=handles, model=model,
                       trajectory=trajectory, q0_measured=q0_measured,
-                      scenario=scenario)
+                      start=start, scenario=scenario)
     return builder, parts
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from pydrake.common.yaml import yaml_load_file
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 
 from drake_osc.thesis.presets import force_motion_controller
 from drake_osc.thesis.presets import (CH8_DESIRED_FORCE_N, CH8_OC_K_I,
@@ -45,7 +45,7 @@ from drake_osc.systems.reference_source import (TaskReferenceSource,
 from drake_osc.station.builder import (CONTACT_PLANT_TIME_STEP_S,
                                        DEFAULT_INITIAL_Q, StationConfig,
                                        make_control_plant)
-from drake_osc.math.trajectories import Circle, CircleTrajectory
+from drake_osc.math.trajectories import Circle, CircleTrajectory, ForceProfile
 
 T = 1e-3
 Q0 = np.array(DEFAULT_INITIAL_Q)
@@ -58,8 +58,9 @@ X_TILDE = np.array([1.0, -2.0, 0.5, 3.0, -1.0, 2.0]) * 1e-4
 F_HAT = np.array([0.4, -0.2, 0.3, 0.02, 0.01, -0.03])
 F_S = np.array([1.5, -0.7, -9.0, 0.05, -0.08, 0.02])
 INTEGRAL = np.array([0.0, 0.0, -0.3, 0.0, 0.0, 0.0])
-# A desired wrench on the f_d_W port, other than the configured [0, 0, -10; 0]:
-# pressing harder, tilted, with a desired moment.
+# The desired wrench on the f_d_W port: the thesis' 10 N press, and another
+# one, pressing harder, tilted, with a desired moment.
+PRESS_10_N = np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
 F_D_W = np.array([1.0, -2.0, -15.0, 0.1, -0.2, 0.05])
 
 
@@ -114,7 +115,7 @@ def _latched_after_update(controller, context):
 
 
 def _context(controller, state, trajectory, *, mode, blend=0.7, t=2.3,
-             integral=INTEGRAL, offset=0.0, f_hat=True, f_d_W=None):
+             integral=INTEGRAL, offset=0.0, f_hat=True, f_d_W=PRESS_10_N):
     context = controller.CreateDefaultContext()
     context.SetTime(t)
     fix_reference_inputs(controller, context, trajectory.pose_and_derivatives(t))
@@ -126,8 +127,7 @@ def _context(controller, state, trajectory, *, mode, blend=0.7, t=2.3,
     controller.get_input_port_blend().FixValue(context, [blend])
     if f_hat:
         controller.get_input_port_f_hat().FixValue(context, F_HAT)
-    if f_d_W is not None:
-        controller.get_input_port_f_d_W().FixValue(context, f_d_W)
+    controller.get_input_port_f_d_W().FixValue(context, f_d_W)
     context.SetDiscreteState(controller.force_integral_state_index(), integral)
     context.SetDiscreteState(controller.approach_offset_state_index(), [offset])
     return context
@@ -166,8 +166,14 @@ def test_the_loop_builds_without_algebraic_loop():
                  "controller"):
         assert systems[name].get_name() == name
     assert isinstance(systems["task_reference"], TaskReferenceSource)
-    # No force profile configured: f_d_W is left unconnected (the default).
-    assert "desired_force" not in systems
+    # The desired force enters on f_d_W only, from its source.
+    assert isinstance(systems["desired_force"], TrajectorySource)
+    feeds = {(system.get_name(), index): (source.get_name(), output)
+             for (system, index), (source, output)
+             in loop.diagram.connection_map().items()}
+    for name in ("controller", "impact_switch"):
+        f_d_W = systems[name].get_input_port_f_d_W().get_index()
+        assert feeds[(name, f_d_W)] == ("desired_force", 0)
     observer = systems["observer"]
     assert not observer.HasDirectFeedthrough(
         observer.get_input_port_F_command().get_index(),
@@ -205,19 +211,18 @@ def test_with_every_axis_in_motion_control_it_is_the_chapter_4_law(
                 controller.get_output_port_F_observer().Eval(context), F_m)
 
 
-@pytest.mark.parametrize("f_d_port", ["unconnected", "connected"])
+@pytest.mark.parametrize("f_d_port", ["press_10_N", "tilted"])
 def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
                                                         f_d_port):
     """Mode 2: f = Ω(f*_motion − p) + p + Λ Ω̄ f_sigmoid(K_pf e + K_if ∫e)
     − Ω̄ f_sensor (the cancelling feed-forward, (2.20)), with Ω, Ω̄ of (8.6), (8.9) and e = f_d − f_contact in T;
-    f_d the configured [0, 0, −10] N, or F_D_W on the f_d_W port."""
+    f_d on the f_d_W port: [0, 0, −10] N, or the tilted F_D_W."""
     state = model.evaluate(Q)
     blend = 0.7
     controller = _controller(X_TS)
-    connected = f_d_port == "connected"
-    f_d = F_D_W if connected else np.r_[0, 0, -10.0, 0, 0, 0]
+    f_d = F_D_W if f_d_port == "tilted" else PRESS_10_N
     context = _context(controller, state, trajectory, mode=FORCE_MOTION,
-                       blend=blend, f_d_W=F_D_W if connected else None)
+                       blend=blend, f_d_W=f_d)
 
     R = state.R_WE                                   # R_WT: T is the tool tip
     F_m, _, _ = observer_based_control_law(
@@ -271,7 +276,7 @@ def test_force_motion_update_is_the_written_out_formula(model, trajectory, X_TS,
     literal = _controller(X_TS, observer_force="motion_only",
                           sensor_feedforward="double_contact")
     context = _context(literal, state, trajectory, mode=FORCE_MOTION,
-                       blend=blend, f_d_W=F_D_W if connected else None)
+                       blend=blend, f_d_W=f_d)
     np.testing.assert_array_equal(
         literal.get_output_port_F_observer().Eval(context), F_m)
     np.testing.assert_allclose(
@@ -350,18 +355,17 @@ def test_zero_error_at_rest_holds_gravity_and_selected_scales_it(model, X_TS):
             atol=1e-10)
 
 
-def test_unconnected_f_d_W_is_the_configured_wrench_and_a_connected_one_wins(
+def test_f_d_W_is_the_one_desired_force_fixed_or_from_a_source(
         model, trajectory, X_TS):
-    """f_d_W unconnected: f_d = parameters.desired_wrench_W() (here not the
-    default −10 N, to tell them apart); connected (fixed, or by a source in a
-    diagram): its value. The force error output (f_d − f_contact, W), the
-    law's e_force_T (R_TW f_d − f_contact_T) and F follow it."""
+    """The desired force enters on f_d_W only (no configured default: an
+    unconnected port is Drake's error naming it); fixed or from a source in a
+    diagram, the force error output (f_d − f_contact, W), the law's e_force_T
+    (R_TW f_d − f_contact_T) and F follow it."""
     state = model.evaluate(Q)
     R = state.R_WE
-    controller = _controller(X_TS, desired_force_W=(0.5, 0.0, -7.0))
+    controller = _controller(X_TS)
     params = controller.parameters()
-    configured = params.desired_wrench_W()
-    np.testing.assert_array_equal(configured, [0.5, 0.0, -7.0, 0, 0, 0])
+    assert "desired_force_W" not in {f.name for f in dc.fields(params)}
     f_sensor_T, f_sensor_W = sensor_wrench_at_tool(F_S, R, X_TS)
     rotate = np.kron(np.eye(2), R.T)
 
@@ -381,13 +385,15 @@ def test_unconnected_f_d_W_is_the_configured_wrench_and_a_connected_one_wins(
                                    atol=1e-14)
         return expected.F
 
-    unconnected = _context(controller, state, trajectory, mode=FORCE_MOTION)
-    assert not controller.get_input_port_f_d_W().HasValue(unconnected)
-    F_default = check(unconnected, configured)
+    bare = controller.CreateDefaultContext()
+    with pytest.raises(RuntimeError, match="f_d_W"):
+        controller.get_input_port_f_d_W().Eval(bare)
+    F_press = check(_context(controller, state, trajectory, mode=FORCE_MOTION),
+                    PRESS_10_N)
     fixed = _context(controller, state, trajectory, mode=FORCE_MOTION,
                      f_d_W=F_D_W)
     F_fixed = check(fixed, F_D_W)
-    assert np.linalg.norm(F_fixed - F_default) > 1e-3  # K_pf e_force moved F
+    assert np.linalg.norm(F_fixed - F_press) > 1e-3  # K_pf e_force moved F
 
     # Connected in a diagram: a constant source of F_D_W.
     builder = DiagramBuilder()
@@ -420,7 +426,7 @@ def test_the_approach_follows_the_connected_desired_force(model, trajectory,
     np.testing.assert_allclose(n, F_D_W[:3] / np.linalg.norm(F_D_W[:3]))
     np.testing.assert_array_equal(approach_direction_W(np.zeros(6)), np.zeros(3))
     np.testing.assert_array_equal(
-        approach_direction_W(_params().desired_wrench_W()), [0, 0, -1.0])
+        approach_direction_W(PRESS_10_N), [0, 0, -1.0])
     state = model.evaluate(Q)
     controller = _controller(X_TS, approach_speed_m_per_s=0.01)
     d = 0.002
@@ -473,8 +479,7 @@ def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
     with pytest.raises(ValueError, match="mode = 3: allowed"):
         parallel_force_motion_law(
             state, trajectory.pose_and_derivatives(0.0), XDOT_HAT, X_TILDE,
-            F_HAT, F_S, 3, 0.0, INTEGRAL, 0.0, params, X_TS,
-            params.desired_wrench_W())
+            F_HAT, F_S, 3, 0.0, INTEGRAL, 0.0, params, X_TS, PRESS_10_N)
     controller = _controller(X_TS)
     context = _context(controller, state, trajectory, mode=FORCE_MOTION)
     controller.get_input_port_mode().FixValue(context, [1.5])
@@ -515,7 +520,9 @@ def test_law_rejects_a_bad_mode_and_bad_parameters(model, trajectory, X_TS):
 # --- configuration and scenarios ----------------------------------------------
 
 @pytest.mark.parametrize("field, value", [
-    ("k_nd", [1.0] * 5), ("desired_force_N", [0.0, -10.0]),
+    ("k_nd", [1.0] * 5),
+    ("desired_force_P", ForceProfile(times_s=[0.0], values_N=[[0.0, -10.0]])),
+    ("desired_force_P", None),
     ("sigma_F", [1, 1, -0.1]), ("observer_force", "sensor"),
     ("velocity_source", "encoder"), ("gravity_compensation", "none"),
     ("force_integral_limit_Ns", -1.0)])
@@ -539,7 +546,7 @@ def test_contact_scenarios(tip_z, name, source, damping):
     surface = scenario.station.surface
     assert surface.enabled
     assert surface.height_m == pytest.approx(tip_z - GAP, abs=1e-9)
-    # the station's contact defaults (issue 12) and the JR3's axial spring
+    # the station's contact defaults and the JR3's axial spring
     assert surface.stiffness_N_per_m == StationConfig().surface.stiffness_N_per_m
     assert surface.tip_friction_coefficient is None
     assert scenario.station.force_sensor.axial_stiffness_N_per_m == 2e7
@@ -547,8 +554,9 @@ def test_contact_scenarios(tip_z, name, source, damping):
     assert scenario.station.plant_time_step_s == CONTACT_PLANT_TIME_STEP_S
     controller = scenario.controller
     assert isinstance(controller, ForceMotionController)
-    assert controller.desired_force_N == list(CH8_DESIRED_FORCE_N) == [
-        0.0, 0.0, -10.0]
+    assert controller.desired_force_P.times_s == [0.0]
+    assert controller.desired_force_P.values_N == [list(CH8_DESIRED_FORCE_N)] \
+        == [[0.0, 0.0, -10.0]]
     assert controller.sigma_F == [1.0, 1.0, 0.1]
     assert controller.velocity_source == source
     assert controller.damping_enabled is damping

@@ -70,7 +70,9 @@ def test_start_pose_is_the_first_encoder_sample():
     counts = setup.station.encoders.counts_per_radian()
     assert np.allclose(setup.q0_measured * counts,
                        np.round(setup.q0_measured * counts))
-    start = setup.model.evaluate(setup.q0_measured)
+    start = setup.start
+    np.testing.assert_array_equal(
+        start.p_WE, setup.model.evaluate(setup.q0_measured).p_WE)
     reference = setup.trajectory.pose_and_derivatives(1.0)
     assert np.allclose(reference.p_WEd, start.p_WE)
     assert np.allclose(reference.xdot_d, 0.0)

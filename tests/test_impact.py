@@ -25,10 +25,15 @@ def _wrench(force_N):
                                                                [1.0] * 3]
 
 
+# The desired wrench on f_d_W: the thesis' 10 N press.
+PRESS_10_N = [0.0, 0.0, -10.0, 0.0, 0.0, 0.0]
+
+
 def _run(switch, forces):
     """(mode, blend) after each tick, driving the switch's F_S with `forces`
-    [N], one per tick, through its own discrete update."""
+    [N], one per tick, through its own discrete update; f_d_W = PRESS_10_N."""
     context = switch.CreateDefaultContext()
+    switch.get_input_port_f_d_W().FixValue(context, PRESS_10_N)
     modes, blends = [], []
     for force in forces:
         switch.get_input_port_F_S().FixValue(context, _wrench(force))
@@ -161,7 +166,7 @@ def test_rest_is_judged_on_the_low_passed_reading():
 
 def test_rest_is_judged_against_the_desired_force():
     """|f_d| = 20 N (the f_d_W port): resting at 22 N ends damping (within
-    |f_d| + 5 N), which would be a bounce for the default 10 N."""
+    |f_d| + 5 N), which would be a bounce at 10 N."""
     switch = ImpactDampingSwitch(time_step=T)
     context = switch.CreateDefaultContext()
     switch.get_input_port_f_d_W().FixValue(context, [0, 0, -20.0, 0, 0, 0])
@@ -189,6 +194,7 @@ def test_modes_are_state_not_attributes():
     switch = ImpactDampingSwitch(time_step=T)
     c1, c2 = switch.CreateDefaultContext(), switch.CreateDefaultContext()
     switch.get_input_port_F_S().FixValue(c1, _wrench(50.0))
+    switch.get_input_port_f_d_W().FixValue(c1, PRESS_10_N)
     c1.SetDiscreteState(switch.EvalUniquePeriodicDiscreteUpdate(c1))
     assert switch.get_output_port_mode().Eval(c1)[0] == DAMPING
     assert switch.get_output_port_mode().Eval(c2)[0] == APPROACH

@@ -187,11 +187,10 @@ def test_contact_figure_follows_the_task_normal_and_the_force_profile(
         tmp_path):
     """A 5 -> 20 N ramp pressed into a surface tilted by 20°, the task in its
     frame: the figure shows the force along the surface normal and the
-    desired ramp along it, not W's z against the constant desired_force_N."""
+    desired ramp along it, not W's z against a constant."""
     scenario = load_scenario("ch8_oc_tilted10", [
         "station.surface.roll_deg=20", "task_frame.rpy_deg=[20, 0, 0]",
-        "controller.desired_force_N=[0, 0, -5]",
-        "controller.force_profile={times_s: [1.0, 3.0], "
+        "controller.desired_force_P={times_s: [1.0, 3.0], "
         "values_N: [[0, 0, -5], [0, 0, -20]]}"])
     n = np.array([0.0, -np.sin(np.radians(20)), np.cos(np.radians(20))])
     times = np.arange(0.0, 4.0, 1e-3)

@@ -1,6 +1,6 @@
 """Scenarios select any trajectory and force profile with YAML tags, and the
-loops follow them: `!Waypoints`, `!Hold`, `force_profile` (issue: an open
-library). Short runs on the default station."""
+loops follow them: `!Waypoints`, `!Hold`, a ForceMotionController's
+`desired_force_P` profile. Short runs on the default station."""
 
 import numpy as np
 import pytest
@@ -31,7 +31,7 @@ controller: !ForceMotionController
   k_i: [2000, 2000, 2000, 3000, 3000, 3000]
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
-  force_profile:
+  desired_force_P:
     times_s: [0.5, 1.0]
     values_N: [[0, 0, -5], [0, 0, -15]]
 metrics:

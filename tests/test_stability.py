@@ -193,7 +193,7 @@ def _law_parameters(params):
         **force_motion_controller().law_values(), **optional,
         "k_s": params.k_s, "k_nd": params.k_nd, "k_i": params.k_i,
         "sigma_F": params.sigma_F, "sigma_M": params.sigma_M,
-        "desired_force_W": [0.0, 0.0, 0.0], "force_k_p": params.force_k_p,
+        "force_k_p": params.force_k_p,
         "force_k_i": params.force_k_i, "force_integral_limit_Ns": 1e9,
         "damping_gain_per_s": params.damping_gain_per_s,
         "sensor_feedforward": _option(params.sensor_feedforward_sign),
@@ -302,7 +302,7 @@ def test_feedforward_names_old_and_new():
 
 def test_cancelling_the_contact_is_the_only_stable_feedforward(thesis_task):
     """ρ(+1) > ρ(0) > 1 > ρ(−1), for every arm model; the arm constrained to
-    the force axis with the true velocity is the issue's earlier linear
+    the force axis with the true velocity is the first, simpler linear
     model (1.30 / 1.15 / 0.96)."""
     for axes in ("translation", "force_axis"):
         radii = [FL.spectral_radius(thesis_task.replace(

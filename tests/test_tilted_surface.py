@@ -245,10 +245,8 @@ def test_identity_task_frame_leaves_the_trajectory_unwrapped():
 def test_desired_force_and_profile_are_read_in_the_task_frame():
     R_WP = _rpy([20.0, 0.0, 0.0])
     config = force_motion_controller()
-    np.testing.assert_allclose(config.law_parameters(R_WP).desired_force_W,
-                               R_WP @ [0.0, 0.0, -10.0], rtol=0, atol=1e-15)
-    np.testing.assert_array_equal(config.law_parameters().desired_force_W,
-                                  [0.0, 0.0, -10.0])
+    np.testing.assert_array_equal(desired_force_W(config, [0.0, 5.0]),
+                                  np.tile([[0.0], [0.0], [-10.0]], 2))
     np.testing.assert_allclose(desired_force_W(config, [0.0, 1.0], R_WP),
                                np.tile((R_WP @ [0, 0, -10.0])[:, None], 2),
                                rtol=0, atol=1e-15)
@@ -257,7 +255,7 @@ def test_desired_force_and_profile_are_read_in_the_task_frame():
     wrench = force_profile_trajectory(profile, R_WP=R_WP).value(2.0).ravel()
     np.testing.assert_allclose(wrench, np.r_[R_WP @ [0, 0, -10.0], 0, 0, 0],
                                rtol=0, atol=1e-14)
-    config.force_profile = profile
+    config.desired_force_P = profile
     np.testing.assert_allclose(desired_force_W(config, [2.0], R_WP)[:, 0],
                                R_WP @ [0, 0, -10.0], rtol=0, atol=1e-14)
 
@@ -304,7 +302,7 @@ def test_scenario_builds_the_compensation_in_front_of_switch_and_controller():
 
 
 # The mean force along the normal, from 1 s after the impact (~1.6 s) to
-# 8 s. With the station's contact defaults (issue 12: the 1e7 N/m Hertz
+# 8 s. With the station's contact defaults (the 1e7 N/m Hertz
 # contact, tip friction 0.2) the tool bounces on the flat surface as well
 # (contact_convergence, contact_compliance): over this window the flat task
 # (this scenario at 0°) holds −6.4 N, 10° −5.3 N and 20° −5.4 N for the

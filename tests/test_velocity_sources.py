@@ -1,4 +1,4 @@
-"""The velocity sources of issue 15: KalmanVelocity (steady-state Kalman
+"""The velocity sources beside the observer: KalmanVelocity (steady-state Kalman
 filter, constant acceleration per joint) and LevantDifferentiator (Levant's
 second-order robust exact differentiator), which see only the encoder
 samples, and ModelBasedKalmanVelocity (nominal dynamics + applied force,

@@ -1128,9 +1128,8 @@ def contact_stiffness(surface, force_N):
 
 
 def _desired_force_magnitude(controller):
-    if controller.force_profile is not None:
-        return float(np.linalg.norm(controller.force_profile.values_N[-1]))
-    return float(np.linalg.norm(controller.desired_force_N))
+    """|f_d| at the end of the desired-force profile: the set point held."""
+    return float(np.linalg.norm(controller.desired_force_P.values_N[-1]))
 
 
 def start_state(station):

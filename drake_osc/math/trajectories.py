@@ -671,16 +671,18 @@ def make_task_trajectory(trajectory, task_frame, p_W0):
 
 @dataclasses.dataclass
 class ForceProfile:
-    """A desired contact force f_d(t) [N] in W, the force the tool exerts on
-    the environment, piecewise linear through (times_s[i], values_N[i]);
-    f_d = values_N[0] before times_s[0] and values_N[-1] after times_s[-1]."""
+    """A desired contact force f_d(t) [N], the force the tool exerts on the
+    environment, piecewise linear through (times_s[i], values_N[i]), in the
+    frame it is given in (a force/motion controller's desired_force_P: the
+    task frame P); f_d = values_N[0] before times_s[0] and values_N[-1]
+    after times_s[-1], so one point is a constant."""
 
     times_s: list[float] = dataclasses.field(default_factory=lambda: [0.0])
     """[s], >= 0, strictly increasing, at least one."""
 
     values_N: list[list[float]] = dataclasses.field(
         default_factory=lambda: [[0.0, 0.0, 0.0]])
-    """[fx, fy, fz] [N] in W at each time."""
+    """[fx, fy, fz] [N] at each time."""
 
     def validate(self, field="force_profile"):
         """Raises ValueError naming the field (`field`.times_s,

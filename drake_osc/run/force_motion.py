@@ -5,12 +5,12 @@
     F_S ─(ToolWeightCompensation)─► ImpactDampingSwitch ── mode, blend ──┤   │
         └──────────────────────────────────────────────►└─► ParallelForceMotion ◄┘
     task_reference ── X_WEd, xdot_d, xddot_d ─────────────────►│ F_observer (this tick) ─► observer
-    desired_force (force_profile) ── f_d_W ───────────────────►└ Γ = Jᵀf ─► station actuation
+    desired_force (desired_force_P) ── f_d_W ─────────────────►└ Γ = Jᵀf ─► station actuation
 
 The task frame P (the scenario's `task_frame`, drake_osc.math.trajectories.
 TaskFrame; W by default) turns the whole task: the reference (trajectory
 read in P, tool turned to R_WP R_W0), the desired force f_d_W = R_WP f_d_P
-(constant or profile), hence the approach along f_d_W; Σ_F, Σ_M are in the
+(desired_force_P: a profile, or one point for a constant), hence the approach along f_d_W; Σ_F, Σ_M are in the
 tool frame T (R_WT = R_WE), which the turned reference aligns with P up to
 the tool's start orientation. With tool_weight_compensation the switch and
 the controller read F_S − (W_S(R_WS(q)) − W_S(R_WS(q0))) instead of F_S
@@ -92,14 +92,15 @@ class ForceMotionController:
     integrator, estimation_error: the observer's, as in ObserverController.
     velocity_source_tuning: the "kalman"/"levant"/"model_kalman" sources'
       tuning rule (front_end.VelocitySourceTuning), as in ObserverController.
-    desired_force_N (required without a force_profile): f_d in the scenario's task frame P (task_frame; W by
-      default) [N], the force the tool exerts on the surface (pressing down,
-      or into a surface whose outward normal is P's z: z < 0); the desired
-      moment is zero. The controller gets f_d_W = R_WP f_d. A constant: the
-      controller's f_d_W input is left unconnected.
-    force_profile: instead of the constant, f_d(t) piecewise linear through
-      {times_s, values_N} (in P; held before the first and after the last
-      time), fed to the controller's f_d_W input by a TrajectorySource.
+    desired_force_P (required): f_d(t) [N] in the scenario's task frame P
+      (task_frame; W by default), the force the tool exerts on the surface
+      (pressing down, or into a surface whose outward normal is P's z:
+      z < 0): a ForceProfile, piecewise linear through {times_s, values_N},
+      held before the first and after the last time; one point is a
+      constant, `{times_s: [0.0], values_N: [[0.0, 0.0, -10.0]]}`. The
+      desired moment is zero. A TrajectorySource ("desired_force") feeds
+      f_d_W = R_WP f_d to the controller and the impact switch: the one
+      place the desired force enters the loop.
     sigma_F, sigma_M: Σ_F, Σ_M (8.43)–(8.44), σ in [0, 1], 1 = motion control.
     force_k_p [1/kg], force_k_i [1/(kg s)]: K_pf, K_if of (8.4).
     force_integral_limit_Ns: anti-windup clamp on each component of ∫e_force.
@@ -158,8 +159,7 @@ class ForceMotionController:
     filter_cutoff_hz: typing.Optional[float] = None
     velocity_source_tuning: VelocitySourceTuning = dc.field(
         default_factory=VelocitySourceTuning)
-    desired_force_N: typing.Optional[list[float]] = None
-    force_profile: typing.Optional[ForceProfile] = None
+    desired_force_P: typing.Optional[ForceProfile] = None
     sigma_F: typing.Optional[list[float]] = None
     sigma_M: typing.Optional[list[float]] = None
     force_k_p: list[float] = dc.field(
@@ -182,16 +182,14 @@ class ForceMotionController:
     def validate(self):
         """Raises ValueError naming the field (controller.<field>); the law's
         constants are checked where they are used, by law_parameters()."""
-        for name, needs in (("desired_force_N", "3 values [N], the force the "
-                             "tool exerts, in the task frame P (or a "
-                             "force_profile)"),
+        for name, needs in (("desired_force_P", "a ForceProfile {times_s, "
+                             "values_N} [s, N] of the force the tool exerts, "
+                             "in the task frame P (one point: a constant)"),
                             ("sigma_F", "3 values in [0, 1] (1: motion control)"),
                             ("sigma_M", "3 values in [0, 1] (1: motion control)")):
-            if getattr(self, name) is None and not (
-                    name == "desired_force_N" and self.force_profile):
+            if getattr(self, name) is None:
                 raise ValueError(f"controller.{name} is missing: {needs}")
-        if self.force_profile is not None:
-            self.force_profile.validate("controller.force_profile")
+        self.desired_force_P.validate("controller.desired_force_P")
         self.law_parameters()
         validation.choice("controller.velocity_source", self.velocity_source,
                           velocity_source_kinds())
@@ -209,34 +207,22 @@ class ForceMotionController:
         if self.tool_weight_compensation is not None:
             self.tool_weight_compensation.validate()
 
-    def desired_force(self):
-        """desired_force_N, or the force profile's first value when only the
-        profile is given (in P, [N])."""
-        if self.desired_force_N is None and self.force_profile is not None:
-            return list(self.force_profile.values_N[0])
-        return self.desired_force_N
-
     def desired_force_W(self, times, R_WP=None):
-        """f_d [N] in W at `times` (3 x N): the force profile, or the constant
-        desired_force_N, read in the task frame R_WP (None: W)."""
+        """f_d [N] in W at `times` (3 x N): desired_force_P read in the task
+        frame R_WP (3x3; None: W)."""
         return desired_force_W(self, times, R_WP)
 
-    def law_parameters(self, R_WP=None):
-        """The ForceMotionParameters of this configuration, its desired force
-        R_WP desired_force_N (R_WP: the task frame's rotation, 3x3; None: W)."""
-        return ForceMotionParameters.make(**self.law_values(R_WP),
-                                          owner="controller")
+    def law_parameters(self):
+        """The ForceMotionParameters of this configuration (the desired force
+        is not one: it comes on the controller's f_d_W input)."""
+        return ForceMotionParameters.make(**self.law_values(), owner="controller")
 
-    def law_values(self, R_WP=None):
+    def law_values(self):
         """The arguments of ForceMotionParameters.make for this configuration
-        (a dict; the desired force R_WP desired_force_N in W)."""
-        desired_force = validation.real_vector(
-            "controller.desired_force_N", self.desired_force(), 3, units="N")
-        if R_WP is not None:
-            desired_force = np.asarray(R_WP, dtype=float) @ desired_force
+        (a dict)."""
         return dict(
             k_s=self.k_s, k_nd=self.k_nd, k_i=self.k_i, sigma_F=self.sigma_F,
-            sigma_M=self.sigma_M, desired_force_W=desired_force,
+            sigma_M=self.sigma_M,
             force_k_p=self.force_k_p, force_k_i=self.force_k_i,
             force_integral_limit_Ns=self.force_integral_limit_Ns,
             damping_gain_per_s=self.damping_gain_per_s,
@@ -271,7 +257,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
     X_TS = sensor_pose_in_tool_frame(parts.handles)
 
     controller = ParallelForceMotionController(
-        time_step=time_step, parameters=config.law_parameters(R_WP), X_TS=X_TS)
+        time_step=time_step, parameters=config.law_parameters(), X_TS=X_TS)
     systems = add_task_space_controller(
         builder, parts, controller, velocity_source=config.velocity_source,
         config=config, observer_force="F_observer",
@@ -279,8 +265,7 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
                 "f_contact"])
     switch = builder.AddNamedSystem("impact_switch", ImpactDampingSwitch(
         time_step=time_step, config=config.impact,
-        damping_enabled=config.damping_enabled,
-        desired_wrench_W=controller.parameters().desired_wrench_W()))
+        damping_enabled=config.damping_enabled))
     if config.tool_weight_compensation is not None:
         compensation = add_tool_weight_compensation(
             builder, parts, config.tool_weight_compensation,
@@ -297,9 +282,8 @@ def add_force_motion_controller(builder, parts, config: ForceMotionController):
                     controller.get_input_port_blend())
     systems["impact_switch"] = switch
     systems["logged_outputs"]["impact_switch"] = ["mode", "blend"]
-    if config.force_profile is not None:
-        systems["desired_force"] = add_force_profile(
-            builder, config.force_profile, [controller, switch], R_WP)
+    systems["desired_force"] = add_force_profile(
+        builder, config.desired_force_P, [controller, switch], R_WP)
     if config.friction is not None:
         # Ch. 9: the ch. 8 loop with the ch. 5 friction adaptation.
         systems = attach_observer_friction_adapter(builder, parts, systems,
@@ -323,7 +307,7 @@ def add_tool_weight_compensation(builder, parts, config, opspace, X_TS):
         parts.control_plant, parts.handles,
         payload_mass_kg=config.payload_mass_kg,
         payload_p_SC_m=config.payload_p_TC_m)
-    R_WE_tare = parts.model.evaluate(parts.q0_measured).R_WE
+    R_WE_tare = parts.start.R_WE
     compensation = builder.AddNamedSystem(
         "tool_weight_compensation",
         ToolWeightCompensation(weight=weight, X_TS=X_TS, R_WE_tare=R_WE_tare))
@@ -349,14 +333,11 @@ def add_force_profile(builder, profile, consumers, R_WP=None):
 
 def desired_force_W(config, times, R_WP=None):
     """f_d [N] in W at `times` (3 x N) of a ForceMotionController config: its
-    force profile, or the constant desired_force_N, read in the task frame
-    R_WP (3x3; None: W, task_frame_rotation(scenario) gives it)."""
+    desired_force_P read in the task frame R_WP (3x3; None: W,
+    task_frame_rotation(scenario) gives it), as the loop's "desired_force"
+    source gives it."""
     times = np.asarray(times, dtype=float)
-    if config.force_profile is None:
-        f_d = np.asarray(config.desired_force_N, dtype=float)
-        if R_WP is not None:
-            f_d = np.asarray(R_WP, dtype=float) @ f_d
-        return np.tile(f_d[:, None], (1, times.size))
-    profile = force_profile_trajectory(config.force_profile, R_WP=R_WP)
+    profile = force_profile_trajectory(config.desired_force_P,
+                                       "controller.desired_force_P", R_WP)
     return np.array([profile.value(t)[:3, 0] for t in times]).reshape(
         times.size, 3).T

@@ -53,7 +53,6 @@ from drake_osc.math.trajectories import (Circle, TaskFrame,
 from drake_osc.station.builder import make_control_plant
 # The PUMA's published (identified, not the truth arm's) Coulomb levels: the
 # "model_kalman" source's scale of the unmodelled acceleration.
-from drake_osc.station.puma560 import IDENTIFIED_COULOMB
 from drake_osc.station.sensors import counts_per_radian, quantize
 from drake_osc.systems.joint_velocity_source import (ACCELERATION_SCALE_RAD_S2,
                                                      ACCELERATION_TIME_S)
@@ -127,15 +126,12 @@ def check_filter_cutoff(value, field="controller.filter_cutoff_hz"):
 
 
 def check_velocity_source_fields(config, *, needs_filter=False):
-    """Validates the velocity-source fields of a loop config (its
-    velocity_source already checked): the observer's options (k needed with
-    the observer only), velocity_source_tuning, and filter_cutoff_hz, needed
-    with the backward difference or `needs_filter` and checked if given."""
-    check_observer_options(config, needs_k=config.velocity_source == "observer")
-    config.velocity_source_tuning.validate()
-    if (config.velocity_source == "backward_difference" or needs_filter
-            or config.filter_cutoff_hz is not None):
-        check_filter_cutoff(config.filter_cutoff_hz)
+    """Validates the velocity-source fields of a loop config (ObserverController,
+    ForceMotionController, ...: velocity_source, k, k_i, ...) by the one rule,
+    VelocitySourceConfig.validate, with the loop's field names
+    ("controller.velocity_source", "controller.k", ...)."""
+    velocity_source_config(config).validate(
+        "controller", kind_field="velocity_source", needs_filter=needs_filter)
 
 
 @dc.dataclass
@@ -163,12 +159,19 @@ class VelocitySourceConfig:
     velocity_source_tuning: VelocitySourceTuning = dc.field(
         default_factory=VelocitySourceTuning)
 
-    def validate(self, prefix="velocity"):
-        """Raises ValueError naming the field, its value and what is allowed."""
-        validation.choice(f"{prefix}.kind", self.kind, velocity_source_kinds())
-        if self.kind == "observer":
-            check_observer_options(self, prefix)
-        if self.kind == "backward_difference":
+    def validate(self, prefix="velocity", *, kind_field="kind",
+                 needs_filter=False):
+        """Raises ValueError naming the field ("{prefix}.k", ...; the kind as
+        "{prefix}.{kind_field}"), its value and what is allowed: the
+        observer's options (k needed with the observer only, the others
+        always), filter_cutoff_hz (needed with the backward difference or
+        `needs_filter`, checked if given), the tuning, and the kind's own
+        check (register_velocity_source's `validate`)."""
+        validation.choice(f"{prefix}.{kind_field}", self.kind,
+                          velocity_source_kinds())
+        check_observer_options(self, prefix, needs_k=self.kind == "observer")
+        if (self.kind == "backward_difference" or needs_filter
+                or self.filter_cutoff_hz is not None):
             check_filter_cutoff(self.filter_cutoff_hz,
                                 f"{prefix}.filter_cutoff_hz")
         self.velocity_source_tuning.validate(f"{prefix}.velocity_source_tuning")
@@ -196,8 +199,9 @@ def velocity_source_config(config, kind=None):
 class TaskSpaceSetup:
     """What the controller side knows before the first tick: the station (in
     the builder), its configuration, the controllers' nominal model (control
-    plant, handles, OperationalSpaceModel), the first encoder sample and the
-    task trajectory anchored at the pose it measures."""
+    plant, handles, OperationalSpaceModel), the first encoder sample
+    q0_measured, the model's OperationalSpaceState there (`start`, computed
+    once: measured_start) and the task trajectory anchored at its pose."""
     station: object
     station_config: object
     control_plant: object
@@ -205,6 +209,7 @@ class TaskSpaceSetup:
     model: object
     trajectory: object
     q0_measured: object
+    start: object
 
     def control_period(self):
         return self.station_config.control_period_s
@@ -281,7 +286,7 @@ def task_space_setup(station, station_config=None, *, trajectory=None,
             "(Circle, Waypoints, Hold) or an object with "
             "pose_and_derivatives(t)")
     return TaskSpaceSetup(station, station_config, control_plant, handles,
-                          model, trajectory, q0_measured)
+                          model, trajectory, q0_measured, start)
 
 
 def add_opspace(builder, setup):
@@ -344,11 +349,13 @@ def _add_levant(builder, setup, velocity, name):
 
 
 def _add_model_kalman(builder, setup, velocity, name):
+    robot = setup.station_config.robot_description()
+    identified = robot.friction_preset(robot.identified_friction)
     system = builder.AddNamedSystem(name, ModelBasedKalmanVelocity(
         time_step=setup.control_period(), **_encoder_noise(setup),
         unmodelled_acceleration=friction_acceleration_scale(
-            setup.model.evaluate(setup.q0_measured),
-            coulomb=IDENTIFIED_COULOMB),
+            setup.start,
+            coulomb=identified.coulomb),
         acceleration_time=velocity.velocity_source_tuning.acceleration_time_s))
     return system, ["xdot_hat", "qdot_hat", "x_tilde"], "qdot_hat"
 

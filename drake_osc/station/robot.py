@@ -49,6 +49,9 @@ class RobotDescription:
     joint_upper_limits_rad, initial_q_rad: one entry per joint.
     friction_preset: name -> FrictionParameters of the arm's joint friction.
     friction_presets: the valid names.
+    identified_friction: the preset of the friction identified on the real
+      arm: what a controller may know of it (the "model_kalman" velocity
+      source sizes its unmodelled torque by its Coulomb levels).
     reflected_inertia_kg_m2: G² J_m per joint (sizes the stick-slip proxy).
     """
 
@@ -63,6 +66,7 @@ class RobotDescription:
     initial_q_rad: tuple
     friction_preset: typing.Callable[[str], FrictionParameters]
     friction_presets: tuple
+    identified_friction: str
     reflected_inertia_kg_m2: tuple
     end_effector_url: str = "package://drake_osc/ft_sensor_tool.sdf"
     ft_sensor_body: str = "ft_sensor"
@@ -96,6 +100,7 @@ PUMA560 = RobotDescription(
     initial_q_rad=(0.0, np.pi / 4, -np.pi, 0.0, -np.pi / 4, 0.0),
     friction_preset=friction_preset,
     friction_presets=FRICTION_PRESETS,
+    identified_friction="thesis",  # Table 5.2, identified on the arm
     reflected_inertia_kg_m2=_tuple(P.GEAR_RATIO**2 * P.MOTOR_INERTIA),
 )
 

@@ -78,8 +78,6 @@ class ForceMotionParameters:
 
     k_s, k_nd, k_i: the observer-controller's gains (8.12)–(8.15) [1/s].
     sigma_F, sigma_M: σ of Σ_F, Σ_M (8.7)–(8.8), in [0, 1] (1 = motion control).
-    desired_force_W: f_d [N], the force the robot exerts on the environment, in
-      W (the desired moment is zero).
     force_k_p, force_k_i: K_pf [1/kg], K_if [1/(kg s)] of (8.4): f*_force is an
       acceleration, Λ̂ turns it into a force.
     force_integral_limit_Ns: anti-windup bound on each component of ∫e_force dt.
@@ -110,7 +108,6 @@ class ForceMotionParameters:
     k_i: np.ndarray
     sigma_F: np.ndarray
     sigma_M: np.ndarray
-    desired_force_W: np.ndarray
     force_k_p: np.ndarray
     force_k_i: np.ndarray
     force_integral_limit_Ns: float
@@ -123,7 +120,7 @@ class ForceMotionParameters:
     observer_force: str = "total"
 
     @classmethod
-    def make(cls, *, k_s, k_nd, k_i, sigma_F, sigma_M, desired_force_W,
+    def make(cls, *, k_s, k_nd, k_i, sigma_F, sigma_M,
              force_k_p, force_k_i, force_integral_limit_Ns, damping_gain_per_s,
              approach_speed_m_per_s, approach_acceleration_m_per_s2,
              approach_max_travel_m, gravity_compensation, sensor_feedforward,
@@ -143,8 +140,6 @@ class ForceMotionParameters:
             k_s=gains("k_s", k_s), k_nd=gains("k_nd", k_nd),
             k_i=gains("k_i", k_i),
             sigma_F=sigma_F, sigma_M=sigma_M,
-            desired_force_W=validation.real_vector(
-                f"{owner}.desired_force_N", desired_force_W, 3, units="N"),
             force_k_p=validation.real_vector(
                 f"{owner}.force_k_p", force_k_p, 6, at_least=0.0, units="1/kg"),
             force_k_i=validation.real_vector(
@@ -174,11 +169,6 @@ class ForceMotionParameters:
         """1 on the axes of T with a force-control share (σ < 1), else 0."""
         return np.concatenate([self.sigma_F < 1.0, self.sigma_M < 1.0]).astype(
             float)
-
-    def desired_wrench_W(self):
-        """[f_d; 0]: the configured desired wrench in W (the default of the
-        controller's optional f_d_W input)."""
-        return np.concatenate([self.desired_force_W, np.zeros(3)])
 
 
 def approach_direction_W(F_d_W):
@@ -413,7 +403,7 @@ class ParallelForceMotionController(TaskSpaceController):
         - F_S
         - mode
         - blend
-        - f_d_W (optional)
+        - f_d_W
         output_ports:
         - TaskSpaceController's outputs (F_command, actuation, tracking_error)
         - F_observer
@@ -421,9 +411,9 @@ class ParallelForceMotionController(TaskSpaceController):
         - f_contact
 
     x_d, ẋ_d, ẍ_d come from the reference ports (a TaskReferenceSource), the
-    desired wrench [f_d; τ_d] in W from `f_d_W` (e.g. a TrajectorySource of a
-    force profile); unconnected, f_d_W is parameters.desired_wrench_W(), the
-    configured constant. The approach direction follows the current f_d.
+    desired wrench [f_d; τ_d] in W [N, N m] from `f_d_W` (the one place the
+    desired force is given: a TrajectorySource of a force profile, or a
+    ConstantVectorSource). The approach direction follows the current f_d.
 
     Outputs: F_command = f and F_observer (f − f_contact, or f*_motion, per
     observer_force) of the current tick; actuation = Γ, tracking_error = e
@@ -469,7 +459,6 @@ class ParallelForceMotionController(TaskSpaceController):
                 "that value is a velocity step)")
         self._params = parameters
         self._X_TS = RigidTransform(X_TS)
-        self._default_F_d_W = parameters.desired_wrench_W()
 
         self._x_tilde_port = self.DeclareVectorInputPort("x_tilde", 6)
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
@@ -549,13 +538,9 @@ class ParallelForceMotionController(TaskSpaceController):
                              "ImpactDampingSwitch.mode)")
         return mode
 
-    def _desired_wrench(self, context):
-        return (self._F_d_port.Eval(context) if self._F_d_port.HasValue(context)
-                else self._default_F_d_W)
-
     def CalcLaw(self, context):
         state, reference = self.EvalOpspace(context), self.EvalReference(context)
-        mode, F_d_W = self._mode(context), self._desired_wrench(context)
+        mode, F_d_W = self._mode(context), self._F_d_port.Eval(context)
         offset = float(context.get_discrete_state(
             self._offset_index).get_value()[0])
         previous = context.get_discrete_state(

@@ -235,14 +235,14 @@ class ImpactDampingSwitch(LeafSystem):
         name: ImpactDampingSwitch
         input_ports:
         - F_S
-        - f_d_W (optional)
+        - f_d_W
         output_ports:
         - mode
         - blend
 
     F_S: the F/T reading (its force's norm is used); f_d_W: the desired wrench
-    [f_d; τ_d] in W (its force's norm is |f_d|), unconnected: the constructor's
-    `desired_wrench_W`, as ParallelForceMotionController's port of that name.
+    [f_d; τ_d] in W (its force's norm is |f_d|), the source that feeds
+    ParallelForceMotionController's port of that name.
 
     Timing: updates every `time_step` (1 ms); both outputs are state, so the mode
     decided from the F/T sample at t_k is the controller's mode from t_k + T on
@@ -252,7 +252,7 @@ class ImpactDampingSwitch(LeafSystem):
     """
 
     def __init__(self, *, time_step, config=None, damping_enabled=True,
-                 initial_mode=APPROACH, desired_wrench_W=(0, 0, -10, 0, 0, 0)):
+                 initial_mode=APPROACH):
         super().__init__()
         time_step = validation.time_step("ImpactDampingSwitch.time_step",
                                          time_step)
@@ -266,9 +266,6 @@ class ImpactDampingSwitch(LeafSystem):
         self._time_step = float(time_step)
         self._config = config
         self._damping_enabled = bool(damping_enabled)
-        self._default_F_d_W = validation.real_vector(
-            "ImpactDampingSwitch.desired_wrench_W", desired_wrench_W, 6,
-            units="N, N m")
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
         self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
         self._mode_index = self.DeclareDiscreteState(
@@ -295,7 +292,7 @@ class ImpactDampingSwitch(LeafSystem):
         return self._F_S_port
 
     def get_input_port_f_d_W(self):
-        """The desired wrench [f_d; τ_d] in W (optional)."""
+        """The desired wrench [f_d; τ_d] in W [N, N m]."""
         return self._F_d_port
 
     def get_output_port_mode(self):
@@ -318,8 +315,7 @@ class ImpactDampingSwitch(LeafSystem):
         mode = context.get_discrete_state(self._mode_index).get_value()[0]
         memory = context.get_discrete_state(self._memory_index).get_value()
         force = float(np.linalg.norm(self._F_S_port.Eval(context)[:3]))
-        F_d_W = (self._F_d_port.Eval(context) if self._F_d_port.HasValue(context)
-                 else self._default_F_d_W)
+        F_d_W = self._F_d_port.Eval(context)
         mode, memory, blend = impact_switch_step(
             round(mode), memory, force,
             float(np.linalg.norm(F_d_W[:3])), self._config,

@@ -37,9 +37,9 @@ def acceleration_spectral_density(unmodelled_acceleration, acceleration_time):
 
 def friction_acceleration_scale(state, coulomb):
     """a_u,j = τ_C,j / A_jj(q) [rad/s²]: the joint acceleration of the
-    largest unmodelled torque, the Coulomb friction `coulomb` [N m] (6; the
-    PUMA's identified Table 5.2 levels, station.puma560.IDENTIFIED_COULOMB,
-    in the front end's "model_kalman")."""
+    largest unmodelled torque, the Coulomb friction `coulomb` [N m] (6; in
+    the front end's "model_kalman", the robot description's identified
+    friction: the PUMA's Table 5.2)."""
     return np.asarray(coulomb, dtype=float) / np.diag(state.A)
 
 

@@ -128,7 +128,7 @@ DIRECTION_SPREAD = 0.10
 FRICTION_DRIVES_SHARE = 0.5
 
 RELATIVE_TOLERANCE = 0.10
-# figure -> absolute floor of the convergence rule (the issue's 0.5 N, 1 ms,
+# figure -> absolute floor of the convergence rule (0.5 N, 1 ms,
 # 0.1 mm; one contact loss for the count)
 ABSOLUTE_TOLERANCES = {
     "force_mean_N": 0.5, "force_std_N": 0.5, "force_min_N": 0.5,
@@ -515,7 +515,8 @@ def default_configuration():
     return {"scenario": CHATTER_SCENARIO, "contact_model": "point",
             "approximation": DEFAULT_APPROXIMATION,
             "step_ms": plant_step_ms(CHATTER_SCENARIO), "mu": DEFAULT_MU,
-            "desired_force_N": float(scenario.controller.desired_force_N[2])}
+            "desired_force_N": float(
+                scenario.controller.desired_force_P.values_N[-1][2])}
 
 
 def run(out_dir, *, quick=False, progress=None):
@@ -634,7 +635,7 @@ def readme_section(summary):
                      f"{'–' if inside is None else percent(inside)} | "
                      f"{_n(r.get('contact_losses'))} |")
     lines += ["", chatter_cause(summary, quick)]
-    return {"title": "Contact convergence and the chatter (issue 12)",
+    return {"title": "Contact convergence and the chatter",
             "lines": lines,
             "figures": [{"title": title, "path": summary["figures"][key]}
                         for key, title in (
@@ -647,7 +648,7 @@ def readme_section(summary):
 def study_claims(summary):
     """The experiment's claims for the reproduce report, on the default
     configuration (summary["default"]: point contact, the default
-    approximation, the scenario's plant step): it is converged (issue 12's
+    approximation, the scenario's plant step): it is converged (the halving
     rule, h → h/2) on every scenario run; it holds the contact
     (HOLDS_CONTACT_FRACTION) on every scenario run; tip friction does not
     break the contact (every μ of the sweep, at every step of it, holds it
@@ -662,7 +663,7 @@ def study_claims(summary):
              f"{d['step_ms']:g} ms)")
     claims = [{
         "claim": f"the default contact configuration {where} is converged "
-                 "(issue 12's rule)",
+                 "(the halving rule)",
         "simulation": "; ".join(
             f"{r['scenario']}: {'yes' if r['converged'] else 'no'}"
             + (f" ({', '.join(r['failed'])})" if r["failed"] else "")
@@ -792,7 +793,7 @@ RUN_HEADER = [
 
 def _report(summary, figures, runs, figure_files, quick):
     d = summary["default"]
-    lines = [f"# Contact convergence and the chatter (issue 12)"
+    lines = [f"# Contact convergence and the chatter"
              f"{' (quick runs: a smoke test, not a result)' if quick else ''}",
              "", f"Runs of {summary['duration_s']:g} s ({_window_text(summary)}). "
              "Contact force = force the tool exerts on the surface along z, "
@@ -1163,7 +1164,7 @@ def convergence_sentence(summary):
     pairs = ", ".join(f"{r['step_ms']:g} → {r['half_ms']:g} ms" for r in rows)
     if not failing:
         return (f"Halving the plant step ({pairs}) changes no figure beyond "
-                f"issue 12's rule ({d['contact_model']} contact).")
+                f"the halving rule ({d['contact_model']} contact).")
     return ("Figures that halving the step still changes by more than the "
             f"rule allows ({d['contact_model']} contact): " + "; ".join(
                 f"{r['step_ms']:g} → {r['half_ms']:g} ms: "

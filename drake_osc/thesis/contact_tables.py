@@ -28,7 +28,6 @@ import numpy as np
 
 from drake_osc.thesis.presets import THESIS_CONTACT
 from drake_osc.thesis import contact_convergence as C
-from drake_osc.thesis.contact_compliance import SOFT_TIP_CONTACT
 from drake_osc.thesis.report import csv, write_results
 from drake_osc.thesis.runs import RunSpec, run_specs
 from drake_osc.run import metrics as M
@@ -50,9 +49,6 @@ IMPACT_ERROR_WINDOW_S = 0.5  # "at the moment of impact": its first 0.5 s
 QUICK_DURATION_S = 4.0  # the impact and ~2.4 s of force statistics
 DAMPING_PAIR = ("ch8_oc_damping", "ch8_oc_no_damping")  # with, without
 
-# The soft-tip contact (contact_compliance.SOFT_TIP_CONTACT) under its old
-# name, which tests/test_live_view.py imports from here.
-PRE_ISSUE_12_CONTACT = SOFT_TIP_CONTACT
 
 # The run metrics (metrics.contact_force_figures) a table row shows.
 FORCE_FIGURES = ("fraction_in_contact", "contact_losses", "force_mean_N",
@@ -68,7 +64,7 @@ def run_figures(result):
     figures = {k: m.get(k) for k in FORCE_FIGURES}
     figures["contact"] = m.get("contact")
     figures["desired_force_N"] = float(
-        result.loop.parts.scenario.controller.desired_force_N[2])
+        result.loop.parts.scenario.controller.desired_force_P.values_N[-1][2])
     impact_errors = steady_errors = [np.nan] * 6
     t, x = result.logs["cheat.state"]
     if m.get("impact_time_s") is not None and t.size:

@@ -11,6 +11,7 @@ ASSUMED and why.
 """
 
 from drake_osc.math.friction import DEFAULT_DECAY
+from drake_osc.math.trajectories import ForceProfile
 from drake_osc.station.puma560 import (IDENTIFIED_COULOMB, IDENTIFIED_STATIC,
                                        IDENTIFIED_VISCOUS)
 
@@ -178,7 +179,8 @@ def ch8_gains():
     gains (8.45), f_d and Σ_F, Σ_M of Sec. 8.4, and the 100 Hz filter."""
     return dict(k_nd=list(CH8_OC_K_ND), k_s=list(CH8_OC_K_S), k=list(CH8_OC_K),
                 k_i=list(CH8_OC_K_I), filter_cutoff_hz=BD_CUTOFF_HZ,
-                desired_force_N=list(CH8_DESIRED_FORCE_N),
+                desired_force_P=ForceProfile(
+                    times_s=[0.0], values_N=[list(CH8_DESIRED_FORCE_N)]),
                 sigma_F=list(CH8_SIGMA_F), sigma_M=list(CH8_SIGMA_M))
 
 

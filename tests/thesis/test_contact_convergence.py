@@ -703,8 +703,6 @@ def test_compliance_steps_are_fixed_before_the_runs():
         CC.judged_steps(["ch8_oc_damping"], (0.125,))
     assert set(CC.QUICK_VARIANTS) <= set(CC.VARIANTS)
     assert CC.VARIANTS["soft_tip"][1] == CC.SOFT_TIP_CONTACT
-    from drake_osc.thesis.contact_tables import PRE_ISSUE_12_CONTACT
-    assert PRE_ISSUE_12_CONTACT == CC.SOFT_TIP_CONTACT
 
 
 def test_contact_compliance_quick_run_judges_the_plant_step(tmp_path):

@@ -1,4 +1,4 @@
-"""The `velocity_estimators` experiment (issue 15): its open-loop replay
+"""The `velocity_estimators` experiment: its open-loop replay
 reproduces the closed loop's own estimate bit for bit, and its quick mode
 runs and reports every source of front_end.VELOCITY_SOURCES."""
 
