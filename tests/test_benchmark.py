@@ -74,7 +74,7 @@ def test_timed_callbacks_restores_the_classes():
 
 def test_select_stacks_adds_the_reference_and_rejects_unknown_labels():
     labels = [stack.label for stack in B.select_stacks(["ch9_adaptive"])]
-    assert labels == ["reference_ideal@0.25ms", "ch9_adaptive"]
+    assert labels == ["reference_ideal@0.0625ms", "ch9_adaptive"]
     assert B.select_stacks([]) == B.STACKS
     with pytest.raises(ScenarioError, match="ch10"):
         B.select_stacks(["ch10"])
@@ -84,6 +84,36 @@ def test_every_stack_but_the_station_names_a_reference_in_stacks():
     labels = {stack.label for stack in B.STACKS}
     for stack in B.STACKS:
         assert stack.reference_label() in labels
+
+
+class _SteppingClock:
+    """Each reading 1 ms after the last: every timed AdvanceTo lasts 1 ms."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        self.now += 1e-3
+        return self.now
+
+
+def test_interleaved_stacks_advance_in_chunks_and_are_timed_per_block():
+    """Two stacks, 0.12 s in 6 blocks of 0.02 s chunks: every chunk timed as
+    1 ms by the clock, so each block is 1 ms / 20 ticks = 50 µs per tick,
+    both stacks reach the end, none fails."""
+    stacks = B.select_stacks(["ch3_oc"])
+    timed = B.interleaved_us_per_tick(stacks, 0.12, 6, chunk_s=0.02,
+                                      clock=_SteppingClock())
+    assert set(timed) == {"reference_ideal@1ms", "ch3_oc"}
+    for samples, status in timed.values():
+        assert status == "ok"
+        assert samples == pytest.approx([50.0] * 6)
+    # 0.12 s in 4 blocks of 0.03 s: a block holds 1.5 chunks' worth of
+    # simulated time, and its wall time is the chunks that end in it.
+    timed = B.interleaved_us_per_tick(stacks, 0.12, 4, chunk_s=0.02,
+                                      clock=_SteppingClock())
+    assert timed["ch3_oc"][0] == pytest.approx([1e3 / 30 * n
+                                                for n in (1, 2, 1, 2)])
 
 
 def test_quick_bench_writes_ratios_and_a_measured_breakdown(tmp_path, capsys):

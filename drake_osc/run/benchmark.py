@@ -1,15 +1,19 @@
 """How fast the closed loops run: wall time per 1 ms control tick, against
 Drake's C++ inverse-dynamics loop on the same station.
 
-    µs per tick = wall time of Simulator.AdvanceTo(t_end) / (t_end / T),  T = 1 ms
+    µs per tick = wall time of a block's Simulator.AdvanceTo calls / its ticks
     ratio       = µs per tick of a stack / µs per tick of `reference_ideal`
-                  at the same plant step, in the same process and repeat
+                  at the same plant step, in the same block
 
 Every stack is built from its scenario as `drake-osc run` builds it (loggers
-included) and simulated by runner.simulate. The repeats are interleaved (all
-stacks once, then all again, ...), so that a machine that slows down for a
-while slows every stack alike; each figure is the median over the repeats with
-its spread (min, max).
+included) and initialized, all of them in one process, before anything is
+timed. Then they advance in turn, CHUNK_S of simulated time each (the stack
+that starts a round moves on by one every round), so that a machine that
+slows down for a while slows every stack alike; the run is cut into `blocks`
+equal blocks of simulated time, and each figure is the median over the
+blocks with its spread (min, max). Whole runs one after the other were too
+noisy on a loaded 2-core machine (reference_ideal ranged 151–532 µs per
+tick); this way the ratios move by 0.1–0.3 between bench runs.
 
 The per-system breakdown is measured in a separate, instrumented run of each
 stack: every callback (Calc*/Update/Initialize/Eval*/CalcLaw) of every
@@ -42,7 +46,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_osc.run import runner
 from drake_osc.common import validation
 from drake_osc.run.scenario import ScenarioError, load_scenario
-from drake_osc.station.builder import make_station
+from drake_osc.station.builder import CONTACT_PLANT_TIME_STEP_S, make_station
 
 
 @dc.dataclass(frozen=True)
@@ -67,11 +71,13 @@ STACKS = (
     Stack("ch5_adaptive", "ch5_adaptive", 1e-3),
     Stack("ch6_adaptive", "ch6_adaptive", 1e-3),
     Stack("ch7_adaptive", "ch7_adaptive", 1e-3),
-    Stack("station@0.25ms", None, 2.5e-4),
-    Stack("reference_ideal@0.25ms", "reference_ideal", 2.5e-4),
-    Stack("ch8_oc_damping", "ch8_oc_damping", 2.5e-4),
-    Stack("ch8_bd_damping", "ch8_bd_damping", 2.5e-4),
-    Stack("ch9_adaptive", "ch9_adaptive", 2.5e-4),
+    # The contact stacks at their scenarios' step (the converged contact step).
+    Stack("station@0.0625ms", None, CONTACT_PLANT_TIME_STEP_S),
+    Stack("reference_ideal@0.0625ms", "reference_ideal",
+          CONTACT_PLANT_TIME_STEP_S),
+    Stack("ch8_oc_damping", "ch8_oc_damping", CONTACT_PLANT_TIME_STEP_S),
+    Stack("ch8_bd_damping", "ch8_bd_damping", CONTACT_PLANT_TIME_STEP_S),
+    Stack("ch9_adaptive", "ch9_adaptive", CONTACT_PLANT_TIME_STEP_S),
 )
 
 # Names of the LeafSystem methods that Drake calls back (or that a callback's
@@ -116,22 +122,58 @@ def _station_alone(scenario):
     return builder.Build()
 
 
-def time_per_tick_us(stack, duration):
-    """(µs per control tick, real-time factor, status) of one simulation of
-    `stack` over `duration` simulated seconds (building excluded)."""
+CHUNK_S = 0.02  # simulated time a stack advances in its turn [s]
+
+
+def _simulator(stack, duration):
+    """(the initialized Simulator of `stack`, its control period)."""
     scenario = _scenario(stack, duration)
-    period = scenario.station.control_period_s
-    if stack.scenario is None:
-        simulator = Simulator(_station_alone(scenario))
-        simulator.Initialize()
-        start = time.perf_counter()
-        simulator.AdvanceTo(duration)
-        wall, status = time.perf_counter() - start, "ok"
-    else:
-        loop = runner.build(scenario)
-        status, _, t_end, wall, _ = runner.simulate(loop, duration)
-        duration = max(t_end, period)
-    return 1e6 * wall / (duration / period), duration / wall, status
+    diagram = (_station_alone(scenario) if stack.scenario is None
+               else runner.build(scenario).diagram)
+    simulator = Simulator(diagram)
+    simulator.Initialize()
+    return simulator, scenario.station.control_period_s
+
+
+def interleaved_us_per_tick(stacks, duration, blocks, *, chunk_s=CHUNK_S,
+                            progress=None, clock=time.perf_counter):
+    """{label: (µs per control tick in each block, status)} of `stacks` built
+    and initialized first, then advanced in turn by chunk_s of simulated
+    time to `duration`, the round's first stack rotating (module
+    docstring). A stack whose step raises stops there, status "error: ...";
+    its blocks after that are absent. progress(done, total) after each
+    round."""
+    built = [(stack, *_simulator(stack, duration)) for stack in stacks]
+    block_s = duration / blocks
+    walls = {stack.label: [0.0] * blocks for stack in stacks}
+    reached = {stack.label: 0.0 for stack in stacks}
+    status = {stack.label: "ok" for stack in stacks}
+    rounds = max(1, int(np.ceil(duration / chunk_s - 1e-9)))
+    for k in range(rounds):
+        t = min((k + 1) * chunk_s, duration)
+        block = min(int((t - 1e-12) / block_s), blocks - 1)
+        for i in range(len(built)):
+            stack, simulator, _ = built[(i + k) % len(built)]
+            if status[stack.label] != "ok":
+                continue
+            start = clock()
+            try:
+                simulator.AdvanceTo(t)
+            except Exception as e:  # noqa: BLE001 (a failed stack is a row)
+                status[stack.label] = f"error: {type(e).__name__}: {e}"
+                continue
+            walls[stack.label][block] += clock() - start
+            reached[stack.label] = t
+        if progress is not None:
+            progress(k + 1, rounds)
+    result = {}
+    for stack, _, period in built:
+        whole = int(reached[stack.label] / block_s + 1e-9)
+        ticks = block_s / period
+        result[stack.label] = ([1e6 * wall / ticks
+                                for wall in walls[stack.label][:whole]],
+                               status[stack.label])
+    return result
 
 
 class CallbackTimer:
@@ -234,55 +276,57 @@ def machine():
             "load_average": [round(x, 2) for x in os.getloadavg()]}
 
 
-def bench_options(quick, repeats, duration):
-    """(repeats, duration) with their defaults; ScenarioError naming the
+def bench_options(quick, blocks, duration):
+    """(blocks, duration) with their defaults; ScenarioError naming the
     option otherwise."""
     try:
-        if repeats is not None:
-            validation.integer("--repeats", repeats,
+        if blocks is not None:
+            validation.integer("--repeats", blocks,
                                at_least=1 if quick else 3)
         if duration is not None:
             validation.finite_real("--duration", duration, above=0.0,
                                    at_most=60.0, units="s")
     except ValueError as e:
         raise ScenarioError(str(e)) from None
-    return (repeats or (1 if quick else 3)), (duration or (0.2 if quick else 3.0))
+    return (blocks or (1 if quick else 6)), (duration or (0.2 if quick else 3.0))
 
 
 def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
               progress=None, command="drake-osc bench"):
     """The benchmark as a JSON-ready dict (see the module docstring).
 
-    quick: 0.2 simulated seconds, one repeat, no timing claims (CI's smoke
-    form). Otherwise `repeats` (>= 3) interleaved repeats of `duration`
-    simulated seconds each (default 3 s). progress(done, total): called after
-    each simulation. ScenarioError for a bad repeats or duration."""
-    repeats, duration = bench_options(quick, repeats, duration)
+    quick: 0.2 simulated seconds in one block, no timing claims (CI's smoke
+    form). Otherwise `repeats` (>= 3, default 6) blocks of `duration`
+    simulated seconds in all (default 3 s). progress(done, total): called
+    as the work goes. ScenarioError for a bad repeats or duration."""
+    blocks, duration = bench_options(quick, repeats, duration)
     start_machine = machine()
-    samples = {stack.label: [] for stack in stacks}
-    rtf = {stack.label: [] for stack in stacks}
-    status = {}
-    total = repeats * len(stacks) * 2
-    done = 0
-    for _ in range(repeats):
-        for stack in stacks:
-            us, factor, status[stack.label] = time_per_tick_us(stack, duration)
-            samples[stack.label].append(us)
-            rtf[stack.label].append(factor)
-            done += 1
-            if progress is not None:
-                progress(done, total)
+    breakdowns = [stack for stack in stacks if stack.scenario is not None]
+    total = 100 + len(breakdowns)
+
+    def rounds_done(done, rounds):
+        if progress is not None:
+            progress(int(100 * done / rounds), total)
+
+    timed = interleaved_us_per_tick(stacks, duration, blocks,
+                                    progress=rounds_done)
     rows = []
+    done = 100
     for stack in stacks:
+        samples, status = timed[stack.label]
+        period = _scenario(stack, duration).station.control_period_s
         row = {"label": stack.label, "scenario": stack.scenario,
                "plant_time_step_s": stack.plant_time_step_s,
-               "status": status[stack.label],
-               "us_per_tick": _spread(samples[stack.label]),
-               "real_time_factor": _spread(rtf[stack.label])}
-        reference = samples.get(stack.reference_label())
-        if reference:
-            ratios = np.divide(samples[stack.label], reference)
-            row["ratio_to_reference"] = _spread(ratios)
+               "status": status}
+        if samples:
+            row["us_per_tick"] = _spread(samples)
+            row["real_time_factor"] = _spread(
+                [1e6 * period / us for us in samples])
+        reference = timed.get(stack.reference_label(), ([], ""))[0]
+        k = min(len(reference), len(samples))
+        if k:
+            row["ratio_to_reference"] = _spread(
+                np.divide(samples[:k], reference[:k]))
         if stack.scenario is not None:
             per_system, python_total, instrumented = breakdown_us(stack,
                                                                   duration)
@@ -290,12 +334,13 @@ def run_bench(*, quick=False, repeats=None, duration=None, stacks=STACKS,
             row["python_callbacks_us_per_tick"] = python_total
             row["instrumented_us_per_tick"] = instrumented
             row["rest_us_per_tick"] = instrumented - python_total
-        done += repeats
-        if progress is not None:
-            progress(min(done, total), total)
+            done += 1
+            if progress is not None:
+                progress(done, total)
         rows.append(row)
     return {"date": datetime.date.today().isoformat(), "command": command,
-            "quick": quick, "repeats": repeats, "duration_s": duration,
+            "quick": quick, "repeats": blocks, "duration_s": duration,
+            "chunk_s": CHUNK_S, "method": "interleaved_chunks",
             "control_period_s": 1e-3, "machine": start_machine,
             "load_average_at_end": machine()["load_average"], "stacks": rows}
 
@@ -314,9 +359,9 @@ def format_table(result):
         python = row.get("python_callbacks_us_per_tick")
         lines.append(
             f"| {row['label']} | {row['plant_time_step_s'] * 1e3:g} ms | "
-            f"{cell(row['us_per_tick'], 0)} | "
+            f"{cell(row['us_per_tick'], 0) if 'us_per_tick' in row else '—'} | "
             f"{cell(ratio, 2) if ratio else '—'} | "
-            f"{cell(row['real_time_factor'], 2)} | "
+            f"{cell(row['real_time_factor'], 2) if 'us_per_tick' in row else '—'} | "
             f"{f'{python:.0f}' if python is not None else '—'} |")
     return lines
 
@@ -380,9 +425,16 @@ def readme_lines(result):
     """README's performance block: where the numbers come from, the table,
     the breakdown and the targets."""
     machine = result["machine"]
-    mode = "quick (no timing claims)" if result["quick"] else (
-        f"{result['repeats']} interleaved repeats of {result['duration_s']:g} "
-        "simulated seconds")
+    if result["quick"]:
+        mode = "quick (no timing claims)"
+    elif result.get("method") == "interleaved_chunks":
+        mode = (f"{result['duration_s']:g} simulated seconds per stack, all "
+                f"stacks in one process advancing in turn by "
+                f"{result['chunk_s'] * 1e3:g} ms, cut into {result['repeats']} "
+                "blocks")
+    else:
+        mode = (f"{result['repeats']} interleaved repeats of "
+                f"{result['duration_s']:g} simulated seconds")
     load = machine.get("load_average")
     busy = (f" (load average {load[0]:.2f} at the start, "
             f"{result['load_average_at_end'][0]:.2f} at the end: other work "
@@ -390,7 +442,8 @@ def readme_lines(result):
                 load[0], result["load_average_at_end"][0]) > 0.5 else "")
     return ([f"`{result['command']}` on {result['date']}: {mode}; "
              f"{machine['cores']} cores{busy}, Python {machine['python']}, "
-             f"Drake {machine['drake']}. Median [min–max] over the repeats.",
+             f"Drake {machine['drake']}. Median [min–max] over the "
+             f"{'blocks' if result.get('method') else 'repeats'}.",
              ""]
             + format_table(result)
             + ["", "µs per tick in each system's Python callbacks "
