@@ -132,6 +132,8 @@ def check_velocity_source_fields(config, *, needs_filter=False):
     ("controller.velocity_source", "controller.k", ...)."""
     velocity_source_config(config).validate(
         "controller", kind_field="velocity_source", needs_filter=needs_filter)
+    # k_i is the controller's robust term −k_i x̃ too, whatever the source.
+    validation.task_gains("controller.k_i", config.k_i)
 
 
 @dc.dataclass
@@ -163,13 +165,14 @@ class VelocitySourceConfig:
                  needs_filter=False):
         """Raises ValueError naming the field ("{prefix}.k", ...; the kind as
         "{prefix}.{kind_field}"), its value and what is allowed: the
-        observer's options (k needed with the observer only, the others
-        always), filter_cutoff_hz (needed with the backward difference or
-        `needs_filter`, checked if given), the tuning, and the kind's own
-        check (register_velocity_source's `validate`)."""
+        observer's options (with the observer), filter_cutoff_hz (needed
+        with the backward difference or `needs_filter`, checked if given),
+        the tuning, and the kind's own check (register_velocity_source's
+        `validate`)."""
         validation.choice(f"{prefix}.{kind_field}", self.kind,
                           velocity_source_kinds())
-        check_observer_options(self, prefix, needs_k=self.kind == "observer")
+        if self.kind == "observer":
+            check_observer_options(self, prefix)
         if (self.kind == "backward_difference" or needs_filter
                 or self.filter_cutoff_hz is not None):
             check_filter_cutoff(self.filter_cutoff_hz,
