@@ -11,13 +11,19 @@ import dataclasses as dc
 import typing
 
 from drake_osc.common import validation
-from drake_osc.run.front_end import (VelocitySourceTuning,
+from drake_osc.run.front_end import (VelocitySourceTuning, add_opspace,
                                      add_velocity_source,
                                      check_velocity_source_fields,
                                      velocity_source_config,
                                      velocity_source_kinds)
 from drake_osc.run.wiring import add_task_space_controller
+from drake_osc.systems.fused_observer_controller import (
+    BackwardDifferenceSource, FusedObserverController, ObserverSource)
 from drake_osc.systems.observer_controller import ObserverBasedController
+
+
+# The velocity sources the fast path (ObserverController.fused) has.
+FUSED_VELOCITY_SOURCES = ("observer", "backward_difference")
 
 
 @dc.dataclass
@@ -42,6 +48,11 @@ class ObserverController:
       wrong initial estimate). Observer only.
     velocity_source_tuning: the tuning rule of the "kalman", "levant" and
       "model_kalman" sources (front_end.VelocitySourceTuning).
+    fused: the fast path (systems.fused_observer_controller): opspace, the
+      reference, the observer and the controller as one system with one
+      update per tick, equal to the composed loop (tests/test_fused.py);
+      velocity_source "observer" or "backward_difference". False (the
+      default): the composed systems, each its own Drake system.
     """
     velocity_source: str = "observer"
     k_nd: typing.Optional[list[float]] = None
@@ -56,6 +67,7 @@ class ObserverController:
         default_factory=lambda: [0.0] * 6)
     velocity_source_tuning: VelocitySourceTuning = dc.field(
         default_factory=VelocitySourceTuning)
+    fused: bool = False
 
     def validate(self):
         for name in ("k_nd", "k_s"):
@@ -66,6 +78,13 @@ class ObserverController:
             self, needs_filter=self.monitor_backward_difference)
         validation.boolean("controller.monitor_backward_difference",
                            self.monitor_backward_difference)
+        validation.boolean("controller.fused", self.fused)
+        if self.fused and self.velocity_source not in FUSED_VELOCITY_SOURCES:
+            raise ValueError(
+                "controller.fused = true: the fast path fuses the velocity "
+                f"sources {', '.join(map(repr, FUSED_VELOCITY_SOURCES))}; "
+                f"velocity_source = {self.velocity_source!r} runs composed "
+                "(fused: false)")
 
 
 def add_observer_controller(builder, parts, config: ObserverController):
@@ -82,7 +101,10 @@ def add_observer_controller(builder, parts, config: ObserverController):
       "logged_outputs": {system name: [output port names to log]},
       "velocity_estimate": "<system>.<port>" of the logged JOINT velocity
         estimate (observer.qdot_hat or backward_difference.qdot_filtered).
+    With config.fused, add_fused_observer_controller's systems instead.
     """
+    if config.fused:
+        return add_fused_observer_controller(builder, parts, config)
     systems = add_task_space_controller(
         builder, parts, ObserverBasedController(
             time_step=parts.control_period(), k_s=config.k_s, k_nd=config.k_nd,
@@ -95,5 +117,45 @@ def add_observer_controller(builder, parts, config: ObserverController):
             builder, parts, velocity_source_config(config, "backward_difference"),
             systems["opspace"], name="bd_monitor")
         systems[name] = monitor
+        systems["logged_outputs"][name] = logs
+    return systems
+
+
+def add_fused_observer_controller(builder, parts, config: ObserverController):
+    """Adds "controller", a FusedObserverController of parts.model and
+    parts.trajectory with config's gains, between the station's q_measured
+    and actuation; with monitor_backward_difference also "opspace" and
+    "bd_monitor", outside the loop as in the composed one. Returns the
+    systems, "logged_outputs" and "velocity_estimate" ("controller.qdot_hat")
+    as add_observer_controller."""
+    station = parts.station.diagram
+    T = parts.control_period()
+    if config.velocity_source == "observer":
+        source = ObserverSource(
+            k=config.k, k_i=config.k_i, estimation_error=config.estimation_error,
+            integrator=config.integrator,
+            initial_q_hat_offset=config.initial_q_hat_offset_rad, time_step=T)
+    else:
+        source = BackwardDifferenceSource(cutoff_hz=config.filter_cutoff_hz,
+                                          time_step=T)
+    controller = builder.AddNamedSystem("controller", FusedObserverController(
+        time_step=T, model=parts.model, trajectory=parts.trajectory,
+        k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i, source=source))
+    builder.Connect(station.GetOutputPort("q_measured"),
+                    controller.get_input_port_q_measured())
+    builder.Connect(controller.get_output_port_actuation(),
+                    station.GetInputPort("actuation"))
+    systems = {"controller": controller,
+               "logged_outputs": {"controller": [
+                   "F_command", "tracking_error", "xdot_hat", "qdot_hat",
+                   "x_tilde"]},
+               "velocity_estimate": "controller.qdot_hat"}
+    if (config.monitor_backward_difference
+            and config.velocity_source != "backward_difference"):
+        opspace = add_opspace(builder, parts)
+        name, monitor, logs, _ = add_velocity_source(
+            builder, parts, velocity_source_config(config, "backward_difference"),
+            opspace, name="bd_monitor")
+        systems.update({"opspace": opspace, name: monitor})
         systems["logged_outputs"][name] = logs
     return systems

@@ -314,6 +314,21 @@ def butterworth2_coefficients(cutoff_hz, sample_period):
     return b, a
 
 
+def backward_difference_step(q, q_previous, delay_line, b, a, time_step):
+    """(q̇_bd, q̇_f, the delay line at t_k + T) of one tick of (3.64) and the
+    Butterworth H(z) = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²) per
+    joint, in transposed direct form II:
+
+        u = q̇_bd = (q_k − q_{k−1}) / T,   q̇_f = b0 u + s1,
+        s1⁺ = b1 u − a1 q̇_f + s2,   s2⁺ = b2 u − a2 q̇_f
+
+    delay_line: [s1 (6); s2 (6)]."""
+    u = (q - q_previous) / time_step
+    y = b[0] * u + delay_line[:6]
+    return u, y, np.concatenate([b[1] * u - a[1] * y + delay_line[6:],
+                                 b[2] * u - a[2] * y])
+
+
 class BackwardDifferenceVelocity(LeafSystem):
     """Joint velocity by backward difference (3.64) and a Butterworth low-pass.
 
@@ -426,15 +441,18 @@ class BackwardDifferenceVelocity(LeafSystem):
         """Discrete-state group [s1 (6); s2 (6)] of the filter's delay line."""
         return self._filter_index
 
+    def _step(self, context):
+        return backward_difference_step(
+            self._q_port.Eval(context),
+            context.get_discrete_state(self._q_previous_index).value(),
+            context.get_discrete_state(self._filter_index).value(), self._b,
+            self._a, self._time_step)
+
     def _CalcBackwardDifference(self, context, output):
-        q = self._q_port.Eval(context)
-        q_previous = context.get_discrete_state(self._q_previous_index).value()
-        output.SetFromVector((q - q_previous) / self._time_step)
+        output.SetFromVector(self._step(context)[0])
 
     def _CalcFiltered(self, context, output):
-        u = self._qdot_bd_port.Eval(context)
-        s1 = context.get_discrete_state(self._filter_index).value()[:6]
-        output.SetFromVector(self._b[0] * u + s1)
+        output.SetFromVector(self._step(context)[1])
 
     def _CalcXdotHat(self, context, output):
         state, _ = _measurement(self._q_port, self._opspace_port, context,
@@ -450,11 +468,10 @@ class BackwardDifferenceVelocity(LeafSystem):
         discrete.set_value(self._filter_index, np.zeros(12))
 
     def _Update(self, context, discrete_state):
-        b, a = self._b, self._a
-        u = self._qdot_bd_port.Eval(context)
-        y = self._qdot_filtered_port.Eval(context)
-        s2 = context.get_discrete_state(self._filter_index).value()[6:]
-        discrete_state.set_value(self._filter_index, np.concatenate(
-            [b[1] * u - a[1] * y + s2, b[2] * u - a[2] * y]))
-        discrete_state.set_value(self._q_previous_index,
-                                 self._q_port.Eval(context))
+        q = self._q_port.Eval(context)
+        _, _, delay_line = backward_difference_step(
+            q, context.get_discrete_state(self._q_previous_index).value(),
+            context.get_discrete_state(self._filter_index).value(), self._b,
+            self._a, self._time_step)
+        discrete_state.set_value(self._filter_index, delay_line)
+        discrete_state.set_value(self._q_previous_index, q)

@@ -1,0 +1,79 @@
+"""The fast path (`controller.fused: true`, systems.fused_observer_controller)
+equals the composed loop: the same plant trajectory, the same velocity
+estimate, the same metrics, for each stack it covers and each velocity
+source."""
+
+import numpy as np
+import pytest
+
+from drake_osc.run import runner
+from drake_osc.run.scenario import ScenarioError, build_closed_loop, load_scenario
+from drake_osc.systems.fused_observer_controller import (
+    BackwardDifferenceSource, FusedObserverController, ObserverSource)
+
+# scenario -> the composed loop's log of the joint velocity estimate
+STACKS = {"ch3_oc": "observer.qdot_hat", "ch4_roc": "observer.qdot_hat",
+          "ch3_bd": "backward_difference.qdot_filtered",
+          "ch4_bd": "backward_difference.qdot_filtered"}
+TOLERANCE = 1e-12  # the issue's: equal up to round-off, on any CPU
+DURATION = ["duration_s=0.4", "metrics.error_window_s=[0.1, -1]"]
+
+
+def _runs(name):
+    return {fused: runner.run(load_scenario(
+        name, DURATION + [f"controller.fused={str(fused).lower()}"]), name=name)
+        for fused in (False, True)}
+
+
+@pytest.mark.parametrize("name", sorted(STACKS))
+def test_fused_equals_composed(name):
+    runs = _runs(name)
+    composed, fused = runs[False], runs[True]
+    assert composed.metrics["status"] == fused.metrics["status"] == "ok"
+    assert isinstance(fused.loop.systems["controller"], FusedObserverController)
+    assert "observer" not in fused.loop.systems
+    for key in ("cheat.state", "cheat.actuation_applied", "q_measured"):
+        np.testing.assert_allclose(fused.logs[key][1], composed.logs[key][1],
+                                   rtol=0, atol=TOLERANCE, err_msg=key)
+    np.testing.assert_allclose(fused.logs["controller.qdot_hat"][1],
+                               composed.logs[STACKS[name]][1], rtol=0,
+                               atol=TOLERANCE)
+    np.testing.assert_allclose(fused.logs["controller.tracking_error"][1],
+                               composed.logs["controller.tracking_error"][1],
+                               rtol=0, atol=TOLERANCE)
+    for figure in ("max_abs_position_error_mm", "max_abs_orientation_error_deg",
+                   "velocity_rms_error", "max_abs_torque_Nm"):
+        np.testing.assert_allclose(fused.metrics[figure],
+                                   composed.metrics[figure], rtol=0,
+                                   atol=TOLERANCE, err_msg=figure)
+
+
+def test_fused_is_one_system_with_one_update_between_the_encoders_and_drives():
+    loop = build_closed_loop(load_scenario("ch4_roc", [
+        "controller.fused=true", "controller.monitor_backward_difference=false"]))
+    fused = loop.systems["controller"]
+    assert set(loop.systems) == {"controller", "logged_outputs",
+                                 "velocity_estimate"}
+    assert [fused.get_input_port(i).get_name()
+            for i in range(fused.num_input_ports())] == ["q_measured"]
+    assert {fused.get_output_port(i).get_name()
+            for i in range(fused.num_output_ports())} == {
+        "actuation", "tracking_error", "F_command", "xdot_hat", "qdot_hat",
+        "x_tilde"}
+    timing = fused.GetUniquePeriodicDiscreteUpdateAttribute()  # one update
+    assert timing.period_sec() == 1e-3 and timing.offset_sec() == 0.0
+
+
+def test_a_source_the_fast_path_lacks_is_named():
+    with pytest.raises(ScenarioError, match=r"controller\.fused.*'kalman'"):
+        load_scenario("ch4_roc", ["controller.fused=true",
+                                  "controller.velocity_source=kalman"]).validate()
+
+
+def test_sources_check_their_arguments():
+    with pytest.raises(ValueError, match=r"ObserverSource\.k"):
+        ObserverSource(k=[1.0] * 5, time_step=1e-3)
+    with pytest.raises(ValueError, match=r"ObserverSource\.integrator"):
+        ObserverSource(k=[1.0] * 6, integrator="midpoint", time_step=1e-3)
+    with pytest.raises(ValueError, match="BackwardDifferenceSource.*cutoff"):
+        BackwardDifferenceSource(cutoff_hz=600.0, time_step=1e-3)
