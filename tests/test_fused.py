@@ -14,7 +14,9 @@ from drake_osc.systems.fused_observer_controller import (
 # scenario -> the composed loop's log of the joint velocity estimate
 STACKS = {"ch3_oc": "observer.qdot_hat", "ch4_roc": "observer.qdot_hat",
           "ch3_bd": "backward_difference.qdot_filtered",
-          "ch4_bd": "backward_difference.qdot_filtered"}
+          "ch4_bd": "backward_difference.qdot_filtered",
+          "ch5_adaptive": "observer.qdot_hat",
+          "ch7_adaptive": "observer.qdot_hat"}
 TOLERANCE = 1e-12  # the issue's: equal up to round-off, on any CPU
 DURATION = ["duration_s=0.4", "metrics.error_window_s=[0.1, -1]"]
 
@@ -46,6 +48,15 @@ def test_fused_equals_composed(name):
         np.testing.assert_allclose(fused.metrics[figure],
                                    composed.metrics[figure], rtol=0,
                                    atol=TOLERANCE, err_msg=figure)
+    if "friction_adapter" in composed.loop.systems:  # ch. 5, 7: θ̂ and τ̂_f too
+        for port in ("theta_hat", "tau_f_hat", "f_hat"):
+            np.testing.assert_allclose(
+                fused.logs[f"controller.{port}"][1],
+                composed.logs[f"friction_adapter.{port}"][1], rtol=0,
+                atol=TOLERANCE, err_msg=port)
+        for block, values in composed.metrics["friction_theta_hat"].items():
+            np.testing.assert_allclose(fused.metrics["friction_theta_hat"][block],
+                                       values, rtol=0, atol=TOLERANCE)
 
 
 def test_fused_is_one_system_with_one_update_between_the_encoders_and_drives():

@@ -31,7 +31,8 @@ import typing
 from drake_osc.common import validation
 from drake_osc.run.front_end import check_filter_cutoff
 from drake_osc.run.observer_based import (ObserverController,
-                                            add_observer_controller)
+                                          add_fused_observer_controller,
+                                          add_observer_controller)
 from drake_osc.run.wiring import (add_friction_adapter,
                                     add_task_space_controller,
                                     attach_observer_friction_adapter,
@@ -61,6 +62,8 @@ class AdaptiveObserverController:
     friction (required): the FrictionAdapter's configuration; law "observed"
       (ch. 5, K_ad = 500) or "desired" (ch. 7, K_ad = 100); enabled: false is
       the "without friction compensation" twin (same wiring, f̂ = 0).
+    fused: the fast path (ObserverController.fused), the adaptation inside
+      the one system; equal to the composed loop (tests/test_fused.py).
     """
     k_nd: typing.Optional[list[float]] = None
     k_s: typing.Optional[list[float]] = None
@@ -71,6 +74,7 @@ class AdaptiveObserverController:
     initial_q_hat_offset_rad: list[float] = dc.field(
         default_factory=lambda: [0.0] * 6)
     friction: typing.Optional[FrictionAdaptationConfig] = None
+    fused: bool = False
 
     def observer_controller(self) -> ObserverController:
         """The ch. 4 loop this loop extends (velocity source "observer")."""
@@ -79,7 +83,8 @@ class AdaptiveObserverController:
             k_s=_copied(self.k_s), k=_copied(self.k), k_i=list(self.k_i),
             integrator=self.integrator,
             estimation_error=self.estimation_error,
-            initial_q_hat_offset_rad=list(self.initial_q_hat_offset_rad))
+            initial_q_hat_offset_rad=list(self.initial_q_hat_offset_rad),
+            fused=self.fused)
 
     def validate(self):
         """Raises ValueError naming the field (controller.<field>)."""
@@ -145,12 +150,17 @@ def add_adaptive_observer_controller(builder, parts,
     controller.f_hat (5.24)/(7.16). parts: a scenario.LoopParts (the station
     already in `builder`).
 
+    With config.fused, add_fused_observer_controller's systems instead.
+
     Returns add_observer_controller's dict (named systems, "logged_outputs",
     "velocity_estimate" = "observer.qdot_hat") plus "friction_adapter",
     its theta_hat, tau_f_hat and f_hat in "logged_outputs", and
     "friction_parameter_estimate" / "friction_torque_estimate": the logged
     θ̂ and τ̂_f as "<system>.<port>".
     """
+    if config.fused:
+        return add_fused_observer_controller(
+            builder, parts, config.observer_controller(), config.friction)
     systems = add_observer_controller(builder, parts, config.observer_controller())
     return attach_observer_friction_adapter(builder, parts, systems,
                                             config.friction)

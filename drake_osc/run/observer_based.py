@@ -17,8 +17,10 @@ from drake_osc.run.front_end import (VelocitySourceTuning, add_opspace,
                                      velocity_source_config,
                                      velocity_source_kinds)
 from drake_osc.run.wiring import add_task_space_controller
+from drake_osc.systems.friction_adapter import FrictionAdaptation
 from drake_osc.systems.fused_observer_controller import (
-    BackwardDifferenceSource, FusedObserverController, ObserverSource)
+    BackwardDifferenceSource, FusedObserverController, ObservedFriction,
+    ObserverSource)
 from drake_osc.systems.observer_controller import ObserverBasedController
 
 
@@ -121,13 +123,17 @@ def add_observer_controller(builder, parts, config: ObserverController):
     return systems
 
 
-def add_fused_observer_controller(builder, parts, config: ObserverController):
+def add_fused_observer_controller(builder, parts, config: ObserverController,
+                                  friction=None):
     """Adds "controller", a FusedObserverController of parts.model and
-    parts.trajectory with config's gains, between the station's q_measured
-    and actuation; with monitor_backward_difference also "opspace" and
-    "bd_monitor", outside the loop as in the composed one. Returns the
-    systems, "logged_outputs" and "velocity_estimate" ("controller.qdot_hat")
-    as add_observer_controller."""
+    parts.trajectory with config's gains (and, given `friction`, a
+    FrictionAdaptationConfig of law "observed" or "desired", the ch. 5/7
+    adaptation), between the station's q_measured and actuation; with
+    monitor_backward_difference also "opspace" and "bd_monitor", outside the
+    loop as in the composed one. Returns the systems, "logged_outputs",
+    "velocity_estimate" ("controller.qdot_hat") and, with friction, the
+    "friction_parameter_estimate" and "friction_torque_estimate" logs, as
+    add_observer_controller and add_adaptive_observer_controller."""
     station = parts.station.diagram
     T = parts.control_period()
     if config.velocity_source == "observer":
@@ -140,7 +146,9 @@ def add_fused_observer_controller(builder, parts, config: ObserverController):
                                           time_step=T)
     controller = builder.AddNamedSystem("controller", FusedObserverController(
         time_step=T, model=parts.model, trajectory=parts.trajectory,
-        k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i, source=source))
+        k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i, source=source,
+        friction=(None if friction is None else
+                  ObservedFriction(FrictionAdaptation(friction, T)))))
     builder.Connect(station.GetOutputPort("q_measured"),
                     controller.get_input_port_q_measured())
     builder.Connect(controller.get_output_port_actuation(),
@@ -150,6 +158,11 @@ def add_fused_observer_controller(builder, parts, config: ObserverController):
                    "F_command", "tracking_error", "xdot_hat", "qdot_hat",
                    "x_tilde"]},
                "velocity_estimate": "controller.qdot_hat"}
+    if friction is not None:
+        systems["logged_outputs"]["controller"] += ["theta_hat", "tau_f_hat",
+                                                    "f_hat"]
+        systems["friction_parameter_estimate"] = "controller.theta_hat"
+        systems["friction_torque_estimate"] = "controller.tau_f_hat"
     if (config.monitor_backward_difference
             and config.velocity_source != "backward_difference"):
         opspace = add_opspace(builder, parts)

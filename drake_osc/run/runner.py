@@ -238,9 +238,9 @@ def friction_estimate_figures(loop, logs, window, sim_time):
     if t_theta.size == 0:
         return figures
     theta_hat = _theta_blocks(theta[:, -1])
-    adapter = systems.get("friction_adapter")
-    if adapter is not None:
-        theta_hat["decay_s2_per_rad2"] = adapter.config().decay
+    friction = getattr(loop.parts.scenario.controller, "friction", None)
+    if friction is not None:  # the adapter's configuration
+        theta_hat["decay_s2_per_rad2"] = friction.decay
     theta_hat["time_s"] = float(t_theta[-1])
     figures["friction_theta_hat"] = theta_hat
     t_est, tau_hat = logs[systems["friction_torque_estimate"]]

@@ -477,6 +477,85 @@ class FrictionAdaptationConfig:
 # The system.
 # ---------------------------------------------------------------------------
 
+class FrictionAdaptation:
+    """The per-tick arithmetic of a FrictionAdapter of `config` (validated),
+    as plain functions of arrays: what the system's outputs and update
+    compute, shared by the system and the fast path
+    (systems.fused_observer_controller).
+
+    estimate(theta, qdot, qdot_desired) -> tau_f_hat (5.19)/(6.7)/(7.11);
+    observer_step(...) -> theta_hat at t_k + T by (5.53)/(7.43);
+    filtered_step(...) -> theta_hat at t_k + T by (6.5).
+    qdot_desired = J⁻¹ẋ_d, needed (else None) when uses_desired."""
+
+    def __init__(self, config, time_step):
+        if not isinstance(config, FrictionAdaptationConfig):
+            raise ValueError(f"FrictionAdaptation: config = {config!r}; "
+                             "allowed: a FrictionAdaptationConfig")
+        config.validate()
+        validation.time_step("FrictionAdaptation.time_step", time_step)
+        self.law = config.law
+        self.time_step = float(time_step)
+        self.K_ad = adaptation_gain_vector(config.K_ad)
+        self.K_f = (None if config.K_f is None
+                    else np.asarray(config.K_f, dtype=float))
+        self.decay = float(config.decay)
+        self.freeze = float(config.freeze_speed_rad_s)
+        self.nonnegative = config.nonnegative
+        self.enabled = config.enabled
+        self.theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
+        self.motion_axes_T = (np.asarray(config.motion_axes_T, dtype=float)
+                              if config.error_subspace == "motion" else None)
+        self.sign_desired = config.sign_velocity == "desired"
+        self.sign_standstill = float(config.sign_standstill_rad_s)
+        self.sign_ramp = float(config.sign_ramp_rad_s)
+        # qd_d = J^-1 xd_d is read for the viscous column (law desired) or
+        # for the sign columns (sign_velocity desired).
+        self.uses_desired = self.law == "desired" or self.sign_desired
+        self.uses_observer = self.law in ("observed", "desired")
+
+    def estimate(self, theta, qdot, qdot_desired):
+        """tau_f_hat = W_j theta_hat at this tick's velocity."""
+        return friction_estimate(
+            theta, qdot, self.decay,
+            qdot_viscous=qdot_desired if self.law == "desired" else None,
+            qdot_sign=qdot_desired if self.sign_desired else None,
+            sign_standstill=self.sign_standstill, sign_ramp=self.sign_ramp)
+
+    def _options(self):
+        return dict(K_ad=self.K_ad, decay=self.decay,
+                    time_step=self.time_step, freeze_speed=self.freeze,
+                    nonnegative=self.nonnegative,
+                    sign_standstill=self.sign_standstill,
+                    sign_ramp=self.sign_ramp)
+
+    def observer_step(self, theta, state, q, q_previous, qdot_hat_previous,
+                      qdot_desired_previous):
+        """theta_hat at t_k + T, laws observed (5.53) and desired (7.43), from
+        the samples at t_k and t_{k−1} (state: the OperationalSpaceState at q,
+        for the motion subspace's projector)."""
+        options = self._options()
+        if self.sign_desired:
+            options["qdot_sign_previous"] = qdot_desired_previous
+        if self.motion_axes_T is not None:
+            options["error_projection"] = motion_subspace_projector(
+                state.J, state.J_inv, state.R_WE, self.motion_axes_T)
+        if self.law == "observed":
+            return observed_adaptation_step(theta, q, q_previous,
+                                            qdot_hat_previous, **options)
+        return desired_adaptation_step(theta, q, q_previous, qdot_hat_previous,
+                                       qdot_desired_previous, **options)
+
+    def filtered_step(self, theta, state, qdot_filtered, xdot_d, e,
+                      qdot_desired):
+        """theta_hat at t_k + T by (6.5), from the samples at t_k."""
+        return filtered_adaptation_step(
+            theta, qdot_filtered, state.J @ qdot_filtered, xdot_d, e,
+            state.J_inv, K_f=self.K_f,
+            qdot_sign=qdot_desired if self.sign_desired else None,
+            **self._options())
+
+
 class FrictionAdapter(LeafSystem):
     """Adaptive friction identification and its estimate, one law per instance.
 
@@ -547,28 +626,15 @@ class FrictionAdapter(LeafSystem):
         if not isinstance(config, FrictionAdaptationConfig):
             raise ValueError(f"{owner}: config = {config!r}; allowed: a "
                              "FrictionAdaptationConfig")
-        config.validate()
         validation.time_step(f"{owner}.time_step", time_step)
         law = config.law
         self._config = copy.deepcopy(config)
         self._law = law
         self._time_step = float(time_step)
-        self._K_ad = adaptation_gain_vector(config.K_ad)
-        self._K_f = (None if config.K_f is None
-                     else np.asarray(config.K_f, dtype=float))
-        self._decay = float(config.decay)
-        self._freeze = float(config.freeze_speed_rad_s)
-        self._nonnegative = config.nonnegative
-        self._enabled = config.enabled
-        self._theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
-        self._motion_axes_T = (np.asarray(config.motion_axes_T, dtype=float)
-                               if config.error_subspace == "motion" else None)
-        self._sign_desired = config.sign_velocity == "desired"
-        self._sign_standstill = float(config.sign_standstill_rad_s)
-        self._sign_ramp = float(config.sign_ramp_rad_s)
-        # qd_d = J^-1 xd_d is read for the viscous column (law desired) or
-        # for the sign columns (sign_velocity desired).
-        uses_desired = law == "desired" or self._sign_desired
+        self._adaptation = FrictionAdaptation(config, time_step)  # validates
+        self._theta_initial = self._adaptation.theta_initial
+        self._sign_desired = self._adaptation.sign_desired
+        uses_desired = self._adaptation.uses_desired
 
         # Inputs: only those of the law.
         uses_observer = law in ("observed", "desired")
@@ -636,7 +702,7 @@ class FrictionAdapter(LeafSystem):
 
     def adaptation_gains(self):
         """The diagonal of K_ad (18)."""
-        return self._K_ad.copy()
+        return self._adaptation.K_ad.copy()
 
     def get_input_port_q_measured(self):
         """Laws observed and desired (None for filtered)."""
@@ -731,18 +797,12 @@ class FrictionAdapter(LeafSystem):
         return state.J_inv @ self._xdot_d_port.Eval(context)
 
     def _CalcTauFHat(self, context, output: BasicVector):
-        theta = context.get_discrete_state(self._theta_index).value()
-        qdot = self._velocity_port.Eval(context)
         qdot_desired = (self._desired_joint_velocity(context,
                                                      self._opspace(context))
-                        if self._law == "desired" or self._sign_desired
-                        else None)
-        output.SetFromVector(friction_estimate(
-            theta, qdot, self._decay,
-            qdot_viscous=qdot_desired if self._law == "desired" else None,
-            qdot_sign=qdot_desired if self._sign_desired else None,
-            sign_standstill=self._sign_standstill,
-            sign_ramp=self._sign_ramp))
+                        if self._adaptation.uses_desired else None)
+        output.SetFromVector(self._adaptation.estimate(
+            context.get_discrete_state(self._theta_index).value(),
+            self._velocity_port.Eval(context), qdot_desired))
 
     def _CalcFHat(self, context, output: BasicVector):
         output.SetFromVector(operational_friction(
@@ -762,7 +822,7 @@ class FrictionAdapter(LeafSystem):
 
     def _adapting(self, context):
         """config.enabled and the optional `adapt` gate (unconnected: open)."""
-        if not self._enabled:
+        if not self._adaptation.enabled:
             return False
         gate = self._adapt_port
         return (gate is None or not gate.HasValue(context)
@@ -770,52 +830,35 @@ class FrictionAdapter(LeafSystem):
 
     def _Update(self, context, discrete_state):
         theta = context.get_discrete_state(self._theta_index).value()
-        law = self._law
         adapting = self._adapting(context)
-        options = dict(K_ad=self._K_ad, decay=self._decay,
-                       time_step=self._time_step, freeze_speed=self._freeze,
-                       nonnegative=self._nonnegative,
-                       sign_standstill=self._sign_standstill,
-                       sign_ramp=self._sign_ramp)
-        if law == "filtered":
+        if self._law == "filtered":
             if adapting:
                 state = self._opspace(context)
                 X_WEd = self._X_WEd_port.Eval(context)
-                qdot_f = self._qdot_filtered_port.Eval(context)
                 e = pose_error(state.p_WE, state.R_WE, X_WEd.translation(),
                                X_WEd.rotation().matrix())
-                theta = filtered_adaptation_step(
-                    theta, qdot_f, state.J @ qdot_f,
-                    self._xdot_d_port.Eval(context), e, state.J_inv,
-                    K_f=self._K_f, qdot_sign=(self._desired_joint_velocity(
-                        context, state) if self._sign_desired else None),
-                    **options)
+                theta = self._adaptation.filtered_step(
+                    theta, state, self._qdot_filtered_port.Eval(context),
+                    self._xdot_d_port.Eval(context), e,
+                    (self._desired_joint_velocity(context, state)
+                     if self._sign_desired else None))
             discrete_state.set_value(self._theta_index, theta)
             return
 
         state, q = self._measurement(context)
         qdot_hat = self._qdot_hat_port.Eval(context)
         xd = context.get_discrete_state()
-        q_previous = xd.get_vector(self._q_previous_index).value()
-        qdot_hat_previous = xd.get_vector(self._qdot_hat_previous_index).value()
         qdot_desired_previous = None
         if self._qdot_desired_previous_index is not None:
             qdot_desired_previous = xd.get_vector(
                 self._qdot_desired_previous_index).value().copy()
             discrete_state.set_value(self._qdot_desired_previous_index,
                                      self._desired_joint_velocity(context, state))
-        if self._sign_desired:
-            options["qdot_sign_previous"] = qdot_desired_previous
-        if adapting and self._motion_axes_T is not None:
-            options["error_projection"] = motion_subspace_projector(
-                state.J, state.J_inv, state.R_WE, self._motion_axes_T)
-        if adapting and law == "observed":
-            theta = observed_adaptation_step(theta, q, q_previous,
-                                             qdot_hat_previous, **options)
-        elif adapting:
-            theta = desired_adaptation_step(
-                theta, q, q_previous, qdot_hat_previous,
-                qdot_desired_previous, **options)
+        if adapting:
+            theta = self._adaptation.observer_step(
+                theta, state, q, xd.get_vector(self._q_previous_index).value(),
+                xd.get_vector(self._qdot_hat_previous_index).value(),
+                qdot_desired_previous)
         discrete_state.set_value(self._theta_index, theta)
         discrete_state.set_value(self._q_previous_index, q)
         discrete_state.set_value(self._qdot_hat_previous_index, qdot_hat)

@@ -22,11 +22,15 @@ what a scenario selects with `controller.fused: true` when only the speed
 matters (one Python callback per tick instead of the composed loop's dozen).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
+from drake_osc.systems.friction_adapter import (FrictionAdaptation,
+                                                operational_friction)
 from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.velocity_estimators import (
     ESTIMATION_ERRORS, INTEGRATORS, backward_difference_step,
@@ -68,10 +72,10 @@ class ObserverSource:
         xdot_hat = values[6:] + self.k * x_tilde
         return xdot_hat, x_tilde, state.J_inv @ xdot_hat
 
-    def step(self, state, q, values, estimate, F):
-        """[q̂; y] at t_k + T: observer_step with this tick's F."""
+    def step(self, state, q, values, estimate, F, f_hat):
+        """[q̂; y] at t_k + T: observer_step with this tick's F and f̂."""
         q_hat, y = observer_step(
-            state, values[:6], values[6:], F, self._zero6, self.k, self.k_i,
+            state, values[:6], values[6:], F, f_hat, self.k, self.k_i,
             self._time_step, integrator=self._integrator, kind=self._kind,
             x_tilde=estimate[1])
         return np.concatenate([q_hat, y])
@@ -102,17 +106,78 @@ class BackwardDifferenceSource:
             q, values[:6], values[6:], self._b, self._a, self._time_step)
         return state.J @ qdot_f, self._zero6, qdot_f
 
-    def step(self, state, q, values, estimate, F):
+    def step(self, state, q, values, estimate, F, f_hat):
         _, _, delay_line = backward_difference_step(
             q, values[:6], values[6:], self._b, self._a, self._time_step)
         return np.concatenate([q, delay_line])
 
 
+class ObservedFriction:
+    """The FrictionAdapter of ch. 5 and 7 (laws "observed" (5.53) and
+    "desired" (7.43)): its state [θ̂; q_{k−1}; q̇̂_{k−1} (; q̇_d,k−1)] and tick,
+    by the adapter's own FrictionAdaptation. f̂ = J⁻ᵀ W θ̂ (5.20)/(7.12)
+    feeds the observer and the law of the same tick."""
+
+    def __init__(self, adaptation):
+        if not (isinstance(adaptation, FrictionAdaptation)
+                and adaptation.uses_observer):
+            raise ValueError(f"ObservedFriction: adaptation = {adaptation!r}: "
+                             "allowed a FrictionAdaptation of law 'observed' "
+                             "or 'desired'")
+        self.adaptation = adaptation
+        self.size = 3 * 6 + 12 + (6 if adaptation.uses_desired else 0)
+
+    def desired_joint_velocity(self, state, reference):
+        """q̇_d = J⁻¹ẋ_d when the law reads it, else None."""
+        return (state.J_inv @ reference.xdot_d if self.adaptation.uses_desired
+                else None)
+
+    @staticmethod
+    def _pack(theta, q, qdot_hat, qdot_desired):
+        return np.concatenate([theta, q, qdot_hat] + (
+            [] if qdot_desired is None else [qdot_desired]))
+
+    def initial(self, q, qdot_hat, qdot_desired):
+        """θ̂(0) and the t = 0 sample as the previous one."""
+        return self._pack(self.adaptation.theta_initial, q, qdot_hat,
+                          qdot_desired)
+
+    def estimate(self, state, values, qdot_hat, qdot_desired):
+        """(τ̂_f, f̂) at this tick."""
+        tau = self.adaptation.estimate(values[:18], qdot_hat, qdot_desired)
+        return tau, operational_friction(state.J_inv, tau)
+
+    def step(self, state, q, values, qdot_hat, qdot_desired):
+        """θ̂ at t_k + T (held when the adaptation is disabled) and this
+        tick's sample as the previous one."""
+        theta = values[:18]
+        if self.adaptation.enabled:
+            theta = self.adaptation.observer_step(
+                theta, state, q, values[18:24], values[24:30],
+                values[30:36] if qdot_desired is not None else None)
+        return self._pack(theta, q, qdot_hat, qdot_desired)
+
+
+class Tick(NamedTuple):
+    """What one tick computes: the OperationalSpaceState, q_k, the source's
+    (x̂̇, x̃, q̇̂), q̇_d = J⁻¹ẋ_d (or None), τ̂_f and f̂ (zeros without
+    friction), the law's command (F, Γ, e)."""
+    state: object
+    q: np.ndarray
+    estimate: tuple
+    qdot_desired: object
+    tau_f_hat: np.ndarray
+    f_hat: np.ndarray
+    command: object
+
+
 class FusedObserverController(LeafSystem):
-    """A velocity source (the observer (3.3)–(3.4)/(4.1)–(4.2), or the
-    backward difference + Butterworth (3.64)) and the observer-based
-    controller (3.8)/(4.4) of one OperationalSpaceModel and one task
-    trajectory, in one system (module docstring for the tick).
+    """A velocity source (the observer (3.3)–(3.4)/(4.1)–(4.2)/(5.1)–(5.2), or
+    the backward difference + Butterworth (3.64)), the observer-based
+    controller (3.8)/(4.4)/(5.21) and, for ch. 5 and 7, the friction
+    adaptation (5.53)/(7.43) with its f̂ in the observer and the law, of one
+    OperationalSpaceModel and one task trajectory, in one system (module
+    docstring for the tick).
 
     .. pydrake_system::
         name: FusedObserverController
@@ -125,27 +190,32 @@ class FusedObserverController(LeafSystem):
         - xdot_hat
         - qdot_hat
         - x_tilde
+        - theta_hat (with friction)
+        - tau_f_hat (with friction)
+        - f_hat (with friction)
 
     model: the controllers' OperationalSpaceModel; trajectory: any object
     with pose_and_derivatives(t); k_s, k_nd, k_i: ObserverBasedController's
     gains; source: an ObserverSource (its k_i is the controller's) or a
-    BackwardDifferenceSource.
+    BackwardDifferenceSource; friction: None, or an ObservedFriction (with
+    an ObserverSource).
 
     Outputs as the composed systems': actuation = Γ and tracking_error = e,
     latched state (the station applies Γ after its command delay);
     F_command, xdot_hat, qdot_hat (the joint velocity estimate: J⁻¹x̂̇, or
-    q̇_f), x_tilde: this tick's, from the state and q_measured (direct
-    feedthrough of q_measured and the time; nothing feeds back into
-    q_measured within a tick).
+    q̇_f), x_tilde, tau_f_hat, f_hat: this tick's, from the state and
+    q_measured (direct feedthrough of q_measured and the time; nothing
+    feeds back into q_measured within a tick); theta_hat: state.
 
     Timing: an initialization event sets the source's initial state (at
-    rest) and latches Γ, e at t = 0; the periodic update every `time_step`
-    (offset 0) latches Γ, e of the tick and advances the source's state to
-    t_k + T (the observer with the F of the same tick).
+    rest), θ̂(0) and the previous sample, and latches Γ, e at t = 0; the
+    periodic update every `time_step` (offset 0) latches Γ, e of the tick
+    and advances the source (the observer with this tick's F and f̂) and
+    θ̂ to t_k + T.
     """
 
     def __init__(self, *, time_step, model, trajectory, k_s, k_nd, k_i=None,
-                 source):
+                 source, friction=None):
         super().__init__()
         owner = "FusedObserverController"
         self._time_step = validation.time_step(f"{owner}.time_step", time_step)
@@ -156,8 +226,13 @@ class FusedObserverController(LeafSystem):
         if not isinstance(source, (ObserverSource, BackwardDifferenceSource)):
             raise ValueError(f"{owner}: source = {source!r}: allowed an "
                              "ObserverSource or a BackwardDifferenceSource")
+        if friction is not None and not (isinstance(friction, ObservedFriction)
+                                         and isinstance(source, ObserverSource)):
+            raise ValueError(f"{owner}: friction = {friction!r}: allowed None, "
+                             "or an ObservedFriction with an ObserverSource")
         self._trajectory = trajectory
         self._source = source
+        self._friction = friction
         self._k_s = validation.task_gains(f"{owner}.k_s", k_s)
         self._k_nd = validation.task_gains(f"{owner}.k_nd", k_nd)
         self._k_i = validation.task_gains(f"{owner}.k_i",
@@ -166,6 +241,8 @@ class FusedObserverController(LeafSystem):
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
         self._source_index = self.DeclareDiscreteState(source.size)
+        self._friction_index = (None if friction is None
+                                else self.DeclareDiscreteState(friction.size))
         self._actuation_index = self.DeclareDiscreteState(6)
         self._error_index = self.DeclareDiscreteState(6)
 
@@ -190,10 +267,19 @@ class FusedObserverController(LeafSystem):
             "actuation", self._actuation_index)
         self._error_port = self.DeclareStateOutputPort(
             "tracking_error", self._error_index)
-        for name, pick in (("F_command", lambda tick: tick[3].F),
-                           ("xdot_hat", lambda tick: tick[2][0]),
-                           ("qdot_hat", lambda tick: tick[2][2]),
-                           ("x_tilde", lambda tick: tick[2][1])):
+        picks = [("F_command", lambda tick: tick.command.F),
+                 ("xdot_hat", lambda tick: tick.estimate[0]),
+                 ("qdot_hat", lambda tick: tick.estimate[2]),
+                 ("x_tilde", lambda tick: tick.estimate[1])]
+        if friction is not None:
+            self.DeclareVectorOutputPort(
+                "theta_hat", 18, lambda context, output: output.SetFromVector(
+                    context.get_discrete_state(
+                        self._friction_index).value()[:18]),
+                prerequisites_of_calc={self.xd_ticket()})
+            picks += [("tau_f_hat", lambda tick: tick.tau_f_hat),
+                      ("f_hat", lambda tick: tick.f_hat)]
+        for name, pick in picks:
             self.DeclareVectorOutputPort(
                 name, 6, lambda context, output, pick=pick:
                 output.SetFromVector(pick(self._tick.Eval(context))),
@@ -215,35 +301,57 @@ class FusedObserverController(LeafSystem):
         """Discrete-state group of the velocity source's state."""
         return self._source_index
 
-    def _calc_tick(self, context):
-        """(state, q, the source's estimate, the law's command) of this tick."""
-        state = self._opspace.Eval(context)
-        q = self._q_port.Eval(context)
-        return self._law(state, q, context.get_discrete_state(
-            self._source_index).value(), context.get_time())
+    def _values(self, context, index):
+        return (None if index is None
+                else context.get_discrete_state(index).value())
 
-    def _law(self, state, q, values, t):
-        estimate = self._source.estimate(state, q, values)
-        xdot_hat, x_tilde, _ = estimate
+    def _calc_tick(self, context):
+        return self._law(self._opspace.Eval(context), self._q_port.Eval(context),
+                         self._values(context, self._source_index),
+                         self._values(context, self._friction_index),
+                         context.get_time())
+
+    def _law(self, state, q, source_values, friction_values, t):
+        reference = self._trajectory.pose_and_derivatives(t)
+        estimate = self._source.estimate(state, q, source_values)
+        xdot_hat, x_tilde, qdot_hat = estimate
+        qdot_desired, tau, f_hat = None, self._zero6, self._zero6
+        if self._friction is not None:
+            qdot_desired = self._friction.desired_joint_velocity(state,
+                                                                 reference)
+            tau, f_hat = self._friction.estimate(state, friction_values,
+                                                 qdot_hat, qdot_desired)
         command = observer_based_control_law(
-            state, self._trajectory.pose_and_derivatives(t), xdot_hat, x_tilde,
-            self._zero6, self._k_s, self._k_nd, self._k_i)
-        return state, q, estimate, command
+            state, reference, xdot_hat, x_tilde, f_hat, self._k_s, self._k_nd,
+            self._k_i)
+        return Tick(state, q, estimate, qdot_desired, tau, f_hat, command)
 
     def _Initialize(self, context, discrete):
         state = self._opspace.Eval(context)
         q = self._q_port.Eval(context)
-        values = self._source.initial(state, q)
-        command = self._law(state, q, values, context.get_time())[3]
+        source_values = self._source.initial(state, q)
+        friction_values = None
         stored = discrete.get_mutable_discrete_state()
-        stored.set_value(self._source_index, values)
+        if self._friction is not None:
+            reference = self._trajectory.pose_and_derivatives(context.get_time())
+            friction_values = self._friction.initial(
+                q, self._source.estimate(state, q, source_values)[2],
+                self._friction.desired_joint_velocity(state, reference))
+            stored.set_value(self._friction_index, friction_values)
+        command = self._law(state, q, source_values, friction_values,
+                            context.get_time()).command
+        stored.set_value(self._source_index, source_values)
         stored.set_value(self._actuation_index, command.Gamma)
         stored.set_value(self._error_index, command.e)
 
     def _Update(self, context, discrete_state):
-        state, q, estimate, command = self._tick.Eval(context)
+        tick = self._tick.Eval(context)
         discrete_state.set_value(self._source_index, self._source.step(
-            state, q, context.get_discrete_state(self._source_index).value(),
-            estimate, command.F))
-        discrete_state.set_value(self._actuation_index, command.Gamma)
-        discrete_state.set_value(self._error_index, command.e)
+            tick.state, tick.q, self._values(context, self._source_index),
+            tick.estimate, tick.command.F, tick.f_hat))
+        if self._friction is not None:
+            discrete_state.set_value(self._friction_index, self._friction.step(
+                tick.state, tick.q, self._values(context, self._friction_index),
+                tick.estimate[2], tick.qdot_desired))
+        discrete_state.set_value(self._actuation_index, tick.command.Gamma)
+        discrete_state.set_value(self._error_index, tick.command.e)
