@@ -1,4 +1,4 @@
-"""The fast path (`controller.fused: true`, systems.fused_observer_controller)
+"""The fast path (`controller.fused: true`, systems.fused_controller)
 equals the composed loop: the same plant trajectory, the same velocity
 estimate, the same metrics, for each stack it covers and each velocity
 source."""
@@ -8,14 +8,19 @@ import pytest
 
 from drake_osc.run import runner
 from drake_osc.run.scenario import ScenarioError, build_closed_loop, load_scenario
-from drake_osc.systems.fused_observer_controller import (
-    BackwardDifferenceSource, FusedObserverController, ObserverSource)
+from drake_osc.systems.friction_adapter import (FrictionAdaptation,
+                                                FrictionAdaptationConfig)
+from drake_osc.systems.fused_controller import (
+    BackwardDifferenceSource, FilteredAdaptiveLaw, FilteredFriction,
+    FusedTaskSpaceController, ObservedFriction, ObserverBasedLaw,
+    ObserverSource)
 
 # scenario -> the composed loop's log of the joint velocity estimate
 STACKS = {"ch3_oc": "observer.qdot_hat", "ch4_roc": "observer.qdot_hat",
           "ch3_bd": "backward_difference.qdot_filtered",
           "ch4_bd": "backward_difference.qdot_filtered",
           "ch5_adaptive": "observer.qdot_hat",
+          "ch6_adaptive": "backward_difference.qdot_filtered",
           "ch7_adaptive": "observer.qdot_hat"}
 TOLERANCE = 1e-12  # the issue's: equal up to round-off, on any CPU
 DURATION = ["duration_s=0.4", "metrics.error_window_s=[0.1, -1]"]
@@ -32,7 +37,7 @@ def test_fused_equals_composed(name):
     runs = _runs(name)
     composed, fused = runs[False], runs[True]
     assert composed.metrics["status"] == fused.metrics["status"] == "ok"
-    assert isinstance(fused.loop.systems["controller"], FusedObserverController)
+    assert isinstance(fused.loop.systems["controller"], FusedTaskSpaceController)
     assert "observer" not in fused.loop.systems
     for key in ("cheat.state", "cheat.actuation_applied", "q_measured"):
         np.testing.assert_allclose(fused.logs[key][1], composed.logs[key][1],
@@ -40,15 +45,16 @@ def test_fused_equals_composed(name):
     np.testing.assert_allclose(fused.logs["controller.qdot_hat"][1],
                                composed.logs[STACKS[name]][1], rtol=0,
                                atol=TOLERANCE)
-    np.testing.assert_allclose(fused.logs["controller.tracking_error"][1],
-                               composed.logs["controller.tracking_error"][1],
-                               rtol=0, atol=TOLERANCE)
+    for port in ("tracking_error", "F_command"):
+        np.testing.assert_allclose(fused.logs[f"controller.{port}"][1],
+                                   composed.logs[f"controller.{port}"][1],
+                                   rtol=0, atol=TOLERANCE, err_msg=port)
     for figure in ("max_abs_position_error_mm", "max_abs_orientation_error_deg",
                    "velocity_rms_error", "max_abs_torque_Nm"):
         np.testing.assert_allclose(fused.metrics[figure],
                                    composed.metrics[figure], rtol=0,
                                    atol=TOLERANCE, err_msg=figure)
-    if "friction_adapter" in composed.loop.systems:  # ch. 5, 7: θ̂ and τ̂_f too
+    if "friction_adapter" in composed.loop.systems:  # ch. 5-7: θ̂ and τ̂_f too
         for port in ("theta_hat", "tau_f_hat", "f_hat"):
             np.testing.assert_allclose(
                 fused.logs[f"controller.{port}"][1],
@@ -88,3 +94,31 @@ def test_sources_check_their_arguments():
         ObserverSource(k=[1.0] * 6, integrator="midpoint", time_step=1e-3)
     with pytest.raises(ValueError, match="BackwardDifferenceSource.*cutoff"):
         BackwardDifferenceSource(cutoff_hz=600.0, time_step=1e-3)
+
+
+def test_a_law_takes_only_the_sources_and_the_adaptation_it_has(tmp_path):
+    from drake_osc.run.front_end import task_space_setup
+    from drake_osc.station.builder import StationConfig, make_station
+
+    setup = task_space_setup(make_station(StationConfig()))
+    source = ObserverSource(k=[100.0] * 6, time_step=1e-3)
+    filtered = FilteredAdaptiveLaw(k=50.0, K_f=[30.0] * 6)
+    observed = FrictionAdaptation(FrictionAdaptationConfig(
+        law="observed", K_ad=[1.0] * 3), 1e-3)
+
+    def build(**parts):
+        return FusedTaskSpaceController(time_step=1e-3, model=setup.model,
+                                        trajectory=setup.trajectory, **parts)
+
+    with pytest.raises(ValueError, match="source = .*FilteredAdaptiveLaw "
+                                         "BackwardDifferenceSource"):
+        build(law=filtered, source=source)
+    with pytest.raises(ValueError, match="ObservedFriction needs the "
+                                         "ObserverSource"):
+        build(law=ObserverBasedLaw(k_s=[1.0] * 6, k_nd=[1.0] * 6),
+              source=BackwardDifferenceSource(cutoff_hz=100.0, time_step=1e-3),
+              friction=ObservedFriction(observed))
+    with pytest.raises(ValueError, match="law 'filtered'"):
+        FilteredFriction(observed)
+    with pytest.raises(ValueError, match="law = "):
+        build(law=object(), source=source)

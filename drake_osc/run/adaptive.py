@@ -33,13 +33,17 @@ from drake_osc.run.front_end import check_filter_cutoff
 from drake_osc.run.observer_based import (ObserverController,
                                           add_fused_observer_controller,
                                           add_observer_controller)
-from drake_osc.run.wiring import (add_friction_adapter,
-                                    add_task_space_controller,
-                                    attach_observer_friction_adapter,
-                                    check_friction_config)
+from drake_osc.run.wiring import (add_friction_adapter, add_fused_controller,
+                                  add_task_space_controller,
+                                  attach_observer_friction_adapter,
+                                  check_friction_config)
 from drake_osc.systems.filtered_controller import (
     FilteredVelocityAdaptiveController)
-from drake_osc.systems.friction_adapter import FrictionAdaptationConfig
+from drake_osc.systems.friction_adapter import (FrictionAdaptation,
+                                                FrictionAdaptationConfig)
+from drake_osc.systems.fused_controller import (BackwardDifferenceSource,
+                                               FilteredAdaptiveLaw,
+                                               FilteredFriction)
 
 OBSERVER_LAWS = ("observed", "desired")
 
@@ -113,11 +117,15 @@ class FilteredAdaptiveController:
       given in ch. 6: the preset's thesis.presets.FILTERED_K_AD = 100 is an
       assumption. enabled: false is the "without friction compensation" twin
       (f̂_f = 0, Sec. 6.4.1).
+    fused: the fast path (ObserverController.fused): the backward
+      difference, the law (6.9) and the adaptation (6.5) in one system,
+      equal to the composed loop (tests/test_fused.py).
     """
     k: typing.Optional[float] = None
     K_f: typing.Optional[list[float]] = None
     filter_cutoff_hz: typing.Optional[float] = None
     friction: typing.Optional[FrictionAdaptationConfig] = None
+    fused: bool = False
 
     def validate(self):
         """Raises ValueError naming the field (controller.<field>)."""
@@ -130,6 +138,7 @@ class FilteredAdaptiveController:
         values = validation.real_vector("controller.K_f", self.K_f, 6,
                                         above=0.0, units="1/s").tolist()
         check_filter_cutoff(self.filter_cutoff_hz)
+        validation.boolean("controller.fused", self.fused)
         check_friction_config(self.friction, ("filtered",), "FilteredAdaptiveController")
         if [float(v) for v in self.friction.K_f] != [float(v) for v in values]:
             raise ValueError(
@@ -181,7 +190,15 @@ def add_filtered_adaptive_controller(builder, parts,
     Returns the named systems plus "logged_outputs", "velocity_estimate" =
     "backward_difference.qdot_filtered", "friction_parameter_estimate" and
     "friction_torque_estimate", as add_adaptive_observer_controller.
+    With config.fused, wiring.add_fused_controller's systems instead.
     """
+    if config.fused:
+        T = parts.control_period()
+        return add_fused_controller(
+            builder, parts, FilteredAdaptiveLaw(k=config.k, K_f=config.K_f),
+            BackwardDifferenceSource(cutoff_hz=config.filter_cutoff_hz,
+                                     time_step=T),
+            FilteredFriction(FrictionAdaptation(config.friction, T)))
     systems = add_task_space_controller(
         builder, parts, FilteredVelocityAdaptiveController(
             time_step=parts.control_period(), k=config.k, K_f=config.K_f),

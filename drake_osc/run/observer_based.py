@@ -11,16 +11,16 @@ import dataclasses as dc
 import typing
 
 from drake_osc.common import validation
-from drake_osc.run.front_end import (VelocitySourceTuning, add_opspace,
+from drake_osc.run.front_end import (VelocitySourceTuning,
                                      add_velocity_source,
                                      check_velocity_source_fields,
                                      velocity_source_config,
                                      velocity_source_kinds)
-from drake_osc.run.wiring import add_task_space_controller
+from drake_osc.run.wiring import add_fused_controller, add_task_space_controller
 from drake_osc.systems.friction_adapter import FrictionAdaptation
-from drake_osc.systems.fused_observer_controller import (
-    BackwardDifferenceSource, FusedObserverController, ObservedFriction,
-    ObserverSource)
+from drake_osc.systems.fused_controller import (BackwardDifferenceSource,
+                                               ObservedFriction,
+                                               ObserverBasedLaw, ObserverSource)
 from drake_osc.systems.observer_controller import ObserverBasedController
 
 
@@ -50,7 +50,7 @@ class ObserverController:
       wrong initial estimate). Observer only.
     velocity_source_tuning: the tuning rule of the "kalman", "levant" and
       "model_kalman" sources (front_end.VelocitySourceTuning).
-    fused: the fast path (systems.fused_observer_controller): opspace, the
+    fused: the fast path (systems.fused_controller): opspace, the
       reference, the observer and the controller as one system with one
       update per tick, equal to the composed loop (tests/test_fused.py);
       velocity_source "observer" or "backward_difference". False (the
@@ -125,16 +125,11 @@ def add_observer_controller(builder, parts, config: ObserverController):
 
 def add_fused_observer_controller(builder, parts, config: ObserverController,
                                   friction=None):
-    """Adds "controller", a FusedObserverController of parts.model and
-    parts.trajectory with config's gains (and, given `friction`, a
-    FrictionAdaptationConfig of law "observed" or "desired", the ch. 5/7
-    adaptation), between the station's q_measured and actuation; with
-    monitor_backward_difference also "opspace" and "bd_monitor", outside the
-    loop as in the composed one. Returns the systems, "logged_outputs",
-    "velocity_estimate" ("controller.qdot_hat") and, with friction, the
-    "friction_parameter_estimate" and "friction_torque_estimate" logs, as
-    add_observer_controller and add_adaptive_observer_controller."""
-    station = parts.station.diagram
+    """The fast path of add_observer_controller (and, given `friction`, a
+    FrictionAdaptationConfig of law "observed" or "desired", of
+    add_adaptive_observer_controller): wiring.add_fused_controller with
+    config's ObserverBasedLaw, velocity source and, with
+    monitor_backward_difference, the monitor outside the loop."""
     T = parts.control_period()
     if config.velocity_source == "observer":
         source = ObserverSource(
@@ -144,31 +139,11 @@ def add_fused_observer_controller(builder, parts, config: ObserverController,
     else:
         source = BackwardDifferenceSource(cutoff_hz=config.filter_cutoff_hz,
                                           time_step=T)
-    controller = builder.AddNamedSystem("controller", FusedObserverController(
-        time_step=T, model=parts.model, trajectory=parts.trajectory,
-        k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i, source=source,
-        friction=(None if friction is None else
-                  ObservedFriction(FrictionAdaptation(friction, T)))))
-    builder.Connect(station.GetOutputPort("q_measured"),
-                    controller.get_input_port_q_measured())
-    builder.Connect(controller.get_output_port_actuation(),
-                    station.GetInputPort("actuation"))
-    systems = {"controller": controller,
-               "logged_outputs": {"controller": [
-                   "F_command", "tracking_error", "xdot_hat", "qdot_hat",
-                   "x_tilde"]},
-               "velocity_estimate": "controller.qdot_hat"}
-    if friction is not None:
-        systems["logged_outputs"]["controller"] += ["theta_hat", "tau_f_hat",
-                                                    "f_hat"]
-        systems["friction_parameter_estimate"] = "controller.theta_hat"
-        systems["friction_torque_estimate"] = "controller.tau_f_hat"
-    if (config.monitor_backward_difference
-            and config.velocity_source != "backward_difference"):
-        opspace = add_opspace(builder, parts)
-        name, monitor, logs, _ = add_velocity_source(
-            builder, parts, velocity_source_config(config, "backward_difference"),
-            opspace, name="bd_monitor")
-        systems.update({"opspace": opspace, name: monitor})
-        systems["logged_outputs"][name] = logs
-    return systems
+    law = ObserverBasedLaw(k_s=config.k_s, k_nd=config.k_nd, k_i=config.k_i)
+    return add_fused_controller(
+        builder, parts, law, source,
+        None if friction is None else ObservedFriction(
+            FrictionAdaptation(friction, T)),
+        monitor=(velocity_source_config(config, "backward_difference")
+                 if config.monitor_backward_difference
+                 and config.velocity_source != "backward_difference" else None))

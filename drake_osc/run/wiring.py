@@ -12,16 +12,19 @@ import dataclasses
 import numpy as np
 
 from drake_osc.run.front_end import (VELOCITY_SOURCES, TaskSpaceSetup,
-                                       VelocitySourceTuning,
-                                       add_task_space_front_end,
-                                       connect_task_space_controller,
-                                       velocity_source_config)
+                                     VelocitySourceTuning, add_opspace,
+                                     add_task_space_front_end,
+                                     add_velocity_source,
+                                     connect_task_space_controller,
+                                     velocity_source_config)
 from drake_osc.systems.friction_adapter import (FrictionAdaptationConfig,
                                                 FrictionAdapter)
+from drake_osc.systems.fused_controller import FusedTaskSpaceController
 from drake_osc.systems.reference_source import connect_reference
 
 __all__ = ["VELOCITY_SOURCES", "VelocitySourceTuning", "LoopParts",
-           "add_task_space_controller", "check_friction_config",
+           "add_task_space_controller", "add_fused_controller",
+           "check_friction_config",
            "add_friction_adapter", "attach_observer_friction_adapter",
            "with_controller_motion_axes"]
 
@@ -65,6 +68,45 @@ def add_task_space_controller(builder, parts, controller, *, velocity_source,
             "logged_outputs": {**front_end.logged_outputs,
                                "controller": list(logged)},
             "velocity_estimate": front_end.velocity_estimate}
+
+
+def add_fused_controller(builder, parts, law, source, friction=None, *,
+                         monitor=None):
+    """Adds "controller", a FusedTaskSpaceController of parts.model and
+    parts.trajectory with `law`, `source` and `friction`
+    (systems.fused_controller), between the station's q_measured and
+    actuation, and, given `monitor` (a VelocitySourceConfig), "opspace" and
+    that velocity source as "bd_monitor", outside the loop. Returns the
+    systems, "logged_outputs" (every output of the controller but its
+    actuation), "velocity_estimate" ("controller.qdot_hat") and, with
+    friction, the "friction_parameter_estimate" and
+    "friction_torque_estimate" logs: what the composed loop's add function
+    returns."""
+    station = parts.station.diagram
+    controller = builder.AddNamedSystem("controller", FusedTaskSpaceController(
+        time_step=parts.control_period(), model=parts.model,
+        trajectory=parts.trajectory, law=law, source=source,
+        friction=friction))
+    builder.Connect(station.GetOutputPort("q_measured"),
+                    controller.get_input_port_q_measured())
+    builder.Connect(controller.get_output_port_actuation(),
+                    station.GetInputPort("actuation"))
+    outputs = [controller.get_output_port(i).get_name()
+               for i in range(controller.num_output_ports())]
+    systems = {"controller": controller,
+               "logged_outputs": {"controller": [
+                   name for name in outputs if name != "actuation"]},
+               "velocity_estimate": "controller.qdot_hat"}
+    if friction is not None:
+        systems["friction_parameter_estimate"] = "controller.theta_hat"
+        systems["friction_torque_estimate"] = "controller.tau_f_hat"
+    if monitor is not None:
+        opspace = add_opspace(builder, parts)
+        name, system, logs, _ = add_velocity_source(builder, parts, monitor,
+                                                    opspace, name="bd_monitor")
+        systems.update({"opspace": opspace, name: system})
+        systems["logged_outputs"][name] = logs
+    return systems
 
 
 def check_friction_config(config, allowed_laws, tag):

@@ -481,7 +481,7 @@ class FrictionAdaptation:
     """The per-tick arithmetic of a FrictionAdapter of `config` (validated),
     as plain functions of arrays: what the system's outputs and update
     compute, shared by the system and the fast path
-    (systems.fused_observer_controller).
+    (systems.fused_controller).
 
     estimate(theta, qdot, qdot_desired) -> tau_f_hat (5.19)/(6.7)/(7.11);
     observer_step(...) -> theta_hat at t_k + T by (5.53)/(7.43);

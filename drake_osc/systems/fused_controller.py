@@ -1,25 +1,27 @@
-"""The ch. 3–4 observer-controller stack as one LeafSystem: the fast path.
+"""The thesis' free-motion stacks as one LeafSystem each: the fast path.
 
-One periodic update per 1 ms tick computes what the composed loop's
-OperationalSpaceDynamics, TaskReferenceSource, velocity source
-(VelocityObserver or BackwardDifferenceVelocity) and ObserverBasedController
-compute, by the same functions in the same order:
+One periodic update per 1 ms tick computes what a composed loop's
+OperationalSpaceDynamics, TaskReferenceSource, velocity source, controller
+and (ch. 5–7) FrictionAdapter compute, by the same functions in the same
+order:
 
     state      = model.evaluate(q_k)                                  (2.3)
-    x̂̇_k, x̃_k   = the velocity source's estimate at q_k:
-                 observer     x̃ = J(q_k)(q_k − q̂_k) (3.49), x̂̇ = y_k + k x̃ (3.3)
-                 backward difference + Butterworth (3.64): x̂̇ = J q̇_f, x̃ = 0
     x_d, ẋ_d, ẍ_d = trajectory.pose_and_derivatives(t_k)
-    F, Γ, e    = observer_based_control_law(state, x_d, x̂̇_k, x̃_k, 0,
-                                            k_s, k_nd, k_i)   (3.8)/(4.4)
-    source state at t_k + T: observer_step (3.4)/(4.2) with this tick's F,
-                 or backward_difference_step
+    x̂̇_k, x̃_k, q̇̂_k = the velocity source at q_k (ObserverSource: (3.49),
+                 (3.3); BackwardDifferenceSource: (3.64), x̂̇ = J q̇_f, x̃ = 0)
+    τ̂_f, f̂     = the friction estimate of θ̂_k (5.19)–(5.20), (6.7)–(6.8),
+                 (7.11)–(7.12), or zeros (ObservedFriction, FilteredFriction)
+    F, Γ, e    = the law (ObserverBasedLaw (3.8)/(4.4)/(5.21);
+                 FilteredAdaptiveLaw (6.9))
+    at t_k + T: the source's state (the observer with this tick's F and f̂),
+                 θ̂ by (5.53)/(7.43) or (6.5)
 
-and latches Γ and e, so its runs equal the composed loop's
-(tests/test_fused.py). The composed systems stay the API and the default:
-they are what a user rewires, replaces or reads port by port; this system is
-what a scenario selects with `controller.fused: true` when only the speed
-matters (one Python callback per tick instead of the composed loop's dozen).
+and latches Γ and e (and, as the ch. 6 controller does, F and r), so its
+runs equal the composed loop's (tests/test_fused.py). The composed systems
+stay the API and the default: they are what a user rewires, replaces or
+reads port by port; this system is what a scenario selects with
+`controller.fused: true` when only the speed matters (one Python callback
+per tick instead of the composed loop's dozen).
 """
 
 from typing import NamedTuple
@@ -29,6 +31,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
+from drake_osc.systems.filtered_controller import filtered_velocity_adaptive_law
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 operational_friction)
 from drake_osc.systems.observer_controller import observer_based_control_law
@@ -36,6 +39,49 @@ from drake_osc.systems.velocity_estimators import (
     ESTIMATION_ERRORS, INTEGRATORS, backward_difference_step,
     butterworth2_coefficients, observer_estimation_error, observer_step)
 
+
+# ---------------------------------------------------------------------------
+# The laws.
+# ---------------------------------------------------------------------------
+
+class ObserverBasedLaw:
+    """ObserverBasedController's law (3.8)/(4.4)/(5.21); F is this tick's
+    (the observer integrates it), Γ and e latched."""
+
+    latches_force = False
+
+    def __init__(self, *, k_s, k_nd, k_i=None):
+        owner = "ObserverBasedLaw"
+        self.k_s = validation.task_gains(f"{owner}.k_s", k_s)
+        self.k_nd = validation.task_gains(f"{owner}.k_nd", k_nd)
+        self.k_i = validation.task_gains(f"{owner}.k_i",
+                                         np.zeros(6) if k_i is None else k_i)
+
+    def command(self, state, reference, xdot_hat, x_tilde, f_hat):
+        return observer_based_control_law(state, reference, xdot_hat, x_tilde,
+                                          f_hat, self.k_s, self.k_nd, self.k_i)
+
+
+class FilteredAdaptiveLaw:
+    """FilteredVelocityAdaptiveController's law (6.9); F, Γ, e and r
+    latched, as that controller latches them."""
+
+    latches_force = True
+
+    def __init__(self, *, k, K_f):
+        owner = "FilteredAdaptiveLaw"
+        self.k = validation.finite_real(f"{owner}.k", k, above=0.0, units="1/s")
+        self.K_f = validation.real_vector(f"{owner}.K_f", K_f, 6, above=0.0,
+                                          units="1/s")
+
+    def command(self, state, reference, xdot_hat, x_tilde, f_hat):
+        return filtered_velocity_adaptive_law(state, reference, xdot_hat,
+                                              f_hat, self.k, self.K_f)
+
+
+# ---------------------------------------------------------------------------
+# The velocity sources: estimate() -> (x̂̇, x̃, the joint velocity estimate).
+# ---------------------------------------------------------------------------
 
 class ObserverSource:
     """The VelocityObserver's state [q̂; y] and tick (its docstring)."""
@@ -112,42 +158,52 @@ class BackwardDifferenceSource:
         return np.concatenate([q, delay_line])
 
 
-class ObservedFriction:
-    """The FrictionAdapter of ch. 5 and 7 (laws "observed" (5.53) and
-    "desired" (7.43)): its state [θ̂; q_{k−1}; q̇̂_{k−1} (; q̇_d,k−1)] and tick,
-    by the adapter's own FrictionAdaptation. f̂ = J⁻ᵀ W θ̂ (5.20)/(7.12)
-    feeds the observer and the law of the same tick."""
+# ---------------------------------------------------------------------------
+# The friction adaptation, by the FrictionAdapter's own FrictionAdaptation.
+# ---------------------------------------------------------------------------
 
-    def __init__(self, adaptation):
+class _Friction:
+    def __init__(self, adaptation, laws, name):
         if not (isinstance(adaptation, FrictionAdaptation)
-                and adaptation.uses_observer):
-            raise ValueError(f"ObservedFriction: adaptation = {adaptation!r}: "
-                             "allowed a FrictionAdaptation of law 'observed' "
-                             "or 'desired'")
+                and adaptation.law in laws):
+            raise ValueError(f"{name}: adaptation = {adaptation!r}: allowed a "
+                             "FrictionAdaptation of law "
+                             + " or ".join(map(repr, laws)))
         self.adaptation = adaptation
-        self.size = 3 * 6 + 12 + (6 if adaptation.uses_desired else 0)
 
     def desired_joint_velocity(self, state, reference):
         """q̇_d = J⁻¹ẋ_d when the law reads it, else None."""
         return (state.J_inv @ reference.xdot_d if self.adaptation.uses_desired
                 else None)
 
+    def estimate(self, state, values, joint_velocity, qdot_desired):
+        """(τ̂_f, f̂) at this tick, from θ̂ = values[:18]."""
+        tau = self.adaptation.estimate(values[:18], joint_velocity,
+                                       qdot_desired)
+        return tau, operational_friction(state.J_inv, tau)
+
+
+class ObservedFriction(_Friction):
+    """Laws "observed" (5.53) and "desired" (7.43) of ch. 5 and 7: state
+    [θ̂; q_{k−1}; q̇̂_{k−1} (; q̇_d,k−1)]; f̂ = J⁻ᵀ W θ̂ (5.20)/(7.12) feeds
+    the observer and the law of the same tick."""
+
+    def __init__(self, adaptation):
+        super().__init__(adaptation, ("observed", "desired"), "ObservedFriction")
+        self.size = 18 + 12 + (6 if adaptation.uses_desired else 0)
+
     @staticmethod
     def _pack(theta, q, qdot_hat, qdot_desired):
         return np.concatenate([theta, q, qdot_hat] + (
             [] if qdot_desired is None else [qdot_desired]))
 
-    def initial(self, q, qdot_hat, qdot_desired):
+    def initial(self, q, joint_velocity, qdot_desired):
         """θ̂(0) and the t = 0 sample as the previous one."""
-        return self._pack(self.adaptation.theta_initial, q, qdot_hat,
+        return self._pack(self.adaptation.theta_initial, q, joint_velocity,
                           qdot_desired)
 
-    def estimate(self, state, values, qdot_hat, qdot_desired):
-        """(τ̂_f, f̂) at this tick."""
-        tau = self.adaptation.estimate(values[:18], qdot_hat, qdot_desired)
-        return tau, operational_friction(state.J_inv, tau)
-
-    def step(self, state, q, values, qdot_hat, qdot_desired):
+    def step(self, state, q, values, joint_velocity, qdot_desired, reference,
+             e):
         """θ̂ at t_k + T (held when the adaptation is disabled) and this
         tick's sample as the previous one."""
         theta = values[:18]
@@ -155,15 +211,41 @@ class ObservedFriction:
             theta = self.adaptation.observer_step(
                 theta, state, q, values[18:24], values[24:30],
                 values[30:36] if qdot_desired is not None else None)
-        return self._pack(theta, q, qdot_hat, qdot_desired)
+        return self._pack(theta, q, joint_velocity, qdot_desired)
 
+
+class FilteredFriction(_Friction):
+    """Law "filtered" (6.5) of ch. 6: state θ̂; f̂_f = J⁻ᵀ W(q̇_f) θ̂ (6.8)
+    feeds the law."""
+
+    size = 18
+
+    def __init__(self, adaptation):
+        super().__init__(adaptation, ("filtered",), "FilteredFriction")
+
+    def initial(self, q, joint_velocity, qdot_desired):
+        return self.adaptation.theta_initial.copy()
+
+    def step(self, state, q, values, joint_velocity, qdot_desired, reference,
+             e):
+        """θ̂ at t_k + T by (6.5) from this tick's q̇_f, ẋ_d and e."""
+        if not self.adaptation.enabled:
+            return values
+        return self.adaptation.filtered_step(values, state, joint_velocity,
+                                             reference.xdot_d, e, qdot_desired)
+
+
+# ---------------------------------------------------------------------------
+# The system.
+# ---------------------------------------------------------------------------
 
 class Tick(NamedTuple):
-    """What one tick computes: the OperationalSpaceState, q_k, the source's
-    (x̂̇, x̃, q̇̂), q̇_d = J⁻¹ẋ_d (or None), τ̂_f and f̂ (zeros without
-    friction), the law's command (F, Γ, e)."""
+    """What one tick computes: the OperationalSpaceState, q_k, the reference,
+    the source's (x̂̇, x̃, joint velocity), q̇_d = J⁻¹ẋ_d (or None), τ̂_f
+    and f̂ (zeros without friction), the law's command (F, Γ, e, ...)."""
     state: object
     q: np.ndarray
+    reference: object
     estimate: tuple
     qdot_desired: object
     tau_f_hat: np.ndarray
@@ -171,22 +253,25 @@ class Tick(NamedTuple):
     command: object
 
 
-class FusedObserverController(LeafSystem):
-    """A velocity source (the observer (3.3)–(3.4)/(4.1)–(4.2)/(5.1)–(5.2), or
-    the backward difference + Butterworth (3.64)), the observer-based
-    controller (3.8)/(4.4)/(5.21) and, for ch. 5 and 7, the friction
-    adaptation (5.53)/(7.43) with its f̂ in the observer and the law, of one
+class FusedTaskSpaceController(LeafSystem):
+    """A velocity source, a law and optionally the friction adaptation of one
     OperationalSpaceModel and one task trajectory, in one system (module
-    docstring for the tick).
+    docstring for the tick):
+
+      ch. 3/4:  ObserverBasedLaw + ObserverSource or BackwardDifferenceSource
+      ch. 5/7:  ObserverBasedLaw + ObserverSource + ObservedFriction
+      ch. 6:    FilteredAdaptiveLaw + BackwardDifferenceSource
+                + FilteredFriction
 
     .. pydrake_system::
-        name: FusedObserverController
+        name: FusedTaskSpaceController
         input_ports:
         - q_measured
         output_ports:
         - actuation
         - tracking_error
         - F_command
+        - filtered_tracking_error (FilteredAdaptiveLaw)
         - xdot_hat
         - qdot_hat
         - x_tilde
@@ -195,48 +280,58 @@ class FusedObserverController(LeafSystem):
         - f_hat (with friction)
 
     model: the controllers' OperationalSpaceModel; trajectory: any object
-    with pose_and_derivatives(t); k_s, k_nd, k_i: ObserverBasedController's
-    gains; source: an ObserverSource (its k_i is the controller's) or a
-    BackwardDifferenceSource; friction: None, or an ObservedFriction (with
-    an ObserverSource).
+    with pose_and_derivatives(t); law, source, friction: as above (the
+    observer's k_i is the law's).
 
-    Outputs as the composed systems': actuation = Γ and tracking_error = e,
-    latched state (the station applies Γ after its command delay);
-    F_command, xdot_hat, qdot_hat (the joint velocity estimate: J⁻¹x̂̇, or
-    q̇_f), x_tilde, tau_f_hat, f_hat: this tick's, from the state and
-    q_measured (direct feedthrough of q_measured and the time; nothing
-    feeds back into q_measured within a tick); theta_hat: state.
+    Outputs as the composed systems': actuation = Γ and tracking_error = e
+    latched state (the station applies Γ after its command delay), and
+    F_command and filtered_tracking_error too for the ch. 6 law; F_command
+    of the observer-based law, xdot_hat, qdot_hat (the joint velocity
+    estimate: J⁻¹x̂̇, or q̇_f), x_tilde, tau_f_hat, f_hat: this tick's, from
+    the state and q_measured (direct feedthrough of q_measured and the time;
+    nothing feeds back into q_measured within a tick); theta_hat: state.
 
     Timing: an initialization event sets the source's initial state (at
-    rest), θ̂(0) and the previous sample, and latches Γ, e at t = 0; the
-    periodic update every `time_step` (offset 0) latches Γ, e of the tick
-    and advances the source (the observer with this tick's F and f̂) and
-    θ̂ to t_k + T.
+    rest), θ̂(0) and the previous sample, and latches the law at t = 0; the
+    periodic update every `time_step` (offset 0) latches the law of the tick
+    and advances the source (the observer with this tick's F and f̂) and θ̂
+    to t_k + T.
     """
 
-    def __init__(self, *, time_step, model, trajectory, k_s, k_nd, k_i=None,
-                 source, friction=None):
+    def __init__(self, *, time_step, model, trajectory, law, source,
+                 friction=None):
         super().__init__()
-        owner = "FusedObserverController"
+        owner = "FusedTaskSpaceController"
         self._time_step = validation.time_step(f"{owner}.time_step", time_step)
         self._model = model
         if not callable(getattr(trajectory, "pose_and_derivatives", None)):
             raise ValueError(f"{owner}: trajectory = {trajectory!r} has no "
                              "pose_and_derivatives(t)")
-        if not isinstance(source, (ObserverSource, BackwardDifferenceSource)):
-            raise ValueError(f"{owner}: source = {source!r}: allowed an "
-                             "ObserverSource or a BackwardDifferenceSource")
-        if friction is not None and not (isinstance(friction, ObservedFriction)
-                                         and isinstance(source, ObserverSource)):
-            raise ValueError(f"{owner}: friction = {friction!r}: allowed None, "
-                             "or an ObservedFriction with an ObserverSource")
+        allowed = {ObserverBasedLaw: ((ObserverSource, BackwardDifferenceSource),
+                                      (ObservedFriction,)),
+                   FilteredAdaptiveLaw: ((BackwardDifferenceSource,),
+                                         (FilteredFriction,))}
+        if type(law) not in allowed:
+            raise ValueError(f"{owner}: law = {law!r}: allowed an "
+                             "ObserverBasedLaw or a FilteredAdaptiveLaw")
+        sources, frictions = allowed[type(law)]
+        if not isinstance(source, sources):
+            raise ValueError(f"{owner}: source = {source!r}: allowed with "
+                             f"{type(law).__name__} "
+                             + " or ".join(c.__name__ for c in sources))
+        if friction is not None and not (
+                isinstance(friction, frictions)
+                and (not isinstance(friction, ObservedFriction)
+                     or isinstance(source, ObserverSource))):
+            raise ValueError(f"{owner}: friction = {friction!r}: allowed None "
+                             f"or, with {type(law).__name__} and "
+                             f"{type(source).__name__}, "
+                             + " or ".join(c.__name__ for c in frictions)
+                             + " (ObservedFriction needs the ObserverSource)")
         self._trajectory = trajectory
+        self._law_of_tick = law
         self._source = source
         self._friction = friction
-        self._k_s = validation.task_gains(f"{owner}.k_s", k_s)
-        self._k_nd = validation.task_gains(f"{owner}.k_nd", k_nd)
-        self._k_i = validation.task_gains(f"{owner}.k_i",
-                                          np.zeros(6) if k_i is None else k_i)
         self._zero6 = np.zeros(6)
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
@@ -245,6 +340,10 @@ class FusedObserverController(LeafSystem):
                                 else self.DeclareDiscreteState(friction.size))
         self._actuation_index = self.DeclareDiscreteState(6)
         self._error_index = self.DeclareDiscreteState(6)
+        self._F_index = self._r_index = None
+        if law.latches_force:
+            self._F_index = self.DeclareDiscreteState(6)
+            self._r_index = self.DeclareDiscreteState(6)
 
         q_ticket = self.input_port_ticket(self._q_port.get_index())
         self._opspace = self.DeclareCacheEntry(
@@ -267,10 +366,16 @@ class FusedObserverController(LeafSystem):
             "actuation", self._actuation_index)
         self._error_port = self.DeclareStateOutputPort(
             "tracking_error", self._error_index)
-        picks = [("F_command", lambda tick: tick.command.F),
-                 ("xdot_hat", lambda tick: tick.estimate[0]),
-                 ("qdot_hat", lambda tick: tick.estimate[2]),
-                 ("x_tilde", lambda tick: tick.estimate[1])]
+        picks = []
+        if law.latches_force:
+            self.DeclareStateOutputPort("F_command", self._F_index)
+            self.DeclareStateOutputPort("filtered_tracking_error",
+                                        self._r_index)
+        else:
+            picks.append(("F_command", lambda tick: tick.command.F))
+        picks += [("xdot_hat", lambda tick: tick.estimate[0]),
+                  ("qdot_hat", lambda tick: tick.estimate[2]),
+                  ("x_tilde", lambda tick: tick.estimate[1])]
         if friction is not None:
             self.DeclareVectorOutputPort(
                 "theta_hat", 18, lambda context, output: output.SetFromVector(
@@ -314,17 +419,24 @@ class FusedObserverController(LeafSystem):
     def _law(self, state, q, source_values, friction_values, t):
         reference = self._trajectory.pose_and_derivatives(t)
         estimate = self._source.estimate(state, q, source_values)
-        xdot_hat, x_tilde, qdot_hat = estimate
+        xdot_hat, x_tilde, joint_velocity = estimate
         qdot_desired, tau, f_hat = None, self._zero6, self._zero6
         if self._friction is not None:
             qdot_desired = self._friction.desired_joint_velocity(state,
                                                                  reference)
             tau, f_hat = self._friction.estimate(state, friction_values,
-                                                 qdot_hat, qdot_desired)
-        command = observer_based_control_law(
-            state, reference, xdot_hat, x_tilde, f_hat, self._k_s, self._k_nd,
-            self._k_i)
-        return Tick(state, q, estimate, qdot_desired, tau, f_hat, command)
+                                                 joint_velocity, qdot_desired)
+        command = self._law_of_tick.command(state, reference, xdot_hat,
+                                            x_tilde, f_hat)
+        return Tick(state, q, reference, estimate, qdot_desired, tau, f_hat,
+                    command)
+
+    def _latch(self, values, command):
+        values.set_value(self._actuation_index, command.Gamma)
+        values.set_value(self._error_index, command.e)
+        if self._F_index is not None:
+            values.set_value(self._F_index, command.F)
+            values.set_value(self._r_index, command.r)
 
     def _Initialize(self, context, discrete):
         state = self._opspace.Eval(context)
@@ -338,11 +450,9 @@ class FusedObserverController(LeafSystem):
                 q, self._source.estimate(state, q, source_values)[2],
                 self._friction.desired_joint_velocity(state, reference))
             stored.set_value(self._friction_index, friction_values)
-        command = self._law(state, q, source_values, friction_values,
-                            context.get_time()).command
         stored.set_value(self._source_index, source_values)
-        stored.set_value(self._actuation_index, command.Gamma)
-        stored.set_value(self._error_index, command.e)
+        self._latch(stored, self._law(state, q, source_values, friction_values,
+                                      context.get_time()).command)
 
     def _Update(self, context, discrete_state):
         tick = self._tick.Eval(context)
@@ -352,6 +462,6 @@ class FusedObserverController(LeafSystem):
         if self._friction is not None:
             discrete_state.set_value(self._friction_index, self._friction.step(
                 tick.state, tick.q, self._values(context, self._friction_index),
-                tick.estimate[2], tick.qdot_desired))
-        discrete_state.set_value(self._actuation_index, tick.command.Gamma)
-        discrete_state.set_value(self._error_index, tick.command.e)
+                tick.estimate[2], tick.qdot_desired, tick.reference,
+                tick.command.e))
+        self._latch(discrete_state, tick.command)
