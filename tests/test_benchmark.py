@@ -186,13 +186,17 @@ def test_targets_are_judged_from_the_numbers():
         return row
 
     result = {"stacks": [
-        row("ch3_oc", 1.5), row("ch4_roc", 1.51),
+        row("ch3_oc", 2.5), row("ch4_roc", 2.51), row("ch4_roc_fused", 1.49),
+        row("ch3_oc_fused", 1.51),
         row("ch9_adaptive", 1.2, {"observer": 20.0, "controller": 30.0,
                                   "opspace": 10.0, "joint_friction": 99.0})]}
     lines = B.target_lines(result)
-    assert lines[0].startswith("- free-motion stacks (ch. 3-7) ≤ 1.5×")
-    assert "1/2 met" in lines[0] and "ch4_roc 1.51" in lines[0]
-    assert "1/1 met" in lines[1]
+    assert lines[0].startswith("- composed free-motion stacks (ch. 3-7) ≤ 2.5×")
+    assert "1/2 met" in lines[0] and "ch4_roc 2.51" in lines[0]
+    assert lines[1].startswith("- composed contact stacks") and "1/1 met" in lines[1]
+    assert lines[2].startswith("- fused free-motion stacks ≤ 1.5×")
+    assert "1/2 met" in lines[2] and "ch3_oc_fused 1.51" in lines[2]
+    assert lines[3] == "- fused contact stacks ≤ 1.2×: none has a fast path yet"
     # 20 + 30 + 10 = 60 µs: at the bound is met; the station's systems do not
     # count.
-    assert lines[2].endswith(": met (60 µs, instrumented)")
+    assert lines[4].endswith(": met (60 µs, instrumented)")

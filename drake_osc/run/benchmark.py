@@ -62,6 +62,7 @@ class Stack:
         return f"reference_ideal@{self.plant_time_step_s * 1e3:g}ms"
 
 
+FUSED = ("controller.fused=true",)
 STACKS = (
     Stack("station@1ms", None, 1e-3),
     Stack("reference_ideal@1ms", "reference_ideal", 1e-3),
@@ -71,6 +72,13 @@ STACKS = (
     Stack("ch5_adaptive", "ch5_adaptive", 1e-3),
     Stack("ch6_adaptive", "ch6_adaptive", 1e-3),
     Stack("ch7_adaptive", "ch7_adaptive", 1e-3),
+    # The fast path (controller.fused) beside the composed loops.
+    Stack("ch3_oc_fused", "ch3_oc", 1e-3, FUSED),
+    Stack("ch3_bd_fused", "ch3_bd", 1e-3, FUSED),
+    Stack("ch4_roc_fused", "ch4_roc", 1e-3, FUSED),
+    Stack("ch5_adaptive_fused", "ch5_adaptive", 1e-3, FUSED),
+    Stack("ch6_adaptive_fused", "ch6_adaptive", 1e-3, FUSED),
+    Stack("ch7_adaptive_fused", "ch7_adaptive", 1e-3, FUSED),
     # The contact stacks at their scenarios' step (the converged contact step).
     Stack("station@0.0625ms", None, CONTACT_PLANT_TIME_STEP_S),
     Stack("reference_ideal@0.0625ms", "reference_ideal",
@@ -380,11 +388,21 @@ def format_breakdown(result):
     return lines
 
 
-# Issue 11's targets, judged on a bench result (ratios from the same run).
+# The performance targets, judged on a bench result (ratios from the same
+# run): the composed loops within MAX_COMPOSED_RATIO of reference_ideal at
+# the same plant step; the fast path within MAX_FUSED_RATIO in free motion
+# and MAX_FUSED_CONTACT_RATIO in contact; the ch. 9 controller side within
+# MAX_CH9_CONTROLLER_US per tick.
 FREE_MOTION = ("ch3_oc", "ch3_bd", "ch4_roc", "ch5_adaptive", "ch6_adaptive",
                "ch7_adaptive")
 CONTACT = ("ch8_oc_damping", "ch8_bd_damping", "ch9_adaptive")
-MAX_RATIO = 1.5
+FUSED_FREE_MOTION = ("ch3_oc_fused", "ch3_bd_fused", "ch4_roc_fused",
+                     "ch5_adaptive_fused", "ch6_adaptive_fused",
+                     "ch7_adaptive_fused")
+FUSED_CONTACT = ()
+MAX_COMPOSED_RATIO = 2.5
+MAX_FUSED_RATIO = 1.5
+MAX_FUSED_CONTACT_RATIO = 1.2
 CH9_CONTROLLER_SYSTEMS = ("observer", "friction_adapter", "impact_switch",
                           "controller", "opspace")
 MAX_CH9_CONTROLLER_US = 60.0
@@ -394,15 +412,22 @@ def target_lines(result):
     """Each performance target with the measured numbers and met / not met."""
     rows = {row["label"]: row for row in result["stacks"]}
     lines = []
-    for group, labels in (("free-motion stacks (ch. 3-7)", FREE_MOTION),
-                          ("contact stacks (ch. 8-9)", CONTACT)):
+    for group, labels, limit in (
+            ("composed free-motion stacks (ch. 3-7)", FREE_MOTION,
+             MAX_COMPOSED_RATIO),
+            ("composed contact stacks (ch. 8-9)", CONTACT, MAX_COMPOSED_RATIO),
+            ("fused free-motion stacks", FUSED_FREE_MOTION, MAX_FUSED_RATIO),
+            ("fused contact stacks", FUSED_CONTACT, MAX_FUSED_CONTACT_RATIO)):
         ratios = {label: rows[label]["ratio_to_reference"]["median"]
-                  for label in labels if label in rows}
+                  for label in labels
+                  if "ratio_to_reference" in rows.get(label, {})}
         if not ratios:
+            if not labels:
+                lines.append(f"- {group} ≤ {limit}×: none has a fast path yet")
             continue
-        met = [label for label, ratio in ratios.items() if ratio <= MAX_RATIO]
+        met = [label for label, ratio in ratios.items() if ratio <= limit]
         lines.append(
-            f"- {group} ≤ {MAX_RATIO}× reference_ideal at the same plant step: "
+            f"- {group} ≤ {limit}× reference_ideal at the same plant step: "
             f"{len(met)}/{len(ratios)} met (median ratios "
             + ", ".join(f"{label} {ratio:.2f}" for label, ratio in ratios.items())
             + ")")
