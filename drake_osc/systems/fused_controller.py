@@ -349,14 +349,11 @@ class FusedTaskSpaceController(LeafSystem):
         self._opspace = self.DeclareCacheEntry(
             f"{owner} opspace", ValueProducer(
                 allocate=lambda: AbstractValue.Make(None),
-                calc=lambda context, value: value.set_value(
-                    self._model.evaluate(self._q_port.Eval(context)))),
-            {q_ticket})
+                calc=self._CalcOpspace), {q_ticket})
         self._tick = self.DeclareCacheEntry(
             f"{owner} tick", ValueProducer(
                 allocate=lambda: AbstractValue.Make(None),
-                calc=lambda context, value: value.set_value(
-                    self._calc_tick(context))),
+                calc=self._CalcTick),
             {self.time_ticket(), q_ticket, self.xd_ticket()})
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -410,11 +407,15 @@ class FusedTaskSpaceController(LeafSystem):
         return (None if index is None
                 else context.get_discrete_state(index).value())
 
-    def _calc_tick(self, context):
-        return self._law(self._opspace.Eval(context), self._q_port.Eval(context),
+    # Calc*: the names the bench's per-system breakdown times.
+    def _CalcOpspace(self, context, value):
+        value.set_value(self._model.evaluate(self._q_port.Eval(context)))
+
+    def _CalcTick(self, context, value):
+        value.set_value(self._law(self._opspace.Eval(context), self._q_port.Eval(context),
                          self._values(context, self._source_index),
                          self._values(context, self._friction_index),
-                         context.get_time())
+                         context.get_time()))
 
     def _law(self, state, q, source_values, friction_values, t):
         reference = self._trajectory.pose_and_derivatives(t)
