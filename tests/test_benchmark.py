@@ -171,7 +171,7 @@ def test_bench_readme_from_an_existing_result(tmp_path, capsys):
     assert main(["bench", "--from", SAMPLE, "--readme", str(readme)]) == 0
     text = readme.read_text()
     assert "old" not in text and text.endswith(f"{B.README_END}\nafter\n")
-    assert "| ch9_adaptive | 0.25 ms |" in text and "Targets:" in text
+    assert "| ch9_adaptive | 0.0625 ms |" in text and "Targets:" in text
     plain = tmp_path / "plain.md"
     plain.write_text("no markers\n")
     assert main(["bench", "--from", SAMPLE, "--readme", str(plain)]) == 2
