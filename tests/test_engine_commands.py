@@ -85,3 +85,25 @@ def test_runs_on_a_local_cluster_of_one_worker_equal_the_serial_runs(tmp_path):
         runs.run_specs(specs, str(tmp_path / "engine"), quick=True,
                        progress=said.append)
     assert all("reused" in s for s in said)
+
+
+@pytest.mark.parametrize("command", [
+    ["experiment", "gain_vibration", "--quick"],
+    ["reproduce", "--quick", "--only", "gain_vibration"]])
+def test_a_command_runs_on_a_cluster_started_outside_it(tmp_path, command):
+    """--scheduler ADDRESS: the command connects to a Dask cluster it did not
+    start (here a LocalCluster of this test), runs its runs there and leaves
+    the cluster running."""
+    from distributed import Client, LocalCluster
+
+    out = tmp_path / "out"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        result = _cli(*command, "--out", str(out), "--scheduler",
+                      cluster.scheduler_address)
+        assert result.returncode == 0, result.stderr[-2000:]
+        assert "1 worker(s)" in result.stderr and \
+            cluster.scheduler_address in result.stderr
+        with Client(cluster) as client:  # still up, its worker too
+            assert len(client.scheduler_info()["workers"]) == 1
+    assert any(out.rglob("metrics.json"))

@@ -244,6 +244,9 @@ def reproduce(out_dir, *, quick=False, only=None, jobs=1, plots=True,
         order = sorted(tasks, key=lambda task: -previous.get(task[0], 1e9))
         by_name = {}
         with engine:
+            engine.start()
+            print(f"drake-osc: reproduce: {len(order)} experiment(s) on "
+                  f"{engine.description}", file=sys.stderr, flush=True)
             for index, outcome, error in engine.map(
                     _worker, [(task,) for task in order], key_prefix="experiment"):
                 name = order[index][0]
