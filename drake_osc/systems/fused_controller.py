@@ -163,6 +163,9 @@ class BackwardDifferenceSource:
 # ---------------------------------------------------------------------------
 
 class _Friction:
+    """What the two friction stages share: the FrictionAdaptation of one of
+    `laws`, q̇_d = J⁻¹ẋ_d when it reads it, and the estimate (τ̂_f, f̂)."""
+
     def __init__(self, adaptation, laws, name):
         if not (isinstance(adaptation, FrictionAdaptation)
                 and adaptation.law in laws):
