@@ -162,7 +162,7 @@ class BackwardDifferenceSource:
 # The friction adaptation, by the FrictionAdapter's own FrictionAdaptation.
 # ---------------------------------------------------------------------------
 
-class _Friction:
+class FrictionStage:
     """What the two friction stages share: the FrictionAdaptation of one of
     `laws`, q̇_d = J⁻¹ẋ_d when it reads it, and the estimate (τ̂_f, f̂)."""
 
@@ -186,7 +186,7 @@ class _Friction:
         return tau, operational_friction(state.J_inv, tau)
 
 
-class ObservedFriction(_Friction):
+class ObservedFriction(FrictionStage):
     """Laws "observed" (5.53) and "desired" (7.43) of ch. 5 and 7: state
     [θ̂; q_{k−1}; q̇̂_{k−1} (; q̇_d,k−1)]; f̂ = J⁻ᵀ W θ̂ (5.20)/(7.12) feeds
     the observer and the law of the same tick."""
@@ -217,7 +217,7 @@ class ObservedFriction(_Friction):
         return self._pack(theta, q, joint_velocity, qdot_desired)
 
 
-class FilteredFriction(_Friction):
+class FilteredFriction(FrictionStage):
     """Law "filtered" (6.5) of ch. 6: state θ̂; f̂_f = J⁻ᵀ W(q̇_f) θ̂ (6.8)
     feeds the law."""
 
