@@ -199,7 +199,7 @@ def load_typed(data, schema, path="", default=None):
             raise YamlInputError(f"{where}: {_shown(data)}: allowed "
                                  f"{_type_name(schema)}")
         result = default if default is not None else schema()
-        fields = {f.name for f in dataclasses.fields(schema)}
+        fields = [f.name for f in dataclasses.fields(schema)]  # in order
         hints = typing.get_type_hints(schema)
         for key, value in data.items():
             if key == "_tag":
