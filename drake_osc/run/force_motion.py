@@ -10,9 +10,9 @@
 The task frame P (the scenario's `task_frame`, drake_osc.math.trajectories.
 TaskFrame; W by default) turns the whole task: the reference (trajectory
 read in P, tool turned to R_WP R_W0), the desired force f_d_W = R_WP f_d_P
-(desired_force_P: a profile, or one point for a constant), hence the approach along f_d_W; Σ_F, Σ_M are in the
-tool frame T (R_WT = R_WE), which the turned reference aligns with P up to
-the tool's start orientation. With tool_weight_compensation the switch and
+(desired_force_P: a profile, or one point for a constant), hence the
+approach along f_d_W; Σ_F, Σ_M are in the tool frame T (R_WT = R_WE), which
+the turned reference aligns with P up to the tool's start orientation. With tool_weight_compensation the switch and
 the controller read F_S − (W_S(R_WS(q)) − W_S(R_WS(q0))) instead of F_S
 (drake_osc.math.tool_weight).
 """
