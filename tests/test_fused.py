@@ -11,9 +11,10 @@ from drake_osc.run.scenario import ScenarioError, build_closed_loop, load_scenar
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 FrictionAdaptationConfig)
 from drake_osc.systems.fused_controller import (
-    BackwardDifferenceSource, FilteredAdaptiveLaw, FilteredFriction,
-    FusedTaskSpaceController, ObservedFriction, ObserverBasedLaw,
-    ObserverSource)
+    FilteredAdaptiveLaw, FilteredFriction, FusedTaskSpaceController,
+    ObservedFriction, ObserverBasedLaw)
+from drake_osc.systems.velocity_estimators import (BackwardDifferenceSource,
+                                                   ObserverSource)
 
 # scenario -> the composed loop's log of the joint velocity estimate
 STACKS = {"ch3_oc": "observer.qdot_hat", "ch4_roc": "observer.qdot_hat",

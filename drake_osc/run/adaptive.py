@@ -41,9 +41,9 @@ from drake_osc.systems.filtered_controller import (
     FilteredVelocityAdaptiveController)
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 FrictionAdaptationConfig)
-from drake_osc.systems.fused_controller import (BackwardDifferenceSource,
-                                               FilteredAdaptiveLaw,
+from drake_osc.systems.fused_controller import (FilteredAdaptiveLaw,
                                                FilteredFriction)
+from drake_osc.systems.velocity_estimators import BackwardDifferenceSource
 
 OBSERVER_LAWS = ("observed", "desired")
 

@@ -18,9 +18,10 @@ from drake_osc.run.front_end import (VelocitySourceTuning,
                                      velocity_source_kinds)
 from drake_osc.run.wiring import add_fused_controller, add_task_space_controller
 from drake_osc.systems.friction_adapter import FrictionAdaptation
-from drake_osc.systems.fused_controller import (BackwardDifferenceSource,
-                                               ObservedFriction,
-                                               ObserverBasedLaw, ObserverSource)
+from drake_osc.systems.fused_controller import (ObservedFriction,
+                                               ObserverBasedLaw)
+from drake_osc.systems.velocity_estimators import (BackwardDifferenceSource,
+                                                   ObserverSource)
 from drake_osc.systems.observer_controller import ObserverBasedController
 
 

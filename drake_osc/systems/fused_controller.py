@@ -35,9 +35,8 @@ from drake_osc.systems.filtered_controller import filtered_velocity_adaptive_law
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 operational_friction)
 from drake_osc.systems.observer_controller import observer_based_control_law
-from drake_osc.systems.velocity_estimators import (
-    ESTIMATION_ERRORS, INTEGRATORS, backward_difference_step,
-    butterworth2_coefficients, observer_estimation_error, observer_step)
+from drake_osc.systems.velocity_estimators import (BackwardDifferenceSource,
+                                                   ObserverSource)
 
 
 # ---------------------------------------------------------------------------
@@ -77,85 +76,6 @@ class FilteredAdaptiveLaw:
     def command(self, state, reference, xdot_hat, x_tilde, f_hat):
         return filtered_velocity_adaptive_law(state, reference, xdot_hat,
                                               f_hat, self.k, self.K_f)
-
-
-# ---------------------------------------------------------------------------
-# The velocity sources: estimate() -> (x̂̇, x̃, the joint velocity estimate).
-# ---------------------------------------------------------------------------
-
-class ObserverSource:
-    """The VelocityObserver's state [q̂; y] and tick (its docstring)."""
-
-    size = 12
-
-    def __init__(self, *, k, k_i=None, estimation_error="linearized",
-                 integrator="rk4", initial_q_hat_offset=None, time_step):
-        owner = "ObserverSource"
-        self.k = validation.task_gains(f"{owner}.k", k)
-        self.k_i = validation.task_gains(f"{owner}.k_i",
-                                         np.zeros(6) if k_i is None else k_i)
-        self._kind = validation.choice(f"{owner}.estimation_error",
-                                       estimation_error, ESTIMATION_ERRORS)
-        self._integrator = validation.choice(f"{owner}.integrator", integrator,
-                                             INTEGRATORS)
-        self._offset = validation.real_vector(
-            f"{owner}.initial_q_hat_offset",
-            np.zeros(6) if initial_q_hat_offset is None else initial_q_hat_offset,
-            6, units="rad")
-        self._time_step = validation.time_step(f"{owner}.time_step", time_step)
-        self._zero6 = np.zeros(6)
-
-    def initial(self, state, q):
-        """[q̂(0); y(0)]: q̂ = q + offset, y = −k x̃ (x̂̇(0) = 0)."""
-        q_hat = q + self._offset
-        return np.concatenate(
-            [q_hat, -self.k * observer_estimation_error(state, q_hat,
-                                                        self._kind)])
-
-    def estimate(self, state, q, values):
-        """(x̂̇, x̃, q̇̂) at this tick."""
-        x_tilde = observer_estimation_error(state, values[:6], self._kind)
-        xdot_hat = values[6:] + self.k * x_tilde
-        return xdot_hat, x_tilde, state.J_inv @ xdot_hat
-
-    def step(self, state, q, values, estimate, F, f_hat):
-        """[q̂; y] at t_k + T: observer_step with this tick's F and f̂."""
-        q_hat, y = observer_step(
-            state, values[:6], values[6:], F, f_hat, self.k, self.k_i,
-            self._time_step, integrator=self._integrator, kind=self._kind,
-            x_tilde=estimate[1])
-        return np.concatenate([q_hat, y])
-
-
-class BackwardDifferenceSource:
-    """The BackwardDifferenceVelocity's state [q_{k−1}; s1; s2] and tick."""
-
-    size = 18
-
-    def __init__(self, *, cutoff_hz, time_step):
-        self._time_step = validation.time_step(
-            "BackwardDifferenceSource.time_step", time_step)
-        try:
-            self._b, self._a = butterworth2_coefficients(cutoff_hz,
-                                                         self._time_step)
-        except ValueError as e:
-            raise ValueError(f"BackwardDifferenceSource: {e}") from e
-        self._zero6 = np.zeros(6)
-
-    def initial(self, state, q):
-        """At rest at q(0): q_{−1} = q(0), s1 = s2 = 0."""
-        return np.concatenate([q, np.zeros(12)])
-
-    def estimate(self, state, q, values):
-        """(x̂̇ = J q̇_f, x̃ = 0, q̇_f) at this tick."""
-        _, qdot_f, _ = backward_difference_step(
-            q, values[:6], values[6:], self._b, self._a, self._time_step)
-        return state.J @ qdot_f, self._zero6, qdot_f
-
-    def step(self, state, q, values, estimate, F, f_hat):
-        _, _, delay_line = backward_difference_step(
-            q, values[:6], values[6:], self._b, self._a, self._time_step)
-        return np.concatenate([q, delay_line])
 
 
 # ---------------------------------------------------------------------------

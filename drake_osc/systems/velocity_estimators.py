@@ -10,7 +10,8 @@ are those of Xia (2007); SI units (m, rad, s, N, N m).
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
 from drake_osc.math.opspace import estimation_error, estimation_error_linearized
@@ -93,6 +94,53 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
             y + T / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))
 
 
+class ObserverSource:
+    """The observer's parameters, state [q̂; y] and tick, as plain arrays:
+    what VelocityObserver (its docstring) and the fast path
+    (systems.fused_controller) share. estimate() -> (x̂̇, x̃, q̇̂).
+    owner: the name that opens each error message."""
+
+    size = 12
+
+    def __init__(self, *, k, k_i=None, estimation_error="linearized",
+                 integrator="rk4", initial_q_hat_offset=None, time_step,
+                 owner="ObserverSource"):
+        self.time_step = validation.time_step(f"{owner}.time_step", time_step)
+        self.k = validation.task_gains(f"{owner}.k", k)
+        self.k_i = validation.task_gains(f"{owner}.k_i",
+                                         np.zeros(6) if k_i is None else k_i)
+        self.estimation_error = validation.choice(
+            f"{owner}.estimation_error", estimation_error, ESTIMATION_ERRORS)
+        self.integrator = validation.choice(f"{owner}.integrator", integrator,
+                                            INTEGRATORS)
+        self.initial_q_hat_offset = validation.real_vector(
+            f"{owner}.initial_q_hat_offset",
+            np.zeros(6) if initial_q_hat_offset is None else initial_q_hat_offset,
+            6, units="rad")
+        self._zero6 = np.zeros(6)
+
+    def initial(self, state, q):
+        """[q̂(0); y(0)]: q̂ = q + offset, y = −k x̃ (x̂̇(0) = 0)."""
+        q_hat = q + self.initial_q_hat_offset
+        return np.concatenate(
+            [q_hat, -self.k * observer_estimation_error(state, q_hat,
+                                                        self.estimation_error)])
+
+    def estimate(self, state, q, values):
+        """(x̂̇, x̃, q̇̂) at this tick."""
+        x_tilde = observer_estimation_error(state, values[:6], self.estimation_error)
+        xdot_hat = values[6:] + self.k * x_tilde
+        return xdot_hat, x_tilde, state.J_inv @ xdot_hat
+
+    def step(self, state, q, values, estimate, F, f_hat):
+        """[q̂; y] at t_k + T: observer_step with this tick's F and f̂."""
+        q_hat, y = observer_step(
+            state, values[:6], values[6:], F, f_hat, self.k, self.k_i,
+            self.time_step, integrator=self.integrator, kind=self.estimation_error,
+            x_tilde=estimate[1])
+        return np.concatenate([q_hat, y])
+
+
 class VelocityObserver(LeafSystem):
     """The model-based operational-space velocity observer.
 
@@ -159,19 +207,12 @@ class VelocityObserver(LeafSystem):
     def __init__(self, *, time_step, k, k_i=None, estimation_error="linearized",
                  integrator="rk4", initial_q_hat_offset=None):
         super().__init__()
-        owner = "VelocityObserver"
-        self._time_step = validation.time_step(f"{owner}.time_step", time_step)
-        self._k = validation.task_gains(f"{owner}.k", k)
-        self._k_i = validation.task_gains(f"{owner}.k_i",
-                                          np.zeros(6) if k_i is None else k_i)
-        self._kind = validation.choice(f"{owner}.estimation_error",
-                                       estimation_error, ESTIMATION_ERRORS)
-        self._integrator = validation.choice(f"{owner}.integrator", integrator,
-                                             INTEGRATORS)
-        self._offset = validation.real_vector(
-            f"{owner}.initial_q_hat_offset",
-            np.zeros(6) if initial_q_hat_offset is None else initial_q_hat_offset,
-            6, units="rad")
+        self._source = source = ObserverSource(
+            k=k, k_i=k_i, estimation_error=estimation_error,
+            integrator=integrator, initial_q_hat_offset=initial_q_hat_offset,
+            time_step=time_step, owner="VelocityObserver")
+        self._time_step, self._k, self._kind = (source.time_step, source.k,
+                                                source.estimation_error)
         self._zero6 = np.zeros(6)
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
@@ -258,12 +299,10 @@ class VelocityObserver(LeafSystem):
         output.SetFromVector(state.J_inv @ self._xdot_hat_port.Eval(context))
 
     def _Initialize(self, context, state):
-        opspace, q = self._measurement(context)
-        q_hat = q + self._offset
-        x_tilde = observer_estimation_error(opspace, q_hat, self._kind)
+        values = self._source.initial(*self._measurement(context))
         discrete = state.get_mutable_discrete_state()
-        discrete.set_value(self._q_hat_index, q_hat)
-        discrete.set_value(self._y_index, -self._k * x_tilde)
+        discrete.set_value(self._q_hat_index, values[:6])
+        discrete.set_value(self._y_index, values[6:])
 
     def _Update(self, context, discrete_state):
         opspace, _ = self._measurement(context)
@@ -273,8 +312,9 @@ class VelocityObserver(LeafSystem):
         q_hat, y = observer_step(
             opspace, context.get_discrete_state(self._q_hat_index).value(),
             context.get_discrete_state(self._y_index).value(), F, f_hat,
-            self._k, self._k_i, self._time_step, integrator=self._integrator,
-            kind=self._kind, x_tilde=self._x_tilde_port.Eval(context))
+            self._k, self._source.k_i, self._time_step,
+            integrator=self._source.integrator, kind=self._kind,
+            x_tilde=self._x_tilde_port.Eval(context))
         discrete_state.set_value(self._q_hat_index, q_hat)
         discrete_state.set_value(self._y_index, y)
 
@@ -329,6 +369,41 @@ def backward_difference_step(q, q_previous, delay_line, b, a, time_step):
                                  b[2] * u - a[2] * y])
 
 
+class BackwardDifferenceSource:
+    """The backward difference's parameters, state [q_{k−1}; s1; s2] and
+    tick, as plain arrays: what BackwardDifferenceVelocity (its docstring)
+    and the fast path share. estimate() -> (x̂̇ = J q̇_f, x̃ = 0, q̇_f).
+    owner: the name that opens each error message."""
+
+    size = 18
+
+    def __init__(self, *, cutoff_hz, time_step,
+                 owner="BackwardDifferenceSource"):
+        self.time_step = validation.time_step(f"{owner}.time_step", time_step)
+        try:
+            self.b, self.a = butterworth2_coefficients(cutoff_hz,
+                                                       self.time_step)
+        except ValueError as e:
+            raise ValueError(f"{owner}: {e}") from e
+        self.cutoff_hz = float(cutoff_hz)
+        self._zero6 = np.zeros(6)
+
+    def initial(self, state, q):
+        """At rest at q(0): q_{−1} = q(0), s1 = s2 = 0."""
+        return np.concatenate([q, np.zeros(12)])
+
+    def estimate(self, state, q, values):
+        """(x̂̇ = J q̇_f, x̃ = 0, q̇_f) at this tick."""
+        _, qdot_f, _ = backward_difference_step(
+            q, values[:6], values[6:], self.b, self.a, self.time_step)
+        return state.J @ qdot_f, self._zero6, qdot_f
+
+    def step(self, state, q, values, estimate, F, f_hat):
+        _, _, delay_line = backward_difference_step(
+            q, values[:6], values[6:], self.b, self.a, self.time_step)
+        return np.concatenate([q, delay_line])
+
+
 class BackwardDifferenceVelocity(LeafSystem):
     """Joint velocity by backward difference (3.64) and a Butterworth low-pass.
 
@@ -372,14 +447,11 @@ class BackwardDifferenceVelocity(LeafSystem):
 
     def __init__(self, *, time_step, cutoff_hz):
         super().__init__()
-        owner = "BackwardDifferenceVelocity"
-        self._time_step = validation.time_step(f"{owner}.time_step", time_step)
-        try:
-            self._b, self._a = butterworth2_coefficients(cutoff_hz,
-                                                         self._time_step)
-        except ValueError as e:
-            raise ValueError(f"{owner}: {e}") from e
-        self._cutoff_hz = float(cutoff_hz)
+        source = BackwardDifferenceSource(cutoff_hz=cutoff_hz,
+                                          time_step=time_step,
+                                          owner="BackwardDifferenceVelocity")
+        self._time_step, self._b, self._a = source.time_step, source.b, source.a
+        self._cutoff_hz = source.cutoff_hz
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
         self._opspace_port = self.DeclareAbstractInputPort(
@@ -391,6 +463,11 @@ class BackwardDifferenceVelocity(LeafSystem):
             period_sec=self._time_step, offset_sec=0.0, update=self._Update)
 
         q_ticket = self.input_port_ticket(self._q_port.get_index())
+        # backward_difference_step of this tick, once for outputs and update.
+        self._step = self.DeclareCacheEntry(
+            "backward difference step", ValueProducer(
+                allocate=lambda: AbstractValue.Make(None), calc=self._CalcStep),
+            {self.xd_ticket(), q_ticket})
         self._qdot_filtered_port = self.DeclareVectorOutputPort(
             "qdot_filtered", 6, self._CalcFiltered,
             prerequisites_of_calc={self.xd_ticket(), q_ticket})
@@ -441,18 +518,18 @@ class BackwardDifferenceVelocity(LeafSystem):
         """Discrete-state group [s1 (6); s2 (6)] of the filter's delay line."""
         return self._filter_index
 
-    def _step(self, context):
-        return backward_difference_step(
+    def _CalcStep(self, context, value):
+        value.set_value(backward_difference_step(
             self._q_port.Eval(context),
             context.get_discrete_state(self._q_previous_index).value(),
             context.get_discrete_state(self._filter_index).value(), self._b,
-            self._a, self._time_step)
+            self._a, self._time_step))
 
     def _CalcBackwardDifference(self, context, output):
-        output.SetFromVector(self._step(context)[0])
+        output.SetFromVector(self._step.Eval(context)[0])
 
     def _CalcFiltered(self, context, output):
-        output.SetFromVector(self._step(context)[1])
+        output.SetFromVector(self._step.Eval(context)[1])
 
     def _CalcXdotHat(self, context, output):
         state, _ = _measurement(self._q_port, self._opspace_port, context,
@@ -468,10 +545,6 @@ class BackwardDifferenceVelocity(LeafSystem):
         discrete.set_value(self._filter_index, np.zeros(12))
 
     def _Update(self, context, discrete_state):
-        q = self._q_port.Eval(context)
-        _, _, delay_line = backward_difference_step(
-            q, context.get_discrete_state(self._q_previous_index).value(),
-            context.get_discrete_state(self._filter_index).value(), self._b,
-            self._a, self._time_step)
-        discrete_state.set_value(self._filter_index, delay_line)
-        discrete_state.set_value(self._q_previous_index, q)
+        discrete_state.set_value(self._filter_index, self._step.Eval(context)[2])
+        discrete_state.set_value(self._q_previous_index,
+                                 self._q_port.Eval(context))
