@@ -5,6 +5,7 @@ The subpackages and the command line:
 
 drake_osc.common       input checks, strict YAML, atomic files, provenance, package data
 drake_osc.math         pure math, no systems: opspace quantities, friction, signals
+drake_osc.kernels      the per-tick arithmetic as numpy functions compiled by numba
 drake_osc.station      the simulated robot (PUMA 560), its sensors, the control plant
 drake_osc.systems      the controller side's LeafSystems: estimators and controllers
 drake_osc.run          closed loops: the front end, registries, scenarios, runner, sweeps

@@ -30,6 +30,8 @@ import math
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
+from drake_osc.kernels import opspace as kernels
+
 NUM_OPERATIONAL_COORDINATES = 6
 
 
@@ -41,14 +43,6 @@ def _condition_number(J):
     singular_values = np.linalg.svd(J, compute_uv=False)
     return (singular_values[0] / singular_values[-1]
             if singular_values[-1] > 0.0 else np.inf)
-
-
-def _frobenius_condition_bound(J, J_inv):
-    """κ_F = ‖J‖_F ‖J⁻¹‖_F, an upper bound of the 2-norm condition number:
-    κ₂ ≤ κ_F ≤ n κ₂ for n × n (‖·‖₂ ≤ ‖·‖_F ≤ √n ‖·‖₂). Two dot products
-    instead of an SVD."""
-    a, b = J.ravel(), J_inv.ravel()
-    return math.sqrt((a @ a) * (b @ b))
 
 
 # [ω; v] (Drake's spatial rows) to [v; ω] (translation first).
@@ -93,19 +87,17 @@ def orientation_error(R_WE, R_WEd):
     the desired orientation. e_ori(R, R_d) = -e_ori(R_d, R) exactly.
     Accepts numpy 3x3 arrays or pydrake RotationMatrix.
     """
-    R = _as_rotation(R_WE, "R_WE")
-    R_d = _as_rotation(R_WEd, "R_WEd")
     # Σᵢ rᵢ × dᵢ = vee(R_d Rᵀ − R R_dᵀ), since a × b = vee(b aᵀ − a bᵀ).
-    M = R_d @ R.T
-    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0],
-                           M[1, 0] - M[0, 1]])
+    return kernels.orientation_error(_as_rotation(R_WE, "R_WE"),
+                                     _as_rotation(R_WEd, "R_WEd"))
 
 
 def pose_error(p_WE, R_WE, p_WEd, R_WEd):
     """e = x_d - x = [p_WEd - p_WE; e_ori(R_WE, R_WEd)] (3.1), (3.55), (3.58)."""
-    p = _as_vector(p_WE, 3, "p_WE")
-    p_d = _as_vector(p_WEd, 3, "p_WEd")
-    return np.concatenate([p_d - p, orientation_error(R_WE, R_WEd)])
+    return kernels.pose_error(_as_vector(p_WE, 3, "p_WE"),
+                              _as_rotation(R_WE, "R_WE"),
+                              _as_vector(p_WEd, 3, "p_WEd"),
+                              _as_rotation(R_WEd, "R_WEd"))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -145,7 +137,7 @@ class OperationalSpaceState:
     def Lambda_inv(self):
         """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), without inverting Λ; computed once per state."""
         if "Lambda_inv" not in self._cache:
-            value = self.J @ np.linalg.solve(self.A, self.J.T)
+            value = kernels.inverse_task_inertia(self.J, self.A)
             value.setflags(write=False)
             self._cache["Lambda_inv"] = value
         return self._cache["Lambda_inv"]
@@ -181,7 +173,7 @@ class OperationalSpaceState:
         """
         C_qdot, Jdot_qdot = self.model._velocity_products(
             self, self.J_inv @ _as_vector(xdot, 6, "xdot"))
-        return self.J_inv.T @ (C_qdot - self.A @ (self.J_inv @ Jdot_qdot))
+        return kernels.task_bias(self.J_inv, self.A, C_qdot, Jdot_qdot)
 
     def psi_times(self, a, b):
         """Psi(x, a) b := [bias(a + b) - bias(a - b)] / 4, symmetric in a, b (A.3).
@@ -298,12 +290,16 @@ class OperationalSpaceModel:
         self._next_token += 1
         self._positions_token = token
         X_WE = self.frame_E.CalcPoseInWorld(context)
-        J = self._jacobian(context)
+        J_spatial = plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+            self._frame_W, self._frame_W)
+        A = plant.CalcMassMatrix(context)
+        g = -plant.CalcGravityGeneralizedForces(context)
         try:
-            J_inv = np.linalg.inv(J)
-            bound = _frobenius_condition_bound(J, J_inv)
+            J, J_inv, Lambda, p, bound = kernels.operational_space_terms(
+                J_spatial, A, g)
         except np.linalg.LinAlgError:
-            J_inv, bound = None, np.inf
+            J, J_inv, bound = J_spatial[_LINEAR_FIRST], None, np.inf
         # The SVD only where the cheap bound κ_F ≥ κ₂ does not settle it.
         condition_number = (bound if bound <= self.max_condition_number
                             else _condition_number(J))
@@ -318,11 +314,6 @@ class OperationalSpaceModel:
                 "max_condition_number.")
         if J_inv is None:  # inv failed, yet the SVD passed: let inv say why
             J_inv = np.linalg.inv(J)
-        A = plant.CalcMassMatrix(context)
-        g = -plant.CalcGravityGeneralizedForces(context)
-        Lambda = J_inv.T @ A @ J_inv
-        Lambda = 0.5 * (Lambda + Lambda.T)
-        p = J_inv.T @ g
         arrays = dict(q=q, p_WE=X_WE.translation().copy(),
                       R_WE=X_WE.rotation().matrix().copy(), J=J, J_inv=J_inv, A=A,
                       g=g, Lambda=Lambda, p=p)

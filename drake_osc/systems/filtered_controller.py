@@ -19,8 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from drake_osc.common import validation
-from drake_osc.math.opspace import pose_error
-from drake_osc.systems.friction_adapter import filtered_tracking_error
+from drake_osc.kernels import laws
 from drake_osc.systems.task_space_controller import TaskSpaceController
 
 OWNER = "FilteredVelocityAdaptiveController"
@@ -56,14 +55,15 @@ def filtered_velocity_adaptive_law(state, reference, xdot_filtered, f_hat, k, K_
     p_WEd, R_WEd, xd_dot, xd_ddot = reference
     xdot_filtered = np.asarray(xdot_filtered, dtype=float)
     K_f = np.asarray(K_f, dtype=float)
-    e = pose_error(state.p_WE, state.R_WE, p_WEd, R_WEd)
-    xd_dot = np.asarray(xd_dot, dtype=float)
-    e_dot = xd_dot - xdot_filtered
-    r = filtered_tracking_error(xd_dot, xdot_filtered, e, K_f)
-    F = (state.Lambda @ (np.asarray(xd_ddot, dtype=float) + K_f * e_dot + k * r)
-         + state.psi_times(xdot_filtered, xdot_filtered + r) + state.p
-         + np.asarray(f_hat, dtype=float))
-    return FilteredAdaptiveCommand(F, state.J.T @ F, e, r)
+    e, e_dot, r, psi_velocity = laws.filtered_law_errors(
+        state.p_WE, state.R_WE, np.asarray(p_WEd, dtype=float),
+        np.asarray(R_WEd, dtype=float), np.asarray(xd_dot, dtype=float),
+        xdot_filtered, K_f)
+    F, Gamma = laws.filtered_law_force(
+        state.Lambda, state.p, state.J, np.asarray(xd_ddot, dtype=float),
+        e_dot, r, state.psi_times(xdot_filtered, psi_velocity),
+        np.asarray(f_hat, dtype=float), float(k), K_f)
+    return FilteredAdaptiveCommand(F, Gamma, e, r)
 
 
 class FilteredVelocityAdaptiveController(TaskSpaceController):

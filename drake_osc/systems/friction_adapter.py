@@ -92,6 +92,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_osc.common import validation
+from drake_osc.kernels import friction as kernels
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
 from drake_osc.math.task_specification import motion_selection
@@ -122,17 +123,17 @@ def standstill_sign(qdot, standstill=0.0, ramp=0.0):
     (standstill, standstill + ramp] instead of a step at one velocity (a
     smooth friction compensation in the sense of the thesis' reference
     [34])."""
-    qdot = np.asarray(qdot, dtype=float)
-    s = np.sign(qdot)
-    if ramp > 0.0:
-        return s * np.clip((np.abs(qdot) - standstill) / ramp, 0.0, 1.0)
-    return s * (np.abs(qdot) > standstill) if standstill > 0.0 else s
+    return kernels.standstill_sign(_array(qdot), float(standstill), float(ramp))
 
 
-def _columns(qdot_viscous, qdot_sign, decay, standstill=0.0, ramp=0.0):
-    """The diagonals of the three blocks of W_j (5.13)/(7.10), each (n,)."""
-    s = standstill_sign(qdot_sign, standstill, ramp)
-    return qdot_viscous, s, s * np.exp(-decay * qdot_sign * qdot_sign)
+def _array(value):
+    """`value` as a float array (no copy when it is one)."""
+    return np.asarray(value, dtype=float)
+
+
+def _decay(decay):
+    """τ_dec as the kernels take it: a float, or one per joint."""
+    return float(decay) if np.ndim(decay) == 0 else _array(decay)
 
 
 def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
@@ -144,18 +145,10 @@ def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
     (friction.friction_regressor). sign_standstill, sign_ramp: the sign's
     band and ramp (standstill_sign).
     """
-    c1, c2, c3 = _columns(np.asarray(qdot_viscous, dtype=float),
-                          np.asarray(qdot_sign, dtype=float),
-                          np.asarray(decay, dtype=float), sign_standstill,
-                          sign_ramp)
+    c1, c2, c3 = kernels.regressor_columns(
+        _array(qdot_viscous), _array(qdot_sign), _decay(decay),
+        float(sign_standstill), float(sign_ramp))
     return np.hstack([np.diag(c1), np.diag(c2), np.diag(c3)])
-
-
-def _regressor_transpose_times(qdot_viscous, qdot_sign, decay, v,
-                               standstill=0.0, ramp=0.0):
-    """W_j^T v without forming W_j (its blocks are diagonal)."""
-    c1, c2, c3 = _columns(qdot_viscous, qdot_sign, decay, standstill, ramp)
-    return np.concatenate([c1 * v, c2 * v, c3 * v])
 
 
 def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
@@ -169,27 +162,16 @@ def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
     sign_standstill, sign_ramp: those columns' band and ramp
     (standstill_sign). theta_hat: 3n; qdot: n.
     """
-    qdot = np.asarray(qdot, dtype=float)
-    theta = np.asarray(theta_hat, dtype=float).reshape(3, -1)
-    c1, c2, c3 = _columns(qdot if qdot_viscous is None
-                          else np.asarray(qdot_viscous, dtype=float),
-                          qdot if qdot_sign is None
-                          else np.asarray(qdot_sign, dtype=float),
-                          np.asarray(decay, dtype=float), sign_standstill,
-                          sign_ramp)
-    return c1 * theta[0] + c2 * theta[1] + c3 * theta[2]
+    qdot = _array(qdot)
+    return kernels.friction_torque(
+        _array(theta_hat), qdot if qdot_viscous is None else _array(qdot_viscous),
+        qdot if qdot_sign is None else _array(qdot_sign), _decay(decay),
+        float(sign_standstill), float(sign_ramp))
 
 
 def operational_friction(J_inv, tau_f_hat):
     """f_hat = J^-T tau_f_hat (5.20), (6.8), (7.12) [N, N m]."""
     return np.asarray(J_inv).T @ np.asarray(tau_f_hat, dtype=float)
-
-
-def filtered_tracking_error(xdot_desired, xdot_filtered, tracking_error, K_f):
-    """r = e_dot + K_f e, e_dot = xd_d - xhd (6.3)-(6.4); K_f: 6-vector (diagonal)."""
-    return (np.asarray(xdot_desired, dtype=float)
-            - np.asarray(xdot_filtered, dtype=float)
-            + np.asarray(K_f, dtype=float) * np.asarray(tracking_error, dtype=float))
 
 
 def adaptation_gain_vector(K_ad, n=NUM_JOINTS):
@@ -204,24 +186,6 @@ def adaptation_gain_vector(K_ad, n=NUM_JOINTS):
         return gains.copy()
     raise ValueError(f"K_ad has {gains.size} values; allowed: 1 (all), 3 (per "
                      f"block [viscous, Coulomb, static]) or {3 * n}")
-
-
-def standstill_mask(speed, freeze_speed):
-    """True for the joints that adapt: |v_j| >= freeze_speed (Remark 13).
-
-    freeze_speed = 0 disables the freeze (every joint adapts)."""
-    return np.abs(np.asarray(speed, dtype=float)) >= freeze_speed
-
-
-def _finish(theta_hat, increment, speed, freeze_speed, nonnegative):
-    theta_hat = np.asarray(theta_hat, dtype=float)
-    if freeze_speed > 0.0:
-        increment = (increment.reshape(3, -1)
-                     * standstill_mask(speed, freeze_speed)).reshape(-1)
-    theta_next = theta_hat + increment
-    if nonnegative:
-        np.maximum(theta_next, 0.0, out=theta_next)
-    return theta_next
 
 
 def motion_subspace_projector(J, J_inv, R_WT, motion_axes_T):
@@ -294,17 +258,21 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
     error_projection: D_q -> P D_q, qdot_sign_previous, sign_standstill,
     sign_ramp) as observed_adaptation_step.
     """
-    qdot_prev = np.asarray(qdot_hat_previous, dtype=float)
-    qdot_d_prev = np.asarray(qdot_desired_previous, dtype=float)
-    D_q = (np.asarray(q, dtype=float) - np.asarray(q_previous, dtype=float)
-           - qdot_prev * time_step)
-    if error_projection is not None:
-        D_q = np.asarray(error_projection) @ D_q
-    qdot_sign = (qdot_prev if qdot_sign_previous is None
-                 else np.asarray(qdot_sign_previous, dtype=float))
-    increment = -K_ad * _regressor_transpose_times(
-        qdot_d_prev, qdot_sign, decay, D_q, sign_standstill, sign_ramp)
-    return _finish(theta_hat, increment, qdot_d_prev, freeze_speed, nonnegative)
+    qdot_prev = _array(qdot_hat_previous)
+    projection = (np.eye(qdot_prev.size) if error_projection is None
+                  else _array(error_projection))
+    return kernels.desired_adaptation(
+        _array(theta_hat), _array(q), _array(q_previous), qdot_prev,
+        _array(qdot_desired_previous),
+        qdot_prev if qdot_sign_previous is None else _array(qdot_sign_previous),
+        projection, _gains(K_ad), _decay(decay), float(time_step),
+        float(freeze_speed), bool(nonnegative), float(sign_standstill),
+        float(sign_ramp))
+
+
+def _gains(K_ad):
+    """K_ad as the kernels take it: a float, or its diagonal."""
+    return float(K_ad) if np.ndim(K_ad) == 0 else _array(K_ad)
 
 
 def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
@@ -326,14 +294,13 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
     (sign_velocity "desired": qd_d). Other arguments as
     observed_adaptation_step. Sign: (6.15) with theta_tilde = theta - theta_hat.
     """
-    qdot_f = np.asarray(qdot_filtered, dtype=float)
-    r = filtered_tracking_error(xdot_desired, xdot_filtered, tracking_error, K_f)
-    increment = (time_step * K_ad) * _regressor_transpose_times(
-        qdot_f, qdot_f if qdot_sign is None else np.asarray(qdot_sign,
-                                                            dtype=float),
-        decay, np.asarray(J_inv) @ r, sign_standstill, sign_ramp)
-    increment[2 * qdot_f.size:] = 0.0  # Remark 11: no stiction column.
-    return _finish(theta_hat, increment, qdot_f, freeze_speed, nonnegative)
+    qdot_f = _array(qdot_filtered)
+    return kernels.filtered_adaptation(
+        _array(theta_hat), qdot_f, qdot_f if qdot_sign is None else _array(qdot_sign),
+        _array(xdot_filtered), _array(xdot_desired), _array(tracking_error),
+        _array(J_inv), _gains(K_ad), _array(K_f), _decay(decay), float(time_step),
+        float(freeze_speed), bool(nonnegative), float(sign_standstill),
+        float(sign_ramp))
 
 
 # ---------------------------------------------------------------------------

@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from drake_osc.common import validation
-from drake_osc.math.opspace import pose_error
+from drake_osc.kernels import laws
 from drake_osc.systems.task_space_controller import TaskSpaceController
 
 
@@ -38,15 +38,16 @@ def observer_based_control_law(state, reference, xdot_hat, x_tilde, f_hat, k_s,
     Ψ(x, x̂̇)(ẋ_d + k_s e) is state.psi_times, the symmetric form of (A.3).
     """
     p_WEd, R_WEd, xd_dot, xd_ddot = reference
-    e = pose_error(state.p_WE, state.R_WE, p_WEd, R_WEd)
     xd_dot = np.asarray(xd_dot, dtype=float)
-    xd_ddot = np.asarray(xd_ddot, dtype=float)
-    v_ref = xd_dot + k_s * e
-    eta_p = v_ref - xdot_hat
-    w_e = (state.Lambda @ (xd_ddot + k_s * (xd_dot - xdot_hat))
-           + state.psi_times(xdot_hat, v_ref) + state.p + f_hat)
-    F = (k_s + k_nd) * eta_p + w_e - k_i * x_tilde
-    return ObserverBasedCommand(F, state.J.T @ F, e)
+    e, v_ref = laws.observer_law_errors(state.p_WE, state.R_WE,
+                                        np.asarray(p_WEd, dtype=float),
+                                        np.asarray(R_WEd, dtype=float),
+                                        xd_dot, k_s)
+    F, Gamma = laws.observer_law_force(
+        state.Lambda, state.p, state.J, e, v_ref, xd_dot,
+        np.asarray(xd_ddot, dtype=float), xdot_hat, x_tilde, f_hat,
+        state.psi_times(xdot_hat, v_ref), k_s, k_nd, k_i)
+    return ObserverBasedCommand(F, Gamma, e)
 
 
 class ObserverBasedController(TaskSpaceController):

@@ -14,6 +14,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
+from drake_osc.kernels import observer as kernels
+from drake_osc.kernels.backward_difference import backward_difference_step
 from drake_osc.math.opspace import estimation_error, estimation_error_linearized
 from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
@@ -72,26 +74,23 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
         x_tilde = observer_estimation_error(state, q_hat, kind)
     # What (3.4) holds over the tick, F − p + k_i x̃ − f̂, and the part of
     # x̂̇ = y + k x̃ that does not move, are formed once; the stages differ in y.
-    held_force = F - state.p + k_i * x_tilde - f_hat
-    k_x_tilde = k * x_tilde
+    held_force, k_x_tilde = kernels.held_terms(F, state.p, k_i, x_tilde, f_hat, k)
     T = time_step
 
     def y_dot(y_):
-        return Lambda_inv @ (held_force - state.bias(y_ + k_x_tilde))
+        return kernels.rate(Lambda_inv, held_force, state.bias(y_ + k_x_tilde))
 
     dy1 = y_dot(y)
     if integrator == "euler":
-        return q_hat + T * (state.J_inv @ (y + k_x_tilde)), y + T * dy1
+        return kernels.euler_update(q_hat, y, dy1, k_x_tilde, state.J_inv, T)
     y2 = y + 0.5 * T * dy1
     dy2 = y_dot(y2)
     y3 = y + 0.5 * T * dy2
     dy3 = y_dot(y3)
     y4 = y + T * dy3
     dy4 = y_dot(y4)
-    # q̂̇ = J⁻¹(y + k x̃) is affine in y: one J⁻¹ product for the four stages.
-    xdot_hat_mean = (y + 2.0 * y2 + 2.0 * y3 + y4) / 6.0 + k_x_tilde
-    return (q_hat + T * (state.J_inv @ xdot_hat_mean),
-            y + T / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))
+    return kernels.rk4_update(q_hat, y, y2, y3, y4, dy1, dy2, dy3, dy4,
+                              k_x_tilde, state.J_inv, T)
 
 
 class ObserverSource:
@@ -128,6 +127,9 @@ class ObserverSource:
 
     def estimate(self, state, q, values):
         """(x̂̇, x̃, q̇̂) at this tick."""
+        if self.estimation_error == "linearized":
+            return kernels.linearized_estimate(state.J, state.J_inv, q,
+                                               values[:6], values[6:], self.k)
         x_tilde = observer_estimation_error(state, values[:6], self.estimation_error)
         xdot_hat = values[6:] + self.k * x_tilde
         return xdot_hat, x_tilde, state.J_inv @ xdot_hat
@@ -211,8 +213,7 @@ class VelocityObserver(LeafSystem):
             k=k, k_i=k_i, estimation_error=estimation_error,
             integrator=integrator, initial_q_hat_offset=initial_q_hat_offset,
             time_step=time_step, owner="VelocityObserver")
-        self._time_step, self._k, self._kind = (source.time_step, source.k,
-                                                source.estimation_error)
+        self._time_step = source.time_step
         self._zero6 = np.zeros(6)
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
@@ -231,15 +232,19 @@ class VelocityObserver(LeafSystem):
             self.xd_ticket(),
             self.input_port_ticket(self._q_port.get_index()),
             self.input_port_ticket(self._opspace_port.get_index())}
+        # ObserverSource.estimate of this tick, (x̂̇, x̃, q̇̂), once for the
+        # three outputs and the update.
+        self._estimate = self.DeclareCacheEntry(
+            "observer estimate", ValueProducer(
+                allocate=lambda: AbstractValue.Make(None),
+                calc=self._CalcEstimate), measurement_and_state)
+        after_estimate = {self._estimate.ticket()}
         self._xdot_hat_port = self.DeclareVectorOutputPort(
-            "xdot_hat", 6, self._CalcXdotHat,
-            prerequisites_of_calc=measurement_and_state)
+            "xdot_hat", 6, self._CalcXdotHat, prerequisites_of_calc=after_estimate)
         self._qdot_hat_port = self.DeclareVectorOutputPort(
-            "qdot_hat", 6, self._CalcQdotHat,
-            prerequisites_of_calc=measurement_and_state)
+            "qdot_hat", 6, self._CalcQdotHat, prerequisites_of_calc=after_estimate)
         self._x_tilde_port = self.DeclareVectorOutputPort(
-            "x_tilde", 6, self._CalcXTilde,
-            prerequisites_of_calc=measurement_and_state)
+            "x_tilde", 6, self._CalcXTilde, prerequisites_of_calc=after_estimate)
         self._q_hat_port = self.DeclareStateOutputPort("q_hat", self._q_hat_index)
 
     # Accessors.
@@ -283,20 +288,26 @@ class VelocityObserver(LeafSystem):
         return _measurement(self._q_port, self._opspace_port, context,
                             "VelocityObserver")
 
-    # The outputs read the measurement from `opspace` (its q is q_measured's
+    # The estimate reads the measurement from `opspace` (its q is q_measured's
     # sample: checked by every update, _measurement).
-    def _CalcXTilde(self, context, output):
+    def _CalcEstimate(self, context, value):
         state = eval_opspace(self._opspace_port, context, "VelocityObserver")
-        q_hat = context.get_discrete_state(self._q_hat_index).value()
-        output.SetFromVector(observer_estimation_error(state, q_hat, self._kind))
+        value.set_value(self._source.estimate(
+            state, state.q, self._source_values(context)))
+
+    def _source_values(self, context):
+        return np.concatenate([
+            context.get_discrete_state(self._q_hat_index).value(),
+            context.get_discrete_state(self._y_index).value()])
 
     def _CalcXdotHat(self, context, output):
-        y = context.get_discrete_state(self._y_index).value()
-        output.SetFromVector(y + self._k * self._x_tilde_port.Eval(context))
+        output.SetFromVector(self._estimate.Eval(context)[0])
+
+    def _CalcXTilde(self, context, output):
+        output.SetFromVector(self._estimate.Eval(context)[1])
 
     def _CalcQdotHat(self, context, output):
-        state = eval_opspace(self._opspace_port, context, "VelocityObserver")
-        output.SetFromVector(state.J_inv @ self._xdot_hat_port.Eval(context))
+        output.SetFromVector(self._estimate.Eval(context)[2])
 
     def _Initialize(self, context, state):
         values = self._source.initial(*self._measurement(context))
@@ -305,18 +316,14 @@ class VelocityObserver(LeafSystem):
         discrete.set_value(self._y_index, values[6:])
 
     def _Update(self, context, discrete_state):
-        opspace, _ = self._measurement(context)
-        F = self._F_port.Eval(context)
+        opspace, q = self._measurement(context)
         f_hat = (self._f_hat_port.Eval(context)
                  if self._f_hat_port.HasValue(context) else self._zero6)
-        q_hat, y = observer_step(
-            opspace, context.get_discrete_state(self._q_hat_index).value(),
-            context.get_discrete_state(self._y_index).value(), F, f_hat,
-            self._k, self._source.k_i, self._time_step,
-            integrator=self._source.integrator, kind=self._kind,
-            x_tilde=self._x_tilde_port.Eval(context))
-        discrete_state.set_value(self._q_hat_index, q_hat)
-        discrete_state.set_value(self._y_index, y)
+        values = self._source.step(opspace, q, self._source_values(context),
+                                   self._estimate.Eval(context),
+                                   self._F_port.Eval(context), f_hat)
+        discrete_state.set_value(self._q_hat_index, values[:6])
+        discrete_state.set_value(self._y_index, values[6:])
 
 
 # ---------------------------------------------------------------------------
@@ -352,21 +359,6 @@ def butterworth2_coefficients(cutoff_hz, sample_period):
     b = np.array([b0, 2.0 * b0, b0])
     a = np.array([1.0, 2.0 * (K * K - 1.0) / D, (1.0 - root2 * K + K * K) / D])
     return b, a
-
-
-def backward_difference_step(q, q_previous, delay_line, b, a, time_step):
-    """(q̇_bd, q̇_f, the delay line at t_k + T) of one tick of (3.64) and the
-    Butterworth H(z) = (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²) per
-    joint, in transposed direct form II:
-
-        u = q̇_bd = (q_k − q_{k−1}) / T,   q̇_f = b0 u + s1,
-        s1⁺ = b1 u − a1 q̇_f + s2,   s2⁺ = b2 u − a2 q̇_f
-
-    delay_line: [s1 (6); s2 (6)]."""
-    u = (q - q_previous) / time_step
-    y = b[0] * u + delay_line[:6]
-    return u, y, np.concatenate([b[1] * u - a[1] * y + delay_line[6:],
-                                 b[2] * u - a[2] * y])
 
 
 class BackwardDifferenceSource:

@@ -1,0 +1,168 @@
+"""The kernel layer (drake_osc.kernels): every compiled kernel equals its
+numpy form (`py_func`) to 1e-12, on the PUMA's operational-space terms at
+the start pose; and a read-only install compiles into the user's cache."""
+
+import contextlib
+import importlib
+import os
+import pkgutil
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import drake_osc
+import drake_osc.kernels
+from tests.conftest import Q0
+
+RNG = np.random.default_rng(7)
+
+
+def _vector(scale=1.0, n=6):
+    return scale * RNG.standard_normal(n)
+
+
+def _rotation(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+        [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _cases(state):
+    """{kernel name: [argument tuples]}: each kernel at the start pose's J,
+    A, g, Λ, p, with velocities and errors of the circle task's size."""
+    J, J_inv, A, Lambda, p = state.J, state.J_inv, state.A, state.Lambda, state.p
+    J_spatial = np.concatenate([J[3:], J[:3]])
+    gains = np.array([30.0, 30.0, 30.0, 20.0, 20.0, 20.0])
+    R, R_d = state.R_WE, state.R_WE @ _rotation(0.01)
+    p_WE, p_d = state.p_WE, state.p_WE + _vector(1e-3, 3)
+    v = [_vector(0.1) for _ in range(10)]
+    theta = np.abs(_vector(1.0, 18))
+    qdot = np.array([0.3, -0.01, 0.0, 0.02, -0.5, 1e-4])
+    b, a = (np.array([0.0675, 0.1349, 0.0675]),
+            np.array([1.0, -1.1430, 0.4128]))
+    sign_options = [(0.0, 0.0), (0.02, 0.0), (0.02, 0.05)]
+    return {
+        "operational_space_terms": [(J_spatial, A, state.g)],
+        "inverse_task_inertia": [(J, A)],
+        "task_bias": [(J_inv, A, v[0], v[1])],
+        "orientation_error": [(R, R_d)],
+        "pose_error": [(p_WE, R, p_d, R_d)],
+        "linearized_estimate": [(J, J_inv, Q0, Q0 + _vector(1e-4), v[0], gains)],
+        "held_terms": [(v[0], p, gains, v[1], v[2], gains)],
+        "rate": [(state.Lambda_inv(), v[0], v[1])],
+        "euler_update": [(Q0, v[0], v[1], v[2], J_inv, 1e-3)],
+        "rk4_update": [(Q0, *v[:8], v[8], J_inv, 1e-3)],
+        "observer_law_errors": [(p_WE, R, p_d, R_d, v[0], gains)],
+        "observer_law_force": [(Lambda, p, J, *v[:8], gains, gains, gains)],
+        "filtered_law_errors": [(p_WE, R, p_d, R_d, v[0], v[1], gains)],
+        "filtered_law_force": [(Lambda, p, J, *v[:5], 40.0, gains)],
+        "standstill_sign": [(qdot, *options) for options in sign_options],
+        "regressor_columns": [(v[0], qdot, 20.0, *options)
+                              for options in sign_options],
+        "regressor_transpose_times": [(v[0], qdot, 20.0, v[1], 0.0, 0.0)],
+        "friction_torque": [(theta, v[0], qdot, 20.0, *options)
+                            for options in sign_options],
+        "finish_step": [(theta, _vector(0.5, 18), qdot, freeze, nonnegative)
+                        for freeze in (0.0, 1e-3) for nonnegative in (False, True)],
+        "desired_adaptation": [
+            (theta, Q0 + _vector(1e-3), Q0, qdot, v[0], qdot, projection,
+             np.full(18, 50.0), 20.0, 1e-3, 1e-3, True, 0.0, 0.0)
+            for projection in (np.eye(6), J_inv @ np.diag([1, 1, 0, 1, 1, 1.0]) @ J)],
+        "filtered_adaptation": [(theta, qdot, qdot, J @ qdot, v[0], v[1], J_inv,
+                                 np.full(18, 50.0), gains, 20.0, 1e-3, 1e-3,
+                                 True, 0.0, 0.0)],
+        "backward_difference_step": [(Q0 + _vector(1e-3), Q0, _vector(0.1, 12),
+                                      b, a, 1e-3)],
+    }
+
+
+def _kernels():
+    """{name: dispatcher} of every kernel in drake_osc.kernels."""
+    found = {}
+    for module_info in pkgutil.iter_modules(drake_osc.kernels.__path__):
+        module = importlib.import_module(f"drake_osc.kernels.{module_info.name}")
+        for name, value in vars(module).items():
+            if (hasattr(value, "py_func") and getattr(value, "__module__", None)
+                    == module.__name__):
+                found[name] = value
+    return found
+
+
+def _flatten(result):
+    parts = result if isinstance(result, tuple) else (result,)
+    return np.concatenate([np.ravel(np.asarray(part, dtype=float))
+                           for part in parts])
+
+
+def test_each_compiled_kernel_equals_its_numpy_form(model):
+    """Every kernel of the package, each case: |compiled − numpy| ≤ 1e-12
+    of the result's size (a kernel without a case fails here)."""
+    kernels = _kernels()
+    all_cases = _cases(model.evaluate(Q0))
+    assert set(kernels) == set(all_cases)
+    for name, cases in all_cases.items():
+        for args in cases:
+            compiled = _flatten(kernels[name](*args))
+            reference = _flatten(kernels[name].py_func(*args))
+            scale = max(1.0, float(np.max(np.abs(reference))))
+            np.testing.assert_allclose(compiled, reference, rtol=0.0,
+                                       atol=1e-12 * scale, err_msg=name)
+
+
+def test_a_singular_jacobian_raises_numpys_linalg_error():
+    from drake_osc.kernels.opspace import operational_space_terms
+    with pytest.raises(np.linalg.LinAlgError):
+        operational_space_terms(np.zeros((6, 6)), np.eye(6), np.zeros(6))
+
+
+@contextlib.contextmanager
+def _read_only(directory):
+    """`directory` made read-only for this process's user: by its mode, or,
+    for root (who writes anywhere), by a read-only bind mount onto itself."""
+    if os.geteuid() != 0:
+        paths = [directory, *directory.rglob("*")]
+        for path in paths:
+            path.chmod(0o555 if path.is_dir() else 0o444)
+        try:
+            yield
+        finally:
+            for path in paths:
+                path.chmod(0o755 if path.is_dir() else 0o644)
+        return
+    mounted = subprocess.run(["mount", "--bind", "-o", "ro", str(directory),
+                              str(directory)], capture_output=True, text=True)
+    if mounted.returncode != 0:
+        pytest.skip("root without the right to bind-mount cannot make a "
+                    f"read-only directory: {mounted.stderr.strip()}")
+    try:
+        yield
+    finally:
+        subprocess.run(["umount", str(directory)], check=True)
+
+
+def test_a_read_only_install_compiles_into_the_users_cache(tmp_path):
+    """The package copied into a directory nobody may write (a wheel in a
+    read-only site-packages): the kernels still run, and numba writes their
+    machine code under the user's cache directory, not beside the source."""
+    site = tmp_path / "site"
+    shutil.copytree(Path(drake_osc.__file__).parent, site / "drake_osc",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    cache = tmp_path / "cache"
+    script = ("import numpy as np\n"
+              "from drake_osc.kernels.opspace import task_bias\n"
+              "print(task_bias(np.eye(6), np.eye(6), np.ones(6), np.ones(6)))\n")
+    env = dict(os.environ, PYTHONPATH=str(site), XDG_CACHE_HOME=str(cache))
+    env.pop("NUMBA_CACHE_DIR", None)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    with _read_only(site):
+        result = subprocess.run([sys.executable, "-c", script], env=env,
+                                cwd=tmp_path, capture_output=True, text=True,
+                                timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "[0. 0. 0. 0. 0. 0.]" in result.stdout
+    assert not list(site.rglob("*.nbi")), "a cache was written beside the source"
+    assert list((cache / "numba").rglob("*task_bias*.nbi"))
