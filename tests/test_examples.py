@@ -138,7 +138,7 @@ def test_tilted_wipe_options_reach_the_truth_arm_and_the_observer():
         "joint_friction")._params
     assert not np.any(np.concatenate([friction.viscous, friction.coulomb,
                                       friction.static]))
-    k = diagram.GetSubsystemByName("observer")._k
+    k = diagram.GetSubsystemByName("observer").k()
     np.testing.assert_array_equal(k[3:], [64.0] * 3)
     np.testing.assert_array_equal(k[:3], example.thesis.CH8_OC_K[:3])
     default, _, _ = example.build()

@@ -275,6 +275,14 @@ class VelocityObserver(LeafSystem):
     def get_output_port_q_hat(self):
         return self._q_hat_port
 
+    def k(self):
+        """The observer gain k (6-vector, diagonal) [1/s]."""
+        return self._source.k.copy()
+
+    def k_i(self):
+        """The robust term's gain k_i (6-vector, diagonal); zeros in ch. 3."""
+        return self._source.k_i.copy()
+
     def q_hat_state_index(self):
         """Discrete-state group index of q̂ (rad)."""
         return self._q_hat_index
