@@ -77,6 +77,19 @@ def _cases(state):
                                  True, 0.0, 0.0)],
         "backward_difference_step": [(Q0 + _vector(1e-3), Q0, _vector(0.1, 12),
                                       b, a, 1e-3)],
+        "circle_reference": [(t, p_WE, 0.05, 2 * np.pi * 0.2, 1.0, z)
+                             for t in (-1.0, 0.0, 0.7) for z in (0.0, 1.0)],
+        "linear_first": [(v[0],)],
+        "observer_tick_begin": [(J_spatial, A, state.g, p_WE, R, Q0,
+                                 Q0 + _vector(1e-4), v[0], gains, p_d, R_d, v[1],
+                                 gains)],
+        "observer_tick_end": [(J, J_inv, A, Lambda, p, *v[:10], v[0], v[1], v[2],
+                               psi_is_bias, gains, gains, gains, gains, gains,
+                               Q0, v[2], 1e-3, euler)
+                              for psi_is_bias in (False, True)
+                              for euler in (False, True)],
+        "observer_stage": [(state.Lambda_inv(), v[0], J_inv, A, v[1], v[2])],
+        "stage_velocity": [(v[0], 5e-4, v[1], v[2], J_inv)],
     }
 
 

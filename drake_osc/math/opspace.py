@@ -278,23 +278,45 @@ class OperationalSpaceModel:
         self.plant.SetPositions(self._kinematics_context, q)
         return _condition_number(self._jacobian(self._kinematics_context))
 
+    def plant_terms(self, q):
+        """(p_WE, R_WE, J_spatial, A, g) at q: the plant's quantities behind
+        evaluate(q), unchecked, with the dynamics context's positions set to
+        q (so velocity_terms works at q). J_spatial is Drake's
+        [J_ω; J_v] (kernels.opspace.operational_space_terms reorders it); g =
+        −(Drake's gravity generalized forces), the thesis' sign. For compiled
+        ticks (systems.fused_controller); evaluate(q) is the checked form."""
+        plant, context = self.plant, self._context
+        plant.SetPositions(context, q)
+        self._positions_token = -1  # no evaluated state's positions now
+        X_WE = self.frame_E.CalcPoseInWorld(context)
+        J_spatial = plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+            self._frame_W, self._frame_W)
+        return (X_WE.translation().copy(), X_WE.rotation().matrix().copy(),
+                J_spatial, plant.CalcMassMatrix(context),
+                -plant.CalcGravityGeneralizedForces(context))
+
+    def velocity_terms(self, qdot):
+        """(C(q, q̇)q̇ [N m], Drake's spatial bias acceleration of E in W,
+        [ω̇; v̇] rows) at the positions of the last plant_terms or velocity
+        product, q̇ in rad/s; unchecked (plant_terms)."""
+        plant, context = self.plant, self._context
+        plant.SetVelocities(context, qdot)
+        return (plant.CalcBiasTerm(context),
+                plant.CalcBiasSpatialAcceleration(
+                    context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
+                    self._frame_W, self._frame_W).get_coeffs())
+
     def evaluate(self, q):
         """x(q), J, J^-1, A, g, Lambda = J^-T A J^-1, p = J^-T g (2.3), at q [rad].
 
         Raises SingularConfigurationError if cond(J) > max_condition_number.
         """
         q = _as_vector(q, 6, "q").copy()
-        plant, context = self.plant, self._context
-        plant.SetPositions(context, q)
+        p_WE, R_WE, J_spatial, A, g = self.plant_terms(q)
         token = self._next_token
         self._next_token += 1
         self._positions_token = token
-        X_WE = self.frame_E.CalcPoseInWorld(context)
-        J_spatial = plant.CalcJacobianSpatialVelocity(
-            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
-            self._frame_W, self._frame_W)
-        A = plant.CalcMassMatrix(context)
-        g = -plant.CalcGravityGeneralizedForces(context)
         try:
             J, J_inv, Lambda, p, bound = kernels.operational_space_terms(
                 J_spatial, A, g)
@@ -314,9 +336,8 @@ class OperationalSpaceModel:
                 "max_condition_number.")
         if J_inv is None:  # inv failed, yet the SVD passed: let inv say why
             J_inv = np.linalg.inv(J)
-        arrays = dict(q=q, p_WE=X_WE.translation().copy(),
-                      R_WE=X_WE.rotation().matrix().copy(), J=J, J_inv=J_inv, A=A,
-                      g=g, Lambda=Lambda, p=p)
+        arrays = dict(q=q, p_WE=p_WE, R_WE=R_WE, J=J, J_inv=J_inv, A=A, g=g,
+                      Lambda=Lambda, p=p)
         for array in arrays.values():
             array.setflags(write=False)
         return OperationalSpaceState(model=self, _token=token, **arrays)
@@ -330,12 +351,8 @@ class OperationalSpaceModel:
                                  "OperationalSpaceModel")
             plant.SetPositions(context, state.q)
             self._positions_token = state._token
-        plant.SetVelocities(context, qdot)
-        C_qdot = plant.CalcBiasTerm(context)
-        bias_E = plant.CalcBiasSpatialAcceleration(
-            context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
-            self._frame_W, self._frame_W)
-        return C_qdot, bias_E.get_coeffs()[_LINEAR_FIRST]
+        C_qdot, bias_spatial = self.velocity_terms(qdot)
+        return C_qdot, bias_spatial[_LINEAR_FIRST]
 
 
 def estimation_error(state, q_hat):

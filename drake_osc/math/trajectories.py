@@ -95,6 +95,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_osc.common.typed_yaml import register_tagged
 from drake_osc.common.validation import choice, finite_real, real_vector
+from drake_osc.kernels import trajectories as kernels
 from drake_osc.math.vectors import cross3
 
 CIRCLE_AXES = ("xyz", "xy")
@@ -176,6 +177,8 @@ class CircleTrajectory:
         self.config, self.p_W0, self.R_W0 = _validated_start(config, p_W0, R_W0)
         self._omega = 2.0 * math.pi * config.frequency_hz
         self._z_on = 1.0 if config.axes == "xyz" else 0.0
+        self._amplitude = float(config.amplitude_m)
+        self._ramp_rate = float(config.ramp_rate)
 
     def evaluate(self, t):
         """(p_d [m], v_d [m/s], a_d [m/s^2]) at time t [s], by the product rule.
@@ -184,31 +187,18 @@ class CircleTrajectory:
         a_d = A (s'' rho + 2 s' rho' + s rho''), with rho' = 3 r t^2 exp(-r t^3),
         rho'' = (6 r t - 9 r^2 t^4) exp(-r t^3).
         """
-        t = float(t)
-        if t <= 0.0:
-            return self.p_W0.copy(), np.zeros(3), np.zeros(3)
-        A, w, r = self.config.amplitude_m, self._omega, self.config.ramp_rate
-        decay = math.exp(-r * t**3)
-        rho = 1.0 - decay
-        rho_dot = 3.0 * r * t**2 * decay
-        rho_ddot = (6.0 * r * t - 9.0 * r**2 * t**4) * decay
-        sin_wt, cos_wt = math.sin(w * t), math.cos(w * t)
-        z = self._z_on
-        s = np.array([sin_wt, cos_wt, z * cos_wt])
-        s_dot = w * np.array([cos_wt, -sin_wt, -z * sin_wt])
-        s_ddot = -w**2 * s
-        p_d = self.p_W0 + A * rho * s
-        v_d = A * (s_dot * rho + s * rho_dot)
-        a_d = A * (s_ddot * rho + 2.0 * s_dot * rho_dot + s * rho_ddot)
-        return p_d, v_d, a_d
+        p_d, xdot_d, xddot_d = self._reference(t)
+        return p_d, xdot_d[:3].copy(), xddot_d[:3].copy()
+
+    def _reference(self, t):
+        return kernels.circle_reference(float(t), self.p_W0, self._amplitude,
+                                        self._omega, self._ramp_rate,
+                                        self._z_on)
 
     def pose_and_derivatives(self, t):
         """OperationalReference(p_d, R_W0, [v_d; 0], [a_d; 0]) at time t [s]."""
-        p_d, v_d, a_d = self.evaluate(t)
-        zero = np.zeros(3)
-        return OperationalReference(p_d, self.R_W0.copy(),
-                                    np.concatenate([v_d, zero]),
-                                    np.concatenate([a_d, zero]))
+        p_d, xdot_d, xddot_d = self._reference(t)
+        return OperationalReference(p_d, self.R_W0.copy(), xdot_d, xddot_d)
 
 
 # --------------------------------------------------------------------------

@@ -468,8 +468,9 @@ class FrictionAdaptation:
                     else np.asarray(config.K_f, dtype=float))
         self.decay = float(config.decay)
         self.freeze = float(config.freeze_speed_rad_s)
-        self.nonnegative = config.nonnegative
+        self.nonnegative = bool(config.nonnegative)
         self.enabled = config.enabled
+        self._identity = np.eye(NUM_JOINTS)
         self.theta_initial = np.asarray(config.theta_hat_initial, dtype=float)
         self.motion_axes_T = (np.asarray(config.motion_axes_T, dtype=float)
                               if config.error_subspace == "motion" else None)
@@ -482,45 +483,39 @@ class FrictionAdaptation:
         self.uses_observer = self.law in ("observed", "desired")
 
     def estimate(self, theta, qdot, qdot_desired):
-        """tau_f_hat = W_j theta_hat at this tick's velocity."""
-        return friction_estimate(
-            theta, qdot, self.decay,
-            qdot_viscous=qdot_desired if self.law == "desired" else None,
-            qdot_sign=qdot_desired if self.sign_desired else None,
-            sign_standstill=self.sign_standstill, sign_ramp=self.sign_ramp)
-
-    def _options(self):
-        return dict(K_ad=self.K_ad, decay=self.decay,
-                    time_step=self.time_step, freeze_speed=self.freeze,
-                    nonnegative=self.nonnegative,
-                    sign_standstill=self.sign_standstill,
-                    sign_ramp=self.sign_ramp)
+        """tau_f_hat = W_j theta_hat at this tick's velocity (friction_estimate,
+        by its kernel)."""
+        return kernels.friction_torque(
+            theta, qdot_desired if self.law == "desired" else qdot,
+            qdot_desired if self.sign_desired else qdot, self.decay,
+            self.sign_standstill, self.sign_ramp)
 
     def observer_step(self, theta, state, q, q_previous, qdot_hat_previous,
                       qdot_desired_previous):
         """theta_hat at t_k + T, laws observed (5.53) and desired (7.43), from
         the samples at t_k and t_{k−1} (state: the OperationalSpaceState at q,
-        for the motion subspace's projector)."""
-        options = self._options()
-        if self.sign_desired:
-            options["qdot_sign_previous"] = qdot_desired_previous
-        if self.motion_axes_T is not None:
-            options["error_projection"] = motion_subspace_projector(
-                state.J, state.J_inv, state.R_WE, self.motion_axes_T)
-        if self.law == "observed":
-            return observed_adaptation_step(theta, q, q_previous,
-                                            qdot_hat_previous, **options)
-        return desired_adaptation_step(theta, q, q_previous, qdot_hat_previous,
-                                       qdot_desired_previous, **options)
+        for the motion subspace's projector): desired_adaptation_step, by its
+        kernel (observed_adaptation_step is it with q̇̂ in the viscous column)."""
+        projection = (self._identity if self.motion_axes_T is None else
+                      motion_subspace_projector(state.J, state.J_inv, state.R_WE,
+                                                self.motion_axes_T))
+        return kernels.desired_adaptation(
+            theta, q, q_previous, qdot_hat_previous,
+            qdot_hat_previous if self.law == "observed" else qdot_desired_previous,
+            qdot_desired_previous if self.sign_desired else qdot_hat_previous,
+            projection, self.K_ad, self.decay, self.time_step, self.freeze,
+            self.nonnegative, self.sign_standstill, self.sign_ramp)
 
     def filtered_step(self, theta, state, qdot_filtered, xdot_d, e,
                       qdot_desired):
-        """theta_hat at t_k + T by (6.5), from the samples at t_k."""
-        return filtered_adaptation_step(
-            theta, qdot_filtered, state.J @ qdot_filtered, xdot_d, e,
-            state.J_inv, K_f=self.K_f,
-            qdot_sign=qdot_desired if self.sign_desired else None,
-            **self._options())
+        """theta_hat at t_k + T by (6.5), from the samples at t_k
+        (filtered_adaptation_step, by its kernel)."""
+        return kernels.filtered_adaptation(
+            theta, qdot_filtered,
+            qdot_desired if self.sign_desired else qdot_filtered,
+            state.J @ qdot_filtered, xdot_d, e, state.J_inv, self.K_ad,
+            self.K_f, self.decay, self.time_step, self.freeze, self.nonnegative,
+            self.sign_standstill, self.sign_ramp)
 
 
 class FrictionAdapter(LeafSystem):

@@ -31,10 +31,13 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
+from drake_osc.kernels import fused as kernels
+from drake_osc.kernels import observer as observer_kernels
 from drake_osc.systems.filtered_controller import filtered_velocity_adaptive_law
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 operational_friction)
-from drake_osc.systems.observer_controller import observer_based_control_law
+from drake_osc.systems.observer_controller import (ObserverBasedCommand,
+                                                   observer_based_control_law)
 from drake_osc.systems.velocity_estimators import (BackwardDifferenceSource,
                                                    ObserverSource)
 
@@ -163,9 +166,11 @@ class FilteredFriction(FrictionStage):
 # ---------------------------------------------------------------------------
 
 class Tick(NamedTuple):
-    """What one tick computes: the OperationalSpaceState, q_k, the reference,
-    the source's (x̂̇, x̃, joint velocity), q̇_d = J⁻¹ẋ_d (or None), τ̂_f
-    and f̂ (zeros without friction), the law's command (F, Γ, e, ...)."""
+    """What one tick computes: the OperationalSpaceState (TickTerms on the
+    compiled tick), q_k, the reference, the source's (x̂̇, x̃, joint
+    velocity), q̇_d = J⁻¹ẋ_d (or None), τ̂_f and f̂ (zeros without
+    friction), the law's command (F, Γ, e, ...), and the source's state at
+    t_k + T when the tick has computed it (the compiled tick), else None."""
     state: object
     q: np.ndarray
     reference: object
@@ -174,6 +179,21 @@ class Tick(NamedTuple):
     tau_f_hat: np.ndarray
     f_hat: np.ndarray
     command: object
+    next_source: object = None
+
+
+class TickTerms(NamedTuple):
+    """The operational-space terms of the compiled tick at q (2.3), under
+    the names of OperationalSpaceState's fields that the friction stages
+    read."""
+    q: np.ndarray
+    p_WE: np.ndarray
+    R_WE: np.ndarray
+    J: np.ndarray
+    J_inv: np.ndarray
+    A: np.ndarray
+    Lambda: np.ndarray
+    p: np.ndarray
 
 
 class FusedTaskSpaceController(LeafSystem):
@@ -256,6 +276,12 @@ class FusedTaskSpaceController(LeafSystem):
         self._source = source
         self._friction = friction
         self._zero6 = np.zeros(6)
+        # The compiled tick (kernels.fused): the observer-based law on the
+        # linearized observer; the other stacks tick through the systems'
+        # functions.
+        self._compiled = (isinstance(law, ObserverBasedLaw)
+                          and isinstance(source, ObserverSource)
+                          and source.estimation_error == "linearized")
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
         self._source_index = self.DeclareDiscreteState(source.size)
@@ -335,10 +361,71 @@ class FusedTaskSpaceController(LeafSystem):
         value.set_value(self._model.evaluate(self._q_port.Eval(context)))
 
     def _CalcTick(self, context, value):
+        if self._compiled:
+            value.set_value(self._compiled_tick(context))
+            return
         value.set_value(self._law(self._opspace.Eval(context), self._q_port.Eval(context),
                          self._values(context, self._source_index),
                          self._values(context, self._friction_index),
                          context.get_time()))
+
+    def _compiled_tick(self, context):
+        """The tick of an observer-based stack in two compiled calls around
+        the plant's terms (kernels.fused), with the source's next state."""
+        model, law, source = self._model, self._law_of_tick, self._source
+        q = self._q_port.Eval(context)
+        p_WE, R_WE, J_spatial, A, g = model.plant_terms(q)
+        reference = self._trajectory.pose_and_derivatives(context.get_time())
+        p_WEd, R_WEd, xdot_d, xddot_d = reference
+        values = self._values(context, self._source_index)
+        q_hat, y = values[:6], values[6:]
+        try:
+            (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
+             qdot_plus, qdot_minus) = kernels.observer_tick_begin(
+                J_spatial, A, g, p_WE, R_WE, q, q_hat, y, source.k,
+                np.asarray(p_WEd, dtype=float), np.asarray(R_WEd, dtype=float),
+                np.asarray(xdot_d, dtype=float), law.k_s)
+        except np.linalg.LinAlgError:
+            bound = np.inf
+        if not bound <= model.max_condition_number:
+            model.evaluate(q)  # raises SingularConfigurationError, or passes by the SVD
+            model.plant_terms(q)
+        terms = TickTerms(q, p_WE, R_WE, J, J_inv, A, Lambda, p)
+        qdot_desired, tau, f_hat = None, self._zero6, self._zero6
+        if self._friction is not None:
+            qdot_desired = self._friction.desired_joint_velocity(terms,
+                                                                 reference)
+            tau, f_hat = self._friction.estimate(
+                terms, self._values(context, self._friction_index), qdot_hat,
+                qdot_desired)
+        psi_is_bias = bool((xdot_hat == v_ref).all())
+        C_plus, bias_plus = (self._zero6, self._zero6) if psi_is_bias else \
+            model.velocity_terms(qdot_plus)
+        C_minus, bias_minus = (self._zero6, self._zero6) if psi_is_bias else \
+            model.velocity_terms(qdot_minus)
+        C_hat, bias_hat = model.velocity_terms(qdot_hat)
+        T = source.time_step
+        euler = source.integrator == "euler"
+        F, Gamma, Lambda_inv, held_force, k_x_tilde, dy1, q_hat_next, y_next = (
+            kernels.observer_tick_end(
+                J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d, xdot_hat,
+                x_tilde, f_hat, C_plus, bias_plus, C_minus, bias_minus, C_hat,
+                bias_hat, psi_is_bias, law.k_s, law.k_nd, law.k_i, source.k,
+                source.k_i, q_hat, y, T, euler))
+        if not euler:  # RK4 (observer_step): three more stages
+            stages, rates = [], [dy1]
+            for h in (0.5 * T, 0.5 * T, T):
+                y_stage, qdot_stage = kernels.stage_velocity(
+                    y, h, rates[-1], k_x_tilde, J_inv)
+                stages.append(y_stage)
+                rates.append(kernels.observer_stage(
+                    Lambda_inv, held_force, J_inv, A,
+                    *model.velocity_terms(qdot_stage)))
+            q_hat_next, y_next = observer_kernels.rk4_update(
+                q_hat, y, *stages, *rates, k_x_tilde, J_inv, T)
+        return Tick(terms, q, reference, (xdot_hat, x_tilde, qdot_hat),
+                    qdot_desired, tau, f_hat, ObserverBasedCommand(F, Gamma, e),
+                    np.concatenate([q_hat_next, y_next]))
 
     def _law(self, state, q, source_values, friction_values, t):
         reference = self._trajectory.pose_and_derivatives(t)
@@ -380,7 +467,9 @@ class FusedTaskSpaceController(LeafSystem):
 
     def _Update(self, context, discrete_state):
         tick = self._tick.Eval(context)
-        discrete_state.set_value(self._source_index, self._source.step(
+        discrete_state.set_value(self._source_index, tick.next_source
+                                 if tick.next_source is not None else
+                                 self._source.step(
             tick.state, tick.q, self._values(context, self._source_index),
             tick.estimate, tick.command.F, tick.f_hat))
         if self._friction is not None:

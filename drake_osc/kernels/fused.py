@@ -1,0 +1,85 @@
+"""The fast path's tick of an observer-based stack (systems.fused_controller):
+the kernels of the composed systems, in two compiled calls around the
+plant's Ψ terms.
+
+    observer_tick_begin:  operational_space_terms, linearized_estimate,
+                          observer_law_errors, and the joint velocities at
+                          which the plant's C(q, q̇)q̇ and J̇q̇ are wanted
+    (the plant: C q̇ and J̇q̇ at J⁻¹(x̂̇ + v), J⁻¹(x̂̇ − v) and q̇̂ = J⁻¹x̂̇)
+    observer_tick_end:    task_bias, observer_law_force, held_terms,
+                          inverse_task_inertia, rate (the observer's first
+                          stage) and, for Euler, euler_update
+
+Each is the composed systems' sequence of kernels, in their order, so the
+fast path computes what they compute (tests/test_fused.py)."""
+
+import numpy as np
+
+from drake_osc.kernels import kernel
+from drake_osc.kernels.laws import observer_law_errors, observer_law_force
+from drake_osc.kernels.observer import (euler_update, held_terms,
+                                        linearized_estimate, rate)
+from drake_osc.kernels.opspace import (inverse_task_inertia,
+                                       operational_space_terms, task_bias)
+
+
+@kernel
+def linear_first(spatial):
+    """Drake's [ω; v] rows as [v; ω] (translation first)."""
+    return np.concatenate((spatial[3:], spatial[:3]))
+
+
+@kernel
+def observer_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_hat, y, k, p_WEd,
+                        R_WEd, xdot_d, k_s):
+    """(J, J⁻¹, Λ, p, κ_F, x̂̇, x̃, q̇̂, e, v, q̇₊, q̇₋) at q: the terms of
+    (2.3), the estimate (3.3), (3.45), (3.49), e and v = ẋ_d + k_s e of
+    (3.10)–(3.11), and q̇± = J⁻¹(x̂̇ ± v), where Ψ(x, x̂̇)v =
+    [bias(x̂̇ + v) − bias(x̂̇ − v)]/4 (A.3) needs the plant's terms."""
+    J, J_inv, Lambda, p, bound = operational_space_terms(J_spatial, A, g)
+    xdot_hat, x_tilde, qdot_hat = linearized_estimate(J, J_inv, q, q_hat, y, k)
+    e, v_ref = observer_law_errors(p_WE, R_WE, p_WEd, R_WEd, xdot_d, k_s)
+    return (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
+            J_inv @ (xdot_hat + v_ref), J_inv @ (xdot_hat - v_ref))
+
+
+@kernel
+def observer_tick_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
+                      xdot_hat, x_tilde, f_hat, C_plus, bias_plus, C_minus,
+                      bias_minus, C_hat, bias_hat, psi_is_bias, k_s, k_nd,
+                      k_i, k, k_i_observer, q_hat, y, time_step, euler):
+    """(F, Γ, Λ⁻¹, F − p + k_i x̃ − f̂, k x̃, ẏ₁, q̂⁺, y⁺): the law (3.8)/(4.4)
+    with Ψ(x, x̂̇)v from the plant's C q̇ and spatial bias accelerations at
+    q̇₊ and q̇₋ (or bias(x̂̇) itself when x̂̇ = v, psi_is_bias), and the
+    observer's first stage ẏ₁ = Λ⁻¹[F − p + k_i x̃ − f̂ − Ψ(x, x̂̇)x̂̇] with its
+    Euler tick (q̂⁺, y⁺; the inputs q̂, y when not `euler`)."""
+    psi_hat = task_bias(J_inv, A, C_hat, linear_first(bias_hat))
+    if psi_is_bias:
+        psi_v = psi_hat
+    else:
+        psi_v = 0.25 * (task_bias(J_inv, A, C_plus, linear_first(bias_plus))
+                        - task_bias(J_inv, A, C_minus, linear_first(bias_minus)))
+    F, Gamma = observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d,
+                                  xdot_hat, x_tilde, f_hat, psi_v, k_s, k_nd,
+                                  k_i)
+    held_force, k_x_tilde = held_terms(F, p, k_i_observer, x_tilde, f_hat, k)
+    Lambda_inv = inverse_task_inertia(J, A)
+    dy = rate(Lambda_inv, held_force, psi_hat)
+    if euler:
+        q_hat, y = euler_update(q_hat, y, dy, k_x_tilde, J_inv, time_step)
+    return F, Gamma, Lambda_inv, held_force, k_x_tilde, dy, q_hat, y
+
+
+@kernel
+def observer_stage(Lambda_inv, held_force, J_inv, A, C_qdot, bias_spatial):
+    """ẏ of one RK4 stage, from the plant's C q̇ and spatial bias
+    acceleration at that stage's q̇̂ (rate, task_bias)."""
+    return rate(Lambda_inv, held_force,
+                task_bias(J_inv, A, C_qdot, linear_first(bias_spatial)))
+
+
+@kernel
+def stage_velocity(y, h, dy, k_x_tilde, J_inv):
+    """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
+    y_stage = y + h * dy
+    return y_stage, J_inv @ (y_stage + k_x_tilde)
