@@ -90,6 +90,11 @@ def _cases(state):
                               for euler in (False, True)],
         "observer_stage": [(state.Lambda_inv(), v[0], J_inv, A, v[1], v[2])],
         "stage_velocity": [(v[0], 5e-4, v[1], v[2], J_inv)],
+        "matvec": [(J, v[0])],
+        "matTvec": [(J, v[0])],
+        "matmul": [(J, A)],
+        "inverse": [(J,)],
+        "cholesky_solve": [(A, J.T)],
     }
 
 
@@ -124,6 +129,24 @@ def test_each_compiled_kernel_equals_its_numpy_form(model):
             scale = max(1.0, float(np.max(np.abs(reference))))
             np.testing.assert_allclose(compiled, reference, rtol=0.0,
                                        atol=1e-12 * scale, err_msg=name)
+
+
+def test_the_written_out_linear_algebra_equals_numpys(model):
+    """kernels.linalg against numpy's `@`, np.linalg.inv and np.linalg.solve
+    on the start pose's J and mass matrix (cond(J) ≈ 10, cond(A) ≈ 1e3)."""
+    from drake_osc.kernels import linalg
+    state = model.evaluate(Q0)
+    J, A, x = state.J, state.A, _vector()
+    for actual, expected in ((linalg.matvec(J, x), J @ x),
+                             (linalg.matTvec(J, x), J.T @ x),
+                             (linalg.matmul(J, A), J @ A),
+                             (linalg.inverse(J), np.linalg.inv(J)),
+                             (linalg.cholesky_solve(A, J.T),
+                              np.linalg.solve(A, J.T))):
+        np.testing.assert_allclose(actual, expected, rtol=1e-12,
+                                   atol=1e-12 * np.abs(expected).max())
+    with pytest.raises(np.linalg.LinAlgError):
+        linalg.cholesky_solve(-np.eye(6), np.eye(6))
 
 
 def test_a_singular_jacobian_raises_numpys_linalg_error():

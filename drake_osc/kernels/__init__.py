@@ -14,9 +14,9 @@ the plant's own computations (C(q, q̇)q̇, J̇q̇, M(q), ...): they are Drake c
 between the kernels.
 
 What numba brings: one call into machine code where the numpy form makes a
-dozen small numpy calls of one to two microseconds each on 6-vectors.
-numba's `@` and np.linalg call the BLAS/LAPACK of scipy, which is why scipy
-is a dependency.
+dozen small numpy calls of one to two microseconds each on 6-vectors. The
+products and the inverse inside the kernels are written out (kernels.linalg)
+rather than numba's `@` and np.linalg, which call BLAS/LAPACK.
 
 The compile cache (numba's cache=True): the first process to call a kernel
 compiles it (a few seconds for all of them) and writes the machine code to

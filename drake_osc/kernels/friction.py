@@ -6,6 +6,7 @@ checks and defaults of its public functions."""
 import numpy as np
 
 from drake_osc.kernels import kernel
+from drake_osc.kernels.linalg import matvec
 
 
 @kernel
@@ -75,7 +76,7 @@ def desired_adaptation(theta_hat, q, q_previous, qdot_hat_previous,
 
     P: the error's projector (the identity for the full error); frozen in
     the joints whose |q̇_d(t − dt)| is below freeze_speed."""
-    D_q = projection @ (q - q_previous - qdot_hat_previous * time_step)
+    D_q = matvec(projection, q - q_previous - qdot_hat_previous * time_step)
     increment = -K_ad * regressor_transpose_times(
         qdot_desired_previous, qdot_sign_previous, decay, D_q, standstill,
         ramp)
@@ -98,7 +99,7 @@ def filtered_adaptation(theta_hat, qdot_filtered, qdot_sign, xdot_filtered,
     n = qdot_filtered.size
     r = xdot_desired - xdot_filtered + K_f * tracking_error
     increment = (time_step * K_ad) * regressor_transpose_times(
-        qdot_filtered, qdot_sign, decay, J_inv @ r, standstill, ramp)
+        qdot_filtered, qdot_sign, decay, matvec(J_inv, r), standstill, ramp)
     increment[2 * n:] = 0.0
     return finish_step(theta_hat, increment, qdot_filtered, freeze_speed,
                        nonnegative)

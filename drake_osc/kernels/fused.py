@@ -16,6 +16,7 @@ fast path computes what they compute (tests/test_fused.py)."""
 import numpy as np
 
 from drake_osc.kernels import kernel
+from drake_osc.kernels.linalg import matvec
 from drake_osc.kernels.laws import observer_law_errors, observer_law_force
 from drake_osc.kernels.observer import (euler_update, held_terms,
                                         linearized_estimate, rate)
@@ -40,7 +41,7 @@ def observer_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_hat, y, k, p_WEd,
     xdot_hat, x_tilde, qdot_hat = linearized_estimate(J, J_inv, q, q_hat, y, k)
     e, v_ref = observer_law_errors(p_WE, R_WE, p_WEd, R_WEd, xdot_d, k_s)
     return (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
-            J_inv @ (xdot_hat + v_ref), J_inv @ (xdot_hat - v_ref))
+            matvec(J_inv, xdot_hat + v_ref), matvec(J_inv, xdot_hat - v_ref))
 
 
 @kernel
@@ -82,4 +83,4 @@ def observer_stage(Lambda_inv, held_force, J_inv, A, C_qdot, bias_spatial):
 def stage_velocity(y, h, dy, k_x_tilde, J_inv):
     """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
     y_stage = y + h * dy
-    return y_stage, J_inv @ (y_stage + k_x_tilde)
+    return y_stage, matvec(J_inv, y_stage + k_x_tilde)

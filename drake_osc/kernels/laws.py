@@ -2,9 +2,8 @@
 (3.10)–(3.11), (4.4), (5.21) around its Ψ term, and the filtered-velocity
 law (6.9)."""
 
-import numpy as np
-
 from drake_osc.kernels import kernel
+from drake_osc.kernels.linalg import matTvec, matvec
 from drake_osc.kernels.opspace import pose_error
 
 
@@ -25,9 +24,9 @@ def observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d, xdot_hat,
         w_e = Λ[ẍ_d + k_s(ẋ_d − x̂̇)] + Ψ(x, x̂̇)(ẋ_d + k_s e) + p + f̂  (3.11)
         F = (k_s + k_nd) η_p + w_e − k_i x̃,   Γ = Jᵀ F          (3.8)/(4.4)"""
     eta_p = v_ref - xdot_hat
-    w_e = Lambda @ (xddot_d + k_s * (xdot_d - xdot_hat)) + psi_v + p + f_hat
+    w_e = matvec(Lambda, xddot_d + k_s * (xdot_d - xdot_hat)) + psi_v + p + f_hat
     F = (k_s + k_nd) * eta_p + w_e - k_i * x_tilde
-    return F, np.ascontiguousarray(J.T) @ F
+    return F, matTvec(J, F)
 
 
 @kernel
@@ -45,5 +44,5 @@ def filtered_law_force(Lambda, p, J, xddot_d, e_dot, r, psi_r, f_hat, k, K_f):
     """(F, Γ) of (6.9), psi_r = Ψ(x, x̂̇)(x̂̇ + r):
 
         F = Λ[ẍ_d + K_f ė] + kΛr + Ψ(x, x̂̇)(x̂̇ + r) + p + f̂_f,   Γ = Jᵀ F"""
-    F = Lambda @ (xddot_d + K_f * e_dot + k * r) + psi_r + p + f_hat
-    return F, np.ascontiguousarray(J.T) @ F
+    F = matvec(Lambda, xddot_d + K_f * e_dot + k * r) + psi_r + p + f_hat
+    return F, matTvec(J, F)

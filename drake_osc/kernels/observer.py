@@ -3,15 +3,16 @@ and the arithmetic of one Euler or RK4 tick between the plant's Ψ terms
 (systems.velocity_estimators.observer_step strings them together)."""
 
 from drake_osc.kernels import kernel
+from drake_osc.kernels.linalg import matvec
 
 
 @kernel
 def linearized_estimate(J, J_inv, q, q_hat, y, k):
     """(x̂̇, x̃, q̇̂) of one tick: x̃ = J(q)(q − q̂) (3.49),
     x̂̇ = y + k x̃ (3.3), q̇̂ = J⁻¹(q) x̂̇ (3.45)."""
-    x_tilde = J @ (q - q_hat)
+    x_tilde = matvec(J, q - q_hat)
     xdot_hat = y + k * x_tilde
-    return xdot_hat, x_tilde, J_inv @ xdot_hat
+    return xdot_hat, x_tilde, matvec(J_inv, xdot_hat)
 
 
 @kernel
@@ -24,13 +25,14 @@ def held_terms(F, p, k_i, x_tilde, f_hat, k):
 @kernel
 def rate(Lambda_inv, held_force, bias):
     """ẏ = Λ⁻¹[held_force − Ψ(x, x̂̇)x̂̇] (3.4)/(4.2)/(5.2); bias = Ψ(x, x̂̇)x̂̇."""
-    return Lambda_inv @ (held_force - bias)
+    return matvec(Lambda_inv, held_force - bias)
 
 
 @kernel
 def euler_update(q_hat, y, dy, k_x_tilde, J_inv, time_step):
     """(q̂ + T J⁻¹(y + k x̃), y + T ẏ): the Euler tick."""
-    return q_hat + time_step * (J_inv @ (y + k_x_tilde)), y + time_step * dy
+    return (q_hat + time_step * matvec(J_inv, y + k_x_tilde),
+            y + time_step * dy)
 
 
 @kernel
@@ -40,5 +42,5 @@ def rk4_update(q_hat, y, y2, y3, y4, dy1, dy2, dy3, dy4, k_x_tilde, J_inv,
     rates; q̂ accumulates the stages' q̂̇ = J⁻¹(y_s + k x̃), which is affine
     in y_s, so one J⁻¹ product serves the four."""
     xdot_hat_mean = (y + 2.0 * y2 + 2.0 * y3 + y4) / 6.0 + k_x_tilde
-    return (q_hat + time_step * (J_inv @ xdot_hat_mean),
+    return (q_hat + time_step * matvec(J_inv, xdot_hat_mean),
             y + time_step / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))

@@ -4,6 +4,8 @@
 import numpy as np
 
 from drake_osc.kernels import kernel
+from drake_osc.kernels.linalg import (cholesky_solve, inverse, matmul, matTvec,
+                                      matvec)
 
 
 @kernel
@@ -16,35 +18,35 @@ def operational_space_terms(J_spatial, A, g):
         κ_F = ‖J‖_F ‖J⁻¹‖_F ≥ κ₂(J), the condition bound that spares an SVD
 
     A: the mass matrix M(q); g: the gravity torques. Raises numpy's
-    LinAlgError when J is singular to machine precision."""
+    LinAlgError when J is singular (linalg.inverse)."""
     J = np.concatenate((J_spatial[3:], J_spatial[:3]))
-    J_inv = np.linalg.inv(J)
-    J_inv_T = np.ascontiguousarray(J_inv.T)
-    Lambda = J_inv_T @ (A @ J_inv)
+    J_inv = inverse(J)
+    Lambda = matmul(J_inv.T, matmul(A, J_inv))
     Lambda = 0.5 * (Lambda + Lambda.T)
-    p = J_inv_T @ g
+    p = matTvec(J_inv, g)
     bound = np.sqrt(np.sum(J * J) * np.sum(J_inv * J_inv))
     return J, J_inv, Lambda, p, bound
 
 
 @kernel
 def inverse_task_inertia(J, A):
-    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), by one solve with A (Λ is not inverted)."""
-    return J @ np.linalg.solve(A, np.ascontiguousarray(J.T))
+    """Λ⁻¹ = J A⁻¹ Jᵀ (2.3), by one Cholesky solve with A (Λ is not
+    inverted)."""
+    return matmul(J, cholesky_solve(A, J.T))
 
 
 @kernel
 def task_bias(J_inv, A, C_qdot, Jdot_qdot):
     """Ψ(x, ẋ)ẋ = J⁻ᵀ[C(q, q̇)q̇ − A J⁻¹ J̇q̇] (2.3), (B.6), from the plant's
     C(q, q̇)q̇ and J̇q̇ ([linear; angular]) at q̇ = J⁻¹ẋ. [N, N m]"""
-    return np.ascontiguousarray(J_inv.T) @ (C_qdot - A @ (J_inv @ Jdot_qdot))
+    return matTvec(J_inv, C_qdot - matvec(A, matvec(J_inv, Jdot_qdot)))
 
 
 @kernel
 def orientation_error(R_WE, R_WEd):
     """e_ori = vee(R_d Rᵀ − R R_dᵀ) / 2 = ½ Σᵢ rᵢ × r_d,i (3.58) [rad]
     (math.opspace.orientation_error: the convention and why ½ once)."""
-    M = R_WEd @ np.ascontiguousarray(R_WE.T)
+    M = matmul(R_WEd, R_WE.T)
     return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0],
                            M[1, 0] - M[0, 1]])
 
