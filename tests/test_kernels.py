@@ -90,6 +90,16 @@ def _cases(state):
                               for euler in (False, True)],
         "observer_stage": [(state.Lambda_inv(), v[0], J_inv, A, v[1], v[2])],
         "stage_velocity": [(v[0], 5e-4, v[1], v[2], J_inv)],
+        "psi_term": [(J_inv, A, *v[:4], psi_is_bias)
+                     for psi_is_bias in (False, True)],
+        "backward_difference_tick_begin": [
+            (J_spatial, A, state.g, p_WE, R, Q0 + _vector(1e-3), Q0,
+             _vector(0.1, 12), b, a, 1e-3, p_d, R_d, v[0], gains, filtered)
+            for filtered in (False, True)],
+        "observer_law_end": [(J, J_inv, A, Lambda, p, *v[:10], v[0], True,
+                              gains, gains, gains)],
+        "filtered_law_end": [(J, J_inv, A, Lambda, p, *v[:8], False, 40.0,
+                              gains)],
         "matvec": [(J, v[0])],
         "matTvec": [(J, v[0])],
         "matmul": [(J, A)],

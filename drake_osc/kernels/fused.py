@@ -1,6 +1,6 @@
-"""The fast path's tick of an observer-based stack (systems.fused_controller):
-the kernels of the composed systems, in two compiled calls around the
-plant's Ψ terms.
+"""The fast path's tick (systems.fused_controller): the kernels of the
+composed systems, in two compiled calls around the plant's Ψ terms. For the
+observer-based stacks:
 
     observer_tick_begin:  operational_space_terms, linearized_estimate,
                           observer_law_errors, and the joint velocities at
@@ -10,14 +10,18 @@ plant's Ψ terms.
                           inverse_task_inertia, rate (the observer's first
                           stage) and, for Euler, euler_update
 
-Each is the composed systems' sequence of kernels, in their order, so the
-fast path computes what they compute (tests/test_fused.py)."""
+For the backward-difference stacks: backward_difference_tick_begin, then
+observer_law_end or filtered_law_end. Each is the composed systems' sequence
+of kernels, in their order, so the fast path computes what they compute
+(tests/test_fused.py)."""
 
 import numpy as np
 
 from drake_osc.kernels import kernel
+from drake_osc.kernels.backward_difference import backward_difference_step
+from drake_osc.kernels.laws import (filtered_law_errors, filtered_law_force,
+                                    observer_law_errors, observer_law_force)
 from drake_osc.kernels.linalg import matvec
-from drake_osc.kernels.laws import observer_law_errors, observer_law_force
 from drake_osc.kernels.observer import (euler_update, held_terms,
                                         linearized_estimate, rate)
 from drake_osc.kernels.opspace import (inverse_task_inertia,
@@ -28,6 +32,18 @@ from drake_osc.kernels.opspace import (inverse_task_inertia,
 def linear_first(spatial):
     """Drake's [ω; v] rows as [v; ω] (translation first)."""
     return np.concatenate((spatial[3:], spatial[:3]))
+
+
+@kernel
+def psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus, psi_is_bias):
+    """Ψ(x, a)b = [bias(a + b) − bias(a − b)]/4 (A.3) from the plant's C q̇
+    and spatial bias accelerations at J⁻¹(a ± b); bias(a) itself, from the
+    `plus` terms at J⁻¹a, when a = b (psi_is_bias), as
+    OperationalSpaceState.psi_times."""
+    if psi_is_bias:
+        return task_bias(J_inv, A, C_plus, linear_first(bias_plus))
+    return 0.25 * (task_bias(J_inv, A, C_plus, linear_first(bias_plus))
+                   - task_bias(J_inv, A, C_minus, linear_first(bias_minus)))
 
 
 @kernel
@@ -51,15 +67,13 @@ def observer_tick_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
                       k_i, k, k_i_observer, q_hat, y, time_step, euler):
     """(F, Γ, Λ⁻¹, F − p + k_i x̃ − f̂, k x̃, ẏ₁, q̂⁺, y⁺): the law (3.8)/(4.4)
     with Ψ(x, x̂̇)v from the plant's C q̇ and spatial bias accelerations at
-    q̇₊ and q̇₋ (or bias(x̂̇) itself when x̂̇ = v, psi_is_bias), and the
-    observer's first stage ẏ₁ = Λ⁻¹[F − p + k_i x̃ − f̂ − Ψ(x, x̂̇)x̂̇] with its
-    Euler tick (q̂⁺, y⁺; the inputs q̂, y when not `euler`)."""
+    q̇₊ and q̇₋ (psi_term), and the observer's first stage
+    ẏ₁ = Λ⁻¹[F − p + k_i x̃ − f̂ − Ψ(x, x̂̇)x̂̇], its Ψ(x, x̂̇)x̂̇ from the terms
+    at q̇̂, with its Euler tick (q̂⁺, y⁺; the inputs q̂, y when not
+    `euler`)."""
     psi_hat = task_bias(J_inv, A, C_hat, linear_first(bias_hat))
-    if psi_is_bias:
-        psi_v = psi_hat
-    else:
-        psi_v = 0.25 * (task_bias(J_inv, A, C_plus, linear_first(bias_plus))
-                        - task_bias(J_inv, A, C_minus, linear_first(bias_minus)))
+    psi_v = psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus,
+                     psi_is_bias)
     F, Gamma = observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d,
                                   xdot_hat, x_tilde, f_hat, psi_v, k_s, k_nd,
                                   k_i)
@@ -84,3 +98,56 @@ def stage_velocity(y, h, dy, k_x_tilde, J_inv):
     """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
     y_stage = y + h * dy
     return y_stage, matvec(J_inv, y_stage + k_x_tilde)
+
+
+@kernel
+def backward_difference_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_previous,
+                                   delay_line, b, a, time_step, p_WEd, R_WEd,
+                                   xdot_d, gain, filtered_law):
+    """The tick of a backward-difference stack up to its Ψ terms: the terms of
+    (2.3), q̇_f and the delay line at t_k + T (3.64), x̂̇ = J q̇_f, q̇̂ = J⁻¹x̂̇,
+    and the law's errors with the velocity Ψ(x, x̂̇) acts on:
+
+      observer-based law (gain k_s):   e, v = ẋ_d + k_s e          (3.10)
+      filtered law (gain K_f):         e, ė, r, v = x̂̇ + r    (6.1)–(6.4)
+
+    Returns (J, J⁻¹, Λ, p, κ_F, x̂̇, q̇_f, q̇̂, delay line⁺, e, v, ė, r,
+    q̇₊ = J⁻¹(x̂̇ + v), q̇₋ = J⁻¹(x̂̇ − v)); ė and r are zeros for the
+    observer-based law."""
+    J, J_inv, Lambda, p, bound = operational_space_terms(J_spatial, A, g)
+    _, qdot_f, delay_next = backward_difference_step(q, q_previous, delay_line,
+                                                     b, a, time_step)
+    xdot_hat = matvec(J, qdot_f)
+    if filtered_law:
+        e, e_dot, r, v_ref = filtered_law_errors(p_WE, R_WE, p_WEd, R_WEd,
+                                                 xdot_d, xdot_hat, gain)
+    else:
+        e, v_ref = observer_law_errors(p_WE, R_WE, p_WEd, R_WEd, xdot_d, gain)
+        e_dot, r = np.zeros(6), np.zeros(6)
+    return (J, J_inv, Lambda, p, bound, xdot_hat, qdot_f,
+            matvec(J_inv, xdot_hat), delay_next, e, v_ref, e_dot, r,
+            matvec(J_inv, xdot_hat + v_ref), matvec(J_inv, xdot_hat - v_ref))
+
+
+@kernel
+def observer_law_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
+                     xdot_hat, x_tilde, f_hat, C_plus, bias_plus, C_minus,
+                     bias_minus, psi_is_bias, k_s, k_nd, k_i):
+    """(F, Γ) of the observer-based law (3.8)/(4.4) with Ψ(x, x̂̇)v by
+    psi_term: a stack without the observer (x̃ = 0 for the backward
+    difference)."""
+    psi_v = psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus,
+                     psi_is_bias)
+    return observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d,
+                              xdot_hat, x_tilde, f_hat, psi_v, k_s, k_nd, k_i)
+
+
+@kernel
+def filtered_law_end(J, J_inv, A, Lambda, p, xddot_d, e_dot, r, f_hat, C_plus,
+                     bias_plus, C_minus, bias_minus, psi_is_bias, k, K_f):
+    """(F, Γ) of the filtered-velocity law (6.9) with Ψ(x, x̂̇)(x̂̇ + r) by
+    psi_term."""
+    psi_r = psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus,
+                     psi_is_bias)
+    return filtered_law_force(Lambda, p, J, xddot_d, e_dot, r, psi_r, f_hat, k,
+                              K_f)

@@ -33,7 +33,8 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from drake_osc.common import validation
 from drake_osc.kernels import fused as kernels
 from drake_osc.kernels import observer as observer_kernels
-from drake_osc.systems.filtered_controller import filtered_velocity_adaptive_law
+from drake_osc.systems.filtered_controller import (
+    FilteredAdaptiveCommand, filtered_velocity_adaptive_law)
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
                                                 operational_friction)
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
@@ -276,12 +277,14 @@ class FusedTaskSpaceController(LeafSystem):
         self._source = source
         self._friction = friction
         self._zero6 = np.zeros(6)
-        # The compiled tick (kernels.fused): the observer-based law on the
-        # linearized observer; the other stacks tick through the systems'
+        # The compiled tick (kernels.fused) of every stack but the observer
+        # with the exact estimation error, which ticks through the systems'
         # functions.
-        self._compiled = (isinstance(law, ObserverBasedLaw)
-                          and isinstance(source, ObserverSource)
-                          and source.estimation_error == "linearized")
+        self._compiled = (
+            self._observer_tick if isinstance(source, ObserverSource)
+            and source.estimation_error == "linearized" else
+            self._backward_difference_tick
+            if isinstance(source, BackwardDifferenceSource) else None)
 
         self._q_port = self.DeclareVectorInputPort("q_measured", 6)
         self._source_index = self.DeclareDiscreteState(source.size)
@@ -361,57 +364,115 @@ class FusedTaskSpaceController(LeafSystem):
         value.set_value(self._model.evaluate(self._q_port.Eval(context)))
 
     def _CalcTick(self, context, value):
-        if self._compiled:
-            value.set_value(self._compiled_tick(context))
+        if self._compiled is not None:
+            value.set_value(self._compiled(context))
             return
         value.set_value(self._law(self._opspace.Eval(context), self._q_port.Eval(context),
                          self._values(context, self._source_index),
                          self._values(context, self._friction_index),
                          context.get_time()))
 
-    def _compiled_tick(self, context):
-        """The tick of an observer-based stack in two compiled calls around
-        the plant's terms (kernels.fused), with the source's next state."""
-        model, law, source = self._model, self._law_of_tick, self._source
+    def _tick_inputs(self, context):
+        """(q, the plant's terms at q, the reference, its arrays, the source's
+        state) of a compiled tick."""
         q = self._q_port.Eval(context)
-        p_WE, R_WE, J_spatial, A, g = model.plant_terms(q)
         reference = self._trajectory.pose_and_derivatives(context.get_time())
         p_WEd, R_WEd, xdot_d, xddot_d = reference
-        values = self._values(context, self._source_index)
-        q_hat, y = values[:6], values[6:]
+        return (q, self._model.plant_terms(q), reference,
+                (np.asarray(p_WEd, dtype=float), np.asarray(R_WEd, dtype=float),
+                 np.asarray(xdot_d, dtype=float),
+                 np.asarray(xddot_d, dtype=float)),
+                self._values(context, self._source_index))
+
+    def _begin(self, begin, q, *args):
+        """begin(*args) (a kernels.fused ..._begin), with evaluate's
+        singularity check when its bound κ_F does not settle it."""
+        model = self._model
         try:
-            (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
-             qdot_plus, qdot_minus) = kernels.observer_tick_begin(
-                J_spatial, A, g, p_WE, R_WE, q, q_hat, y, source.k,
-                np.asarray(p_WEd, dtype=float), np.asarray(R_WEd, dtype=float),
-                np.asarray(xdot_d, dtype=float), law.k_s)
+            results = begin(*args)
+            bound = results[4]
         except np.linalg.LinAlgError:
             bound = np.inf
         if not bound <= model.max_condition_number:
             model.evaluate(q)  # raises SingularConfigurationError, or passes by the SVD
             model.plant_terms(q)
+        return results
+
+    def _friction_estimate(self, context, terms, reference, joint_velocity):
+        """(q̇_d or None, τ̂_f, f̂) of the friction stage (zeros without)."""
+        if self._friction is None:
+            return None, self._zero6, self._zero6
+        qdot_desired = self._friction.desired_joint_velocity(terms, reference)
+        tau, f_hat = self._friction.estimate(
+            terms, self._values(context, self._friction_index), joint_velocity,
+            qdot_desired)
+        return qdot_desired, tau, f_hat
+
+    def _psi_terms(self, a, b, qdot_plus, qdot_minus, qdot_a):
+        """(C q̇, spatial bias) at J⁻¹(a + b) and J⁻¹(a − b) for
+        kernels.fused.psi_term, or, when a = b, at J⁻¹a (qdot_a) alone; and
+        that flag."""
+        model = self._model
+        if (a == b).all():
+            return (*model.velocity_terms(qdot_a), self._zero6, self._zero6,
+                    True)
+        return (*model.velocity_terms(qdot_plus),
+                *model.velocity_terms(qdot_minus), False)
+
+    def _backward_difference_tick(self, context):
+        """The tick of a backward-difference stack (ch. 3 BD, ch. 6) in two
+        compiled calls around the plant's terms (kernels.fused)."""
+        law, source = self._law_of_tick, self._source
+        q, (p_WE, R_WE, J_spatial, A, g), reference, (
+            p_WEd, R_WEd, xdot_d, xddot_d), values = self._tick_inputs(context)
+        filtered = isinstance(law, FilteredAdaptiveLaw)
+        (J, J_inv, Lambda, p, _, xdot_hat, qdot_f, qdot_hat, delay_next, e,
+         v_ref, e_dot, r, qdot_plus, qdot_minus) = self._begin(
+            kernels.backward_difference_tick_begin, q, J_spatial, A, g, p_WE,
+            R_WE, q, values[:6], values[6:], source.b, source.a,
+            source.time_step, p_WEd, R_WEd, xdot_d,
+            law.K_f if filtered else law.k_s, filtered)
         terms = TickTerms(q, p_WE, R_WE, J, J_inv, A, Lambda, p)
-        qdot_desired, tau, f_hat = None, self._zero6, self._zero6
-        if self._friction is not None:
-            qdot_desired = self._friction.desired_joint_velocity(terms,
-                                                                 reference)
-            tau, f_hat = self._friction.estimate(
-                terms, self._values(context, self._friction_index), qdot_hat,
-                qdot_desired)
-        psi_is_bias = bool((xdot_hat == v_ref).all())
-        C_plus, bias_plus = (self._zero6, self._zero6) if psi_is_bias else \
-            model.velocity_terms(qdot_plus)
-        C_minus, bias_minus = (self._zero6, self._zero6) if psi_is_bias else \
-            model.velocity_terms(qdot_minus)
+        qdot_desired, tau, f_hat = self._friction_estimate(context, terms,
+                                                           reference, qdot_f)
+        psi = self._psi_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat)
+        if filtered:
+            F, Gamma = kernels.filtered_law_end(
+                J, J_inv, A, Lambda, p, xddot_d, e_dot, r, f_hat, *psi,
+                law.k, law.K_f)
+            command = FilteredAdaptiveCommand(F, Gamma, e, r)
+        else:
+            F, Gamma = kernels.observer_law_end(
+                J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d, xdot_hat,
+                self._zero6, f_hat, *psi, law.k_s, law.k_nd, law.k_i)
+            command = ObserverBasedCommand(F, Gamma, e)
+        return Tick(terms, q, reference, (xdot_hat, self._zero6, qdot_f),
+                    qdot_desired, tau, f_hat, command,
+                    np.concatenate([q, delay_next]))
+
+    def _observer_tick(self, context):
+        """The tick of an observer-based stack in two compiled calls around
+        the plant's terms (kernels.fused), with the source's next state."""
+        model, law, source = self._model, self._law_of_tick, self._source
+        q, (p_WE, R_WE, J_spatial, A, g), reference, (
+            p_WEd, R_WEd, xdot_d, xddot_d), values = self._tick_inputs(context)
+        q_hat, y = values[:6], values[6:]
+        (J, J_inv, Lambda, p, _, xdot_hat, x_tilde, qdot_hat, e, v_ref,
+         qdot_plus, qdot_minus) = self._begin(
+            kernels.observer_tick_begin, q, J_spatial, A, g, p_WE, R_WE, q,
+            q_hat, y, source.k, p_WEd, R_WEd, xdot_d, law.k_s)
+        terms = TickTerms(q, p_WE, R_WE, J, J_inv, A, Lambda, p)
+        qdot_desired, tau, f_hat = self._friction_estimate(context, terms,
+                                                           reference, qdot_hat)
+        psi = self._psi_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat)
         C_hat, bias_hat = model.velocity_terms(qdot_hat)
         T = source.time_step
         euler = source.integrator == "euler"
         F, Gamma, Lambda_inv, held_force, k_x_tilde, dy1, q_hat_next, y_next = (
             kernels.observer_tick_end(
                 J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d, xdot_hat,
-                x_tilde, f_hat, C_plus, bias_plus, C_minus, bias_minus, C_hat,
-                bias_hat, psi_is_bias, law.k_s, law.k_nd, law.k_i, source.k,
-                source.k_i, q_hat, y, T, euler))
+                x_tilde, f_hat, *psi[:4], C_hat, bias_hat, psi[4], law.k_s,
+                law.k_nd, law.k_i, source.k, source.k_i, q_hat, y, T, euler))
         if not euler:  # RK4 (observer_step): three more stages
             stages, rates = [], [dy1]
             for h in (0.5 * T, 0.5 * T, T):
