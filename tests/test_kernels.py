@@ -90,6 +90,8 @@ def _cases(state):
                               for euler in (False, True)],
         "observer_stage": [(state.Lambda_inv(), v[0], J_inv, A, v[1], v[2])],
         "stage_velocity": [(v[0], 5e-4, v[1], v[2], J_inv)],
+        "spatial_task_bias": [(J_inv, A, v[0], v[1])],
+        "psi_velocities": [(J_inv, v[0], v[1])],
         "psi_term": [(J_inv, A, *v[:4], psi_is_bias)
                      for psi_is_bias in (False, True)],
         "backward_difference_tick_begin": [

@@ -222,7 +222,7 @@ def test_state_stays_valid_after_the_model_evaluates_another_q(model):
     np.testing.assert_array_equal(first.bias(xdot), expected)
     other_model = _make_model()
     with pytest.raises(ValueError, match="another"):
-        other_model._velocity_products(first, np.zeros(6))
+        other_model._velocity_terms(first, np.zeros(6))
 
 
 # ------------------------------------------------------- Psi(x, a) b, (A.3)

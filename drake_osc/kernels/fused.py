@@ -6,7 +6,7 @@ observer-based stacks:
                           observer_law_errors, and the joint velocities at
                           which the plant's C(q, q̇)q̇ and J̇q̇ are wanted
     (the plant: C q̇ and J̇q̇ at J⁻¹(x̂̇ + v), J⁻¹(x̂̇ − v) and q̇̂ = J⁻¹x̂̇)
-    observer_tick_end:    task_bias, observer_law_force, held_terms,
+    observer_tick_end:    psi_term, observer_law_force, held_terms,
                           inverse_task_inertia, rate (the observer's first
                           stage) and, for Euler, euler_update
 
@@ -25,25 +25,8 @@ from drake_osc.kernels.linalg import matvec
 from drake_osc.kernels.observer import (euler_update, held_terms,
                                         linearized_estimate, rate)
 from drake_osc.kernels.opspace import (inverse_task_inertia,
-                                       operational_space_terms, task_bias)
-
-
-@kernel
-def linear_first(spatial):
-    """Drake's [ω; v] rows as [v; ω] (translation first)."""
-    return np.concatenate((spatial[3:], spatial[:3]))
-
-
-@kernel
-def psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus, psi_is_bias):
-    """Ψ(x, a)b = [bias(a + b) − bias(a − b)]/4 (A.3) from the plant's C q̇
-    and spatial bias accelerations at J⁻¹(a ± b); bias(a) itself, from the
-    `plus` terms at J⁻¹a, when a = b (psi_is_bias), as
-    OperationalSpaceState.psi_times."""
-    if psi_is_bias:
-        return task_bias(J_inv, A, C_plus, linear_first(bias_plus))
-    return 0.25 * (task_bias(J_inv, A, C_plus, linear_first(bias_plus))
-                   - task_bias(J_inv, A, C_minus, linear_first(bias_minus)))
+                                       operational_space_terms, psi_term,
+                                       psi_velocities, spatial_task_bias)
 
 
 @kernel
@@ -56,8 +39,9 @@ def observer_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_hat, y, k, p_WEd,
     J, J_inv, Lambda, p, bound = operational_space_terms(J_spatial, A, g)
     xdot_hat, x_tilde, qdot_hat = linearized_estimate(J, J_inv, q, q_hat, y, k)
     e, v_ref = observer_law_errors(p_WE, R_WE, p_WEd, R_WEd, xdot_d, k_s)
+    qdot_plus, qdot_minus = psi_velocities(J_inv, xdot_hat, v_ref)
     return (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
-            matvec(J_inv, xdot_hat + v_ref), matvec(J_inv, xdot_hat - v_ref))
+            qdot_plus, qdot_minus)
 
 
 @kernel
@@ -71,7 +55,7 @@ def observer_tick_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
     ẏ₁ = Λ⁻¹[F − p + k_i x̃ − f̂ − Ψ(x, x̂̇)x̂̇], its Ψ(x, x̂̇)x̂̇ from the terms
     at q̇̂, with its Euler tick (q̂⁺, y⁺; the inputs q̂, y when not
     `euler`)."""
-    psi_hat = task_bias(J_inv, A, C_hat, linear_first(bias_hat))
+    psi_hat = spatial_task_bias(J_inv, A, C_hat, bias_hat)
     psi_v = psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus,
                      psi_is_bias)
     F, Gamma = observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d,
@@ -88,9 +72,9 @@ def observer_tick_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
 @kernel
 def observer_stage(Lambda_inv, held_force, J_inv, A, C_qdot, bias_spatial):
     """ẏ of one RK4 stage, from the plant's C q̇ and spatial bias
-    acceleration at that stage's q̇̂ (rate, task_bias)."""
+    acceleration at that stage's q̇̂ (rate, spatial_task_bias)."""
     return rate(Lambda_inv, held_force,
-                task_bias(J_inv, A, C_qdot, linear_first(bias_spatial)))
+                spatial_task_bias(J_inv, A, C_qdot, bias_spatial))
 
 
 @kernel
@@ -124,9 +108,10 @@ def backward_difference_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_previous,
     else:
         e, v_ref = observer_law_errors(p_WE, R_WE, p_WEd, R_WEd, xdot_d, gain)
         e_dot, r = np.zeros(6), np.zeros(6)
+    qdot_plus, qdot_minus = psi_velocities(J_inv, xdot_hat, v_ref)
     return (J, J_inv, Lambda, p, bound, xdot_hat, qdot_f,
             matvec(J_inv, xdot_hat), delay_next, e, v_ref, e_dot, r,
-            matvec(J_inv, xdot_hat + v_ref), matvec(J_inv, xdot_hat - v_ref))
+            qdot_plus, qdot_minus)
 
 
 @kernel

@@ -43,6 +43,38 @@ def task_bias(J_inv, A, C_qdot, Jdot_qdot):
 
 
 @kernel
+def linear_first(spatial):
+    """Drake's [ω; v] rows as [v; ω] (translation first)."""
+    return np.concatenate((spatial[3:], spatial[:3]))
+
+
+@kernel
+def spatial_task_bias(J_inv, A, C_qdot, bias_spatial):
+    """task_bias with J̇q̇ as Drake gives it: the spatial bias acceleration
+    of E in W, [ω̇; v̇] rows."""
+    return task_bias(J_inv, A, C_qdot, linear_first(bias_spatial))
+
+
+@kernel
+def psi_velocities(J_inv, a, b):
+    """(J⁻¹(a + b), J⁻¹(a − b)): the joint velocities of the polarization
+    Ψ(x, a)b = [bias(a + b) − bias(a − b)]/4 (A.3)."""
+    return matvec(J_inv, a + b), matvec(J_inv, a - b)
+
+
+@kernel
+def psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus, psi_is_bias):
+    """Ψ(x, a)b = [bias(a + b) − bias(a − b)]/4 (A.3) from the plant's C q̇
+    and spatial bias accelerations at J⁻¹(a ± b); bias(a) itself, from the
+    `plus` terms at J⁻¹a, when a = b (psi_is_bias), as
+    OperationalSpaceState.psi_times."""
+    if psi_is_bias:
+        return spatial_task_bias(J_inv, A, C_plus, bias_plus)
+    return 0.25 * (spatial_task_bias(J_inv, A, C_plus, bias_plus)
+                   - spatial_task_bias(J_inv, A, C_minus, bias_minus))
+
+
+@kernel
 def orientation_error(R_WE, R_WEd):
     """e_ori = vee(R_d Rᵀ − R R_dᵀ) / 2 = ½ Σᵢ rᵢ × r_d,i (3.58) [rad]
     (math.opspace.orientation_error: the convention and why ½ once)."""

@@ -156,14 +156,14 @@ class OperationalSpaceState:
         The velocity-product part of xddot = J qddot + Jdot qdot (Drake's
         CalcBiasSpatialAcceleration of E in W, reordered).
         """
-        _, Jdot_qdot = self.model._velocity_products(
+        _, bias_spatial = self.model._velocity_terms(
             self, _as_vector(qdot, 6, "qdot"))
-        return Jdot_qdot
+        return bias_spatial[_LINEAR_FIRST]
 
     def coriolis_times_qdot(self, qdot):
         """C(q, qdot) qdot [N m] at this state's q, qdot in rad/s (Drake's
         CalcBiasTerm)."""
-        C_qdot, _ = self.model._velocity_products(self, _as_vector(qdot, 6, "qdot"))
+        C_qdot, _ = self.model._velocity_terms(self, _as_vector(qdot, 6, "qdot"))
         return C_qdot
 
     def bias(self, xdot):
@@ -171,9 +171,10 @@ class OperationalSpaceState:
 
         qdot = J^-1 xdot. [N, N m]. Quadratic in xdot.
         """
-        C_qdot, Jdot_qdot = self.model._velocity_products(
+        C_qdot, bias_spatial = self.model._velocity_terms(
             self, self.J_inv @ _as_vector(xdot, 6, "xdot"))
-        return kernels.task_bias(self.J_inv, self.A, C_qdot, Jdot_qdot)
+        return kernels.spatial_task_bias(self.J_inv, self.A, C_qdot,
+                                         bias_spatial)
 
     def psi_times(self, a, b):
         """Psi(x, a) b := [bias(a + b) - bias(a - b)] / 4, symmetric in a, b (A.3).
@@ -199,7 +200,10 @@ class OperationalSpaceState:
         b = _as_vector(b, 6, "b")
         if a is b or (a == b).all():
             return self.bias(a)
-        return 0.25 * (self.bias(a + b) - self.bias(a - b))
+        qdot_plus, qdot_minus = kernels.psi_velocities(self.J_inv, a, b)
+        return kernels.psi_term(
+            self.J_inv, self.A, *self.model._velocity_terms(self, qdot_plus),
+            *self.model._velocity_terms(self, qdot_minus), False)
 
     def psi_times_direct(self, a, b):
         """Psi(x, a) b = J^-T [C(q, a_q) b_q - A J^-1 Jdot(q, a_q) b_q] of (2.3).
@@ -342,8 +346,9 @@ class OperationalSpaceModel:
             array.setflags(write=False)
         return OperationalSpaceState(model=self, _token=token, **arrays)
 
-    def _velocity_products(self, state, qdot):
-        """(C(q, qdot) qdot, Jdot qdot as [linear; angular]) at state.q."""
+    def _velocity_terms(self, state, qdot):
+        """velocity_terms(qdot) at state.q (the positions set again if another
+        state's or plant_terms' are in the context)."""
         plant, context = self.plant, self._context
         if self._positions_token != state._token:
             if state.model is not self:
@@ -351,8 +356,7 @@ class OperationalSpaceModel:
                                  "OperationalSpaceModel")
             plant.SetPositions(context, state.q)
             self._positions_token = state._token
-        C_qdot, bias_spatial = self.velocity_terms(qdot)
-        return C_qdot, bias_spatial[_LINEAR_FIRST]
+        return self.velocity_terms(qdot)
 
 
 def estimation_error(state, q_hat):
