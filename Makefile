@@ -17,8 +17,10 @@ $(VENV)/.installed: pyproject.toml
 run: $(VENV)/.installed
 	$(VENV)/bin/drake-osc experiment tracking_tables --out $(OUT)
 
+# pytest-xdist: one worker per core (-n auto); the suite takes about 12 min on
+# 2 cores where it took 20 in one process.
 test: $(VENV)/.installed
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto
 
 # The API reference, from the docstrings: $(DOCS_OUT)/index.html opens on the
 # package's overview (drake_osc/__init__.py). The pages of an earlier build are
