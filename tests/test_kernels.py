@@ -102,6 +102,9 @@ def _cases(state):
                               gains, gains, gains)],
         "filtered_law_end": [(J, J_inv, A, Lambda, p, *v[:8], False, 40.0,
                               gains)],
+        "elastoplastic_friction_step": [
+            (Q0, qdot, Q0 + _vector(1e-5), np.full(6, 2.0), np.full(6, 5.0),
+             np.full(6, 3.0), 20.0, np.full(6, 4e4), np.full(6, 30.0))],
         "matvec": [(J, v[0])],
         "matTvec": [(J, v[0])],
         "matmul": [(J, A)],

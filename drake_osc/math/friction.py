@@ -20,6 +20,7 @@ import typing
 import numpy as np
 
 from drake_osc.common import validation
+from drake_osc.kernels import joint_friction as kernels
 
 # tau_dec [s^2/rad^2]: assumed known (the thesis, Sec. 5.2.2, uses 1 and
 # gives no identified value).
@@ -138,15 +139,7 @@ def elastoplastic_friction_step(q, qdot, proxy, *, viscous, coulomb, static, dec
     While |tau_b| <= L (sticking) p_next = p; while slipping the proxy is dragged
     so that K (q - p_next) + D qd = tau_dry. Returns (tau_f, p_next).
     """
-    q = np.asarray(q, dtype=float)
-    qdot = np.asarray(qdot, dtype=float)
-    level = stribeck_level(qdot, coulomb, static, decay)
-    tau_bristle = stiffness * (q - proxy) + damping * qdot
-    tau_dry = np.minimum(np.maximum(tau_bristle, -level), level)
-    tau_f = viscous * qdot + tau_dry
-    return tau_f, proxy_after_step(q, qdot, tau_dry, stiffness, damping)
-
-
-def proxy_after_step(q, qdot, tau_dry, stiffness, damping):
-    """p_next = q - (tau_dry - D qd) / K: the proxy that carries tau_dry."""
-    return q - (tau_dry - damping * qdot) / stiffness
+    return kernels.elastoplastic_friction_step(
+        np.asarray(q, dtype=float), np.asarray(qdot, dtype=float),
+        np.asarray(proxy, dtype=float), viscous, coulomb, static, decay,
+        stiffness, damping)
