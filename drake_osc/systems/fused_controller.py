@@ -17,7 +17,17 @@ order:
                  θ̂ by (5.53)/(7.43) or (6.5)
 
 and latches Γ and e (and, as the ch. 6 controller does, F and r), so its
-runs equal the composed loop's (tests/test_fused.py). The composed systems
+runs equal the composed loop's (tests/test_fused.py).
+
+The compiled tick: for the observer with the linearized x̃ (3.49) and for the
+backward difference, the tick is two compiled calls (kernels.fused) around
+the plant's 14 calls (OperationalSpaceModel.plant_terms, velocity_terms:
+M, g, J, the pose, and C q̇, J̇q̇ at three velocities), each call the composed
+systems' kernels in their order; it also computes the source's state at
+t_k + T, which the update stores. In the simulator a Python-level call costs
+two to four times what it costs alone (the caches are cold after the plant's
+step), so the count of calls per tick is what sets the speed. The observer
+with the exact x̃ ticks through the systems' functions. The composed systems
 stay the API and the default: they are what a user rewires, replaces or
 reads port by port; this system is what a scenario selects with
 `controller.fused: true` when only the speed matters (one Python callback
