@@ -31,6 +31,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_osc.kernels import opspace as kernels
+from drake_osc.kernels.linalg import matvec
 
 NUM_OPERATIONAL_COORDINATES = 6
 
@@ -172,7 +173,7 @@ class OperationalSpaceState:
         qdot = J^-1 xdot. [N, N m]. Quadratic in xdot.
         """
         C_qdot, bias_spatial = self.model._velocity_terms(
-            self, self.J_inv @ _as_vector(xdot, 6, "xdot"))
+            self, matvec(self.J_inv, _as_vector(xdot, 6, "xdot")))
         return kernels.spatial_task_bias(self.J_inv, self.A, C_qdot,
                                          bias_spatial)
 

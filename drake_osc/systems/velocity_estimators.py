@@ -16,6 +16,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from drake_osc.common import validation
 from drake_osc.kernels import observer as kernels
 from drake_osc.kernels.backward_difference import backward_difference_step
+from drake_osc.kernels.linalg import matvec
 from drake_osc.math.opspace import estimation_error, estimation_error_linearized
 from drake_osc.systems.opspace_dynamics import eval_opspace, opspace_value
 
@@ -396,7 +397,7 @@ class BackwardDifferenceSource:
         """(x̂̇ = J q̇_f, x̃ = 0, q̇_f) at this tick."""
         _, qdot_f, _ = backward_difference_step(
             q, values[:6], values[6:], self.b, self.a, self.time_step)
-        return state.J @ qdot_f, self._zero6, qdot_f
+        return matvec(state.J, qdot_f), self._zero6, qdot_f
 
     def step(self, state, q, values, estimate, F, f_hat):
         _, _, delay_line = backward_difference_step(
@@ -534,7 +535,8 @@ class BackwardDifferenceVelocity(LeafSystem):
     def _CalcXdotHat(self, context, output):
         state, _ = _measurement(self._q_port, self._opspace_port, context,
                                 "BackwardDifferenceVelocity")
-        output.SetFromVector(state.J @ self._qdot_filtered_port.Eval(context))
+        output.SetFromVector(matvec(state.J,
+                                    self._qdot_filtered_port.Eval(context)))
 
     def _CalcXTilde(self, context, output):
         output.SetFromVector(np.zeros(6))
