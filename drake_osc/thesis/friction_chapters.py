@@ -35,7 +35,8 @@ from drake_osc.thesis.report import (
     ratio_range,
     write_results,
 )
-from drake_osc.thesis.runs import RunSpec, errors_row, quick_overrides, run_specs
+from drake_osc.thesis.runs import (FAST_PATH, RunSpec, errors_row,
+                                   quick_overrides, run_specs)
 from drake_osc.thesis.verdicts import (
     Comparison,
     comparison_entry,
@@ -79,9 +80,10 @@ CHAPTERS = {
 
 
 def run_overrides(quick):
-    """The overrides of every run of the friction experiments: quick runs
-    last QUICK_DURATION_S, errors over t >= QUICK_WINDOW_START_S."""
-    return quick_overrides(quick, QUICK_DURATION_S, QUICK_WINDOW_START_S)
+    """The overrides of every run of the friction experiments: the fast path;
+    quick runs last QUICK_DURATION_S, errors over t >= QUICK_WINDOW_START_S."""
+    return FAST_PATH + quick_overrides(quick, QUICK_DURATION_S,
+                                       QUICK_WINDOW_START_S)
 
 
 def verdict(confirmed):

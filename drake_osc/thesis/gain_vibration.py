@@ -12,7 +12,7 @@ import numpy as np
 
 from drake_osc.thesis.presets import OC_K_ND, OC_K_S
 from drake_osc.thesis.report import csv, fmt, write_results
-from drake_osc.thesis.runs import RunSpec, after, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, after, run_specs
 from drake_osc.math import signals as analysis
 
 VIBRATION_BAND_HZ = 50.0
@@ -31,7 +31,8 @@ def run(out_dir, *, quick=False, progress=None):
     ran without vibrating, on the majority of joints (vibration_verdict).
     """
     duration, start = (6.0, 3.0) if quick else (20.0, 10.0)
-    base = [f"duration_s={duration}", f"metrics.error_window_s=[{start}, -1]"]
+    base = FAST_PATH + [f"duration_s={duration}",
+                        f"metrics.error_window_s=[{start}, -1]"]
 
     def gains(k_nd, k_s):
         return [f"controller.k_nd={list(k_nd)}", f"controller.k_s={list(k_s)}"]

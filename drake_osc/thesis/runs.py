@@ -33,6 +33,13 @@ class RunSpec:
     overrides: list = dc.field(default_factory=list)
 
 
+# The fast path (systems.fused_controller) for the experiments whose subject
+# is not the composition of systems: the same metrics (tests/test_fused.py,
+# and drake-osc run of each free-motion scenario with and without it), in
+# about two thirds of the time (docs/RESULTS.md, the bench).
+FAST_PATH = ["controller.fused=true"]
+
+
 def quick_overrides(quick, duration, window_start):
     """The overrides of a quick run: `duration` s, errors measured over
     t >= window_start s; none for a full run (the scenario's own)."""

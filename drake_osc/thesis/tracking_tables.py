@@ -15,7 +15,7 @@ both uncertainties.
 
 from drake_osc.thesis.presets import THESIS_TRACKING, TRACKING_TABLES
 from drake_osc.thesis.report import AXES, fmt, ratio_range, write_results
-from drake_osc.thesis.runs import RunSpec, quick_overrides, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, quick_overrides, run_specs
 from drake_osc.thesis.verdicts import (
     Comparison,
     comparison_entry,
@@ -53,7 +53,7 @@ def run(out_dir, *, quick=False, progress=None):
 
 def specs(quick):
     """The runs "<table>_<row>" of the four tables (RunSpecs)."""
-    overrides = quick_overrides(quick, 14.0, 10.0)
+    overrides = FAST_PATH + quick_overrides(quick, 14.0, 10.0)
     return [RunSpec(f"{table}_{row}", scenario, overrides)
             for table, rows in TRACKING_TABLES.items()
             for row, scenario in rows.items()]
