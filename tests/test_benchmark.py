@@ -2,12 +2,14 @@
 quick run through the command (no timing is asserted: speed is measured by
 the benchmark itself, docs/RESULTS.md's table)."""
 
+import importlib.metadata
 import json
 import os
 
 import pytest
 
 from drake_osc.cli import main
+from drake_osc.common import provenance
 from drake_osc.common.files import marked_block
 from drake_osc.run import benchmark as B
 from drake_osc.run.scenario import ScenarioError
@@ -124,6 +126,11 @@ def test_quick_bench_writes_ratios_and_a_measured_breakdown(tmp_path, capsys):
     rows = {row["label"]: row for row in result["stacks"]}
     assert set(rows) == {"station@1ms", "reference_ideal@1ms", "ch4_roc"}
     assert result["machine"]["cores"] == os.cpu_count()
+    # The code it timed: the installed drake, and this checkout's commit.
+    assert result["machine"]["drake"] == importlib.metadata.version("drake")
+    commit, dirty = provenance.git_commit()
+    assert result["machine"]["commit"] == (
+        None if commit is None else commit[:7] + ("+dirty" if dirty else ""))
     assert result["command"].startswith("drake-osc bench --quick")
     roc = rows["ch4_roc"]
     assert roc["status"] == "ok"
@@ -138,6 +145,8 @@ def test_quick_bench_writes_ratios_and_a_measured_breakdown(tmp_path, capsys):
     assert "breakdown_us_per_tick" not in rows["station@1ms"]
     table = capsys.readouterr().out
     assert "| ch4_roc | 1 ms |" in table and "rest (plant" in table
+    if commit is not None:
+        assert f"of commit {result['machine']['commit']} on" in table
 
 
 @pytest.mark.parametrize("argv, field", [

@@ -44,7 +44,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_osc.run import runner
-from drake_osc.common import validation
+from drake_osc.common import provenance, validation
 from drake_osc.run.scenario import ScenarioError, load_scenario
 from drake_osc.station.builder import CONTACT_PLANT_TIME_STEP_S, make_station
 
@@ -277,11 +277,20 @@ def _spread(values):
 
 
 def machine():
-    import pydrake
+    """The machine and the code a bench ran on: cores, versions, platform,
+    load, and the commit (git_commit, with "+dirty" for a modified tree;
+    None when drake_osc is not a git checkout)."""
+    import importlib.metadata
+    commit, dirty = provenance.git_commit()
+    try:
+        drake = importlib.metadata.version("drake")
+    except importlib.metadata.PackageNotFoundError:
+        drake = "unknown"
     return {"cores": os.cpu_count(), "python": platform.python_version(),
-            "drake": getattr(pydrake, "__version__", "unknown"),
-            "platform": platform.platform(),
-            "load_average": [round(x, 2) for x in os.getloadavg()]}
+            "drake": drake, "platform": platform.platform(),
+            "load_average": [round(x, 2) for x in os.getloadavg()],
+            "commit": None if commit is None
+            else commit[:7] + ("+dirty" if dirty else "")}
 
 
 def bench_options(quick, blocks, duration):
@@ -465,7 +474,9 @@ def readme_lines(result):
             f"{result['load_average_at_end'][0]:.2f} at the end: other work "
             "shared the cores)" if load and max(
                 load[0], result["load_average_at_end"][0]) > 0.5 else "")
-    return ([f"`{result['command']}` on {result['date']}: {mode}; "
+    commit = (f" of commit {machine['commit']}" if machine.get("commit")
+              else "")
+    return ([f"`{result['command']}`{commit} on {result['date']}: {mode}; "
              f"{machine['cores']} cores{busy}, Python {machine['python']}, "
              f"Drake {machine['drake']}. Median [min–max] over the "
              f"{'blocks' if result.get('method') else 'repeats'}.",
