@@ -5,6 +5,8 @@ the benchmark itself, docs/RESULTS.md's table)."""
 import importlib.metadata
 import json
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -209,3 +211,28 @@ def test_targets_are_judged_from_the_numbers():
     # 20 + 30 + 10 = 60 µs: at the bound is met; the station's systems do not
     # count.
     assert lines[4].endswith(": met (60 µs, instrumented)")
+
+
+def test_the_tick_anatomy_script_times_each_part_of_the_compiled_tick():
+    """benchmarks/tick_anatomy.py on 50 ms of fused ch4_roc: every part is
+    timed, and the parts fit inside the tick they belong to."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = subprocess.run(
+        [sys.executable, os.path.join(root, "benchmarks", "tick_anatomy.py"),
+         "--duration", "0.05"], capture_output=True, text=True, timeout=600,
+        check=True)
+    result = json.loads(done.stdout)
+    parts = result["in_the_loop_us"]
+    assert set(parts) == {
+        "reference", "plant_terms (5 plant calls)",
+        "velocity_terms (3 plant calls each, all of a tick)",
+        "observer_tick_end", "the compiled tick, all of it",
+        "begin, first call", "begin, again at once", "numpy 6x6 @ 6-vector",
+        "3-argument kernel call"}
+    inside = sum(parts[label] for label in (
+        "reference", "plant_terms (5 plant calls)",
+        "velocity_terms (3 plant calls each, all of a tick)",
+        "observer_tick_end", "begin, first call"))
+    assert 0.0 < inside <= parts["the compiled tick, all of it"] \
+        < result["us_per_tick"]
+    assert all(value > 0.0 for value in result["alone_us"].values())

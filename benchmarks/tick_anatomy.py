@@ -1,0 +1,137 @@
+"""Where the fast path's compiled tick spends its time, measured inside the
+simulator, and what a call costs there against the same call alone.
+
+    .venv/bin/python benchmarks/tick_anatomy.py [--scenario ch4_roc] [--duration 2]
+
+Builds the scenario with controller.fused=true as `drake-osc run` does,
+advances it 0.3 s (the kernels compiled or loaded), then, over `duration`
+simulated seconds, times each part of the tick with time.perf_counter: the
+plant's terms (OperationalSpaceModel.plant_terms: 5 plant calls), its
+velocity terms (velocity_terms: 3 plant calls each), the reference, the two
+compiled calls of kernels.fused, and the whole compiled tick (less the
+probes below). The same run
+also times, inside every tick, two fixed calls (a numpy 6×6 product and a
+3-argument kernel, kernels.observer.rate) and the tick's first compiled call
+made a second time at once with the same arguments; afterwards it times the
+same calls alone in a loop. Each timer adds about a microsecond to what it
+wraps. Prints one JSON document of µs per tick (or per call).
+"""
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from drake_osc.kernels import fused as fused_kernels
+from drake_osc.kernels import observer as observer_kernels
+from drake_osc.run import benchmark
+from drake_osc.systems import fused_controller
+
+
+class Timers:
+    """Wall time per label, of wrapped functions."""
+
+    def __init__(self):
+        self.seconds = {}
+
+    def wrap(self, owner, name, label):
+        function = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                self.seconds[label] = (self.seconds.get(label, 0.0)
+                                       + time.perf_counter() - start)
+        setattr(owner, name, timed)
+
+
+class KernelNamespace:
+    """kernels.fused as the fused controller sees it, with timed entries."""
+
+    def __init__(self, timers, probes):
+        for name in dir(fused_kernels):
+            if not name.startswith("_"):
+                setattr(self, name, getattr(fused_kernels, name))
+        begin = fused_kernels.observer_tick_begin
+        matrix, vector = np.eye(6) + 0.1, np.ones(6)
+
+        def observer_tick_begin(*args):
+            start = time.perf_counter()
+            result = begin(*args)
+            first = time.perf_counter()
+            begin(*args)
+            again = time.perf_counter()
+            matrix @ vector
+            product = time.perf_counter()
+            observer_kernels.rate(matrix, vector, vector)
+            call = time.perf_counter()
+            for label, seconds in (("begin, first call", first - start),
+                                   ("begin, again at once", again - first),
+                                   ("numpy 6x6 @ 6-vector", product - again),
+                                   ("3-argument kernel call", call - product)):
+                probes[label] = probes.get(label, 0.0) + seconds
+            probes["args"] = args
+            return result
+        self.observer_tick_begin = observer_tick_begin
+        timers.wrap(self, "observer_tick_end", "observer_tick_end")
+
+
+def alone_us(function, *args, repeats=20000):
+    function(*args)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        function(*args)
+    return 1e6 * (time.perf_counter() - start) / repeats
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="ch4_roc",
+                        help="an observer-based free-motion scenario")
+    parser.add_argument("--duration", type=float, default=2.0)
+    options = parser.parse_args()
+    timers, probes = Timers(), {}
+    fused_controller.kernels = KernelNamespace(timers, probes)
+    stack = benchmark.Stack("anatomy", options.scenario, 1e-3,
+                            benchmark.FUSED)
+    simulator, period = benchmark._simulator(stack, options.duration + 0.3)
+    simulator.AdvanceTo(0.3)
+    controller = next(system for system in simulator.get_system().GetSystems()
+                      if isinstance(system,
+                                    fused_controller.FusedTaskSpaceController))
+    timers.wrap(controller._model, "plant_terms", "plant_terms (5 plant calls)")
+    timers.wrap(controller._model, "velocity_terms",
+                "velocity_terms (3 plant calls each, all of a tick)")
+    timers.wrap(controller._trajectory, "pose_and_derivatives", "reference")
+    timers.wrap(controller, "_compiled", "the compiled tick, all of it")
+    timers.seconds.clear()
+    probes.clear()
+    start = time.perf_counter()
+    simulator.AdvanceTo(0.3 + options.duration)
+    ticks = options.duration / period
+    args = probes.pop("args")
+    # The tick without the probes' three extra calls.
+    timers.seconds["the compiled tick, all of it"] -= sum(
+        probes[label] for label in ("begin, again at once",
+                                    "numpy 6x6 @ 6-vector",
+                                    "3-argument kernel call"))
+    matrix, vector = np.eye(6) + 0.1, np.ones(6)
+    print(json.dumps({
+        "scenario": options.scenario,
+        "us_per_tick": 1e6 * (time.perf_counter() - start) / ticks,
+        "in_the_loop_us": {label: round(1e6 * seconds / ticks, 1)
+                           for label, seconds in {**timers.seconds,
+                                                  **probes}.items()},
+        "alone_us": {
+            "begin": round(alone_us(fused_kernels.observer_tick_begin, *args), 1),
+            "numpy 6x6 @ 6-vector": round(alone_us(np.matmul, matrix, vector), 1),
+            "3-argument kernel call": round(alone_us(
+                observer_kernels.rate, matrix, vector, vector), 1)},
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
