@@ -6,9 +6,9 @@ observer-based stacks:
                           observer_law_errors, and the joint velocities at
                           which the plant's C(q, q̇)q̇ and J̇q̇ are wanted
     (the plant: C q̇ and J̇q̇ at J⁻¹(x̂̇ + v), J⁻¹(x̂̇ − v) and q̇̂ = J⁻¹x̂̇)
-    observer_tick_end:    psi_term, observer_law_force, held_terms,
-                          inverse_task_inertia, rate (the observer's first
-                          stage) and, for Euler, euler_update
+    observer_tick_end:    observer_law_end, held_terms, inverse_task_inertia,
+                          observer_stage (the observer's first stage) and,
+                          for Euler, euler_update
 
 For the backward-difference stacks: backward_difference_tick_begin, then
 observer_law_end or filtered_law_end. Each is the composed systems' sequence
@@ -23,10 +23,10 @@ from drake_osc.kernels.laws import (filtered_law_errors, filtered_law_force,
                                     observer_law_errors, observer_law_force)
 from drake_osc.kernels.linalg import matvec
 from drake_osc.kernels.observer import (euler_update, held_terms,
-                                        linearized_estimate, rate)
+                                        linearized_estimate, observer_stage)
 from drake_osc.kernels.opspace import (inverse_task_inertia,
                                        operational_space_terms, psi_term,
-                                       psi_velocities, spatial_task_bias)
+                                       psi_velocities)
 
 
 @kernel
@@ -55,33 +55,16 @@ def observer_tick_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d,
     ẏ₁ = Λ⁻¹[F − p + k_i x̃ − f̂ − Ψ(x, x̂̇)x̂̇], its Ψ(x, x̂̇)x̂̇ from the terms
     at q̇̂, with its Euler tick (q̂⁺, y⁺; the inputs q̂, y when not
     `euler`)."""
-    psi_hat = spatial_task_bias(J_inv, A, C_hat, bias_hat)
-    psi_v = psi_term(J_inv, A, C_plus, bias_plus, C_minus, bias_minus,
-                     psi_is_bias)
-    F, Gamma = observer_law_force(Lambda, p, J, e, v_ref, xdot_d, xddot_d,
-                                  xdot_hat, x_tilde, f_hat, psi_v, k_s, k_nd,
-                                  k_i)
+    F, Gamma = observer_law_end(J, J_inv, A, Lambda, p, e, v_ref, xdot_d,
+                                xddot_d, xdot_hat, x_tilde, f_hat, C_plus,
+                                bias_plus, C_minus, bias_minus, psi_is_bias,
+                                k_s, k_nd, k_i)
     held_force, k_x_tilde = held_terms(F, p, k_i_observer, x_tilde, f_hat, k)
     Lambda_inv = inverse_task_inertia(J, A)
-    dy = rate(Lambda_inv, held_force, psi_hat)
+    dy = observer_stage(Lambda_inv, held_force, J_inv, A, C_hat, bias_hat)
     if euler:
         q_hat, y = euler_update(q_hat, y, dy, k_x_tilde, J_inv, time_step)
     return F, Gamma, Lambda_inv, held_force, k_x_tilde, dy, q_hat, y
-
-
-@kernel
-def observer_stage(Lambda_inv, held_force, J_inv, A, C_qdot, bias_spatial):
-    """ẏ of one RK4 stage, from the plant's C q̇ and spatial bias
-    acceleration at that stage's q̇̂ (rate, spatial_task_bias)."""
-    return rate(Lambda_inv, held_force,
-                spatial_task_bias(J_inv, A, C_qdot, bias_spatial))
-
-
-@kernel
-def stage_velocity(y, h, dy, k_x_tilde, J_inv):
-    """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
-    y_stage = y + h * dy
-    return y_stage, matvec(J_inv, y_stage + k_x_tilde)
 
 
 @kernel

@@ -4,6 +4,7 @@ and the arithmetic of one Euler or RK4 tick between the plant's Ψ terms
 
 from drake_osc.kernels import kernel
 from drake_osc.kernels.linalg import matvec
+from drake_osc.kernels.opspace import spatial_task_bias
 
 
 @kernel
@@ -44,3 +45,18 @@ def rk4_update(q_hat, y, y2, y3, y4, dy1, dy2, dy3, dy4, k_x_tilde, J_inv,
     xdot_hat_mean = (y + 2.0 * y2 + 2.0 * y3 + y4) / 6.0 + k_x_tilde
     return (q_hat + time_step * matvec(J_inv, xdot_hat_mean),
             y + time_step / 6.0 * (dy1 + 2.0 * dy2 + 2.0 * dy3 + dy4))
+
+
+@kernel
+def observer_stage(Lambda_inv, held_force, J_inv, A, C_qdot, bias_spatial):
+    """ẏ of one RK4 stage, from the plant's C q̇ and spatial bias
+    acceleration at that stage's q̇̂ (rate, spatial_task_bias)."""
+    return rate(Lambda_inv, held_force,
+                spatial_task_bias(J_inv, A, C_qdot, bias_spatial))
+
+
+@kernel
+def stage_velocity(y, h, dy, k_x_tilde, J_inv):
+    """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
+    y_stage = y + h * dy
+    return y_stage, matvec(J_inv, y_stage + k_x_tilde)

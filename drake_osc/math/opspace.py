@@ -167,13 +167,19 @@ class OperationalSpaceState:
         C_qdot, _ = self.model._velocity_terms(self, _as_vector(qdot, 6, "qdot"))
         return C_qdot
 
+    def velocity_terms(self, qdot):
+        """(C(q, q̇)q̇ [N m], Drake's spatial bias acceleration of E in W,
+        [ω̇; v̇] rows) at this state's q, q̇ in rad/s: the plant's terms behind
+        bias(), unchecked (OperationalSpaceModel.velocity_terms)."""
+        return self.model._velocity_terms(self, qdot)
+
     def bias(self, xdot):
         """Psi(x, xdot) xdot = J^-T [C(q, qdot) qdot - A J^-1 Jdot qdot] (2.3), (B.6).
 
         qdot = J^-1 xdot. [N, N m]. Quadratic in xdot.
         """
-        C_qdot, bias_spatial = self.model._velocity_terms(
-            self, matvec(self.J_inv, _as_vector(xdot, 6, "xdot")))
+        C_qdot, bias_spatial = self.velocity_terms(
+            matvec(self.J_inv, _as_vector(xdot, 6, "xdot")))
         return kernels.spatial_task_bias(self.J_inv, self.A, C_qdot,
                                          bias_spatial)
 
@@ -202,9 +208,9 @@ class OperationalSpaceState:
         if a is b or (a == b).all():
             return self.bias(a)
         qdot_plus, qdot_minus = kernels.psi_velocities(self.J_inv, a, b)
-        return kernels.psi_term(
-            self.J_inv, self.A, *self.model._velocity_terms(self, qdot_plus),
-            *self.model._velocity_terms(self, qdot_minus), False)
+        return kernels.psi_term(self.J_inv, self.A,
+                                *self.velocity_terms(qdot_plus),
+                                *self.velocity_terms(qdot_minus), False)
 
     def psi_times_direct(self, a, b):
         """Psi(x, a) b = J^-T [C(q, a_q) b_q - A J^-1 Jdot(q, a_q) b_q] of (2.3).

@@ -131,9 +131,10 @@ def _array(value):
     return np.asarray(value, dtype=float)
 
 
-def _decay(decay):
-    """τ_dec as the kernels take it: a float, or one per joint."""
-    return float(decay) if np.ndim(decay) == 0 else _array(decay)
+def _scalar_or_array(value):
+    """A gain as the kernels take it: a float, or its values per entry (τ_dec
+    one per joint, K_ad its diagonal)."""
+    return float(value) if np.ndim(value) == 0 else _array(value)
 
 
 def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
@@ -146,7 +147,7 @@ def mixed_friction_regressor(qdot_viscous, qdot_sign, decay, *,
     band and ramp (standstill_sign).
     """
     c1, c2, c3 = kernels.regressor_columns(
-        _array(qdot_viscous), _array(qdot_sign), _decay(decay),
+        _array(qdot_viscous), _array(qdot_sign), _scalar_or_array(decay),
         float(sign_standstill), float(sign_ramp))
     return np.hstack([np.diag(c1), np.diag(c2), np.diag(c3)])
 
@@ -164,9 +165,10 @@ def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
     """
     qdot = _array(qdot)
     return kernels.friction_torque(
-        _array(theta_hat), qdot if qdot_viscous is None else _array(qdot_viscous),
-        qdot if qdot_sign is None else _array(qdot_sign), _decay(decay),
-        float(sign_standstill), float(sign_ramp))
+        _array(theta_hat),
+        qdot if qdot_viscous is None else _array(qdot_viscous),
+        qdot if qdot_sign is None else _array(qdot_sign),
+        _scalar_or_array(decay), float(sign_standstill), float(sign_ramp))
 
 
 def operational_friction(J_inv, tau_f_hat):
@@ -265,14 +267,9 @@ def desired_adaptation_step(theta_hat, q, q_previous, qdot_hat_previous,
         _array(theta_hat), _array(q), _array(q_previous), qdot_prev,
         _array(qdot_desired_previous),
         qdot_prev if qdot_sign_previous is None else _array(qdot_sign_previous),
-        projection, _gains(K_ad), _decay(decay), float(time_step),
-        float(freeze_speed), bool(nonnegative), float(sign_standstill),
-        float(sign_ramp))
-
-
-def _gains(K_ad):
-    """K_ad as the kernels take it: a float, or its diagonal."""
-    return float(K_ad) if np.ndim(K_ad) == 0 else _array(K_ad)
+        projection, _scalar_or_array(K_ad), _scalar_or_array(decay),
+        float(time_step), float(freeze_speed), bool(nonnegative),
+        float(sign_standstill), float(sign_ramp))
 
 
 def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
@@ -296,11 +293,12 @@ def filtered_adaptation_step(theta_hat, qdot_filtered, xdot_filtered,
     """
     qdot_f = _array(qdot_filtered)
     return kernels.filtered_adaptation(
-        _array(theta_hat), qdot_f, qdot_f if qdot_sign is None else _array(qdot_sign),
+        _array(theta_hat), qdot_f,
+        qdot_f if qdot_sign is None else _array(qdot_sign),
         _array(xdot_filtered), _array(xdot_desired), _array(tracking_error),
-        _array(J_inv), _gains(K_ad), _array(K_f), _decay(decay), float(time_step),
-        float(freeze_speed), bool(nonnegative), float(sign_standstill),
-        float(sign_ramp))
+        _array(J_inv), _scalar_or_array(K_ad), _array(K_f),
+        _scalar_or_array(decay), float(time_step), float(freeze_speed),
+        bool(nonnegative), float(sign_standstill), float(sign_ramp))
 
 
 # ---------------------------------------------------------------------------

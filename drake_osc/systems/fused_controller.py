@@ -42,7 +42,6 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_osc.common import validation
 from drake_osc.kernels import fused as kernels
-from drake_osc.kernels import observer as observer_kernels
 from drake_osc.systems.filtered_controller import (
     FilteredAdaptiveCommand, filtered_velocity_adaptive_law)
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
@@ -50,7 +49,8 @@ from drake_osc.systems.friction_adapter import (FrictionAdaptation,
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
                                                    observer_based_control_law)
 from drake_osc.systems.velocity_estimators import (BackwardDifferenceSource,
-                                                   ObserverSource)
+                                                   ObserverSource,
+                                                   rk4_observer_step)
 
 
 # ---------------------------------------------------------------------------
@@ -404,8 +404,9 @@ class FusedTaskSpaceController(LeafSystem):
         except np.linalg.LinAlgError:
             bound = np.inf
         if not bound <= model.max_condition_number:
-            model.evaluate(q)  # raises SingularConfigurationError, or passes by the SVD
-            model.plant_terms(q)
+            # Raises SingularConfigurationError, or passes by the SVD (with
+            # the context's positions at q, as velocity_terms needs them).
+            model.evaluate(q)
         return results
 
     def _friction_estimate(self, context, terms, reference, joint_velocity):
@@ -475,7 +476,9 @@ class FusedTaskSpaceController(LeafSystem):
         qdot_desired, tau, f_hat = self._friction_estimate(context, terms,
                                                            reference, qdot_hat)
         psi = self._psi_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat)
-        C_hat, bias_hat = model.velocity_terms(qdot_hat)
+        # Ψ(x, x̂̇)x̂̇ of the observer: the terms at q̇̂, which _psi_terms has
+        # already evaluated when x̂̇ = v.
+        C_hat, bias_hat = psi[:2] if psi[4] else model.velocity_terms(qdot_hat)
         T = source.time_step
         euler = source.integrator == "euler"
         F, Gamma, Lambda_inv, held_force, k_x_tilde, dy1, q_hat_next, y_next = (
@@ -483,17 +486,10 @@ class FusedTaskSpaceController(LeafSystem):
                 J, J_inv, A, Lambda, p, e, v_ref, xdot_d, xddot_d, xdot_hat,
                 x_tilde, f_hat, *psi[:4], C_hat, bias_hat, psi[4], law.k_s,
                 law.k_nd, law.k_i, source.k, source.k_i, q_hat, y, T, euler))
-        if not euler:  # RK4 (observer_step): three more stages
-            stages, rates = [], [dy1]
-            for h in (0.5 * T, 0.5 * T, T):
-                y_stage, qdot_stage = kernels.stage_velocity(
-                    y, h, rates[-1], k_x_tilde, J_inv)
-                stages.append(y_stage)
-                rates.append(kernels.observer_stage(
-                    Lambda_inv, held_force, J_inv, A,
-                    *model.velocity_terms(qdot_stage)))
-            q_hat_next, y_next = observer_kernels.rk4_update(
-                q_hat, y, *stages, *rates, k_x_tilde, J_inv, T)
+        if not euler:  # RK4: the three more stages of observer_step
+            q_hat_next, y_next = rk4_observer_step(
+                q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv, J_inv, A, T,
+                model.velocity_terms)
         return Tick(terms, q, reference, (xdot_hat, x_tilde, qdot_hat),
                     qdot_desired, tau, f_hat, ObserverBasedCommand(F, Gamma, e),
                     np.concatenate([q_hat_next, y_next]))

@@ -78,20 +78,29 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
     held_force, k_x_tilde = kernels.held_terms(F, state.p, k_i, x_tilde, f_hat, k)
     T = time_step
 
-    def y_dot(y_):
-        return kernels.rate(Lambda_inv, held_force, state.bias(y_ + k_x_tilde))
-
-    dy1 = y_dot(y)
+    dy1 = kernels.rate(Lambda_inv, held_force, state.bias(y + k_x_tilde))
     if integrator == "euler":
         return kernels.euler_update(q_hat, y, dy1, k_x_tilde, state.J_inv, T)
-    y2 = y + 0.5 * T * dy1
-    dy2 = y_dot(y2)
-    y3 = y + 0.5 * T * dy2
-    dy3 = y_dot(y3)
-    y4 = y + T * dy3
-    dy4 = y_dot(y4)
-    return kernels.rk4_update(q_hat, y, y2, y3, y4, dy1, dy2, dy3, dy4,
-                              k_x_tilde, state.J_inv, T)
+    return rk4_observer_step(q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv,
+                             state.J_inv, state.A, T, state.velocity_terms)
+
+
+def rk4_observer_step(q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv, J_inv,
+                      A, time_step, velocity_terms):
+    """(q̂, y) at t_k + T by the RK4 step of observer_step, from its first
+    stage's rate ẏ₁: the stages y + (T/2) ẏ₁, y + (T/2) ẏ₂, y + T ẏ₃, each
+    rate from the plant's terms at the stage's q̇̂ = J⁻¹(y_s + k x̃)
+    (velocity_terms(q̇) -> (C q̇, spatial bias acceleration): the
+    OperationalSpaceState's, or the model's in a compiled tick)."""
+    stages, rates = [], [dy1]
+    for h in (0.5 * time_step, 0.5 * time_step, time_step):
+        y_stage, qdot_stage = kernels.stage_velocity(y, h, rates[-1], k_x_tilde,
+                                                     J_inv)
+        stages.append(y_stage)
+        rates.append(kernels.observer_stage(Lambda_inv, held_force, J_inv, A,
+                                            *velocity_terms(qdot_stage)))
+    return kernels.rk4_update(q_hat, y, *stages, *rates, k_x_tilde, J_inv,
+                              time_step)
 
 
 class ObserverSource:
