@@ -14,7 +14,7 @@ from drake_osc.common.resources import models_dir
 from drake_osc.run.reference_ideal import solve_ik
 from drake_osc.run.scenario import (build_closed_loop, load_scenario,
                                       scenario_names)
-from drake_osc.station.builder import StationConfig, make_station, surface_pose
+from drake_osc.station.builder import StationConfig, make_station
 from drake_osc.station.models import LINK_VISUALS, make_parser
 from drake_osc.viz.replay import make_meshcat
 
@@ -144,7 +144,7 @@ def _task_configurations(loop, *, period=0.25, span=5.5):
     tilted), every `period` over the first `span` seconds (the approach and
     one period of the 0.2 Hz circle, which then repeats)."""
     parts = loop.parts
-    X_W_surface = surface_pose(parts.scenario.station.surface)
+    X_W_surface = parts.station.X_W_surface
     n = X_W_surface.rotation().matrix()[:, 2]
     centre = X_W_surface.translation()
     q = np.asarray(parts.q0_measured, float)

@@ -240,3 +240,49 @@ def test_torque_limit_is_what_the_plant_applies():
     speed = station.diagram.GetOutputPort("cheat.state").Eval(station_context)[6]
     M11 = station.plant.CalcMassMatrix(station.plant.CreateDefaultContext())[0, 0]
     assert speed == pytest.approx(300.0 * 0.01 / M11, rel=0.05)
+
+
+@pytest.mark.parametrize("robot", ["puma560", "ur5e"])
+def test_the_surface_is_placed_from_the_robot(robot):
+    """station.surface without height_m and center_xy_m: gap_m below the
+    robot's start tool tip and centred under it, in the station built (its
+    X_W_surface)."""
+    config = StationConfig(robot=robot)
+    config.surface.enabled = True
+    config.surface.gap_m = 0.003
+    tip = config.start_tool_tip()
+    station = make_station(config)
+    np.testing.assert_allclose(station.X_W_surface.translation(),
+                               [tip[0], tip[1], tip[2] - 0.003], atol=1e-12)
+
+
+def test_the_thesis_surface_is_the_placement_rule():
+    """The PUMA contact scenarios' written surface is the rule's: 5 mm under
+    the start tip to 1e-9 m, centred under it to 0.5 mm (rounded to mm)."""
+    from drake_osc.run.scenario import load_scenario
+
+    written = load_scenario("ch8_oc_damping").station
+    placed = load_scenario("ch8_oc_damping", [
+        "station.surface.height_m=null",
+        "station.surface.center_xy_m=null"]).station.placed_surface()
+    assert placed.height_m == pytest.approx(written.surface.height_m, abs=1e-9)
+    np.testing.assert_allclose(placed.center_xy_m, written.surface.center_xy_m,
+                               atol=5e-4)
+
+
+def test_a_surface_the_start_tip_is_not_above_is_refused():
+    """The PUMA's written surface on the UR5e (its tip 165 mm under that
+    face's plane and beside the face): an error naming station.surface and
+    the fix; a gap of 0 is refused by name."""
+    from drake_osc.run.scenario import load_scenario
+
+    station = load_scenario("ch8_oc_damping", ["station.robot=ur5e"]).station
+    with pytest.raises(ValueError, match=r"station\.surface: the ur5e's tool "
+                       r"tip at its start pose, \(-0\.4919, -0\.1333, 0\.3379\)"
+                       r" m, is below and beside the face .*height_m=null"):
+        make_station(station)
+    config = StationConfig()
+    config.surface.enabled = True
+    config.surface.gap_m = 0.0
+    with pytest.raises(ValueError, match=r"station\.surface\.gap_m"):
+        config.validate()

@@ -34,6 +34,43 @@ def effective_error_window(window, end_s):
         "second half of the run")
 
 
+# A run whose J(q) reaches this 2-norm condition number is reported as status
+# "near_singular" (J⁻¹ then turns a task-space error a hundred times larger
+# along one direction than along another; the robots' start poses have 7.9
+# (PUMA) and 8.6 (UR5e); math.opspace refuses 1e4).
+NEAR_SINGULAR_CONDITION_NUMBER = 100.0
+# condition_number_peak looks at every this many samples (10 ms at 1 ms).
+CONDITION_NUMBER_STRIDE = 10
+
+
+def condition_number_peak(model, times, q_samples,
+                          stride=CONDITION_NUMBER_STRIDE):
+    """(peak, t, joints): the largest cond(J(q)) over every stride-th joint
+    sample (and the last), its time [s] and the joints (1-based) of the
+    motion J nearly loses there (opspace.singular_motion_joints); model an
+    OperationalSpaceModel. (nan, nan, []) without samples."""
+    from drake_osc.math.opspace import (condition_number_of,
+                                        singular_motion_joints)
+
+    indices = sorted(set(range(0, times.size, stride)) | {times.size - 1}) \
+        if times.size else []
+    if not indices:
+        return float("nan"), float("nan"), []
+    jacobians = [model.jacobian(q_samples[:, i]) for i in indices]
+    conditions = [condition_number_of(J) for J in jacobians]
+    worst = int(np.argmax(conditions))
+    return (float(conditions[worst]), float(times[indices[worst]]),
+            [j + 1 for j in singular_motion_joints(jacobians[worst])])
+
+
+def near_singular_message(peak, t, joints):
+    """The status message of a run that came near a singularity."""
+    return (f"cond(J) reached {peak:.3g} at t = {t:.3f} s (above "
+            f"{NEAR_SINGULAR_CONDITION_NUMBER:g}): near a singularity, the "
+            "motion of joints " + ", ".join(str(j) for j in joints)
+            + " nearly lost")
+
+
 def tracking_errors(plant, frame_E, trajectory, times, q_samples):
     """e(t) = [p_d − p; e_ori] (6 × N) for joint samples q (6 × N)."""
     context = plant.CreateDefaultContext()
@@ -88,9 +125,9 @@ def contact_force_log(logs):
 def contact_normal(scenario):
     """n: the outward normal in W of the scenario's surface (W's z on a flat
     one), along which the contact figures and plots take the force."""
-    from drake_osc.station.builder import surface_pose
+    from drake_osc.station.builder import surface_normal
 
-    return surface_pose(scenario.station.surface).rotation().matrix()[:, 2]
+    return surface_normal(scenario.station.surface)
 
 
 def desired_force_along(scenario, times, axis):

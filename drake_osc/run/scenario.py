@@ -113,7 +113,7 @@ def scenario_notes(scenario):
     from the enabled surface's normal."""
     from drake_osc.run import metrics
     from drake_osc.run.force_motion import ForceMotionController
-    from drake_osc.station.builder import surface_pose
+    from drake_osc.station.builder import surface_normal
 
     notes = []
     _, note = metrics.effective_error_window(scenario.metrics.error_window_s,
@@ -124,7 +124,7 @@ def scenario_notes(scenario):
     surface = scenario.station.surface
     if isinstance(scenario.controller, ForceMotionController) and \
             surface.enabled:
-        normal = surface_pose(surface).rotation().matrix()[:, 2]
+        normal = surface_normal(surface)
         axis = scenario.task_frame.rotation()[:, 2]
         angle = float(np.degrees(np.arccos(np.clip(normal @ axis, -1, 1))))
         if angle > FORCE_AXIS_TILT_NOTE_DEG:

@@ -34,6 +34,7 @@ Timing (one control period T = 1 ms, plant step h = T/N):
 """
 
 import dataclasses as dc
+import functools
 import typing
 from typing import Optional
 
@@ -84,6 +85,8 @@ SURFACE_CONTACT_MODELS = ("point", "hydroelastic")
 # 50x steel's Young's modulus.
 MAX_PAYLOAD_KG = 1e3
 MAX_STIFFNESS_N_PER_M = 1e12
+# station.surface.gap_m's bound: 0.1 m takes the 10 mm/s approach 10 s.
+MAX_SURFACE_GAP_M = 0.1
 MAX_HYDROELASTIC_MODULUS_PA = 1e13
 # station.surface.contact_model -> MultibodyPlantConfig.contact_model
 PLANT_CONTACT_MODELS = {"point": "point",
@@ -165,9 +168,20 @@ class SurfaceConfig:
     """A flat hard surface: the top face of a table-like slab in front of the
     robot.
 
-    height_m: height of the top face's centre in W; center_xy_m: its x, y.
+    height_m: height of the top face's centre in W; None (the default):
+      gap_m below the tool tip at the robot's start pose
+      (StationConfig.placed_surface).
+    center_xy_m: the face centre's x, y in W; None (the default): under the
+      tool tip at the start pose.
+    gap_m: the start tip's height above the face where height_m is None
+      [m]; 5 mm, the thesis scenarios' gap.
+    The start pose is the robot's (StationConfig.initial_q()), the tip the
+    nominal model's tool tip there: a contact task placed this way moves
+    with the robot (station.robot). The thesis' PUMA scenarios give the two
+    numbers, which this rule reproduces to 1e-9 m (tests/test_force_motion.py),
+    so that their recorded results stay the runs of these files.
     size_m: the slab's length (along the face's x), width (y) and thickness;
-      the default 0.6 m × 0.8 m × 0.05 m slab centred under the start pose's
+      the default 0.6 m × 0.8 m × 0.05 m slab centred under the PUMA's start
       tool tip spans x = 0.30 … 0.90 m, clear of the pedestal and of every
       link along the thesis' tasks (tests/test_scene.py).
     legs: draw four table legs down to the floor (visual geometry only).
@@ -209,8 +223,9 @@ class SurfaceConfig:
       (1e9) makes the contact's stiffness that of the surface.
     """
     enabled: bool = False
-    height_m: float = 0.0
-    center_xy_m: list[float] = dc.field(default_factory=lambda: [0.596, -0.150])
+    height_m: Optional[float] = None
+    center_xy_m: Optional[list[float]] = None
+    gap_m: float = 0.005
     size_m: list[float] = dc.field(default_factory=lambda: [0.6, 0.8, 0.05])
     legs: bool = True
     roll_deg: float = 0.0
@@ -334,6 +349,30 @@ class StationConfig:
                         if self.torque_limit_Nm is None
                         else self.torque_limit_Nm, dtype=float)
 
+    def start_tool_tip(self):
+        """p_WE(q(0)) [m]: the nominal model's tool tip at initial_q()."""
+        return np.array(start_tool_tip(self.robot_description(),
+                                       tuple(self.initial_q())))
+
+    def placed_surface(self):
+        """The SurfaceConfig with its face placed: height_m and center_xy_m
+        as given, or (None) gap_m below and under the start tool tip
+        (start_tool_tip). ValueError naming station.surface when the start
+        tip is not above the face."""
+        surface = self.surface
+        if surface.height_m is not None and surface.center_xy_m is not None:
+            placed = surface
+        else:
+            tip = self.start_tool_tip()
+            placed = dc.replace(
+                surface,
+                height_m=(float(tip[2] - surface.gap_m)
+                          if surface.height_m is None else surface.height_m),
+                center_xy_m=(tip[:2].tolist() if surface.center_xy_m is None
+                             else list(surface.center_xy_m)))
+        check_tip_above_face(placed, self.start_tool_tip(), self.robot)
+        return placed
+
     def encoder_counts_per_degree(self):
         """encoders.counts_per_degree, or the robot's encoders'."""
         counts = self.encoders.counts_per_degree
@@ -428,11 +467,18 @@ class StationConfig:
         surface = self.surface
         validation.boolean("station.surface.enabled", surface.enabled)
         if surface.enabled:
-            for name in ("height_m", "roll_deg", "pitch_deg"):
+            for name in ("roll_deg", "pitch_deg"):
                 validation.finite_real(f"station.surface.{name}",
-                                       getattr(surface, name))
-            validation.real_vector("station.surface.center_xy_m",
-                                   surface.center_xy_m, 2, units="m")
+                                       getattr(surface, name), units="deg")
+            if surface.height_m is not None:
+                validation.finite_real("station.surface.height_m",
+                                       surface.height_m, units="m")
+            if surface.center_xy_m is not None:
+                validation.real_vector("station.surface.center_xy_m",
+                                       surface.center_xy_m, 2, units="m")
+            validation.finite_real("station.surface.gap_m", surface.gap_m,
+                                   above=0.0, at_most=MAX_SURFACE_GAP_M,
+                                   units="m")
             validation.real_vector("station.surface.size_m", surface.size_m,
                                    3, above=0.0, units="m")
             validation.boolean("station.surface.legs", surface.legs)
@@ -463,6 +509,40 @@ class StationConfig:
                     at_most=MAX_STIFFNESS_N_PER_M, units="N/m")
 
 
+@functools.lru_cache(maxsize=16)
+def start_tool_tip(robot, q0):
+    """p_WE [m] of `robot`'s (a RobotDescription) nominal tool tip at q0 (a
+    tuple of joint angles [rad])."""
+    plant, handles = make_control_plant(robot)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.asarray(q0, dtype=float))
+    return handles.tool_tip_frame.CalcPoseInWorld(context).translation().copy()
+
+
+def check_tip_above_face(surface, p_WE, robot_name):
+    """ValueError naming station.surface unless the point p_WE (the start
+    tool tip) is above the placed `surface`'s top face and over it: a
+    contact task whose tool starts beside or under its surface cannot reach
+    it (a scenario's placement written for another robot, say)."""
+    X_SW = surface_pose(surface).inverse()
+    p_S = X_SW.multiply(np.asarray(p_WE, dtype=float))
+    half = 0.5 * np.asarray(surface.size_m[:2], dtype=float)
+    if p_S[2] > 0.0 and np.all(np.abs(p_S[:2]) <= half):
+        return
+    tip = ", ".join(f"{v:.4f}" for v in p_WE)
+    sides = [side for side, off in (("below", p_S[2] <= 0.0), (
+        "beside", np.any(np.abs(p_S[:2]) > half))) if off]
+    where = " and ".join(sides) + " the face"
+    raise ValueError(
+        f"station.surface: the {robot_name}'s tool tip at its start pose, "
+        f"({tip}) m, is {where} (height_m {surface.height_m!r}, center_xy_m "
+        f"{list(surface.center_xy_m)!r}, size_m {list(surface.size_m)!r}, "
+        f"tip {p_S[2] * 1e3:.1f} mm above its plane); allowed: a face under "
+        "the start tip. Leave height_m and center_xy_m unset (null) to place "
+        "it gap_m below the tip: --set station.surface.height_m=null --set "
+        "station.surface.center_xy_m=null")
+
+
 def make_control_plant(robot=PUMA560):
     """The controllers' nominal model: the arm of `robot` (a RobotDescription)
     + sensor + tool, continuous, no payload, no friction, no perturbation.
@@ -478,8 +558,16 @@ TABLE_LEG_RGBA = [0.30, 0.30, 0.33, 1.0]
 TABLE_LEG_SIZE_M = 0.04
 
 
+def surface_normal(config: SurfaceConfig):
+    """n_W: the outward normal of the surface's top face (its tilt alone:
+    roll_deg, pitch_deg; the face need not be placed)."""
+    return RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])
+                        ).ToRotationMatrix().matrix()[:, 2]
+
+
 def surface_pose(config: SurfaceConfig):
-    """X_WS: the surface's top face (its centre; z its outward normal)."""
+    """X_WS: the placed surface's top face (its centre; z its outward
+    normal); config a StationConfig.placed_surface()."""
     return RigidTransform(
         RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])),
         [config.center_xy_m[0], config.center_xy_m[1], config.height_m])
@@ -668,7 +756,7 @@ def build_station(config: StationConfig, *, builder=None) -> Station:
                         payload_mass=config.payload.mass_kg,
                         payload_p_TC=config.payload.p_TC_m,
                         ft_compliance=compliance)
-    X_W_surface = (add_surface(plant, config.surface)
+    X_W_surface = (add_surface(plant, config.placed_surface())
                    if config.surface.enabled else None)
     if config.surface.enabled and config.surface.contact_model == "hydroelastic":
         make_tip_hydroelastic(plant, scene_graph, handles.tool_body,

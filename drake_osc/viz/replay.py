@@ -146,7 +146,7 @@ def build_replay_scene(station_config, meshcat, *,
                         payload_mass=payload.mass_kg,
                         payload_p_TC=payload.p_TC_m)
     if station_config.surface.enabled:
-        add_surface(plant, station_config.surface, collision=False)
+        add_surface(plant, station_config.placed_surface(), collision=False)
     plant.Finalize()
     params = MeshcatVisualizerParams()
     params.role = Role.kIllustration
