@@ -40,7 +40,7 @@ class SingularConfigurationError(ValueError):
     """J(q) is singular or too badly conditioned for J^-1 (2.3) to be used."""
 
 
-def _condition_number(J):
+def condition_number_of(J):
     singular_values = np.linalg.svd(J, compute_uv=False)
     return (singular_values[0] / singular_values[-1]
             if singular_values[-1] > 0.0 else np.inf)
@@ -141,7 +141,7 @@ class OperationalSpaceState:
     def condition_number(self):
         """The 2-norm condition number of J (an SVD, on first use)."""
         if "condition_number" not in self._cache:
-            self._cache["condition_number"] = _condition_number(self.J)
+            self._cache["condition_number"] = condition_number_of(self.J)
         return self._cache["condition_number"]
 
     def Lambda_inv(self):
@@ -291,12 +291,16 @@ class OperationalSpaceModel:
             self._frame_W, self._frame_W)
         return J_spatial[_LINEAR_FIRST]
 
+    def jacobian(self, q):
+        """J(q) (2.3), translation rows first; no check."""
+        q = _as_vector(q, 6, "q")
+        self.plant.SetPositions(self._kinematics_context, q)
+        return self._jacobian(self._kinematics_context)
+
     def condition_number(self, q):
         """The 2-norm condition number of J(q) (inf at a singularity); no
         check."""
-        q = _as_vector(q, 6, "q")
-        self.plant.SetPositions(self._kinematics_context, q)
-        return _condition_number(self._jacobian(self._kinematics_context))
+        return condition_number_of(self.jacobian(q))
 
     def plant_terms(self, q):
         """(p_WE, R_WE, J_spatial, A, g) at q: the plant's quantities behind
@@ -344,7 +348,7 @@ class OperationalSpaceModel:
             J, J_inv, bound = J_spatial[_LINEAR_FIRST], None, np.inf
         # The SVD only where the cheap bound κ_F ≥ κ₂ does not settle it.
         condition_number = (bound if bound <= self.max_condition_number
-                            else _condition_number(J))
+                            else condition_number_of(J))
         if not condition_number <= self.max_condition_number:
             raise SingularConfigurationError(
                 "J(q) is (near) singular at q = ["
