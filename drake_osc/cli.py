@@ -2,7 +2,8 @@
 
     drake-osc list
     drake-osc run NAME|FILE.yaml [--duration S] [--out DIR] [--set key=value ...]
-                                 [--plot] [--html] [--meshcat] [--realtime]
+                                 [--robot ROBOT] [--plot] [--html] [--meshcat]
+                                 [--realtime]
                                  [--meshcat-host HOST]
     drake-osc experiment NAME [--quick] [--out DIR] [--plot] [--jobs N]
                               [--scheduler tcp://HOST:PORT]
@@ -20,6 +21,7 @@
     drake-osc stability NAME|FILE.yaml [--set ...] [--arm-axes AXES]
                         [--observer-model MODEL] [--plant exact|drake]
                         [--sliding-direction DEG] [--recommend] [--margin M]
+    drake-osc gains NAME|FILE.yaml --robot ROBOT [--set ...]
 
 `run` writes DIR/metrics.json, DIR/log.npz and DIR/scenario.yaml (the resolved
 scenario, overrides applied: `run DIR/scenario.yaml` repeats the run); --plot
@@ -32,6 +34,9 @@ prints the linear analysis of a ch. 8/9 scenario's force loop
 (drake_osc.analysis.force_loop): spectral radius per tick, dominant mode and
 gain margins in force/motion and damping control, and a line `unstable:
 spectral radius X > 1 in <mode>` per unstable mode (exit code 0 either way).
+`gains` prints a scenario's gains carried from its robot to ROBOT by the
+iso-rate/iso-margin rule (drake_osc.analysis.gain_transfer), with the --set
+overrides that apply them.
 
 Bad input (unknown scenario, missing file, unknown or mistyped key, bad value,
 `graph` without Graphviz) prints one line on stderr and exits with code 2. A run
@@ -75,6 +80,12 @@ def _parser():
     run.add_argument("--out", default=None,
                      help="output directory (default: out/NAME)")
     _add_overrides(run)
+    run.add_argument("--robot", default=None, metavar="ROBOT",
+                     help="carry the scenario (after --set) to this "
+                          "station.robot, a name or a description file: its "
+                          "gains by the iso-rate/iso-margin rule, its start "
+                          "pose and surface from the robot "
+                          "(drake_osc.analysis.gain_transfer)")
     run.add_argument("--plot", action="store_true",
                      help="also write the figures that apply (PNG)")
     run.add_argument("--html", action="store_true",
@@ -147,6 +158,15 @@ def _parser():
                         help="output HTML file (default: RUN_DIR/replay.html)")
     _add_sweep_parser(commands)
     _add_stability_parser(commands)
+    gains = commands.add_parser(
+        "gains", help="a scenario's gains carried to another robot "
+                      "(drake_osc.analysis.gain_transfer)")
+    gains.add_argument("scenario",
+                       help="a scenario name (see `list`) or a .yaml file")
+    gains.add_argument("--robot", required=True,
+                       help="the station.robot to carry them to: a name or "
+                            "a robot description file")
+    _add_overrides(gains)
     return parser
 
 
@@ -421,10 +441,20 @@ def _run(args):
     from drake_osc.common.files import check_output_dir, claim_output_dir
     from drake_osc.run import runner
     from drake_osc.run.progress import SimulationProgress
-    from drake_osc.run.scenario import load_scenario, scenario_notes
+    from drake_osc.run.scenario import (ScenarioError, load_scenario,
+                                        scenario_notes)
 
     overrides = list(args.set) + _duration_override(args.duration)
     scenario = load_scenario(args.scenario, overrides)
+    if args.robot is not None:
+        from drake_osc.analysis.gain_transfer import (scenario_on_robot,
+                                                      transfer_lines)
+        try:
+            scenario, transfer = scenario_on_robot(scenario, args.robot)
+        except ValueError as e:
+            raise ScenarioError(f"--robot {args.robot}: {e}") from None
+        for line in transfer_lines(transfer, _scenario_label(args.scenario)):
+            _say(line.strip())
     name = _scenario_label(args.scenario)
     out_dir = args.out or os.path.join("out", name)
     check_output_dir(out_dir)
@@ -593,6 +623,22 @@ def _stability(args):
     return 0
 
 
+def _gains(args):
+    from drake_osc.analysis.gain_transfer import transfer_gains, transfer_lines
+    from drake_osc.run.scenario import ScenarioError, load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    try:
+        transfer = transfer_gains(scenario, args.robot)
+    except ValueError as e:
+        raise ScenarioError(f"{args.scenario} --robot {args.robot}: {e}") \
+            from None
+    print("\n".join(transfer_lines(transfer,
+                                    _scenario_label(args.scenario))),
+          flush=True)
+    return 0
+
+
 def _reproduce(args, argv):
     from drake_osc.thesis.reproduce import reproduce, rewrite_report
     from drake_osc.run.scenario import ScenarioError
@@ -714,7 +760,7 @@ def _bench(args):
 
 COMMANDS = {"experiment": _experiment, "run": _run, "plot": _plot,
             "replay": _replay, "graph": _graph, "sweep": _sweep,
-            "bench": _bench, "stability": _stability}
+            "bench": _bench, "stability": _stability, "gains": _gains}
 
 
 def main(argv=None):

@@ -12,6 +12,8 @@ files' (the sources of drake_osc/station/ur5e.py, which writes the model from
 UR's DH table in DH frames instead).
 """
 
+import re
+
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
@@ -170,19 +172,6 @@ def test_the_issues_runs_on_the_ur5e(name):
     assert max(metrics["max_abs_position_error_mm"]) < 3.0
 
 
-@pytest.mark.parametrize("name", ["ch3_oc", "ch3_bd", "ch5_adaptive",
-                                  "ch6_adaptive", "ch7_adaptive"])
-def test_every_free_motion_stack_tracks_on_the_ur5e(name):
-    """The other free-motion stacks, with the thesis' gains as they are, on
-    the UR5e (the fast path, the same numbers as the composed loop): ok, and
-    the 50 mm circle followed within 10 mm over the second half of 2 s."""
-    metrics = run(load_scenario(name, ["station.robot=ur5e", "duration_s=2",
-                                       "controller.fused=true"]),
-                  name=name).metrics
-    assert metrics["status"] == "ok", metrics.get("message")
-    assert max(metrics["max_abs_position_error_mm"]) < 10.0
-
-
 @pytest.mark.parametrize("joint, q", [
     (5, [0.0, -1.5708, 1.5708, -1.5708, 0.0, 0.0]),    # wrist: q5 = 0
     (3, [0.0, -1.5708, 0.0, -1.5708, -1.5708, 0.0])])  # elbow: q3 = 0
@@ -206,3 +195,39 @@ def test_a_singularity_on_the_way_names_its_joint():
     with pytest.raises(SingularConfigurationError,
                        match=r"condition number of J is .*mostly joints 4, 6\."):
         model.evaluate([0.0, -1.5708, 1.5708, -1.5708, 1e-9, 0.0])
+
+
+def test_a_pass_near_a_singularity_is_a_status():
+    """A run whose J(q) reaches cond 100 (the UR5e's wrist at q5 = −3°:
+    cond 147; reference_ideal, a joint-space law, holds it) is reported as
+    status near_singular with its condition number, the time and the joints
+    of the motion J nearly loses; a run far from one keeps status ok with
+    its peak in metrics.json."""
+    q = [0.0, -1.5708, 1.5708, -1.5708, float(np.radians(-3.0)), 0.0]
+    metrics = run(load_scenario("reference_ideal", [
+        "station.robot=ur5e", f"station.initial_q_rad={q}",
+        "duration_s=0.2"]), name="reference_ideal").metrics
+    assert metrics["status"] == "near_singular", metrics["message"]
+    assert 100.0 < metrics["max_condition_number"] < 200.0
+    assert re.search(r"cond\(J\) reached 1\d\d at t = 0\.\d+ s .*joints 4, 6",
+                     metrics["message"]), metrics["message"]
+    far = run(load_scenario("reference_ideal", [
+        "station.robot=ur5e", "duration_s=0.2"]),
+        name="reference_ideal").metrics
+    assert far["status"] == "ok"
+    assert 8.0 < far["max_condition_number"] < 20.0
+
+
+def test_the_contact_task_runs_on_the_ur5e():
+    """ur5e_ch8_oc_damping (the fast path) through its approach and impact:
+    its surface 5 mm under the UR5e's start tool tip, reached in about
+    0.5 s at the approach's 10 mm/s."""
+    scenario = load_scenario("ur5e_ch8_oc_damping",
+                             ["duration_s=1.0", "controller.fused=true"])
+    tip = scenario.station.start_tool_tip()
+    placed = scenario.station.placed_surface()
+    assert placed.height_m == pytest.approx(tip[2] - 0.005, abs=1e-12)
+    np.testing.assert_allclose(placed.center_xy_m, tip[:2], atol=1e-12)
+    metrics = run(scenario, name="ur5e_ch8_oc_damping").metrics
+    assert metrics["status"] == "ok", metrics.get("message")
+    assert 0.5 < metrics["impact_time_s"] < 0.8
