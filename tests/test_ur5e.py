@@ -231,3 +231,16 @@ def test_the_contact_task_runs_on_the_ur5e():
     metrics = run(scenario, name="ur5e_ch8_oc_damping").metrics
     assert metrics["status"] == "ok", metrics.get("message")
     assert 0.5 < metrics["impact_time_s"] < 0.8
+
+
+def test_a_fast_path_that_diverges_is_a_status_not_a_crash():
+    """ch3_oc on the fast path at the UR5e's q5 = −60° with the thesis'
+    gains diverges within 0.1 s; its estimate reaches the plant's
+    SetVelocities, where Drake would abort the process on a NaN: the model
+    refuses it first, and the run ends as a status with its message."""
+    q = [0.0, -1.5708, 1.5708, -1.5708, -1.0472, 0.0]
+    metrics = run(load_scenario("ch3_oc", [
+        "station.robot=ur5e", f"station.initial_q_rad={q}", "duration_s=0.2",
+        "controller.fused=true"]), name="ch3_oc").metrics
+    assert metrics["status"] in ("error", "unstable")
+    assert metrics["message"]

@@ -63,6 +63,15 @@ def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def _check_finite(vector, name):
+    """ValueError unless every entry is finite: Drake's SetPositions and
+    SetVelocities abort the process on a NaN (a diverged loop's estimate)
+    instead of raising. One dot product (v·v is finite for every finite v
+    below 1e154)."""
+    if not math.isfinite(vector @ vector):
+        raise ValueError(f"{name} must be finite, got {vector}")
+
+
 def _as_vector(value, size, name):
     vector = np.asarray(value, dtype=float)
     if vector.shape != (size,):
@@ -310,6 +319,7 @@ class OperationalSpaceModel:
         −(Drake's gravity generalized forces), the thesis' sign. For compiled
         ticks (systems.fused_controller); evaluate(q) is the checked form."""
         plant, context = self.plant, self._context
+        _check_finite(q, "q")
         plant.SetPositions(context, q)
         self._positions_token = -1  # no evaluated state's positions now
         X_WE = self.frame_E.CalcPoseInWorld(context)
@@ -325,6 +335,7 @@ class OperationalSpaceModel:
         [ω̇; v̇] rows) at the positions of the last plant_terms or velocity
         product, q̇ in rad/s; unchecked (plant_terms)."""
         plant, context = self.plant, self._context
+        _check_finite(qdot, "qdot")
         plant.SetVelocities(context, qdot)
         return (plant.CalcBiasTerm(context),
                 plant.CalcBiasSpatialAcceleration(
