@@ -432,3 +432,19 @@ def test_bring_your_own_arm_reads_the_files_and_tracks_on_the_arm():
     metrics = example.run(duration=1.5)
     assert metrics["status"] == "ok"
     assert max(metrics["max_abs_position_error_mm"]) < 3.0
+
+
+def test_gains_on_another_arm_rescues_the_ur5e_wrist():
+    """examples/gains_on_another_arm.py at the UR5e's wrist pose q5 = −60°:
+    the thesis' gains diverge (the rotational (k_s + k_nd)/λ twice the
+    PUMA's, against one tick of delay), the carried ones hold the pose; the
+    table's sentence counts it."""
+    example = _load("gains_on_another_arm.py")
+    rows = example.run(robot="ur5e", duration=0.3,
+                       initial_q_deg=[0, -90, 90, -90, -60, 0],
+                       stacks=("ch4_roc",))
+    (name, thesis, carried), = rows
+    assert thesis[0] in ("error", "unstable")
+    assert carried[0] == "ok" and carried[1] < 3.0
+    assert "ok where the thesis' gains were not in 1." in "\n".join(
+        example.table_lines(rows, "ur5e"))
