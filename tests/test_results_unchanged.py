@@ -43,6 +43,10 @@ RECORDED = json.load(open(os.path.join(DATA_DIR, "thesis_metrics_2s.json"))
                      )["metrics"]
 STUDY = json.load(open(os.path.join(DATA_DIR, "perturbation_study.json")))
 NOT_COMPARED = {"wall_time_s", "realtime_factor"}
+# Figures metrics.json gained after the record (5d8f17c: cond(J) of the true
+# pose along the run): a new figure of the same run, not a result the record
+# holds; a run may have them where the record has not.
+ADDED_SINCE_RECORDED = {"max_condition_number", "max_condition_number_time_s"}
 
 # A chaotic run's checked figures and the floors of their bands.
 CHAOTIC_FIGURES = {"max_abs_position_error_mm": 0.01,   # mm
@@ -71,6 +75,9 @@ def _differences(expected, actual, rel_tol, path=""):
         found = []
         for key in sorted(set(expected) | set(actual)):
             if key in NOT_COMPARED:
+                continue
+            if path == "" and key in ADDED_SINCE_RECORDED and \
+                    key not in expected:
                 continue
             if key not in actual or key not in expected:
                 found.append(f"{path}.{key}: only in "
