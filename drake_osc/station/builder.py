@@ -177,9 +177,10 @@ class SurfaceConfig:
       [m]; 5 mm, the thesis scenarios' gap.
     The start pose is the robot's (StationConfig.initial_q()), the tip the
     nominal model's tool tip there: a contact task placed this way moves
-    with the robot (station.robot). The thesis' PUMA scenarios give the two
-    numbers, which this rule reproduces to 1e-9 m (tests/test_force_motion.py),
-    so that their recorded results stay the runs of these files.
+    with the robot (station.robot). The thesis' PUMA scenarios write the two
+    numbers out, the rule's height to 1e-9 m and its centre rounded to the
+    mm (tests/test_station.py), so that their recorded results stay the
+    runs of these files.
     size_m: the slab's length (along the face's x), width (y) and thickness;
       the default 0.6 m × 0.8 m × 0.05 m slab centred under the PUMA's start
       tool tip spans x = 0.30 … 0.90 m, clear of the pedestal and of every
