@@ -541,7 +541,8 @@ def check_tip_above_face(surface, p_WE, robot_name):
         f"tip {p_S[2] * 1e3:.1f} mm above its plane); allowed: a face under "
         "the start tip. Leave height_m and center_xy_m unset (null) to place "
         "it gap_m below the tip: --set station.surface.height_m=null --set "
-        "station.surface.center_xy_m=null")
+        "station.surface.center_xy_m=null (drake-osc run --robot does it, "
+        "and carries the gains)")
 
 
 def make_control_plant(robot=PUMA560):
