@@ -63,13 +63,13 @@ def _skew(w):
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def _check_finite(vector, name):
-    """ValueError unless every entry is finite: Drake's SetPositions and
+def _not_finite(vector, name):
+    """The ValueError of a non-finite q or q̇ given to the unchecked plant
+    calls (plant_terms, velocity_terms): Drake's SetPositions and
     SetVelocities abort the process on a NaN (a diverged loop's estimate)
-    instead of raising. One dot product (v·v is finite for every finite v
-    below 1e154)."""
-    if not math.isfinite(vector @ vector):
-        raise ValueError(f"{name} must be finite, got {vector}")
+    instead of raising, so those calls test v·v first (finite for every
+    finite v below 1e154)."""
+    return ValueError(f"{name} must be finite, got {vector}")
 
 
 def _as_vector(value, size, name):
@@ -319,7 +319,8 @@ class OperationalSpaceModel:
         −(Drake's gravity generalized forces), the thesis' sign. For compiled
         ticks (systems.fused_controller); evaluate(q) is the checked form."""
         plant, context = self.plant, self._context
-        _check_finite(q, "q")
+        if not math.isfinite(q @ q):  # Drake aborts on a NaN: _not_finite
+            raise _not_finite(q, "q")
         plant.SetPositions(context, q)
         self._positions_token = -1  # no evaluated state's positions now
         X_WE = self.frame_E.CalcPoseInWorld(context)
@@ -335,7 +336,8 @@ class OperationalSpaceModel:
         [ω̇; v̇] rows) at the positions of the last plant_terms or velocity
         product, q̇ in rad/s; unchecked (plant_terms)."""
         plant, context = self.plant, self._context
-        _check_finite(qdot, "qdot")
+        if not math.isfinite(qdot @ qdot):
+            raise _not_finite(qdot, "qdot")
         plant.SetVelocities(context, qdot)
         return (plant.CalcBiasTerm(context),
                 plant.CalcBiasSpatialAcceleration(
