@@ -67,8 +67,9 @@ def _not_finite(vector, name):
     """The ValueError of a non-finite q or q̇ given to the unchecked plant
     calls (plant_terms, velocity_terms): Drake's SetPositions and
     SetVelocities abort the process on a NaN (a diverged loop's estimate)
-    instead of raising, so those calls test v·v first (finite for every
-    finite v below 1e154)."""
+    instead of raising, so those calls test Σv first (a ufunc reduction: a
+    BLAS v·v cost ~5 µs a call inside the simulation loop; an overflow of
+    the sum flags a diverged estimate too)."""
     return ValueError(f"{name} must be finite, got {vector}")
 
 
@@ -319,7 +320,7 @@ class OperationalSpaceModel:
         −(Drake's gravity generalized forces), the thesis' sign. For compiled
         ticks (systems.fused_controller); evaluate(q) is the checked form."""
         plant, context = self.plant, self._context
-        if not math.isfinite(q @ q):  # Drake aborts on a NaN: _not_finite
+        if not math.isfinite(q.sum()):  # Drake aborts on a NaN: _not_finite
             raise _not_finite(q, "q")
         plant.SetPositions(context, q)
         self._positions_token = -1  # no evaluated state's positions now
@@ -336,7 +337,7 @@ class OperationalSpaceModel:
         [ω̇; v̇] rows) at the positions of the last plant_terms or velocity
         product, q̇ in rad/s; unchecked (plant_terms)."""
         plant, context = self.plant, self._context
-        if not math.isfinite(qdot @ qdot):
+        if not math.isfinite(qdot.sum()):
             raise _not_finite(qdot, "qdot")
         plant.SetVelocities(context, qdot)
         return (plant.CalcBiasTerm(context),
