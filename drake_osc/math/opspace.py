@@ -67,9 +67,9 @@ def _not_finite(vector, name):
     """The ValueError of a non-finite q or q̇ given to the unchecked plant
     calls (plant_terms, velocity_terms): Drake's SetPositions and
     SetVelocities abort the process on a NaN (a diverged loop's estimate)
-    instead of raising, so those calls test Σv first (a ufunc reduction: a
-    BLAS v·v cost ~5 µs a call inside the simulation loop; an overflow of
-    the sum flags a diverged estimate too)."""
+    instead of raising, so those calls test Σv first (about 1.5 µs; NaN
+    and ±inf make it non-finite, and so does an overflow of the sum, which
+    only a diverged estimate reaches)."""
     return ValueError(f"{name} must be finite, got {vector}")
 
 
