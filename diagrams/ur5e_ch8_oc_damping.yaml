@@ -1,15 +1,17 @@
 # The ch. 8 contact task on the UR5e: ch8_oc_damping's task and set-up, its
 # thesis gains carried to the UR5e by drake_osc.analysis.gain_transfer
-# (`drake-osc gains ch8_oc_damping --robot ur5e`, 4 significant digits):
-# k_s + k_nd per block scaled by the block's smallest Λ eigenvalue (iso-rate),
-# K_pf, K_if, K_d and the observer's orientation gain k_phi each at the
-# fraction of its stability limit the thesis' gain has on the PUMA
-# (iso-margin). Every other field is ch8_oc_damping's
-# (tests/test_gain_transfer.py checks both).
+# (`drake-osc gains ch8_oc_damping --robot ur5e`, 4 significant digits;
+# `drake-osc run ch8_oc_damping --robot ur5e` runs the same): k_s + k_nd per
+# block scaled by the block's smallest Λ eigenvalue (iso-rate), K_pf and K_if
+# each at the fraction of its stability limit the thesis' gain has on the
+# PUMA (iso-margin). K_d and the observer's orientation gain k_phi stay the
+# thesis' (100 /s, 32 /s): on the PUMA both lie on the unstable side of
+# their limits in the linear analysis (the rule keeps such gains). Every
+# other field is ch8_oc_damping's (tests/test_gain_transfer.py checks both).
 # The surface is placed from the robot: station.surface.gap_m (5 mm) below
 # the UR5e's start tool tip and centred under it (StationConfig.placed_surface).
 description: >-
-  The ch. 8 contact task (ch8_oc_damping) on the UR5e, its gains carried by the iso-margin rule.
+  The ch. 8 contact task (ch8_oc_damping) on the UR5e, its gains carried by drake_osc.analysis.gain_transfer.
 duration_s: 15.0
 station:
   robot: ur5e
@@ -34,7 +36,7 @@ metrics:
 controller: !ForceMotionController
   velocity_source: observer
   k_nd: [137.4, 137.4, 137.4, 2.988, 2.988, 2.988]
-  k: [108, 108, 108, 89.01, 89.01, 89.01]
+  k: [108, 108, 108, 32, 32, 32]
   k_s: [97, 97, 97, 30, 30, 30]
   k_i: [2000, 2000, 2000, 3000, 3000, 3000]
   # Ch. 8 runs ch. 4's robust observer (Sec. 8.2.1 "as with before"), which
@@ -44,6 +46,5 @@ controller: !ForceMotionController
   sigma_F: [1.0, 1.0, 0.1]
   sigma_M: [1.0, 1.0, 1.0]
   damping_enabled: true
-  damping_gain_per_s: 74.87
   force_k_p: [0.05593, 0.05593, 0.05593, 0.0, 0.0, 0.0]
   force_k_i: [2.512, 2.512, 2.512, 0.0, 0.0, 0.0]

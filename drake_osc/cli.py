@@ -81,11 +81,14 @@ def _parser():
                      help="output directory (default: out/NAME)")
     _add_overrides(run)
     run.add_argument("--robot", default=None, metavar="ROBOT",
-                     help="carry the scenario (after --set) to this "
-                          "station.robot, a name or a description file: its "
-                          "gains by the iso-rate/iso-margin rule, its start "
-                          "pose and surface from the robot "
-                          "(drake_osc.analysis.gain_transfer)")
+                     help="carry the scenario to this station.robot, a name "
+                          "or a description file: station.robot, its gains "
+                          "(the iso-rate/iso-margin rule), its start pose "
+                          "(initial_q_rad null) and an enabled surface "
+                          "(height_m, center_xy_m null: placed from the "
+                          "robot) are replaced "
+                          "(drake_osc.analysis.gain_transfer); --set then "
+                          "applies to the carried scenario")
     run.add_argument("--plot", action="store_true",
                      help="also write the figures that apply (PNG)")
     run.add_argument("--html", action="store_true",
@@ -196,6 +199,9 @@ def _add_stability_parser(commands):
                            help="also print the gains with --margin on each")
     stability.add_argument("--margin", type=float, default=2.0,
                            help="the margin --recommend asks for (default 2)")
+    stability.add_argument("--robot", default=None, metavar="ROBOT",
+                           help="analyse the scenario carried to this robot, "
+                                "as `run --robot` runs it")
 
 
 def _add_engine_options(parser, jobs_help):
@@ -441,20 +447,10 @@ def _run(args):
     from drake_osc.common.files import check_output_dir, claim_output_dir
     from drake_osc.run import runner
     from drake_osc.run.progress import SimulationProgress
-    from drake_osc.run.scenario import (ScenarioError, load_scenario,
-                                        scenario_notes)
+    from drake_osc.run.scenario import scenario_notes
 
     overrides = list(args.set) + _duration_override(args.duration)
-    scenario = load_scenario(args.scenario, overrides)
-    if args.robot is not None:
-        from drake_osc.analysis.gain_transfer import (scenario_on_robot,
-                                                      transfer_lines)
-        try:
-            scenario, transfer = scenario_on_robot(scenario, args.robot)
-        except ValueError as e:
-            raise ScenarioError(f"--robot {args.robot}: {e}") from None
-        for line in transfer_lines(transfer, _scenario_label(args.scenario)):
-            _say(line.strip())
+    scenario = _carried_scenario(args, overrides, say=True)
     name = _scenario_label(args.scenario)
     out_dir = args.out or os.path.join("out", name)
     check_output_dir(out_dir)
@@ -595,12 +591,12 @@ def _graph(args):
 
 def _stability(args):
     from drake_osc.analysis import force_loop
-    from drake_osc.run.scenario import ScenarioError, load_scenario
+    from drake_osc.run.scenario import ScenarioError
 
     if not (math.isfinite(args.margin) and args.margin > 1.0):
         raise ScenarioError(f"--margin {args.margin!r}: allowed one finite "
                             "number > 1")
-    scenario = load_scenario(args.scenario, args.set)
+    scenario = _carried_scenario(args, args.set)
     try:
         params = force_loop.force_loop_parameters(
             scenario, arm_axes=args.arm_axes,
@@ -621,6 +617,29 @@ def _stability(args):
     lines += force_loop.unstable_lines(analysis)
     print("\n".join(lines), flush=True)
     return 0
+
+
+def _carried_scenario(args, overrides, *, say=False):
+    """The scenario of args.scenario with `overrides`; with args.robot,
+    first carried to that robot (gain_transfer.scenario_on_robot: its gains,
+    start pose and surface), then the overrides applied to the carried
+    scenario (they set the robot's pose, surface, gains as given)."""
+    from drake_osc.run.scenario import (ScenarioError, load_scenario,
+                                        with_overrides)
+
+    if getattr(args, "robot", None) is None:
+        return load_scenario(args.scenario, overrides)
+    from drake_osc.analysis.gain_transfer import (scenario_on_robot,
+                                                  transfer_lines)
+    try:
+        carried, transfer = scenario_on_robot(load_scenario(args.scenario),
+                                              args.robot)
+    except ValueError as e:
+        raise ScenarioError(f"--robot {args.robot}: {e}") from None
+    if say:
+        for line in transfer_lines(transfer, _scenario_label(args.scenario)):
+            _say(line)
+    return with_overrides(carried, overrides)
 
 
 def _gains(args):

@@ -10,9 +10,11 @@ alone (the thesis' gains), once carried by
 drake_osc.analysis.gain_transfer.scenario_on_robot (`drake-osc run NAME
 --robot R`: k_s + k_nd per block scaled by the block's smallest Λ
 eigenvalue, iso-rate), and prints each run's status and maximum position
-error over the second half of the run. --initial-q-deg starts both at
-another pose (the UR5e's wrist at q5 = −60°: `--initial-q-deg 0 -90 90 -90
--60 0`). The same from the command line:
+error over the second half of the run. The carried gains are the rule's at
+the robot's start pose; --initial-q-deg starts both runs at another pose
+(the UR5e's wrist at q5 = −60°: `--initial-q-deg 0 -90 90 -90 -60 0`). A
+stack the rule leaves as it is (ch6's filtered law) is marked unchanged and
+left out of the counts. The same from the command line:
 
     .venv/bin/drake-osc gains ch4_roc --robot ur5e
     .venv/bin/drake-osc run ch4_roc --robot ur5e --duration 2
@@ -24,7 +26,7 @@ import numpy as np
 
 from drake_osc.analysis.gain_transfer import scenario_on_robot
 from drake_osc.run.runner import run as run_scenario
-from drake_osc.run.scenario import load_scenario
+from drake_osc.run.scenario import load_scenario, with_overrides
 
 FREE_MOTION = ("ch3_oc", "ch3_bd", "ch4_roc", "ch4_bd", "ch5_adaptive",
                "ch6_adaptive", "ch7_adaptive")
@@ -38,20 +40,22 @@ def _metrics(scenario, name):
 
 def run(*, robot="ur5e", duration=2.0, initial_q_deg=None,
         stacks=FREE_MOTION):
-    """[(stack, (thesis status, max |e| mm), (rule status, max |e| mm))]."""
+    """[(stack, (thesis status, max |e| mm), (carried status, max |e| mm),
+    whether the rule changed the stack's gains)]. The carried gains are the
+    rule's at the robot's start pose; initial_q_deg starts both runs
+    elsewhere (`drake-osc run NAME --robot R --set station.initial_q_rad=`)."""
     rows = []
     for name in stacks:
-        overrides = [f"duration_s={duration!r}", "controller.fused=true",
-                     f"station.robot={robot}"]
+        overrides = [f"duration_s={duration!r}", "controller.fused=true"]
         if initial_q_deg is not None:
             q = [float(v) for v in np.radians(initial_q_deg)]
             overrides.append(f"station.initial_q_rad={q}")
-        thesis = load_scenario(name, overrides)
-        carried, _ = scenario_on_robot(load_scenario(name, overrides[:2]),
-                                       robot)
-        if initial_q_deg is not None:
-            carried.station.initial_q_rad = thesis.station.initial_q_rad
-        rows.append((name, _metrics(thesis, name), _metrics(carried, name)))
+        thesis = load_scenario(name, overrides + [f"station.robot={robot}"])
+        carried, transfer = scenario_on_robot(load_scenario(name), robot)
+        rows.append((name, _metrics(thesis, name),
+                     _metrics(with_overrides(carried, overrides), name),
+                     any(getattr(thesis.controller, field) != value
+                         for field, value in transfer.values.items())))
     return rows
 
 
@@ -59,16 +63,20 @@ def table_lines(rows, robot):
     """The rows as a markdown table, and a sentence counted from them."""
     lines = [f"| stack on {robot} | thesis' gains | carried gains |",
              "|---|---|---|"]
-    for name, thesis, carried in rows:
-        lines.append(f"| {name} | " + " | ".join(
-            f"{status}, {error:.2f} mm" if status == "ok" else status
-            for status, error in (thesis, carried)) + " |")
-    both_ok = [(t, c) for _, t, c in rows if t[0] == c[0] == "ok"]
+    for name, thesis, carried, changed in rows:
+        lines.append(f"| {name}{'' if changed else ' (unchanged)'} | "
+                     + " | ".join(f"{status}, {error:.2f} mm"
+                                  if status == "ok" else status
+                                  for status, error in (thesis, carried))
+                     + " |")
+    moved = [(t, c) for _, t, c, changed in rows if changed]
+    both_ok = [(t, c) for t, c in moved if t[0] == c[0] == "ok"]
     lower = sum(c[1] < t[1] for t, c in both_ok)
-    rescued = sum(t[0] != "ok" and c[0] == "ok" for _, t, c in rows)
-    lines.append(f"\nCarried gains: lower maximum error in {lower} of "
-                 f"{len(both_ok)} stacks where both ran ok; ok where the "
-                 f"thesis' gains were not in {rescued}.")
+    rescued = sum(t[0] != "ok" and c[0] == "ok" for t, c in moved)
+    lines.append(f"\nOf the {len(moved)} stacks whose gains the rule "
+                 f"changed: lower maximum error with the carried gains in "
+                 f"{lower} of the {len(both_ok)} where both ran ok; ok where "
+                 f"the thesis' gains were not in {rescued}.")
     return lines
 
 

@@ -443,7 +443,8 @@ def test_gains_on_another_arm_rescues_the_ur5e_wrist():
     rows = example.run(robot="ur5e", duration=0.3,
                        initial_q_deg=[0, -90, 90, -90, -60, 0],
                        stacks=("ch4_roc",))
-    (name, thesis, carried), = rows
+    (name, thesis, carried, changed), = rows
+    assert changed
     assert thesis[0] in ("error", "unstable")
     assert carried[0] == "ok" and carried[1] < 3.0
     assert "ok where the thesis' gains were not in 1." in "\n".join(

@@ -113,3 +113,45 @@ def test_the_gains_command(tmp_path):
                          text=True, timeout=300)
     assert bad.returncode == 2
     assert "station.robot = 'ur10'" in bad.stderr
+
+
+def test_gains_on_the_unstable_side_zero_or_unused_are_kept(ch8_to_ur5e):
+    """The thesis' K_d (above the damping loop's 3.3 /s) and k_φ (below the
+    wrist mode's 42.4 /s) lie on the unstable side of their limits on the
+    PUMA: kept, with notes; a zero K_if and K_d without damping control
+    too."""
+    assert ch8_to_ur5e.values["damping_gain_per_s"] == 100.0
+    assert ch8_to_ur5e.values["k"][3:] == [32.0] * 3
+    assert ch8_to_ur5e.factors["force_k_p"] != 1.0
+    notes = " ".join(ch8_to_ur5e.notes)
+    assert "K_d: kept, the puma560's value is on the unstable side" in notes
+    assert "k_φ: kept, the puma560's value is on the unstable side" in notes
+    off = G.transfer_gains(load_scenario("ch8_oc_damping", [
+        "controller.damping_enabled=false",
+        "controller.force_k_i=[0,0,0,0,0,0]"]), "ur5e")
+    assert "K_d: kept, damping control off" in off.notes
+    assert "K_if: kept, zero" in off.notes
+    # a k_φ on the stable side is carried (ch9_adaptive_desired_sign's 64 /s)
+    remedy = G.transfer_gains(load_scenario("ch9_adaptive_desired_sign"),
+                              "ur5e")
+    assert remedy.values["k"][3] > 64.0
+
+
+def test_run_robot_applies_set_to_the_carried_scenario(tmp_path):
+    """`drake-osc run NAME --robot ur5e --set station.initial_q_rad=…`:
+    the pose is the UR5e's as given, the gains the carried ones (the saved
+    scenario.yaml says so)."""
+    q = [0.0, -1.5708, 1.5708, -1.5708, -1.0472, 0.0]
+    out = tmp_path / "run"
+    result = subprocess.run(
+        [sys.executable, "-m", "drake_osc.cli", "run", "ch4_roc", "--robot",
+         "ur5e", "--set", f"station.initial_q_rad={q}", "--duration", "0.1",
+         "--set", "controller.fused=true", "--out", str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    saved = load_scenario(str(out / "scenario.yaml"))
+    assert saved.station.robot == "ur5e"
+    assert saved.station.initial_q_rad == q
+    carried, _ = G.scenario_on_robot(load_scenario("ch4_roc"), "ur5e")
+    assert saved.controller.k_nd == carried.controller.k_nd
+    assert "Carried from puma560 to ur5e" in saved.description

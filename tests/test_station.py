@@ -286,3 +286,28 @@ def test_a_surface_the_start_tip_is_not_above_is_refused():
     config.surface.gap_m = 0.0
     with pytest.raises(ValueError, match=r"station\.surface\.gap_m"):
         config.validate()
+
+
+def test_a_placed_gap_beyond_the_approach_is_refused():
+    """A surface placed further below the tip than the approach travels
+    (controller.approach_max_travel_m, 50 mm) is refused by name."""
+    from drake_osc.run.scenario import ScenarioError, load_scenario
+
+    scenario = load_scenario("ur5e_ch8_oc_damping",
+                             ["station.surface.gap_m=0.06"])
+    with pytest.raises(ScenarioError, match=r"station\.surface\.gap_m = 0\.06"
+                       r".*approach_max_travel_m = 0\.05"):
+        scenario.validate()
+
+
+def test_replicates_shift_a_placed_surface():
+    """contact_convergence's replicate overrides shift the placed height of
+    a scenario that leaves it to the robot."""
+    from drake_osc.run.scenario import load_scenario
+    from drake_osc.thesis.contact_convergence import (
+        surface_replicate_overrides)
+
+    (item,) = surface_replicate_overrides("ur5e_ch8_oc_damping", 1)
+    placed = load_scenario("ur5e_ch8_oc_damping").station.placed_surface()
+    assert item.startswith("station.surface.height_m=")
+    assert float(item.split("=")[1]) > placed.height_m

@@ -11,8 +11,9 @@ fractions, in two parts.
    dynamics Λ η̇_p = −(k_s + k_nd) η_p (3.32) the fastest mode of a block b
    (translation, rotation) has the rate (k_s + k_nd)/λ_b, λ_b the smallest
    eigenvalue of that 3×3 block of Λ at the start pose (the controller's
-   model at the encoders' q(0)); one tick of command delay bounds that rate.
-   Iso-rate:
+   model at the encoders' q(0), no payload). That is the block-diagonal
+   approximation of the coupled modes (the eigenvalues of Λ⁻¹ diag(k_s +
+   k_nd)). Iso-rate:
 
        r_b = λ_b,robot / λ_b,ref,    (k_s + k_nd)_robot = r_b (k_s + k_nd)_ref
 
@@ -21,8 +22,8 @@ fractions, in two parts.
    thesis' stability needs k_nd > 0) both scale by r_b. Measured cause
    (docs/RESULTS.md, UR5e): ch4_roc on the UR5e held still at q5 = −60°
    gives NaN torques within 61 ms with the thesis' gains; with the
-   rotational k_nd lowered so that (k_s + k_nd)/λ equals the PUMA's it
-   runs. The filtered law (6.9) multiplies its gains by Λ already and the
+   rotational k_nd lowered from 66 to 12.6 it runs, with k_i lowered
+   instead it does not. The filtered law (6.9) multiplies its gains by Λ already and the
    observer's k and k_i are not moved by this part.
 
 2. Force loop (ch. 8/9 stacks): g_robot = g_ref · L_robot / L_ref for each
@@ -34,7 +35,13 @@ fractions, in two parts.
        (force_loop.stability_limit);
      * k_φ, the observer's orientation gain k[3:] of (8.10): the six-axis
        wrist mode's lower limit (orientation_observer_gain_limit).
-   Where a limit is missing on either robot the gain is kept, with a note.
+   A gain is kept, with a note saying why, where a limit is missing on
+   either robot, where the gain is zero (K_d also with damping control
+   off), and where the reference's value is on the unstable side of its
+   limit (the rule's premise, a gain some fraction inside its limit, does
+   not hold there: the thesis' K_d and k_φ on the PUMA). The reference is
+   the scenario's station.robot (the thesis' scenarios: the PUMA, on which
+   their gains were tuned).
 
 Every other gain keeps the reference's value. SI units.
 """
@@ -45,7 +52,7 @@ import math
 import numpy as np
 
 from drake_osc.analysis.force_loop import (GAIN_LABELS, MARGIN_GAINS,
-                                           force_loop_parameters,
+                                           force_loop_parameters, gain_margin,
                                            orientation_observer_gain_limit,
                                            stability_limit, start_state)
 
@@ -60,14 +67,18 @@ class GainTransfer:
     values; inertia: {robot: (λ_translation, λ_rotation) [kg, kg m²]};
     motion_ratios: (r_translation, r_rotation); limits: {field: (L_ref,
     L_robot)} and factors: {field: L_robot / L_ref, 1 where kept} of part
-    2; values: {controller field: its value on the robot}; notes: one
-    sentence per gain kept for want of a limit or scaled with k_s."""
+    2 (each limit with the other force gains at the reference's values);
+    fractions: {field: (g/L on the reference, g/L on the robot with every
+    carried gain)}, the check of the whole carried set; values: {controller
+    field: its value on the robot}; notes: one sentence per gain kept (and
+    why) or k_s scaled."""
     reference: str
     robot: str
     inertia: dict
     motion_ratios: tuple
     limits: dict
     factors: dict
+    fractions: dict
     values: dict
     notes: tuple
 
@@ -112,13 +123,27 @@ def iso_rate_gains(k_s, k_nd, ratios):
 
 
 def _force_loop_limits(scenario):
-    """{field: L} of part 2 on one robot (None where the analysis has none)."""
+    """{field: (L, stable)} of part 2 on one robot: the limit (None where
+    the analysis has none) and whether the loop is stable at the gain's
+    value (its side of the limit: below an upper limit L of K_pf, K_if,
+    K_d; above the lower limit of k_φ)."""
     params = force_loop_parameters(scenario)
-    limits = {gain: stability_limit(params, gain) for gain in MARGIN_GAINS}
+    limits = {}
+    for gain in MARGIN_GAINS:
+        up, _ = gain_margin(params, gain)
+        limits[gain] = (stability_limit(params, gain), up is not None)
     k_phi = orientation_observer_gain_limit(params)
-    limits["k"] = (None if k_phi is None or not np.all(k_phi > 0)
-                   else float(k_phi[0]))
+    limits["k"] = ((None, False) if k_phi is None or not np.all(k_phi > 0)
+                   else (float(k_phi[0]),
+                         float(params.k[3]) >= float(k_phi[0])))
     return limits
+
+
+def _force_axis_value(field, value):
+    """The gain the limits are stated for: k's orientation entry, the force
+    axis' entry of K_pf and K_if, K_d itself."""
+    return (float(value[3]) if field == "k" else
+            float(value[2]) if np.ndim(value) else float(value))
 
 
 def _with_controller(scenario, station, values):
@@ -158,7 +183,7 @@ def transfer_gains(scenario, robot):
         values.update(k_s=k_s.tolist(), k_nd=k_nd.tolist())
         notes += [f"k_s ({block}): scaled with k_nd, which would otherwise "
                   "be negative" for block in scaled]
-    limits, factors = {}, {}
+    limits, factors, fractions = {}, {}, {}
     if isinstance(controller, ForceMotionController):
         ref = _force_loop_limits(scenario)
         new = _force_loop_limits(_with_controller(scenario, target_station,
@@ -167,22 +192,46 @@ def transfer_gains(scenario, robot):
             current = getattr(controller, field)
             if current is None:  # k with the backward difference
                 continue
-            limits[field] = (ref[field], new[field])
-            usable = all(v is not None and math.isfinite(v)
-                         for v in limits[field])
-            factors[field] = new[field] / ref[field] if usable else 1.0
-            if not usable:
-                missing = reference if ref[field] is None or not \
-                    math.isfinite(ref[field]) else robot
-                notes.append(f"{label}: kept, no stability limit on {missing}")
+            (old_limit, ref_stable), (new_limit, _) = ref[field], new[field]
+            limits[field] = (old_limit, new_limit)
+            factors[field] = 1.0
+            reason = None
+            if _force_axis_value(field, current) == 0.0:
+                reason = "zero"
+            elif field == "damping_gain_per_s" and not \
+                    controller.damping_enabled:
+                reason = "damping control off"
+            elif not all(v is not None and math.isfinite(v)
+                         for v in limits[field]):
+                missing = reference if old_limit is None or not \
+                    math.isfinite(old_limit) else robot
+                reason = f"no stability limit on {missing}"
+            elif not ref_stable:
+                # The rule's premise, a gain some fraction inside its
+                # limit, does not hold on the unstable side.
+                reason = (f"the {reference}'s value is on the unstable side "
+                          f"of its limit")
+            else:
+                factors[field] = new_limit / old_limit
+            if reason is not None:
+                notes.append(f"{label}: kept, {reason}")
             value = np.array(current, dtype=float)
             if field == "k":
                 value[3:] *= factors[field]
             else:
                 value = value * factors[field]
             values[field] = value.tolist() if np.ndim(value) else float(value)
+        carried = _force_loop_limits(_with_controller(scenario, target_station,
+                                                      values))
+        for field in limits:
+            old_limit, new_limit = limits[field][0], carried[field][0]
+            fractions[field] = tuple(
+                None if limit is None or not math.isfinite(limit) else
+                _force_axis_value(field, gains) / limit
+                for gains, limit in ((getattr(controller, field), old_limit),
+                                     (values[field], new_limit)))
     return GainTransfer(reference, robot, inertia, ratios, limits, factors,
-                        values, tuple(notes))
+                        fractions, values, tuple(notes))
 
 
 def transfer_lines(transfer, name=""):
@@ -204,15 +253,16 @@ def transfer_lines(transfer, name=""):
         lines.append("  force loop, iso-margin (each gain at the same "
                      "fraction of its stability limit):")
     for field, (old, new) in transfer.limits.items():
-        value = transfer.values[field]
-        shown = value[3] if field == "k" else (
-            value[2] if np.ndim(value) else value)
+        shown = _force_axis_value(field, transfer.values[field])
 
-        def text(limit):
-            return "none" if limit is None else f"{limit:.4g}"
+        def text(value, digits=4):
+            return "none" if value is None else f"{value:.{digits}g}"
+        before, after = transfer.fractions[field]
         lines.append(f"    {FORCE_LOOP_GAINS[field]}: limit {text(old)} on "
                      f"{ref}, {text(new)} on {robot}: ×"
-                     f"{transfer.factors[field]:.4g} -> {shown:.4g}")
+                     f"{transfer.factors[field]:.4g} -> {shown:.4g} (at "
+                     f"{text(before, 3)} of its limit on {ref}, "
+                     f"{text(after, 3)} on {robot} with every carried gain)")
     lines += [f"  {note}" for note in transfer.notes]
     lines.append("  as overrides: " + (" ".join(
         f"--set {o}" for o in transfer.overrides()) or "none (the same gains)"))
@@ -231,6 +281,10 @@ def scenario_on_robot(scenario, robot):
         surface = dc.replace(surface, height_m=None, center_xy_m=None)
     station = dc.replace(_target_station(scenario.station, robot),
                          surface=surface)
-    carried = _with_controller(scenario, station, transfer.values)
+    carried = dc.replace(
+        _with_controller(scenario, station, transfer.values),
+        description=(f"{scenario.description} Carried from "
+                     f"{transfer.reference} to {robot} "
+                     "(drake_osc.analysis.gain_transfer)."))
     carried.validate()
     return carried, transfer

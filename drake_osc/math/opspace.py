@@ -67,9 +67,9 @@ def _not_finite(vector, name):
     """The ValueError of a non-finite q or q̇ given to the unchecked plant
     calls (plant_terms, velocity_terms): Drake's SetPositions and
     SetVelocities abort the process on a NaN (a diverged loop's estimate)
-    instead of raising, so those calls test Σv first (about 1.5 µs; NaN
-    and ±inf make it non-finite, and so does an overflow of the sum, which
-    only a diverged estimate reaches)."""
+    instead of raising, so those calls test Σv first (NaN and ±inf make it
+    non-finite, and so does an overflow of the sum, which only a diverged
+    estimate reaches)."""
     return ValueError(f"{name} must be finite, got {vector}")
 
 
@@ -302,7 +302,8 @@ class OperationalSpaceModel:
         return J_spatial[_LINEAR_FIRST]
 
     def jacobian(self, q):
-        """J(q) (2.3), translation rows first; no check."""
+        """J(q) (2.3), translation rows first; q checked as a finite
+        6-vector, J's conditioning not."""
         q = _as_vector(q, 6, "q")
         self.plant.SetPositions(self._kinematics_context, q)
         return self._jacobian(self._kinematics_context)

@@ -117,14 +117,15 @@ class ForceMotionController:
       default). Why off by default: the sampled damping loop is unstable in
       contact (`drake-osc stability ch8_oc_damping`: spectral radius 1.0085
       per tick, a 148 Hz contact mode that 1.5 ticks of lag leave undamped,
-      at any K_d; with the backward difference even at K_d = 0), and, having
+      at every K_d above 3.3 /s, `--recommend`'s boundary, far below what
+      damps an impact; with the backward difference even at K_d = 0), and, having
       no force feedback, it cannot bring back a tool that the impact's
       rebound left a few µm above the surface, held there by the joints'
       friction: the tilted ch8_oc_tilted10 task was in contact 49–57 % of
       the time with damping, 98 % without (8 s runs).
     damping_gain_per_s: K_d of (8.47) [1/s]. 100 /s: Λ̂ K_d ≈ 1.4 kN s/m along
-      the PUMA's Z at the start pose (no K_d stabilizes the sampled damping
-      loop in contact: drake_osc.analysis.force_loop).
+      the PUMA's Z at the start pose (the sampled damping loop in contact is
+      stable only below 3.3 /s: drake_osc.analysis.force_loop).
     approach_acceleration_m_per_s2: the approach's start from rest to its
       speed (ForceMotionParameters: a velocity step reads as an impact).
     approach_speed_m_per_s, approach_max_travel_m: the approach before contact

@@ -34,24 +34,28 @@ def effective_error_window(window, end_s):
         "second half of the run")
 
 
-# A run whose J(q) reaches this 2-norm condition number is reported as status
-# "near_singular" (J⁻¹ then turns a task-space error a hundred times larger
-# along one direction than along another; the robots' start poses have 7.9
-# (PUMA) and 8.6 (UR5e); math.opspace refuses 1e4).
+# A run whose J(q) of the true pose reaches this 2-norm condition number is
+# reported as status "near_singular" (J⁻¹ then turns a task-space error a
+# hundred times larger along one direction than along another; the robots'
+# start poses have 7.9 (PUMA) and 8.6 (UR5e); math.opspace refuses 1e4). J
+# mixes m and rad (translation rows in m, rotation rows dimensionless), so
+# the number depends on that choice of units, as the refusal's does.
 NEAR_SINGULAR_CONDITION_NUMBER = 100.0
-# condition_number_peak looks at every this many samples (10 ms at 1 ms).
-CONDITION_NUMBER_STRIDE = 10
+# condition_number_peak looks at the joint samples this far apart [s].
+CONDITION_NUMBER_PERIOD_S = 0.01
 
 
 def condition_number_peak(model, times, q_samples,
-                          stride=CONDITION_NUMBER_STRIDE):
-    """(peak, t, joints): the largest cond(J(q)) over every stride-th joint
-    sample (and the last), its time [s] and the joints (1-based) of the
-    motion J nearly loses there (opspace.singular_motion_joints); model an
-    OperationalSpaceModel. (nan, nan, []) without samples."""
+                          period_s=CONDITION_NUMBER_PERIOD_S):
+    """(peak, t, joints): the largest cond(J(q)) over the joint samples
+    period_s apart (and the last), its time [s] and the joints (1-based)
+    of the motion J nearly loses there (opspace.singular_motion_joints);
+    model an OperationalSpaceModel. (nan, nan, []) without samples."""
     from drake_osc.math.opspace import (condition_number_of,
                                         singular_motion_joints)
 
+    stride = (max(1, round(period_s / (times[1] - times[0])))
+              if times.size > 1 else 1)
     indices = sorted(set(range(0, times.size, stride)) | {times.size - 1}) \
         if times.size else []
     if not indices:

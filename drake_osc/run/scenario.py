@@ -94,10 +94,25 @@ class Scenario:
             self.trajectory.validate()
             self.task_frame.validate()
             self.controller.validate()
+            self._check_gap_reachable()
         except ScenarioError:
             raise
         except ValueError as e:
             raise ScenarioError(str(e)) from e
+
+
+    def _check_gap_reachable(self):
+        """A surface placed gap_m below the start tip must be within the
+        force/motion approach's travel (approach_max_travel_m)."""
+        travel = getattr(self.controller, "approach_max_travel_m", None)
+        surface = self.station.surface
+        if (travel is not None and surface.enabled
+                and surface.height_m is None
+                and surface.gap_m >= travel):
+            raise ScenarioError(
+                f"station.surface.gap_m = {surface.gap_m!r}: the approach "
+                f"travels at most controller.approach_max_travel_m = "
+                f"{travel!r} m; allowed a gap below it")
 
 
 # A force axis this far from the surface's normal is worth a word [deg].
@@ -214,6 +229,24 @@ def load_scenario(name_or_file, overrides=()):
     except YamlInputError as e:
         raise ScenarioError(str(e) if str(e).startswith(path)
                             else f"{path}: {e}") from None
+    return _typed_with_overrides(data, overrides, path)
+
+
+def with_overrides(scenario, overrides):
+    """A copy of a Scenario with `overrides` ('key.path=value', as --set)
+    applied, read as load_scenario reads them (every key and type checked):
+    what `drake-osc run NAME --robot R --set ...` applies to the carried
+    scenario."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    follow_registries()
+    data = parse_yaml_text(yaml_dump_typed(scenario), "scenario")
+    return _typed_with_overrides(data, overrides, "scenario")
+
+
+def _typed_with_overrides(data, overrides, where):
+    """The Scenario of YAML data with each override set in it, one typed
+    walk; ScenarioError naming the --set item or `where`."""
     for item in overrides:
         if "=" not in item:
             raise ScenarioError(f"--set {item!r}: expected key=value")
@@ -230,7 +263,7 @@ def load_scenario(name_or_file, overrides=()):
             key = item.split("=", 1)[0].strip()
             if str(e).startswith((f"{key}:", f"{key}.", f"{key}[")):
                 raise ScenarioError(f"--set {item}: {e}") from None
-        raise ScenarioError(f"{path}: {e}") from None
+        raise ScenarioError(f"{where}: {e}") from None
 
 
 class ClosedLoop:

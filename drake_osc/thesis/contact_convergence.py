@@ -159,7 +159,7 @@ def surface_replicate_overrides(scenario, replicate, step_m=REPLICATE_STEP_M):
     shift = (replicate + 1) // 2 * (1 if replicate % 2 else -1)
     if not hasattr(scenario, "station"):
         scenario = load_scenario(scenario)
-    height = scenario.station.surface.height_m
+    height = scenario.station.placed_surface().height_m
     return (f"station.surface.height_m={height + shift * step_m!r}",)
 
 
