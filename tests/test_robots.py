@@ -20,7 +20,8 @@ from drake_osc.run.scenario import load_scenario
 ROBOTS = ["puma560", "ur5e"]
 FREE_MOTION = ["reference_ideal", "ch3_oc", "ch3_bd", "ch4_roc", "ch4_bd",
                "ch5_adaptive", "ch6_adaptive", "ch7_adaptive"]
-CONTACT = ["ch8_oc_damping", "ch8_bd_damping", "ch9_adaptive"]
+CONTACT = ["ch8_oc_damping", "ch8_bd_damping", "ch8_oc_tilted10", "ch9_adaptive",
+           "ch9_adaptive_desired_sign"]
 
 
 def _carried(name, robot, duration):
