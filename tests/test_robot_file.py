@@ -145,3 +145,22 @@ def test_the_scenario_error_names_what_a_described_arm_lacks(tmp_path):
                       ).validate()
     with pytest.raises(ScenarioError, match="no such robot description file"):
         load_scenario("ch4_roc", ["station.robot=/no/such/arm.yaml"]).validate()
+
+
+def test_the_gains_carry_to_a_described_arm(tmp_path):
+    """`--robot my_arm.yaml` (gain_transfer.scenario_on_robot) on a
+    description written here: the same block inertias as the built-in UR5e
+    (the same arm), so the same carried gains, and the stack runs."""
+    from drake_osc.analysis.gain_transfer import scenario_on_robot
+
+    path = _description(tmp_path)
+    base = load_scenario("ch4_roc", ["station.friction.preset=identified",
+                                     "station.uncertainty.random_relative=0",
+                                     "duration_s=0.5"])
+    carried, transfer = scenario_on_robot(base, path)
+    _, built_in = scenario_on_robot(load_scenario("ch4_roc"), "ur5e")
+    np.testing.assert_allclose(transfer.motion_ratios,
+                               built_in.motion_ratios, rtol=1e-6)
+    assert carried.station.robot == path
+    metrics = run(carried, name="ch4_roc").metrics
+    assert metrics["status"] == "ok", metrics.get("message")
