@@ -3,8 +3,8 @@ simulator, and what a call costs there against the same call alone.
 
     .venv/bin/python benchmarks/tick_anatomy.py [--scenario ch4_roc] [--duration 2]
 
-Builds the scenario with controller.fused=true as `drake-osc run` does,
-advances it 0.3 s (the kernels compiled or loaded), then, over `duration`
+Builds the scenario with controller.fused=true as `drake-osc run` does, at
+its own plant step, advances it 0.3 s (the kernels compiled or loaded), then, over `duration`
 simulated seconds, times each part of the tick with time.perf_counter: the
 plant's terms (OperationalSpaceModel.plant_terms: 5 plant calls), its
 velocity terms (velocity_terms: 3 plant calls each), the reference, the two
@@ -26,6 +26,7 @@ import numpy as np
 from drake_osc.kernels import fused as fused_kernels
 from drake_osc.kernels import observer as observer_kernels
 from drake_osc.run import benchmark
+from drake_osc.run.scenario import load_scenario
 from drake_osc.systems import fused_controller
 
 
@@ -90,13 +91,18 @@ def alone_us(function, *args, repeats=20000):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="ch4_roc",
-                        help="an observer-based free-motion scenario")
+                        help="an observer-based scenario (a ch. 8/9 contact "
+                             "one too: its force law's kernel is inside "
+                             "'the compiled tick')")
     parser.add_argument("--duration", type=float, default=2.0)
     options = parser.parse_args()
     timers, probes = Timers(), {}
     fused_controller.kernels = KernelNamespace(timers, probes)
-    stack = benchmark.Stack("anatomy", options.scenario, 1e-3,
-                            benchmark.FUSED)
+    # The scenario's own plant step (the contact scenarios' 0.0625 ms).
+    stack = benchmark.Stack(
+        "anatomy", options.scenario,
+        load_scenario(options.scenario).station.plant_time_step_s,
+        benchmark.FUSED)
     simulator, period = benchmark._simulator(stack, options.duration + 0.3)
     simulator.AdvanceTo(0.3)
     controller = next(system for system in simulator.get_system().GetSystems()
