@@ -907,23 +907,25 @@ def gain_margin(params, gain, *, mode=None, step=1.25):
 
 
 def stability_limit(params, gain, *, step=1.25):
-    """L: the value of `gain` (a MARGIN_GAINS name) along the force axis at
-    which its mode's spectral radius reaches 1: above the current value
-    (gain × its up margin) where the loop is stable there, else the nearest
-    boundary below it (the largest stable value under the current one). inf
-    where no factor up to MAX_MARGIN destabilizes a stable loop; None where
-    no factor down to 1/MAX_MARGIN stabilizes an unstable one."""
+    """(L, stable): L the value of `gain` (a MARGIN_GAINS name) along the
+    force axis at which its mode's spectral radius reaches 1, and whether
+    the loop is stable at the current value. Stable: L above it (gain × its
+    up margin; inf where no factor up to MAX_MARGIN destabilizes the loop).
+    Unstable: the nearest boundary below it (the largest stable value under
+    the current one), None where no factor down to 1/MAX_MARGIN stabilizes
+    the loop."""
     value = gain_value(params, gain)
     mode = MARGIN_GAINS[gain]
     up, _ = gain_margin(params, gain, step=step)
     if up is not None:
-        return value * up
+        return value * up, True
     factor = 1.0
     while factor / step >= 1.0 / MAX_MARGIN:
         previous, factor = factor, factor / step
         if _stable(params, gain, factor, mode):
-            return value * _boundary(params, gain, mode, factor, previous)
-    return None
+            return value * _boundary(params, gain, mode, factor, previous), \
+                False
+    return None, False
 
 
 def _with_orientation_observer_gain(params, factor):

@@ -52,7 +52,7 @@ import math
 import numpy as np
 
 from drake_osc.analysis.force_loop import (GAIN_LABELS, MARGIN_GAINS,
-                                           force_loop_parameters, gain_margin,
+                                           force_loop_parameters,
                                            orientation_observer_gain_limit,
                                            stability_limit, start_state)
 
@@ -128,10 +128,7 @@ def _force_loop_limits(scenario):
     value (its side of the limit: below an upper limit L of K_pf, K_if,
     K_d; above the lower limit of k_φ)."""
     params = force_loop_parameters(scenario)
-    limits = {}
-    for gain in MARGIN_GAINS:
-        up, _ = gain_margin(params, gain)
-        limits[gain] = (stability_limit(params, gain), up is not None)
+    limits = {gain: stability_limit(params, gain) for gain in MARGIN_GAINS}
     k_phi = orientation_observer_gain_limit(params)
     limits["k"] = ((None, False) if k_phi is None or not np.all(k_phi > 0)
                    else (float(k_phi[0]),
