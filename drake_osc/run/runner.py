@@ -24,7 +24,6 @@ from pydrake.systems.analysis import Simulator
 from drake_osc.run import metrics as M
 from drake_osc.common.files import write_atomically, write_json_atomically
 from drake_osc.run.scenario import ScenarioError, build_closed_loop
-from drake_osc.math.opspace import OperationalSpaceModel
 from drake_osc.math.trajectories import RecordedTrajectory, reference_logs
 
 MAX_JOINT_SPEED = 20.0  # rad/s; the PUMA's joints top out around 4 rad/s.
@@ -296,9 +295,7 @@ def compute_metrics(loop, logs, *, name, sim_time, wall_time, status, message):
     pos, ori = M.max_abs_errors(errors, mask)
     result["max_abs_position_error_mm"] = pos
     result["max_abs_orientation_error_deg"] = ori
-    peak, t_peak, joints = M.condition_number_peak(
-        OperationalSpaceModel(parts.control_plant,
-                              parts.handles.tool_tip_frame), times, x[:n])
+    peak, t_peak, joints = M.condition_number_peak(parts.model, times, x[:n])
     result["max_condition_number"] = peak
     result["max_condition_number_time_s"] = t_peak
     if status == "ok" and peak > M.NEAR_SINGULAR_CONDITION_NUMBER:

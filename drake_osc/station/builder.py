@@ -360,18 +360,17 @@ class StationConfig:
         as given, or (None) gap_m below and under the start tool tip
         (start_tool_tip). ValueError naming station.surface when the start
         tip is not above the face."""
-        surface = self.surface
+        surface, tip = self.surface, self.start_tool_tip()
         if surface.height_m is not None and surface.center_xy_m is not None:
             placed = surface
         else:
-            tip = self.start_tool_tip()
             placed = dc.replace(
                 surface,
                 height_m=(float(tip[2] - surface.gap_m)
                           if surface.height_m is None else surface.height_m),
                 center_xy_m=(tip[:2].tolist() if surface.center_xy_m is None
                              else list(surface.center_xy_m)))
-        check_tip_above_face(placed, self.start_tool_tip(), self.robot)
+        check_tip_above_face(placed, tip, self.robot)
         return placed
 
     def encoder_counts_per_degree(self):
@@ -561,18 +560,22 @@ TABLE_LEG_RGBA = [0.30, 0.30, 0.33, 1.0]
 TABLE_LEG_SIZE_M = 0.04
 
 
+def _surface_tilt(config: SurfaceConfig):
+    """R_WS of the top face: its roll_deg, pitch_deg (the face need not be
+    placed)."""
+    return RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0]))
+
+
 def surface_normal(config: SurfaceConfig):
-    """n_W: the outward normal of the surface's top face (its tilt alone:
-    roll_deg, pitch_deg; the face need not be placed)."""
-    return RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])
-                        ).ToRotationMatrix().matrix()[:, 2]
+    """n_W: the outward normal of the surface's top face (its tilt alone)."""
+    return _surface_tilt(config).ToRotationMatrix().matrix()[:, 2]
 
 
 def surface_pose(config: SurfaceConfig):
     """X_WS: the placed surface's top face (its centre; z its outward
     normal); config a StationConfig.placed_surface()."""
     return RigidTransform(
-        RollPitchYaw(np.deg2rad([config.roll_deg, config.pitch_deg, 0.0])),
+        _surface_tilt(config),
         [config.center_xy_m[0], config.center_xy_m[1], config.height_m])
 
 
