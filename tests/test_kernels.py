@@ -137,17 +137,39 @@ def _cases(state):
         "matmul": [(J, A)],
         "inverse": [(J,)],
         "cholesky_solve": [(A, J.T)],
+        **_chain_cases(state),
     }
 
 
+def _chain_cases(state):
+    """kernels.serial_chain's three at two poses and a joint velocity of
+    the circle's size, on the PUMA's packed arrays."""
+    from drake_osc.math.serial_chain import SerialChain
+    model = state.model
+    chain = SerialChain.from_plant(model.plant, model.frame_E)
+    arrays = (chain.body, chain.topology)
+    cases = {"chain_kinematics": [], "chain_plant_terms": [],
+             "chain_velocity_terms": []}
+    for q in (Q0, Q0 + _vector(0.5)):
+        kinematics = np.zeros_like(chain._kinematics)
+        cases["chain_kinematics"].append((q, *arrays, kinematics))
+        cases["chain_plant_terms"].append(
+            (q, *arrays, chain.tip, chain.body_E, kinematics))
+        cases["chain_velocity_terms"].append(
+            (_vector(0.5), *arrays, chain.tip, chain.body_E, kinematics))
+    return cases
+
+
 def _kernels():
-    """{name: dispatcher} of every kernel in drake_osc.kernels."""
+    """{name: dispatcher} of every public kernel in drake_osc.kernels (the
+    private ones, kernels.serial_chain's 3-vector helpers, are compared
+    through the kernels that call them)."""
     found = {}
     for module_info in pkgutil.iter_modules(drake_osc.kernels.__path__):
         module = importlib.import_module(f"drake_osc.kernels.{module_info.name}")
         for name, value in vars(module).items():
             if (hasattr(value, "py_func") and getattr(value, "__module__", None)
-                    == module.__name__):
+                    == module.__name__ and not name.startswith("_")):
                 found[name] = value
     return found
 

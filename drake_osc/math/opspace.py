@@ -18,7 +18,11 @@ Conventions
 * A(q) = CalcMassMatrix (including the reflected rotor inertia), g(q) =
   -CalcGravityGeneralizedForces (the torque that holds the arm, the thesis' g),
   C(q, qdot) qdot = CalcBiasTerm (Drake's Coriolis/centrifugal term; the thesis'
-  B(q, qdot) qdot).
+  B(q, qdot) qdot). For an arm of revolute and weld joints these terms (and
+  J, Jdot qdot, x(q)) are computed by compiled kernels from the plant's
+  parameters (math.serial_chain; equal to Drake's calls to ~1e-15,
+  tests/test_serial_chain.py); OperationalSpaceModel(..., dynamics="drake")
+  makes Drake's calls instead.
 * (2.3): Lambda = J^-T A J^-1, p = J^-T g, Gamma = J^T F and
   Psi(x, xdot) xdot = J^-T [C qdot - A J^-1 Jdot qdot], qdot = J^-1 xdot (B.6).
 * SI units throughout: m, rad, s, N, N m.
@@ -32,6 +36,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_osc.kernels import opspace as kernels
 from drake_osc.kernels.linalg import matvec
+from drake_osc.math.serial_chain import SerialChain, UnsupportedChain
 
 NUM_OPERATIONAL_COORDINATES = 6
 
@@ -255,9 +260,21 @@ class OperationalSpaceModel:
     max_condition_number: evaluate(q) raises SingularConfigurationError when the
     2-norm condition number of J(q) exceeds it (J mixes m and rad: for the PUMA
     560 away from singularities it is about 5-20).
+
+    dynamics: where x(q), J, A, g, C q̇ and J̇q̇ come from. "compiled":
+    kernels.serial_chain over the plant's parameters, read once
+    (math.serial_chain.SerialChain; an arm of revolute and weld joints);
+    "drake": the plant's own calls on the model's contexts (any arm); None
+    (the default): compiled where the plant allows it, else Drake's. The
+    two agree to ~1e-15 (tests/test_serial_chain.py); compiled costs a few
+    µs a tick where Drake's calls cost some 100 µs in the 1 ms loop
+    (benchmarks/tick_anatomy.py). `self.dynamics` says which was taken.
     """
 
-    def __init__(self, plant, frame_E, max_condition_number=1e4):
+    DYNAMICS = ("compiled", "drake")
+
+    def __init__(self, plant, frame_E, max_condition_number=1e4,
+                 dynamics=None):
         if not plant.is_finalized():
             raise ValueError("plant must be finalized: call plant.Finalize() "
                              "before OperationalSpaceModel(plant, frame_E)")
@@ -275,9 +292,24 @@ class OperationalSpaceModel:
         if not (np.isfinite(max_condition_number) and max_condition_number > 1.0):
             raise ValueError("max_condition_number must be finite and > 1, got "
                              f"{max_condition_number}")
+        if dynamics not in (None, *self.DYNAMICS):
+            raise ValueError(f"dynamics must be one of {self.DYNAMICS} or None "
+                             f"(compiled where the plant allows), got "
+                             f"{dynamics!r}")
         self.plant = plant
         self.frame_E = frame_E
         self.max_condition_number = max_condition_number
+        # Two chains, as two contexts: the dynamics' and forward kinematics'.
+        self._chain = self._pose_chain = None
+        if dynamics != "drake":
+            try:
+                self._chain = SerialChain.from_plant(plant, frame_E)
+            except UnsupportedChain:
+                if dynamics == "compiled":
+                    raise
+            else:
+                self._pose_chain = self._chain.another()
+        self.dynamics = "drake" if self._chain is None else "compiled"
         self._frame_W = plant.world_frame()
         self._context = plant.CreateDefaultContext()
         # Forward kinematics of other configurations (q_hat), without disturbing
@@ -290,6 +322,9 @@ class OperationalSpaceModel:
     def calc_pose(self, q):
         """(p_WE [m], R_WE 3x3) = forward kinematics x(q); no singularity check."""
         q = _as_vector(q, 6, "q")
+        if self._pose_chain is not None:
+            p_WE, R_WE, *_ = self._pose_chain.plant_terms(q)
+            return p_WE, R_WE
         self.plant.SetPositions(self._kinematics_context, q)
         X_WE = self.frame_E.CalcPoseInWorld(self._kinematics_context)
         return X_WE.translation().copy(), X_WE.rotation().matrix().copy()
@@ -305,6 +340,8 @@ class OperationalSpaceModel:
         """J(q) (2.3), translation rows first; q checked as a finite
         6-vector, J's conditioning not."""
         q = _as_vector(q, 6, "q")
+        if self._pose_chain is not None:
+            return self._pose_chain.plant_terms(q)[2][_LINEAR_FIRST]
         self.plant.SetPositions(self._kinematics_context, q)
         return self._jacobian(self._kinematics_context)
 
@@ -319,12 +356,16 @@ class OperationalSpaceModel:
         q (so velocity_terms works at q). J_spatial is Drake's
         [J_ω; J_v] (kernels.opspace.operational_space_terms reorders it); g =
         −(Drake's gravity generalized forces), the thesis' sign. For compiled
-        ticks (systems.fused_controller); evaluate(q) is the checked form."""
+        ticks (systems.fused_controller); evaluate(q) is the checked form.
+        The compiled terms need no finite test: a NaN in q gives NaN terms
+        (Drake's calls would abort the process: _not_finite)."""
+        self._positions_token = -1  # no evaluated state's positions now
+        if self._chain is not None:
+            return self._chain.plant_terms(q)
         plant, context = self.plant, self._context
         if not math.isfinite(q.sum()):  # Drake aborts on a NaN: _not_finite
             raise _not_finite(q, "q")
         plant.SetPositions(context, q)
-        self._positions_token = -1  # no evaluated state's positions now
         X_WE = self.frame_E.CalcPoseInWorld(context)
         J_spatial = plant.CalcJacobianSpatialVelocity(
             context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
@@ -337,6 +378,8 @@ class OperationalSpaceModel:
         """(C(q, q̇)q̇ [N m], Drake's spatial bias acceleration of E in W,
         [ω̇; v̇] rows) at the positions of the last plant_terms or velocity
         product, q̇ in rad/s; unchecked (plant_terms)."""
+        if self._chain is not None:
+            return self._chain.velocity_terms(qdot)
         plant, context = self.plant, self._context
         if not math.isfinite(qdot.sum()):
             raise _not_finite(qdot, "qdot")
@@ -391,7 +434,10 @@ class OperationalSpaceModel:
             if state.model is not self:
                 raise ValueError("state was evaluated by another "
                                  "OperationalSpaceModel")
-            plant.SetPositions(context, state.q)
+            if self._chain is not None:
+                self._chain.set_positions(state.q)
+            else:
+                plant.SetPositions(context, state.q)
             self._positions_token = state._token
         return self.velocity_terms(qdot)
 
