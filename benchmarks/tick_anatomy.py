@@ -6,8 +6,9 @@ simulator, and what a call costs there against the same call alone.
 Builds the scenario with controller.fused=true as `drake-osc run` does, at
 its own plant step, advances it 0.3 s (the kernels compiled or loaded), then, over `duration`
 simulated seconds, times each part of the tick with time.perf_counter: the
-plant's terms (OperationalSpaceModel.plant_terms: 5 plant calls), its
-velocity terms (velocity_terms: 3 plant calls each), the reference, the two
+plant's terms (OperationalSpaceModel.plant_terms: one compiled call, or
+Drake's 5 with dynamics "drake"), its velocity terms (velocity_terms: one
+compiled call each, or Drake's 3), the reference, the two
 compiled calls of kernels.fused, and the whole compiled tick (less the
 probes below). The same run
 also times, inside every tick, two fixed calls (a numpy 6×6 product and a
@@ -108,9 +109,9 @@ def main():
     controller = next(system for system in simulator.get_system().GetSystems()
                       if isinstance(system,
                                     fused_controller.FusedTaskSpaceController))
-    timers.wrap(controller._model, "plant_terms", "plant_terms (5 plant calls)")
+    timers.wrap(controller._model, "plant_terms", "plant_terms")
     timers.wrap(controller._model, "velocity_terms",
-                "velocity_terms (3 plant calls each, all of a tick)")
+                "velocity_terms (all of a tick)")
     timers.wrap(controller._trajectory, "pose_and_derivatives", "reference")
     timers.wrap(controller, "_compiled", "the compiled tick, all of it")
     timers.seconds.clear()
@@ -127,6 +128,7 @@ def main():
     matrix, vector = np.eye(6) + 0.1, np.ones(6)
     print(json.dumps({
         "scenario": options.scenario,
+        "dynamics": controller._model.dynamics,
         "us_per_tick": 1e6 * (time.perf_counter() - start) / ticks,
         "in_the_loop_us": {label: round(1e6 * seconds / ticks, 1)
                            for label, seconds in {**timers.seconds,

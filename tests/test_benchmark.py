@@ -234,14 +234,14 @@ def test_the_tick_anatomy_script_times_each_part_of_the_compiled_tick():
     result = json.loads(done.stdout)
     parts = result["in_the_loop_us"]
     assert set(parts) == {
-        "reference", "plant_terms (5 plant calls)",
-        "velocity_terms (3 plant calls each, all of a tick)",
+        "reference", "plant_terms",
+        "velocity_terms (all of a tick)",
         "observer_tick_end", "the compiled tick, all of it",
         "begin, first call", "begin, again at once", "numpy 6x6 @ 6-vector",
         "3-argument kernel call"}
     inside = sum(parts[label] for label in (
-        "reference", "plant_terms (5 plant calls)",
-        "velocity_terms (3 plant calls each, all of a tick)",
+        "reference", "plant_terms",
+        "velocity_terms (all of a tick)",
         "observer_tick_end", "begin, first call"))
     assert 0.0 < inside <= parts["the compiled tick, all of it"] \
         < result["us_per_tick"]

@@ -132,9 +132,34 @@ def test_fused_is_one_system_with_one_update_between_the_encoders_and_drives():
     assert {fused.get_output_port(i).get_name()
             for i in range(fused.num_output_ports())} == {
         "actuation", "tracking_error", "F_command", "xdot_hat", "qdot_hat",
-        "x_tilde"}
+        "x_tilde", "logged"}
     timing = fused.GetUniquePeriodicDiscreteUpdateAttribute()  # one update
     assert timing.period_sec() == 1e-3 and timing.offset_sec() == 0.0
+
+
+@pytest.mark.parametrize("name", ["ch5_adaptive", "ch9_adaptive"])
+def test_the_logged_output_is_the_others_side_by_side_and_one_logger(name):
+    """"logged" holds every output but the actuation in logged_layout()'s
+    rows, and a run logs it once (its loggers of the controller are views
+    of one VectorLogSink)."""
+    from pydrake.systems.analysis import Simulator
+    loop = build_closed_loop(load_scenario(name, ["controller.fused=true"]))
+    fused = loop.systems["controller"]
+    layout = fused.logged_layout()
+    assert set(layout) == {fused.get_output_port(i).get_name()
+                           for i in range(fused.num_output_ports())} - {
+        "actuation", "logged"}
+    simulator = Simulator(loop.diagram)
+    simulator.AdvanceTo(0.0305)
+    context = fused.GetMyContextFromRoot(simulator.get_context())
+    logged = fused.GetOutputPort("logged").Eval(context)
+    for port, rows in layout.items():
+        np.testing.assert_array_equal(logged[rows],
+                                      fused.GetOutputPort(port).Eval(context))
+    sinks = {loop.loggers[f"controller.{port}"].logger for port in layout}
+    assert len(sinks) == 1
+    log = loop.loggers["controller.xdot_hat"].FindLog(simulator.get_context())
+    assert log.data().shape == (6, log.num_samples()) and log.num_samples() > 30
 
 
 def test_a_source_the_fast_path_lacks_is_named():

@@ -9,9 +9,10 @@ A kernel is written once, in numpy: its source is the readable reference,
 and `py_func` runs it as such. tests/test_kernels.py asserts the compiled
 form equals it to 1e-12 on every kernel. The LeafSystems call the compiled
 kernels, the composed systems and the fast path (systems.fused_controller)
-the same ones, so the two stay bit-identical. What a kernel cannot hold are
-the plant's own computations (C(q, q̇)q̇, J̇q̇, M(q), ...): they are Drake calls
-between the kernels.
+the same ones, so the two stay bit-identical. The controllers' model's own
+rigid-body terms (x(q), J, M(q), g(q), C(q, q̇)q̇, J̇q̇) are kernels too
+(kernels.serial_chain, over arrays read from the control plant by
+math.serial_chain), compared with Drake's calls in tests/test_serial_chain.py.
 
 What numba brings: one call into machine code where the numpy form makes a
 dozen small numpy calls of one to two microseconds each on 6-vectors. The

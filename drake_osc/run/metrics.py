@@ -98,8 +98,10 @@ def max_abs_errors(errors, mask):
 
 
 def rms(values, mask, axis=1):
-    """Root mean square over the masked samples, per row."""
-    return np.sqrt(np.mean(values[:, mask] ** 2, axis=axis)).tolist()
+    """Root mean square over the masked samples, per row (inf where a
+    diverged run's samples overflow their square: no warning)."""
+    with np.errstate(over="ignore"):
+        return np.sqrt(np.mean(values[:, mask] ** 2, axis=axis)).tolist()
 
 
 IMPACT_WINDOW_S = 0.1  # the impact: the first 100 ms of contact

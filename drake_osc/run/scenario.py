@@ -266,6 +266,31 @@ def _typed_with_overrides(data, overrides, where):
         raise ScenarioError(f"{where}: {e}") from None
 
 
+class RowsOfLogger:
+    """The rows of another VectorLogSink's log, as a logger of their own:
+    FindLog(context) has sample_times() and data() (those rows)."""
+
+    def __init__(self, logger, rows):
+        self.logger, self.rows = logger, rows
+
+    def FindLog(self, context):
+        return _RowsOfLog(self.logger.FindLog(context), self.rows)
+
+
+class _RowsOfLog:
+    def __init__(self, log, rows):
+        self._log, self._rows = log, rows
+
+    def sample_times(self):
+        return self._log.sample_times()
+
+    def data(self):
+        return self._log.data()[self._rows]
+
+    def num_samples(self):
+        return self._log.num_samples()
+
+
 class ClosedLoop:
     """The built closed loop: the diagram, its parts, and its loggers by name."""
 
@@ -316,8 +341,21 @@ def build_closed_loop(scenario: Scenario, *, meshcat=None,
         loggers[key] = logger
     for system_name, port_names in systems.get("logged_outputs", {}).items():
         system = systems[system_name]
+        # A system whose outputs are also blocks of one output "logged"
+        # (logged_layout(): the fast path's controllers) is logged by one
+        # logger, one callback a tick instead of one per output.
+        layout = (system.logged_layout() if hasattr(system, "logged_layout")
+                  else {})
+        packed = None
         for port_name in port_names:
             key = f"{system_name}.{port_name}"
+            if port_name in layout:
+                if packed is None:
+                    packed = LogVectorOutput(system.GetOutputPort("logged"),
+                                             builder, period)
+                    packed.set_name(f"log[{system_name}.logged]")
+                loggers[key] = RowsOfLogger(packed, layout[port_name])
+                continue
             logger = LogVectorOutput(system.GetOutputPort(port_name), builder,
                                      period)
             logger.set_name(f"log[{key}]")

@@ -78,7 +78,8 @@ def add_fused_controller(builder, parts, law, source, friction=None, *,
     actuation, and, given `monitor` (a VelocitySourceConfig), "opspace" and
     that velocity source as "bd_monitor", outside the loop. Returns the
     systems, "logged_outputs" (every output of the controller but its
-    actuation), "velocity_estimate" ("controller.qdot_hat") and, with
+    actuation: its logged_layout(), which build_closed_loop logs as one
+    output), "velocity_estimate" ("controller.qdot_hat") and, with
     friction, the "friction_parameter_estimate" and
     "friction_torque_estimate" logs: what the composed loop's add function
     returns."""
@@ -91,11 +92,9 @@ def add_fused_controller(builder, parts, law, source, friction=None, *,
                     controller.get_input_port_q_measured())
     builder.Connect(controller.get_output_port_actuation(),
                     station.GetInputPort("actuation"))
-    outputs = [controller.get_output_port(i).get_name()
-               for i in range(controller.num_output_ports())]
     systems = {"controller": controller,
-               "logged_outputs": {"controller": [
-                   name for name in outputs if name != "actuation"]},
+               "logged_outputs": {"controller": list(
+                   controller.logged_layout())},
                "velocity_estimate": "controller.qdot_hat"}
     if friction is not None:
         systems["friction_parameter_estimate"] = "controller.theta_hat"

@@ -93,6 +93,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_osc.common import validation
 from drake_osc.kernels import friction as kernels
+from drake_osc.kernels.linalg import matTvec
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
 from drake_osc.math.task_specification import motion_selection
@@ -172,8 +173,11 @@ def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
 
 
 def operational_friction(J_inv, tau_f_hat):
-    """f_hat = J^-T tau_f_hat (5.20), (6.8), (7.12) [N, N m]."""
-    return np.asarray(J_inv).T @ np.asarray(tau_f_hat, dtype=float)
+    """f_hat = J^-T tau_f_hat (5.20), (6.8), (7.12) [N, N m] (by the
+    written-out product: one compiled call in the 1 ms loop, where numpy's
+    `@` on a 6×6 costs some 10 µs)."""
+    return matTvec(np.asarray(J_inv, dtype=float),
+                   np.asarray(tau_f_hat, dtype=float))
 
 
 def adaptation_gain_vector(K_ad, n=NUM_JOINTS):

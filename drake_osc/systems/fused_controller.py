@@ -21,8 +21,9 @@ runs equal the composed loop's (tests/test_fused.py).
 
 The compiled tick: for the observer with the linearized x̃ (3.49) and for the
 backward difference, the tick is two compiled calls (kernels.fused) around
-the plant's 14 calls (OperationalSpaceModel.plant_terms, velocity_terms:
-M, g, J, the pose, and C q̇, J̇q̇ at three velocities), each call the composed
+the model's terms (OperationalSpaceModel.plant_terms, velocity_terms: M, g,
+J, the pose, and C q̇, J̇q̇ at three velocities; compiled too, or Drake's
+14 calls with dynamics "drake"), each call the composed
 systems' kernels in their order; it also computes the source's state at
 t_k + T, which the update stores. In the simulator a Python-level call costs
 two to four times what it costs alone (the caches are cold after the plant's
@@ -330,31 +331,68 @@ class FusedTaskSpaceController(LeafSystem):
 
         self._actuation_port = self.DeclareStateOutputPort(
             "actuation", self._actuation_index)
-        self._error_port = self.DeclareStateOutputPort(
-            "tracking_error", self._error_index)
-        picks = []
+        # Every other output is also a block of the output "logged" (their
+        # concatenation, logged_layout()): a run logs it with one logger, one
+        # Python callback a tick instead of one per output.
+        self._logged = []
+        self._error_port = self.DeclareLoggedState("tracking_error",
+                                                   self._error_index)
         if law.latches_force:
-            self.DeclareStateOutputPort("F_command", self._F_index)
-            self.DeclareStateOutputPort("filtered_tracking_error",
-                                        self._r_index)
+            self.DeclareLoggedState("F_command", self._F_index)
+            self.DeclareLoggedState("filtered_tracking_error", self._r_index)
         else:
-            picks.append(("F_command", lambda tick: tick.command.F))
-        picks += [("xdot_hat", lambda tick: tick.estimate[0]),
-                  ("qdot_hat", lambda tick: tick.estimate[2]),
-                  ("x_tilde", lambda tick: tick.estimate[1])]
+            self.DeclareLoggedTickOutput("F_command", lambda tick: tick.command.F)
+        self.DeclareLoggedTickOutput("xdot_hat", lambda tick: tick.estimate[0])
+        self.DeclareLoggedTickOutput("qdot_hat", lambda tick: tick.estimate[2])
+        self.DeclareLoggedTickOutput("x_tilde", lambda tick: tick.estimate[1])
         if friction is not None:
-            self.DeclareVectorOutputPort(
-                "theta_hat", 18, lambda context, output: output.SetFromVector(
-                    context.get_discrete_state(
-                        self._friction_index).value()[:18]),
-                prerequisites_of_calc={self.xd_ticket()})
-            picks += [("tau_f_hat", lambda tick: tick.tau_f_hat),
-                      ("f_hat", lambda tick: tick.f_hat)]
-        for name, pick in picks:
-            self.DeclareVectorOutputPort(
-                name, 6, lambda context, output, pick=pick:
-                output.SetFromVector(pick(self._tick.Eval(context))),
-                prerequisites_of_calc={self._tick.ticket()})
+            self.DeclareLoggedOutput(
+                "theta_hat", 18, lambda context: context.get_discrete_state(
+                    self._friction_index).value()[:18], {self.xd_ticket()})
+            self.DeclareLoggedTickOutput("tau_f_hat",
+                                         lambda tick: tick.tau_f_hat)
+            self.DeclareLoggedTickOutput("f_hat", lambda tick: tick.f_hat)
+        self.DeclareLawOutputs()
+        self._log_rows, start = {}, 0
+        for name, size, _ in self._logged:
+            self._log_rows[name] = slice(start, start + size)
+            start += size
+        self.DeclareVectorOutputPort(
+            "logged", start, lambda context, output: output.SetFromVector(
+                np.concatenate([value(context)
+                                for _, _, value in self._logged])),
+            prerequisites_of_calc={self._tick.ticket(), self.xd_ticket()})
+
+    # The outputs: each also a block of "logged".
+    def DeclareLoggedOutput(self, name, size, value, prerequisites):
+        """The vector output `name` (size) = value(context), which depends
+        on `prerequisites` (tickets), and its block of "logged"."""
+        self._logged.append((name, size, value))
+        return self.DeclareVectorOutputPort(
+            name, size, lambda context, output: output.SetFromVector(
+                value(context)), prerequisites_of_calc=set(prerequisites))
+
+    def DeclareLoggedTickOutput(self, name, pick):
+        """The 6-vector output `name` = pick(this tick's Tick)."""
+        return self.DeclareLoggedOutput(
+            name, 6, lambda context: pick(self._tick.Eval(context)),
+            {self._tick.ticket()})
+
+    def DeclareLoggedState(self, name, index):
+        """The state output `name` of discrete-state group `index`."""
+        port = self.DeclareStateOutputPort(name, index)
+        self._logged.append((name, port.size(), lambda context:
+                             context.get_discrete_state(index).value()))
+        return port
+
+    def logged_layout(self):
+        """{output name: its rows in the output "logged"}: every output but
+        the actuation."""
+        return dict(self._log_rows)
+
+    def DeclareLawOutputs(self):
+        """Declares the law's outputs beyond the base's (called at the end
+        of __init__, before "logged"), by DeclareLoggedOutput."""
 
     # What a subclass with a law of more inputs than q_measured changes.
     def DeclareLawInputs(self):

@@ -31,7 +31,9 @@ import dataclasses as dc
 from typing import NamedTuple
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
+from pydrake.systems.framework import ValueProducer
 
 from drake_osc.common import validation
 from drake_osc.kernels import fused as kernels
@@ -123,33 +125,39 @@ class FusedForceMotionController(FusedTaskSpaceController):
         check_approach_ramp(type(self).__name__, law.parameters,
                             self.time_step())
         self._params = law.parameters
+
+    def DeclareLawInputs(self):
+        self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
+        self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
         # One state group for the switch's and the controller's memory
         # (ContactState), one for the latched wrenches [f_d − f_contact;
         # f_contact]: two reads and two writes per tick.
         self._contact_index = self.DeclareDiscreteState(ContactState().pack())
         self._wrenches_index = self.DeclareDiscreteState(12)
+        # Unpacked once per state: read by the tick and by the update.
+        self._contact = self.DeclareCacheEntry(
+            "contact state", ValueProducer(
+                allocate=lambda: AbstractValue.Make(None),
+                calc=lambda context, value: value.set_value(
+                    ContactState.unpack(context.get_discrete_state(
+                        self._contact_index).get_value()))),
+            {self.xd_ticket()})
+        return [self.input_port_ticket(port.get_index())
+                for port in (self._F_S_port, self._F_d_port)]
 
-        self.DeclareVectorOutputPort(
-            "F_observer", 6, lambda context, output: output.SetFromVector(
-                self._tick.Eval(context).command.F_observer),
-            prerequisites_of_calc={self._tick.ticket()})
+    def DeclareLawOutputs(self):
+        self.DeclareLoggedTickOutput("F_observer",
+                                     lambda tick: tick.command.F_observer)
         for name, index, rows in (
                 ("force_error", self._wrenches_index, slice(0, 6)),
                 ("f_contact", self._wrenches_index, slice(6, 12)),
                 ("mode", self._contact_index, slice(0, 1)),
                 ("blend", self._contact_index, slice(1, 2))):
-            self.DeclareVectorOutputPort(
+            self.DeclareLoggedOutput(
                 name, rows.stop - rows.start,
-                lambda context, output, index=index, rows=rows:
-                output.SetFromVector(context.get_discrete_state(
-                    index).get_value()[rows]),
-                prerequisites_of_calc={self.xd_ticket()})
-
-    def DeclareLawInputs(self):
-        self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
-        self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
-        return [self.input_port_ticket(port.get_index())
-                for port in (self._F_S_port, self._F_d_port)]
+                lambda context, index=index, rows=rows:
+                context.get_discrete_state(index).get_value()[rows],
+                {self.xd_ticket()})
 
     def get_input_port_F_S(self):
         return self._F_S_port
@@ -161,8 +169,7 @@ class FusedForceMotionController(FusedTaskSpaceController):
         return command.F_observer
 
     def _contact_state(self, context):
-        return ContactState.unpack(
-            context.get_discrete_state(self._contact_index).get_value())
+        return self._contact.Eval(context)
 
     def _tick_law_inputs(self, context, p_WE, reference):
         """(mode, blend, d, t_a, F_S, f_d_W, ∫e_force) of the tick, the
@@ -263,7 +270,7 @@ class ContactState(NamedTuple):
     @classmethod
     def unpack(cls, values):
         n = len(SwitchMemory._fields)
-        return cls(round(values[0]), float(values[1]),
-                   tuple(values[2:2 + n]), values[2 + n:8 + n],
-                   float(values[8 + n]), round(values[9 + n]),
-                   float(values[10 + n]))
+        v = values.tolist()  # Python floats: cheaper to read than numpy's
+        return cls(round(v[0]), v[1], tuple(v[2:2 + n]),
+                   np.array(v[2 + n:8 + n]), v[8 + n], round(v[9 + n]),
+                   v[10 + n])
