@@ -203,3 +203,27 @@ def test_a_law_takes_only_the_sources_and_the_adaptation_it_has(tmp_path):
         FilteredFriction(observed)
     with pytest.raises(ValueError, match="law = "):
         build(law=object(), source=source)
+
+
+def test_the_fast_path_with_drakes_calls_agrees_with_the_compiled_terms(
+        monkeypatch):
+    """A model the compiled terms cannot take (here forced) keeps Drake's
+    calls, and the fast path then ticks by begin + _psi_terms: its 0.5 s
+    run of ch5_adaptive agrees with the compiled one to 1e-9 (free motion:
+    the two orders of summation differ in the last bits only)."""
+    from drake_osc.math import opspace, serial_chain
+
+    def runs():
+        result = runner.run(load_scenario("ch5_adaptive", [
+            "controller.fused=true", "duration_s=0.5"]), name="ch5_adaptive")
+        return result.metrics, result.logs["controller.qdot_hat"][1]
+
+    compiled_metrics, compiled = runs()
+
+    def unsupported(*args):
+        raise serial_chain.UnsupportedChain("forced by the test")
+
+    monkeypatch.setattr(opspace.SerialChain, "from_plant", unsupported)
+    drake_metrics, drake = runs()
+    assert drake_metrics["status"] == compiled_metrics["status"] == "ok"
+    np.testing.assert_allclose(drake, compiled, rtol=0.0, atol=1e-9)

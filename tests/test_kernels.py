@@ -84,6 +84,14 @@ def _cases(state):
         "observer_tick_begin": [(J_spatial, A, state.g, p_WE, R, Q0,
                                  Q0 + _vector(1e-4), v[0], gains, p_d, R_d, v[1],
                                  gains)],
+        "observer_tick_begin_with_terms": [
+            (J_spatial, A, state.g, p_WE, R, Q0, Q0 + _vector(1e-4), v[0], gains,
+             p_d, R_d, v[1], gains, *_chain_arguments(state))],
+        "backward_difference_tick_begin_with_terms": [
+            (J_spatial, A, state.g, p_WE, R, Q0 + _vector(1e-3), Q0,
+             _vector(0.1, 12), b, a, 1e-3, p_d, R_d, v[0], gains, filtered,
+             *_chain_arguments(state))
+            for filtered in (False, True)],
         "observer_tick_end": [(J, J_inv, A, Lambda, p, *v[:10], v[0], v[1], v[2],
                                psi_is_bias, gains, gains, gains, gains, gains,
                                Q0, v[2], 1e-3, euler)
@@ -141,15 +149,24 @@ def _cases(state):
     }
 
 
+def _chain_arguments(state):
+    """The PUMA's SerialChain kernel arguments, its kinematics at Q0."""
+    from drake_osc.math.serial_chain import SerialChain
+    chain = SerialChain.from_plant(state.model.plant, state.model.frame_E)
+    chain.plant_terms(Q0)
+    return chain.kernel_arguments()
+
+
 def _chain_cases(state):
-    """kernels.serial_chain's three at two poses and a joint velocity of
-    the circle's size, on the PUMA's packed arrays."""
+    """kernels.serial_chain's four at two poses and joint velocities of the
+    circle's size, on the PUMA's packed arrays."""
     from drake_osc.math.serial_chain import SerialChain
     model = state.model
     chain = SerialChain.from_plant(model.plant, model.frame_E)
     arrays = (chain.body, chain.topology)
     cases = {"chain_kinematics": [], "chain_plant_terms": [],
-             "chain_velocity_terms": []}
+             "chain_velocity_terms": [], "chain_velocity_terms_at": [],
+             "psi_velocity_terms": []}
     for q in (Q0, Q0 + _vector(0.5)):
         kinematics = np.zeros_like(chain._kinematics)
         cases["chain_kinematics"].append((q, *arrays, kinematics))
@@ -157,6 +174,14 @@ def _chain_cases(state):
             (q, *arrays, chain.tip, chain.body_E, kinematics))
         cases["chain_velocity_terms"].append(
             (_vector(0.5), *arrays, chain.tip, chain.body_E, kinematics))
+        cases["chain_velocity_terms_at"].append(
+            (RNG.standard_normal((3, 6)), *arrays, chain.tip, chain.body_E,
+             kinematics))
+        same, other = _vector(0.1), _vector(0.1)
+        for v_ref in (same, other):
+            cases["psi_velocity_terms"].append(
+                (same, v_ref, *(_vector(0.3) for _ in range(3)), *arrays,
+                 chain.tip, chain.body_E, kinematics))
     return cases
 
 

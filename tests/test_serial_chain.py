@@ -182,3 +182,18 @@ def test_a_nan_in_the_compiled_terms_is_a_nan_not_a_crash():
     q[2] = np.nan
     assert np.isnan(chain.plant_terms(q)[3]).any()
     assert np.isnan(chain.velocity_terms(np.full(6, np.nan))[0]).all()
+
+
+def test_the_terms_at_several_velocities_are_those_at_each_to_the_bit():
+    """OperationalSpaceModel.velocity_terms_at (one compiled call) gives
+    velocity_terms at each velocity exactly: the fast path, which calls
+    it, and the composed systems, which call velocity_terms, stay equal."""
+    plant, handles = make_control_plant()
+    model = OperationalSpaceModel(plant, handles.tool_tip_frame)
+    model.plant_terms(Q0 + 0.2)
+    qdots = np.random.default_rng(3).uniform(-2.0, 2.0, (3, 6))
+    for (C_many, bias_many), qdot in zip(model.velocity_terms_at(*qdots),
+                                         qdots):
+        C_one, bias_one = model.velocity_terms(qdot)
+        np.testing.assert_array_equal(C_many, C_one)
+        np.testing.assert_array_equal(bias_many, bias_one)

@@ -32,6 +32,7 @@ from drake_osc.kernels.observer import (euler_update, held_terms,
 from drake_osc.kernels.opspace import (inverse_task_inertia,
                                        operational_space_terms, psi_term,
                                        psi_velocities)
+from drake_osc.kernels.serial_chain import chain_velocity_terms_at
 
 
 @kernel
@@ -47,6 +48,34 @@ def observer_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_hat, y, k, p_WEd,
     qdot_plus, qdot_minus = psi_velocities(J_inv, xdot_hat, v_ref)
     return (J, J_inv, Lambda, p, bound, xdot_hat, x_tilde, qdot_hat, e, v_ref,
             qdot_plus, qdot_minus)
+
+
+@kernel
+def psi_velocity_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat, body,
+                       topology, tip, body_E, kinematics):
+    """The compiled model's [C q̇; J̇q̇] rows (kernels.serial_chain) that the
+    tick's Ψ terms want: at q̇₊, q̇₋ and q̇̂ (three rows), or, when x̂̇ = v,
+    at q̇̂ alone (one row: Ψ(x, x̂̇)v is then bias(x̂̇), psi_term)."""
+    if np.all(xdot_hat == v_ref):
+        qdots = qdot_hat.reshape(1, -1)
+    else:
+        qdots = np.empty((3, qdot_hat.shape[0]))
+        qdots[0], qdots[1], qdots[2] = qdot_plus, qdot_minus, qdot_hat
+    return chain_velocity_terms_at(qdots, body, topology, tip, body_E,
+                                   kinematics)
+
+
+@kernel
+def observer_tick_begin_with_terms(J_spatial, A, g, p_WE, R_WE, q, q_hat, y,
+                                   k, p_WEd, R_WEd, xdot_d, k_s, body,
+                                   topology, tip, body_E, kinematics):
+    """observer_tick_begin and its psi_velocity_terms, in one call (the
+    compiled model's arrays, its kinematics at q)."""
+    results = observer_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_hat, y, k,
+                                  p_WEd, R_WEd, xdot_d, k_s)
+    return results + (psi_velocity_terms(
+        results[5], results[9], results[10], results[11], results[7], body,
+        topology, tip, body_E, kinematics),)
 
 
 @kernel
@@ -112,6 +141,21 @@ def backward_difference_tick_begin(J_spatial, A, g, p_WE, R_WE, q, q_previous,
     return (J, J_inv, Lambda, p, bound, xdot_hat, qdot_f,
             matvec(J_inv, xdot_hat), delay_next, e, v_ref, e_dot, r,
             qdot_plus, qdot_minus)
+
+
+@kernel
+def backward_difference_tick_begin_with_terms(
+        J_spatial, A, g, p_WE, R_WE, q, q_previous, delay_line, b, a,
+        time_step, p_WEd, R_WEd, xdot_d, gain, filtered_law, body, topology,
+        tip, body_E, kinematics):
+    """backward_difference_tick_begin and its psi_velocity_terms (the last
+    of its three rows unused), in one call."""
+    results = backward_difference_tick_begin(
+        J_spatial, A, g, p_WE, R_WE, q, q_previous, delay_line, b, a,
+        time_step, p_WEd, R_WEd, xdot_d, gain, filtered_law)
+    return results + (psi_velocity_terms(
+        results[5], results[10], results[13], results[14], results[7], body,
+        topology, tip, body_E, kinematics),)
 
 
 @kernel

@@ -243,7 +243,28 @@ def chain_plant_terms(q, body, topology, tip, body_E, kinematics):
 @kernel
 def chain_velocity_terms(qdot, body, topology, tip, body_E, kinematics):
     """[C(q, q̇)q̇ (nv), α_E, a_E] at the kinematics of chain_plant_terms, one
-    array: the generalized forces that the velocities alone ask for (Drake's
+    array (_velocity_terms_into)."""
+    out = np.zeros(topology.shape[1] - SUPPORTS + 6)
+    _velocity_terms_into(out, qdot, body, topology, tip, body_E, kinematics)
+    return out
+
+
+@kernel
+def chain_velocity_terms_at(qdots, body, topology, tip, body_E, kinematics):
+    """chain_velocity_terms at each row of qdots (k × nv), one call: row i
+    of the (k × (nv + 6)) result is chain_velocity_terms(qdots[i]), to the
+    bit."""
+    out = np.zeros((qdots.shape[0], topology.shape[1] - SUPPORTS + 6))
+    for i in range(qdots.shape[0]):
+        _velocity_terms_into(out[i], qdots[i], body, topology, tip, body_E,
+                             kinematics)
+    return out
+
+
+@kernel
+def _velocity_terms_into(out, qdot, body, topology, tip, body_E, kinematics):
+    """out = [C(q, q̇)q̇ (nv), α_E, a_E] at the kinematics of chain_plant_terms:
+    the generalized forces that the velocities alone ask for (Drake's
     bias term) and E's spatial acceleration at q̈ = 0 (Drake's bias spatial
     acceleration, rotational rows first). Outward, with q̈ = 0:
 
@@ -257,7 +278,6 @@ def chain_velocity_terms(qdot, body, topology, tip, body_E, kinematics):
     a_B = np.zeros((n, 3))
     I_W = np.empty(9)
     zero = (0.0, 0.0, 0.0)
-    out = np.zeros(nv + 6)
     for i in range(n):
         b, x = body[i], kinematics[i]
         P = topology[i, PARENT]
@@ -302,4 +322,3 @@ def chain_velocity_terms(qdot, body, topology, tip, body_E, kinematics):
                _cross(w_E, _cross(w_E, r)))
     _store(out, nv, alpha_E)
     _store(out, nv + 3, a_E)
-    return out

@@ -319,6 +319,12 @@ class OperationalSpaceModel:
         self._next_token = 0
         self._zero3 = np.zeros(3)
 
+    @property
+    def serial_chain(self):
+        """The compiled terms' SerialChain (its kinematics at the last
+        plant_terms' q), or None with Drake's calls."""
+        return self._chain
+
     def calc_pose(self, q):
         """(p_WE [m], R_WE 3x3) = forward kinematics x(q); no singularity check."""
         q = _as_vector(q, 6, "q")
@@ -388,6 +394,15 @@ class OperationalSpaceModel:
                 plant.CalcBiasSpatialAcceleration(
                     context, JacobianWrtVariable.kV, self.frame_E, self._zero3,
                     self._frame_W, self._frame_W).get_coeffs())
+
+    def velocity_terms_at(self, *qdots):
+        """[velocity_terms(q̇) for q̇ in qdots], in one compiled call (or
+        Drake's calls one after the other): what a tick that wants the
+        terms at several velocities calls."""
+        if self._chain is None:
+            return [self.velocity_terms(qdot) for qdot in qdots]
+        rows = self._chain.velocity_terms_at(np.array(qdots))
+        return [(row[:6], row[6:]) for row in rows]
 
     def evaluate(self, q):
         """x(q), J, J^-1, A, g, Lambda = J^-T A J^-1, p = J^-T g (2.3), at q [rad].

@@ -115,6 +115,12 @@ class SerialChain:
                 actuator.calc_reflected_inertia(context))
         return cls(body, topology, tip, position[frame_E.body().index()])
 
+    def kernel_arguments(self):
+        """(body, topology, tip, body_E, kinematics): the arguments of the
+        kernels at the last plant_terms' q (kernels.fused's ..._with_terms)."""
+        return (self.body, self.topology, self.tip, self.body_E,
+                self._kinematics)
+
     def another(self):
         """The same arm with kinematics of its own (as a second context)."""
         return SerialChain(self.body, self.topology, self.tip, self.body_E)
@@ -142,3 +148,10 @@ class SerialChain:
                                            self.tip, self.body_E,
                                            self._kinematics)
         return out[:self.num_velocities], out[self.num_velocities:]
+
+    def velocity_terms_at(self, qdots):
+        """velocity_terms at each row of qdots (k × nv), one compiled call:
+        a (k × (nv + 6)) array, row i [C q̇; α_E; a_E] at qdots[i]."""
+        return kernels.chain_velocity_terms_at(
+            qdots, self.body, self.topology, self.tip, self.body_E,
+            self._kinematics)

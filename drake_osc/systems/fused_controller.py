@@ -208,6 +208,11 @@ class TickTerms(NamedTuple):
     p: np.ndarray
 
 
+# Where v, q̇₊ and q̇₋ are among each begin kernel's results.
+_PSI_VELOCITIES = {kernels.observer_tick_begin: (9, 10, 11),
+                   kernels.backward_difference_tick_begin: (10, 13, 14)}
+
+
 class FusedTaskSpaceController(LeafSystem):
     """A velocity source, a law and optionally the friction adaptation of one
     OperationalSpaceModel and one task trajectory, in one system (module
@@ -502,16 +507,38 @@ class FusedTaskSpaceController(LeafSystem):
             qdot_desired)
         return qdot_desired, tau, f_hat
 
-    def _psi_terms(self, a, b, qdot_plus, qdot_minus, qdot_a):
+    def _psi_terms(self, a, b, qdot_plus, qdot_minus, qdot_a, *more):
         """(C q̇, spatial bias) at J⁻¹(a + b) and J⁻¹(a − b) for
         kernels.fused.psi_term, or, when a = b, at J⁻¹a (qdot_a) alone; and
-        that flag."""
-        model = self._model
+        that flag; then the terms at each velocity of `more` (or, when
+        a = b, those at qdot_a again): one velocity_terms_at call."""
         if (a == b).all():
-            return (*model.velocity_terms(qdot_a), self._zero6, self._zero6,
-                    True)
-        return (*model.velocity_terms(qdot_plus),
-                *model.velocity_terms(qdot_minus), False)
+            terms = self._model.velocity_terms_at(qdot_a)[0]
+            return (*terms, self._zero6, self._zero6, True), [terms] * len(more)
+        plus, minus, *rest = self._model.velocity_terms_at(qdot_plus,
+                                                           qdot_minus, *more)
+        return (*plus, *minus, False), rest
+
+    def _begin_with_terms(self, begin, begin_with_terms, q, *args):
+        """(begin's results, the Ψ terms of kernels.fused.psi_term, the terms
+        at q̇̂): by one compiled call when the model's terms are compiled
+        (begin_with_terms, its psi_velocity_terms rows), else begin's, then
+        _psi_terms (Drake's calls). `args` are begin's; x̂̇ and q̇̂ are its
+        results 5 and 7, v, q̇₊, q̇₋ those of _PSI_VELOCITIES."""
+        chain = self._model.serial_chain
+        if chain is None:
+            results = self._begin(begin, q, *args)
+            v, plus, minus = (results[i] for i in _PSI_VELOCITIES[begin])
+            psi, (hat,) = self._psi_terms(results[5], v, plus, minus,
+                                          results[7], results[7])
+            return results, psi, hat
+        *results, rows = self._begin(begin_with_terms, q, *args,
+                                     *chain.kernel_arguments())
+        if len(rows) == 1:
+            hat = (rows[0, :6], rows[0, 6:])
+            return results, (*hat, self._zero6, self._zero6, True), hat
+        return results, (rows[0, :6], rows[0, 6:], rows[1, :6], rows[1, 6:],
+                         False), (rows[2, :6], rows[2, 6:])
 
     def _backward_difference_tick(self, context):
         """The tick of a backward-difference stack (ch. 3 BD, ch. 6) in two
@@ -522,15 +549,16 @@ class FusedTaskSpaceController(LeafSystem):
                 self._tick_inputs(context))
         filtered = isinstance(law, FilteredAdaptiveLaw)
         (J, J_inv, Lambda, p, _, xdot_hat, qdot_f, qdot_hat, delay_next, e,
-         v_ref, e_dot, r, qdot_plus, qdot_minus) = self._begin(
-            kernels.backward_difference_tick_begin, q, J_spatial, A, g, p_WE,
-            R_WE, q, values[:6], values[6:], source.b, source.a,
-            source.time_step, p_WEd, R_WEd, xdot_d,
-            law.K_f if filtered else law.k_s, filtered)
+         v_ref, e_dot, r, qdot_plus, qdot_minus), psi, _ = (
+            self._begin_with_terms(
+                kernels.backward_difference_tick_begin,
+                kernels.backward_difference_tick_begin_with_terms, q,
+                J_spatial, A, g, p_WE, R_WE, q, values[:6], values[6:],
+                source.b, source.a, source.time_step, p_WEd, R_WEd, xdot_d,
+                law.K_f if filtered else law.k_s, filtered))
         terms = TickTerms(q, p_WE, R_WE, J, J_inv, A, Lambda, p)
         qdot_desired, tau, f_hat = self._friction_estimate(context, terms,
                                                            reference, qdot_f)
-        psi = self._psi_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat)
         if filtered:
             F, Gamma = kernels.filtered_law_end(
                 J, J_inv, A, Lambda, p, xddot_d, e_dot, r, f_hat, *psi,
@@ -553,17 +581,18 @@ class FusedTaskSpaceController(LeafSystem):
             p_WEd, R_WEd, xdot_d, xddot_d), law_inputs, values = (
                 self._tick_inputs(context))
         q_hat, y = values[:6], values[6:]
+        # Ψ(x, x̂̇)x̂̇ of the observer: the terms at q̇̂ too (when x̂̇ = v, those
+        # that Ψ's polarization already has).
         (J, J_inv, Lambda, p, _, xdot_hat, x_tilde, qdot_hat, e, v_ref,
-         qdot_plus, qdot_minus) = self._begin(
-            kernels.observer_tick_begin, q, J_spatial, A, g, p_WE, R_WE, q,
-            q_hat, y, source.k, p_WEd, R_WEd, xdot_d, law.k_s)
+         qdot_plus, qdot_minus), psi, (C_hat, bias_hat) = (
+            self._begin_with_terms(
+                kernels.observer_tick_begin,
+                kernels.observer_tick_begin_with_terms, q, J_spatial, A, g,
+                p_WE, R_WE, q, q_hat, y, source.k, p_WEd, R_WEd, xdot_d,
+                law.k_s))
         terms = TickTerms(q, p_WE, R_WE, J, J_inv, A, Lambda, p)
         qdot_desired, tau, f_hat = self._friction_estimate(context, terms,
                                                            reference, qdot_hat)
-        psi = self._psi_terms(xdot_hat, v_ref, qdot_plus, qdot_minus, qdot_hat)
-        # Ψ(x, x̂̇)x̂̇ of the observer: the terms at q̇̂, which _psi_terms has
-        # already evaluated when x̂̇ = v.
-        C_hat, bias_hat = psi[:2] if psi[4] else model.velocity_terms(qdot_hat)
         T = source.time_step
         euler = source.integrator == "euler"
         (command, Lambda_inv, held_force, k_x_tilde, dy1, q_hat_next,
