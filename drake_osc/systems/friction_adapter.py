@@ -93,7 +93,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_osc.common import validation
 from drake_osc.kernels import friction as kernels
-from drake_osc.kernels.linalg import matTvec
+from drake_osc.kernels.linalg import matmul, matTvec, matvec
 from drake_osc.math.friction import DEFAULT_DECAY
 from drake_osc.math.opspace import pose_error
 from drake_osc.math.task_specification import motion_selection
@@ -172,6 +172,12 @@ def friction_estimate(theta_hat, qdot, decay, *, qdot_viscous=None,
         _scalar_or_array(decay), float(sign_standstill), float(sign_ramp))
 
 
+def desired_joint_velocity(J_inv, xdot_d):
+    """q̇_d = J⁻¹ẋ_d, the desired joint velocity of laws "desired" (7.43)
+    and of sign_velocity desired (by the written-out product)."""
+    return matvec(J_inv, np.asarray(xdot_d, dtype=float))
+
+
 def operational_friction(J_inv, tau_f_hat):
     """f_hat = J^-T tau_f_hat (5.20), (6.8), (7.12) [N, N m] (by the
     written-out product: one compiled call in the 1 ms loop, where numpy's
@@ -206,8 +212,9 @@ def motion_subspace_projector(J, J_inv, R_WT, motion_axes_T):
     sigma replaced by that mask, so it is a projection (S_M^2 = S_M) and so is
     P_M. All ones: P_M = I, (5.53) unchanged."""
     mask = np.asarray(motion_axes_T, dtype=float)
-    return np.asarray(J_inv) @ motion_selection(mask[:3], mask[3:], R_WT) \
-        @ np.asarray(J)
+    return matmul(matmul(np.asarray(J_inv, dtype=float),
+                         motion_selection(mask[:3], mask[3:], R_WT)),
+                  np.asarray(J, dtype=float))
 
 
 # ---------------------------------------------------------------------------
@@ -515,7 +522,7 @@ class FrictionAdaptation:
         return kernels.filtered_adaptation(
             theta, qdot_filtered,
             qdot_desired if self.sign_desired else qdot_filtered,
-            state.J @ qdot_filtered, xdot_d, e, state.J_inv, self.K_ad,
+            matvec(state.J, qdot_filtered), xdot_d, e, state.J_inv, self.K_ad,
             self.K_f, self.decay, self.time_step, self.freeze, self.nonnegative,
             self.sign_standstill, self.sign_ramp)
 
@@ -758,7 +765,8 @@ class FrictionAdapter(LeafSystem):
         return state, q
 
     def _desired_joint_velocity(self, context, state):
-        return state.J_inv @ self._xdot_d_port.Eval(context)
+        return desired_joint_velocity(state.J_inv,
+                                      self._xdot_d_port.Eval(context))
 
     def _CalcTauFHat(self, context, output: BasicVector):
         qdot_desired = (self._desired_joint_velocity(context,

@@ -46,6 +46,7 @@ from drake_osc.kernels import fused as kernels
 from drake_osc.systems.filtered_controller import (
     FilteredAdaptiveCommand, filtered_velocity_adaptive_law)
 from drake_osc.systems.friction_adapter import (FrictionAdaptation,
+                                                desired_joint_velocity,
                                                 operational_friction)
 from drake_osc.systems.observer_controller import (ObserverBasedCommand,
                                                    observer_based_control_law)
@@ -111,8 +112,8 @@ class FrictionStage:
 
     def desired_joint_velocity(self, state, reference):
         """q̇_d = J⁻¹ẋ_d when the law reads it, else None."""
-        return (state.J_inv @ reference.xdot_d if self.adaptation.uses_desired
-                else None)
+        return (desired_joint_velocity(state.J_inv, reference.xdot_d)
+                if self.adaptation.uses_desired else None)
 
     def estimate(self, state, values, joint_velocity, qdot_desired):
         """(τ̂_f, f̂) at this tick, from θ̂ = values[:18]."""

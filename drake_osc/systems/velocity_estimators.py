@@ -142,7 +142,7 @@ class ObserverSource:
                                                values[:6], values[6:], self.k)
         x_tilde = observer_estimation_error(state, values[:6], self.estimation_error)
         xdot_hat = values[6:] + self.k * x_tilde
-        return xdot_hat, x_tilde, state.J_inv @ xdot_hat
+        return xdot_hat, x_tilde, matvec(state.J_inv, xdot_hat)
 
     def step(self, state, q, values, estimate, F, f_hat):
         """[q̂; y] at t_k + T: observer_step with this tick's F and f̂."""
