@@ -89,7 +89,7 @@ import typing
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_osc.common import validation
 from drake_osc.kernels import friction as kernels
@@ -659,6 +659,16 @@ class FrictionAdapter(LeafSystem):
         self._f_hat_port = self.DeclareVectorOutputPort(
             "f_hat", NUM_JOINTS, self._CalcFHat,
             prerequisites_of_calc=tau_prerequisites | {opspace_ticket})
+        # q̇_d = J⁻¹ẋ_d once a tick: the estimate and the update read it.
+        self._qdot_desired = (None if self._xdot_d_port is None else
+                              self.DeclareCacheEntry(
+            "qdot_desired", ValueProducer(
+                allocate=lambda: AbstractValue.Make(None),
+                calc=lambda context, value: value.set_value(
+                    desired_joint_velocity(self._opspace(context).J_inv,
+                                           self._xdot_d_port.Eval(context)))),
+            {opspace_ticket, self.input_port_ticket(
+                self._xdot_d_port.get_index())}))
 
     # Accessors.
     def law(self):
@@ -764,13 +774,12 @@ class FrictionAdapter(LeafSystem):
                 "OperationalSpaceDynamics to the same q_measured)")
         return state, q
 
-    def _desired_joint_velocity(self, context, state):
-        return desired_joint_velocity(state.J_inv,
-                                      self._xdot_d_port.Eval(context))
+    def _desired_joint_velocity(self, context):
+        """q̇_d = J⁻¹ẋ_d at the opspace input's state (cached)."""
+        return self._qdot_desired.Eval(context)
 
     def _CalcTauFHat(self, context, output: BasicVector):
-        qdot_desired = (self._desired_joint_velocity(context,
-                                                     self._opspace(context))
+        qdot_desired = (self._desired_joint_velocity(context)
                         if self._adaptation.uses_desired else None)
         output.SetFromVector(self._adaptation.estimate(
             context.get_discrete_state(self._theta_index).value(),
@@ -790,7 +799,7 @@ class FrictionAdapter(LeafSystem):
                                  self._qdot_hat_port.Eval(context))
         if self._qdot_desired_previous_index is not None:
             discrete_state.set_value(self._qdot_desired_previous_index,
-                                     self._desired_joint_velocity(context, state))
+                                     self._desired_joint_velocity(context))
 
     def _adapting(self, context):
         """config.enabled and the optional `adapt` gate (unconnected: open)."""
@@ -812,7 +821,7 @@ class FrictionAdapter(LeafSystem):
                 theta = self._adaptation.filtered_step(
                     theta, state, self._qdot_filtered_port.Eval(context),
                     self._xdot_d_port.Eval(context), e,
-                    (self._desired_joint_velocity(context, state)
+                    (self._desired_joint_velocity(context)
                      if self._sign_desired else None))
             discrete_state.set_value(self._theta_index, theta)
             return
@@ -825,7 +834,7 @@ class FrictionAdapter(LeafSystem):
             qdot_desired_previous = xd.get_vector(
                 self._qdot_desired_previous_index).value().copy()
             discrete_state.set_value(self._qdot_desired_previous_index,
-                                     self._desired_joint_velocity(context, state))
+                                     self._desired_joint_velocity(context))
         if adapting:
             theta = self._adaptation.observer_step(
                 theta, state, q, xd.get_vector(self._q_previous_index).value(),
