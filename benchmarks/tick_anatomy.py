@@ -4,18 +4,19 @@ simulator, and what a call costs there against the same call alone.
     .venv/bin/python benchmarks/tick_anatomy.py [--scenario ch4_roc] [--duration 2]
 
 Builds the scenario with controller.fused=true as `drake-osc run` does, at
-its own plant step, advances it 0.3 s (the kernels compiled or loaded), then, over `duration`
-simulated seconds, times each part of the tick with time.perf_counter: the
-plant's terms (OperationalSpaceModel.plant_terms: one compiled call, or
-Drake's 5 with dynamics "drake"), its velocity terms (velocity_terms: one
-compiled call each, or Drake's 3), the reference, the two
-compiled calls of kernels.fused, and the whole compiled tick (less the
-probes below). The same run
-also times, inside every tick, two fixed calls (a numpy 6×6 product and a
-3-argument kernel, kernels.observer.rate) and the tick's first compiled call
-made a second time at once with the same arguments; afterwards it times the
-same calls alone in a loop. Each timer adds about a microsecond to what it
-wraps. Prints one JSON document of µs per tick (or per call).
+its own plant step, advances it 0.3 s (the kernels compiled or loaded),
+then, over `duration` simulated seconds, times each part of the tick with
+time.perf_counter: the plant's terms (OperationalSpaceModel.plant_terms: one
+compiled call, or Drake's 5 with dynamics "drake"), the reference, the two
+compiled calls of kernels.fused (the first, the begin, computes the Psi
+terms' velocity products too when the model's terms are compiled; on
+Drake's calls they are velocity_terms, timed as its own part), and the whole
+compiled tick (less the probes below). The same run also times, inside
+every tick, two fixed calls (a numpy 6×6 product and a 3-argument kernel,
+kernels.observer.rate) and the tick's begin made a second time at once with
+the same arguments; afterwards it times the same calls alone in a loop.
+Each timer adds about a microsecond to what it wraps. Prints one JSON
+document of µs per tick (or per call).
 """
 
 import argparse
@@ -57,27 +58,32 @@ class KernelNamespace:
         for name in dir(fused_kernels):
             if not name.startswith("_"):
                 setattr(self, name, getattr(fused_kernels, name))
-        begin = fused_kernels.observer_tick_begin
         matrix, vector = np.eye(6) + 0.1, np.ones(6)
 
-        def observer_tick_begin(*args):
-            start = time.perf_counter()
-            result = begin(*args)
-            first = time.perf_counter()
-            begin(*args)
-            again = time.perf_counter()
-            matrix @ vector
-            product = time.perf_counter()
-            observer_kernels.rate(matrix, vector, vector)
-            call = time.perf_counter()
-            for label, seconds in (("begin, first call", first - start),
-                                   ("begin, again at once", again - first),
-                                   ("numpy 6x6 @ 6-vector", product - again),
-                                   ("3-argument kernel call", call - product)):
-                probes[label] = probes.get(label, 0.0) + seconds
-            probes["args"] = args
-            return result
-        self.observer_tick_begin = observer_tick_begin
+        def probed(begin):
+            def probed_begin(*args):
+                start = time.perf_counter()
+                result = begin(*args)
+                first = time.perf_counter()
+                begin(*args)
+                again = time.perf_counter()
+                matrix @ vector
+                product = time.perf_counter()
+                observer_kernels.rate(matrix, vector, vector)
+                call = time.perf_counter()
+                for label, seconds in (
+                        ("begin, first call", first - start),
+                        ("begin, again at once", again - first),
+                        ("numpy 6x6 @ 6-vector", product - again),
+                        ("3-argument kernel call", call - product)):
+                    probes[label] = probes.get(label, 0.0) + seconds
+                probes["begin"] = begin, args
+                return result
+            return probed_begin
+        # The begin the tick calls: with the Psi terms when the model's
+        # terms are compiled, without them on Drake's calls.
+        for name in ("observer_tick_begin", "observer_tick_begin_with_terms"):
+            setattr(self, name, probed(getattr(fused_kernels, name)))
         timers.wrap(self, "observer_tick_end", "observer_tick_end")
 
 
@@ -119,7 +125,7 @@ def main():
     start = time.perf_counter()
     simulator.AdvanceTo(0.3 + options.duration)
     ticks = options.duration / period
-    args = probes.pop("args")
+    begin, args = probes.pop("begin")
     # The tick without the probes' three extra calls.
     timers.seconds["the compiled tick, all of it"] -= sum(
         probes[label] for label in ("begin, again at once",
@@ -134,7 +140,7 @@ def main():
                            for label, seconds in {**timers.seconds,
                                                   **probes}.items()},
         "alone_us": {
-            "begin": round(alone_us(fused_kernels.observer_tick_begin, *args), 1),
+            "begin": round(alone_us(begin, *args), 1),
             "numpy 6x6 @ 6-vector": round(alone_us(np.matmul, matrix, vector), 1),
             "3-argument kernel call": round(alone_us(
                 observer_kernels.rate, matrix, vector, vector), 1)},

@@ -233,16 +233,18 @@ def test_the_tick_anatomy_script_times_each_part_of_the_compiled_tick():
         check=True)
     result = json.loads(done.stdout)
     parts = result["in_the_loop_us"]
+    # velocity_terms is a part of its own on Drake's calls only: the
+    # compiled begin computes the Psi terms' velocity products itself.
+    velocity_terms = ({"velocity_terms (all of a tick)"}
+                      if result["dynamics"] == "drake" else set())
     assert set(parts) == {
-        "reference", "plant_terms",
-        "velocity_terms (all of a tick)",
-        "observer_tick_end", "the compiled tick, all of it",
-        "begin, first call", "begin, again at once", "numpy 6x6 @ 6-vector",
-        "3-argument kernel call"}
+        "reference", "plant_terms", "observer_tick_end",
+        "the compiled tick, all of it", "begin, first call",
+        "begin, again at once", "numpy 6x6 @ 6-vector",
+        "3-argument kernel call"} | velocity_terms
     inside = sum(parts[label] for label in (
-        "reference", "plant_terms",
-        "velocity_terms (all of a tick)",
-        "observer_tick_end", "begin, first call"))
+        "reference", "plant_terms", "observer_tick_end",
+        "begin, first call", *velocity_terms))
     assert 0.0 < inside <= parts["the compiled tick, all of it"] \
         < result["us_per_tick"]
     assert all(value > 0.0 for value in result["alone_us"].values())
