@@ -158,15 +158,16 @@ def _chain_arguments(state):
 
 
 def _chain_cases(state):
-    """kernels.serial_chain's four at two poses and joint velocities of the
-    circle's size, on the PUMA's packed arrays."""
+    """The kernels on the compiled model's terms (kernels.serial_chain's
+    four, psi_velocity_terms, rk4_stages_with_terms) at two poses and joint
+    velocities of the circle's size, on the PUMA's packed arrays."""
     from drake_osc.math.serial_chain import SerialChain
     model = state.model
     chain = SerialChain.from_plant(model.plant, model.frame_E)
     arrays = (chain.body, chain.topology)
     cases = {"chain_kinematics": [], "chain_plant_terms": [],
              "chain_velocity_terms": [], "chain_velocity_terms_at": [],
-             "psi_velocity_terms": []}
+             "psi_velocity_terms": [], "rk4_stages_with_terms": []}
     for q in (Q0, Q0 + _vector(0.5)):
         kinematics = np.zeros_like(chain._kinematics)
         cases["chain_kinematics"].append((q, *arrays, kinematics))
@@ -182,6 +183,10 @@ def _chain_cases(state):
             cases["psi_velocity_terms"].append(
                 (same, v_ref, *(_vector(0.3) for _ in range(3)), *arrays,
                  chain.tip, chain.body_E, kinematics))
+        cases["rk4_stages_with_terms"].append(
+            (q, *(_vector(0.1) for _ in range(4)), state.Lambda_inv(),
+             state.J_inv, state.A, 1e-3, *arrays, chain.tip, chain.body_E,
+             kinematics))
     return cases
 
 

@@ -15,7 +15,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Si
 
 from drake_osc.systems.observer_controller import ObserverBasedController
 from drake_osc.systems.velocity_estimators import (BackwardDifferenceVelocity, VelocityObserver,
-                                 butterworth2_coefficients, observer_step)
+                                 butterworth2_coefficients, observer_step,
+                                 rk4_observer_step)
 from drake_osc.math.opspace import (OperationalSpaceModel, estimation_error,
                                estimation_error_linearized)
 from drake_osc.systems.opspace_dynamics import OperationalSpaceDynamics
@@ -257,6 +258,28 @@ def test_observer_rk4_step_matches_fine_integration_of_the_held_tick(model):
                                  T, integrator="rk4")
     np.testing.assert_array_equal(q_hat_f, q_hat_rk4)
     np.testing.assert_array_equal(y_f, y_rk4)
+
+
+def test_observer_rk4_stages_in_one_call_equal_the_stage_by_stage_step(model):
+    """With the compiled model, RK4's three later stages are one kernel call
+    (its own C q̇, J̇q̇ at each stage); the stage-by-stage loop over the
+    state's velocity_terms gives the same (q̂, y) to 1e-12."""
+    state = model.evaluate(Q)
+    arguments = state.chain_arguments()
+    assert arguments is not None  # the compiled terms are the default
+    x_tilde = estimation_error_linearized(state, Q_HAT)
+    held_force = F - state.p + K_I * x_tilde
+    k_x_tilde = K_OBSERVER * x_tilde
+    Lambda_inv = state.Lambda_inv()
+    dy1 = Lambda_inv @ (held_force - state.bias(Y + k_x_tilde))
+    step = (Q_HAT, Y, dy1, held_force, k_x_tilde, Lambda_inv, state.J_inv,
+            state.A, T, state.velocity_terms)
+    one_call = rk4_observer_step(*step, arguments)
+    by_stage = rk4_observer_step(*step)
+    assert np.linalg.norm(one_call[1] - Y) > 1e-2  # the tick moves y
+    for a, b in zip(one_call, by_stage):
+        np.testing.assert_allclose(a, b, rtol=0,
+                                   atol=1e-12 * max(1.0, np.abs(b).max()))
 
 
 def test_observer_exact_estimation_error(model):

@@ -1,10 +1,13 @@
 """Kernels of the velocity observer (3.3)–(3.4), (3.45), (3.49): its estimate
 and the arithmetic of one Euler or RK4 tick between the plant's Ψ terms
-(systems.velocity_estimators.observer_step strings them together)."""
+(systems.velocity_estimators.observer_step strings them together), and the
+RK4 tick's three later stages in one call on the compiled model's terms
+(rk4_stages_with_terms)."""
 
 from drake_osc.kernels import kernel
 from drake_osc.kernels.linalg import matvec
 from drake_osc.kernels.opspace import spatial_task_bias
+from drake_osc.kernels.serial_chain import chain_velocity_terms
 
 
 @kernel
@@ -60,3 +63,29 @@ def stage_velocity(y, h, dy, k_x_tilde, J_inv):
     """(y_s = y + h ẏ, q̇̂_s = J⁻¹(y_s + k x̃)): the next RK4 stage."""
     y_stage = y + h * dy
     return y_stage, matvec(J_inv, y_stage + k_x_tilde)
+
+
+@kernel
+def rk4_stages_with_terms(q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv,
+                          J_inv, A, time_step, body, topology, tip, body_E,
+                          kinematics):
+    """(q̂, y) at t_k + T by the RK4 tick from its first stage's rate ẏ₁:
+    the stages y + (T/2) ẏ₁, y + (T/2) ẏ₂, y + T ẏ₃ (stage_velocity), each
+    rate from the compiled model's C q̇ and J̇q̇ at the stage's q̇̂
+    (chain_velocity_terms, its kinematics at q_k; observer_stage), then
+    rk4_update: systems.velocity_estimators.rk4_observer_step in one call."""
+    nv = J_inv.shape[0]
+    y2, qdot2 = stage_velocity(y, 0.5 * time_step, dy1, k_x_tilde, J_inv)
+    terms = chain_velocity_terms(qdot2, body, topology, tip, body_E, kinematics)
+    dy2 = observer_stage(Lambda_inv, held_force, J_inv, A, terms[:nv],
+                         terms[nv:])
+    y3, qdot3 = stage_velocity(y, 0.5 * time_step, dy2, k_x_tilde, J_inv)
+    terms = chain_velocity_terms(qdot3, body, topology, tip, body_E, kinematics)
+    dy3 = observer_stage(Lambda_inv, held_force, J_inv, A, terms[:nv],
+                         terms[nv:])
+    y4, qdot4 = stage_velocity(y, time_step, dy3, k_x_tilde, J_inv)
+    terms = chain_velocity_terms(qdot4, body, topology, tip, body_E, kinematics)
+    dy4 = observer_stage(Lambda_inv, held_force, J_inv, A, terms[:nv],
+                         terms[nv:])
+    return rk4_update(q_hat, y, y2, y3, y4, dy1, dy2, dy3, dy4, k_x_tilde,
+                      J_inv, time_step)

@@ -197,6 +197,12 @@ class OperationalSpaceState:
         bias(), unchecked (OperationalSpaceModel.velocity_terms)."""
         return self.model._velocity_terms(self, qdot)
 
+    def chain_arguments(self):
+        """The compiled model's kernel arguments (SerialChain.kernel_arguments)
+        with its kinematics at this state's q, for kernels that compute the
+        velocity terms themselves; None with Drake's calls."""
+        return self.model._chain_arguments(self)
+
     def bias(self, xdot):
         """Psi(x, xdot) xdot = J^-T [C(q, qdot) qdot - A J^-1 Jdot qdot] (2.3), (B.6).
 
@@ -442,9 +448,20 @@ class OperationalSpaceModel:
         return OperationalSpaceState(model=self, _token=token, **arrays)
 
     def _velocity_terms(self, state, qdot):
-        """velocity_terms(qdot) at state.q (the positions set again if another
-        state's or plant_terms' are in the context)."""
-        plant, context = self.plant, self._context
+        """velocity_terms(qdot) at state.q."""
+        self._set_positions_of(state)
+        return self.velocity_terms(qdot)
+
+    def _chain_arguments(self, state):
+        """The SerialChain's kernel arguments at state.q (None without)."""
+        if self._chain is None:
+            return None
+        self._set_positions_of(state)
+        return self._chain.kernel_arguments()
+
+    def _set_positions_of(self, state):
+        """state.q in the context (or the compiled kinematics), set again if
+        another state's or plant_terms' are there."""
         if self._positions_token != state._token:
             if state.model is not self:
                 raise ValueError("state was evaluated by another "
@@ -452,9 +469,8 @@ class OperationalSpaceModel:
             if self._chain is not None:
                 self._chain.set_positions(state.q)
             else:
-                plant.SetPositions(context, state.q)
+                self.plant.SetPositions(self._context, state.q)
             self._positions_token = state._token
-        return self.velocity_terms(qdot)
 
 
 def estimation_error(state, q_hat):

@@ -603,9 +603,11 @@ class FusedTaskSpaceController(LeafSystem):
              law.k_nd, law.k_i, source.k, source.k_i, q_hat, y, T, euler), e,
             law_inputs)
         if not euler:  # RK4: the three more stages of observer_step
+            chain = model.serial_chain
             q_hat_next, y_next = rk4_observer_step(
                 q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv, J_inv, A, T,
-                model.velocity_terms)
+                model.velocity_terms,
+                None if chain is None else chain.kernel_arguments())
         return Tick(terms, q, reference, (xdot_hat, x_tilde, qdot_hat),
                     qdot_desired, tau, f_hat, command,
                     np.concatenate([q_hat_next, y_next]))

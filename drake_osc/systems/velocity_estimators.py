@@ -82,16 +82,24 @@ def observer_step(state, q_hat, y, F, f_hat, k, k_i, time_step, *,
     if integrator == "euler":
         return kernels.euler_update(q_hat, y, dy1, k_x_tilde, state.J_inv, T)
     return rk4_observer_step(q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv,
-                             state.J_inv, state.A, T, state.velocity_terms)
+                             state.J_inv, state.A, T, state.velocity_terms,
+                             state.chain_arguments())
 
 
 def rk4_observer_step(q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv, J_inv,
-                      A, time_step, velocity_terms):
+                      A, time_step, velocity_terms, chain_arguments=None):
     """(q̂, y) at t_k + T by the RK4 step of observer_step, from its first
     stage's rate ẏ₁: the stages y + (T/2) ẏ₁, y + (T/2) ẏ₂, y + T ẏ₃, each
     rate from the plant's terms at the stage's q̇̂ = J⁻¹(y_s + k x̃)
     (velocity_terms(q̇) -> (C q̇, spatial bias acceleration): the
-    OperationalSpaceState's, or the model's in a compiled tick)."""
+    OperationalSpaceState's, or the model's in a compiled tick). With the
+    compiled model's kernel arguments (chain_arguments, its kinematics at
+    q_k), the three stages are one compiled call
+    (kernels.observer.rk4_stages_with_terms) that computes the same terms."""
+    if chain_arguments is not None:
+        return kernels.rk4_stages_with_terms(
+            q_hat, y, dy1, held_force, k_x_tilde, Lambda_inv, J_inv, A,
+            time_step, *chain_arguments)
     stages, rates = [], [dy1]
     for h in (0.5 * time_step, 0.5 * time_step, time_step):
         y_stage, qdot_stage = kernels.stage_velocity(y, h, rates[-1], k_x_tilde,
