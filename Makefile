@@ -17,8 +17,8 @@ $(VENV)/.installed: pyproject.toml
 run: $(VENV)/.installed
 	$(VENV)/bin/drake-osc experiment tracking_tables --out $(OUT)
 
-# pytest-xdist: one worker per core (-n auto); the suite takes about 12 min on
-# 2 cores where it took 20 in one process.
+# pytest-xdist: one worker per core (-n auto); the suite of b31286e took
+# 8 min 10 s on 2 cores (pytest -n 2 --durations=40 in a clean clone).
 test: $(VENV)/.installed
 	$(PY) -m pytest -q -n auto
 
