@@ -302,10 +302,12 @@ def test_a_failed_write_leaves_the_previous_file_whole(tmp_path):
 
 # --- interrupts of the commands that run many runs --------
 
-def _start(*args):
+def _start(*args, new_session=False):
+    """The command line in a child process (new_session: in a process group
+    of its own, as a terminal runs a command)."""
     return subprocess.Popen([sys.executable, "-m", "drake_osc.cli", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            text=True, start_new_session=new_session)
 
 
 def _read_until(process, predicate, timeout_s=300.0):
@@ -398,6 +400,37 @@ def test_an_interrupt_reaches_the_runs_on_the_workers(tmp_path, command):
     if command[0] == "reproduce":
         summary = json.loads((out / "reproduce.json").read_text())
         assert "error" not in {e["status"] for e in summary["experiments"]}
+
+
+@pytest.mark.slow
+def test_a_terminals_ctrl_c_stops_the_runs_on_the_workers(tmp_path):
+    """A terminal's Ctrl-C: SIGINT to the command's whole process group,
+    its LocalCluster's worker processes too (before they ignored it, a
+    worker died in its run, the experiment was "error" and the command
+    hung). Exit 130 within a minute, one line, the running run
+    "interrupted" with its log, nothing "error"."""
+    out = tmp_path / "out"
+    process = _start(*REPRODUCE, "--jobs", "2", "--out", str(out),
+                     new_session=True)
+    _read_until(process, lambda line, lines: " t = " in line, timeout_s=300)
+    time.sleep(4.0)
+    started = time.monotonic()
+    os.killpg(process.pid, signal.SIGINT)
+    try:
+        _, err = process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        raise AssertionError("the command did not stop within 60 s")
+    assert time.monotonic() - started < 60.0
+    assert process.returncode == 130, err
+    assert "Traceback" not in err
+    assert "reproduce interrupted by SIGINT" in err.strip().splitlines()[-1]
+    statuses = [read_outputs(str(path.parent))[0]["status"]
+                for path in out.rglob("metrics.json")]
+    assert "interrupted" in statuses, statuses
+    assert set(statuses) <= {"ok", "interrupted"}, statuses
+    summary = json.loads((out / "reproduce.json").read_text())
+    assert "error" not in {e["status"] for e in summary["experiments"]}
 
 
 @pytest.mark.slow

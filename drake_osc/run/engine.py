@@ -31,6 +31,12 @@ and a running simulation stops at its next chunk as if it had received the
 signal itself (status "interrupted", its log and metrics up to there). `map`
 goes on yielding until every task has answered, so the caller writes what
 finished and what was interrupted, and nothing is lost.
+
+A terminal's Ctrl-C sends SIGINT to the command's whole process group, the
+embedded cluster's worker processes included: they ignore it
+(drake_osc.run.worker_sigint), so that the stop reaches their runs through
+the stop event as above instead of a KeyboardInterrupt that would kill a
+worker in the middle of a run.
 """
 
 import logging
@@ -153,17 +159,21 @@ class Engine:
         """Starts the LocalCluster or connects to the scheduler (once)."""
         from dask.distributed import Client, LocalCluster
 
+        from drake_osc.run.worker_sigint import IgnoreSigint, sigint_ignored
+
         if self.started:
             return self
 
         if self.scheduler is None:
             n = self.workers or default_workers()
-            self.cluster = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True,
-                host=LOOPBACK, dashboard_address=f"{LOOPBACK}:0",
-                worker_dashboard_address=f"{LOOPBACK}:0",
-                silence_logs=logging.ERROR)
+            with sigint_ignored():
+                self.cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True,
+                    host=LOOPBACK, dashboard_address=f"{LOOPBACK}:0",
+                    worker_dashboard_address=f"{LOOPBACK}:0",
+                    silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
+            self.client.register_plugin(IgnoreSigint())
         else:
             try:
                 self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
