@@ -360,20 +360,20 @@ class FusedTaskSpaceController(LeafSystem):
             self.DeclareLoggedTickOutput("f_hat", lambda tick: tick.f_hat)
         self.DeclareLawOutputs()
         self._log_rows, start = {}, 0
-        for name, size, _ in self._logged:
+        for name, size, _, _ in self._logged:
             self._log_rows[name] = slice(start, start + size)
             start += size
         self.DeclareVectorOutputPort(
-            "logged", start, lambda context, output: output.SetFromVector(
-                np.concatenate([value(context)
-                                for _, _, value in self._logged])),
+            "logged", start, self._CalcLogged,
             prerequisites_of_calc={self._tick.ticket(), self.xd_ticket()})
 
     # The outputs: each also a block of "logged".
-    def DeclareLoggedOutput(self, name, size, value, prerequisites):
+    def DeclareLoggedOutput(self, name, size, value, prerequisites, pick=None):
         """The vector output `name` (size) = value(context), which depends
-        on `prerequisites` (tickets), and its block of "logged"."""
-        self._logged.append((name, size, value))
+        on `prerequisites` (tickets), and its block of "logged"; pick: the
+        same value as a function of this tick's Tick, when it is one (the
+        "logged" output then evaluates the tick once for all its blocks)."""
+        self._logged.append((name, size, value, pick))
         return self.DeclareVectorOutputPort(
             name, size, lambda context, output: output.SetFromVector(
                 value(context)), prerequisites_of_calc=set(prerequisites))
@@ -382,13 +382,13 @@ class FusedTaskSpaceController(LeafSystem):
         """The 6-vector output `name` = pick(this tick's Tick)."""
         return self.DeclareLoggedOutput(
             name, 6, lambda context: pick(self._tick.Eval(context)),
-            {self._tick.ticket()})
+            {self._tick.ticket()}, pick)
 
     def DeclareLoggedState(self, name, index):
         """The state output `name` of discrete-state group `index`."""
         port = self.DeclareStateOutputPort(name, index)
         self._logged.append((name, port.size(), lambda context:
-                             context.get_discrete_state(index).value()))
+                             context.get_discrete_state(index).value(), None))
         return port
 
     def logged_layout(self):
@@ -460,6 +460,13 @@ class FusedTaskSpaceController(LeafSystem):
                 else context.get_discrete_state(index).value())
 
     # Calc*: the names the bench's per-system breakdown times.
+    def _CalcLogged(self, context, output):
+        """"logged": every block, the tick's from one evaluation of it."""
+        tick = self._tick.Eval(context)
+        output.SetFromVector(np.concatenate([
+            value(context) if pick is None else pick(tick)
+            for _, _, value, pick in self._logged]))
+
     def _CalcOpspace(self, context, value):
         value.set_value(self._model.evaluate(self._q_port.Eval(context)))
 
