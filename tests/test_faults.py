@@ -3,6 +3,7 @@ a failure at initialization, a resumed experiment, atomic files."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -331,6 +332,16 @@ def _progress_of_run(label):
     return lambda line, lines: line.startswith(f"drake-osc: [{label}] t = ")
 
 
+def _a_run_in_its_first_half(line, lines):
+    """A predicate: a run still simulating when a signal sent now reaches
+    it: a progress line of a run not half done (t < duration/2), or, where
+    the workers' progress is not shown (`experiment --jobs`), the first
+    run done on the engine (its worker starts the next at once)."""
+    match = re.search(r"\] t = ([0-9.]+) / ([0-9.]+) s", line)
+    return (match is not None and float(match[1]) < 0.5 * float(match[2])
+            or line.endswith(": done on the engine\n"))
+
+
 def _finish(process, signum):
     process.send_signal(signum)
     out, err = process.communicate(timeout=300)
@@ -378,26 +389,34 @@ def test_an_interrupted_reproduce_marks_no_error_and_resumes(tmp_path):
     ("experiment", "tracking_tables", "--quick", "--jobs", "2"),
 ])
 def test_an_interrupt_reaches_the_runs_on_the_workers(tmp_path, command):
-    """With --jobs the runs are on a LocalCluster's workers, which no
-    signal reaches: SIGTERM once two runs simulate stops them too (their
-    runs "interrupted", with their logs), starts nothing more, and exits
-    143 with one line; nothing is "error"."""
+    """With --jobs the runs are on a LocalCluster's workers, which a
+    signal to the command does not reach: SIGTERM while a run simulates
+    (in its first half) stops the running runs too ("interrupted", with
+    their logs), starts nothing more, and exits 143 with one line; nothing
+    is "error"."""
     out = tmp_path / "out"
     process = _start(*command, "--out", str(out))
-    _read_until(process, lambda line, lines: " t = " in line
-                or "run(s) on" in line, timeout_s=300)
-    time.sleep(8.0)
+    _read_until(process, _a_run_in_its_first_half, timeout_s=300)
     started = time.monotonic()
     _, err = _finish(process, signal.SIGTERM)
     assert time.monotonic() - started < 60.0, "the workers did not stop"
-    assert process.returncode == 143, err
+    _assert_stopped_with_nothing_lost(process, err, "SIGTERM", out,
+                                      command[0] == "reproduce")
+
+
+def _assert_stopped_with_nothing_lost(process, err, signal_name, out,
+                                      reproduce):
+    """Exit 130/143 with one last line naming the signal and no traceback;
+    some run "interrupted", every run "ok" or "interrupted" and (reproduce)
+    no experiment "error"."""
+    assert process.returncode == {"SIGINT": 130, "SIGTERM": 143}[signal_name], err
     assert "Traceback" not in err
-    assert "interrupted by SIGTERM" in err.strip().splitlines()[-1]
+    assert f"interrupted by {signal_name}" in err.strip().splitlines()[-1]
     statuses = [read_outputs(str(path.parent))[0]["status"]
                 for path in out.rglob("metrics.json")]
     assert "interrupted" in statuses, statuses
     assert set(statuses) <= {"ok", "interrupted"}, statuses
-    if command[0] == "reproduce":
+    if reproduce:
         summary = json.loads((out / "reproduce.json").read_text())
         assert "error" not in {e["status"] for e in summary["experiments"]}
 
@@ -412,8 +431,7 @@ def test_a_terminals_ctrl_c_stops_the_runs_on_the_workers(tmp_path):
     out = tmp_path / "out"
     process = _start(*REPRODUCE, "--jobs", "2", "--out", str(out),
                      new_session=True)
-    _read_until(process, lambda line, lines: " t = " in line, timeout_s=300)
-    time.sleep(4.0)
+    _read_until(process, _a_run_in_its_first_half, timeout_s=300)
     started = time.monotonic()
     os.killpg(process.pid, signal.SIGINT)
     try:
@@ -422,15 +440,7 @@ def test_a_terminals_ctrl_c_stops_the_runs_on_the_workers(tmp_path):
         os.killpg(process.pid, signal.SIGKILL)
         raise AssertionError("the command did not stop within 60 s")
     assert time.monotonic() - started < 60.0
-    assert process.returncode == 130, err
-    assert "Traceback" not in err
-    assert "reproduce interrupted by SIGINT" in err.strip().splitlines()[-1]
-    statuses = [read_outputs(str(path.parent))[0]["status"]
-                for path in out.rglob("metrics.json")]
-    assert "interrupted" in statuses, statuses
-    assert set(statuses) <= {"ok", "interrupted"}, statuses
-    summary = json.loads((out / "reproduce.json").read_text())
-    assert "error" not in {e["status"] for e in summary["experiments"]}
+    _assert_stopped_with_nothing_lost(process, err, "SIGINT", out, True)
 
 
 @pytest.mark.slow
