@@ -65,3 +65,17 @@ def simulate_with_constant_actuation(station, u, duration):
     simulator = Simulator(diagram)
     simulator.AdvanceTo(duration)
     return diagram, simulator.get_context()
+
+
+def assert_runs_on_the_fast_path(out_dir):
+    """Every run an experiment wrote under out_dir/runs/ ran on the fast path
+    (thesis.runs.FAST_PATH: its resolved scenario has controller.fused)."""
+    from pathlib import Path
+
+    from drake_osc.run.scenario import scenario_from_yaml
+
+    scenarios = sorted(Path(out_dir, "runs").glob("*/scenario.yaml"))
+    assert scenarios, f"no runs under {out_dir}"
+    for path in scenarios:
+        assert scenario_from_yaml(path.read_text()).controller.fused, (
+            path.parent.name)

@@ -122,6 +122,18 @@ PLANT_RATE_CONTACT_LOG = "cheat.f_contact_W.plant_rate"
 DESIRED_FORCE_LOG = "reference.f_d_W"
 
 
+# The impact switch's mode log (systems.impact's APPROACH, DAMPING,
+# FORCE_MOTION at the control rate): the composed loop's ImpactDampingSwitch
+# logs it, the fast path's controller (systems.fused_force_motion) its own.
+SWITCH_MODE_LOGS = ("impact_switch.mode", "controller.mode")
+
+
+def switch_mode_log(logs):
+    """(times, 1 × N modes) of the impact switch, from whichever loop ran
+    (SWITCH_MODE_LOGS), or None when the run has no switch."""
+    return next((logs[key] for key in SWITCH_MODE_LOGS if key in logs), None)
+
+
 def contact_force_log(logs):
     """(times, f_contact_W 6 × N) at the plant rate when logged, else the
     control-rate log cheat.f_contact_W."""

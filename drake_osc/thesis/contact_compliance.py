@@ -36,7 +36,7 @@ test).
 
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.report import write_results
-from drake_osc.thesis.runs import RunSpec, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, run_specs
 from drake_osc.run import metrics as M
 
 SCENARIO = "ch8_oc_damping"
@@ -104,7 +104,7 @@ def plan(quick):
 
 def _spec(scenario, variant, step_ms, duration):
     return RunSpec(_label(scenario, variant, step_ms), scenario,
-                   [f"duration_s={duration}",
+                   [*FAST_PATH, f"duration_s={duration}",
                     f"station.plant_time_step_s={step_ms * 1e-3:.10g}",
                     "station.discrete_contact_approximation="
                     f"{C.DEFAULT_APPROXIMATION}",

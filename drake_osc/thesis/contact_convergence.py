@@ -64,7 +64,7 @@ import os
 import numpy as np
 
 from drake_osc.thesis.report import write_results
-from drake_osc.thesis.runs import RunSpec, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, run_specs
 from drake_osc.run import metrics as M
 from drake_osc.run.force_motion import desired_force_W
 from drake_osc.run.scenario import ScenarioError, load_scenario
@@ -394,10 +394,11 @@ def _label(key):
 
 def _spec(key, duration):
     scenario, model, approximation, step_ms, mu, joint_friction = key[:6]
-    overrides = [f"duration_s={duration}",
-                 f"station.plant_time_step_s={step_ms * 1e-3:.10g}",
-                 f"station.surface.contact_model={model}",
-                 f"station.discrete_contact_approximation={approximation}"]
+    overrides = FAST_PATH + [
+        f"duration_s={duration}",
+        f"station.plant_time_step_s={step_ms * 1e-3:.10g}",
+        f"station.surface.contact_model={model}",
+        f"station.discrete_contact_approximation={approximation}"]
     if mu != DEFAULT_MU:
         overrides.append(f"station.surface.friction_coefficient={mu:g}")
     if joint_friction != "thesis":

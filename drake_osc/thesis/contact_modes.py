@@ -96,7 +96,8 @@ from drake_osc.thesis.contact_convergence import (direction_bins,
                                                        dominant_frequency_hz,
                                                        sliding_direction_deg)
 from drake_osc.thesis.report import write_results
-from drake_osc.thesis.runs import RunSpec, previous_result, run_specs
+from drake_osc.thesis.runs import (FAST_PATH, RunSpec, previous_result,
+                                   run_specs)
 from drake_osc.run import metrics as M
 from drake_osc.run import runner
 from drake_osc.run.progress import SimulationProgress
@@ -179,7 +180,6 @@ PROBE_LOG = "probe.tip_contact.plant_rate"
 PROBE_FIELDS = ("phi_m", "in_pair", "depth_m", "separation_speed_m_per_s",
                 "slip_speed_m_per_s", "normal_force_N")
 PHI, IN_PAIR, DEPTH, V_N, V_T, F_N = range(len(PROBE_FIELDS))
-MODE_LOG = "impact_switch.mode"
 
 
 class TipContactProbe(LeafSystem):
@@ -407,7 +407,7 @@ def mode_figures(times, f_normal, mode, t_from):
 
 def _mode_log(result, times):
     """The switch's mode at `times`, or None when the run has no mode log."""
-    log = result.logs.get(MODE_LOG)
+    log = M.switch_mode_log(result.logs)
     if log is None or log[0].size == 0:
         return None
     return mode_at(times, log[0], log[1][0])
@@ -1008,7 +1008,7 @@ def glide_label(approximation, mu, step_ms):
 
 def glide_spec(approximation, mu, step_ms, duration):
     return RunSpec(glide_label(approximation, mu, step_ms), SCENARIO, [
-        f"duration_s={duration}",
+        *FAST_PATH, f"duration_s={duration}",
         f"station.discrete_contact_approximation={approximation}",
         f"station.surface.friction_coefficient={mu:g}",
         f"station.plant_time_step_s={step_ms * 1e-3:.10g}"])
@@ -1019,7 +1019,7 @@ def coupling_label(mu, variant=None):
 
 
 def coupling_spec(mu, duration, variant=None):
-    overrides = [f"duration_s={duration}",
+    overrides = [*FAST_PATH, f"duration_s={duration}",
                  f"station.discrete_contact_approximation="
                  f"{COUPLING_APPROXIMATION}",
                  f"station.surface.friction_coefficient={mu:g}"]

@@ -29,7 +29,7 @@ import numpy as np
 from drake_osc.thesis.presets import THESIS_CONTACT
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.report import csv, write_results
-from drake_osc.thesis.runs import RunSpec, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, run_specs
 from drake_osc.run import metrics as M
 from drake_osc.run.scenario import load_scenario, scenario_names
 
@@ -154,7 +154,7 @@ def run(out_dir, *, quick=False, progress=None):
     need them say so (contact_claims, table_sentences).
     """
     names = [name for name in CONTACT_RUNS if name in scenario_names()]
-    base = [f"duration_s={QUICK_DURATION_S}"] if quick else []
+    base = FAST_PATH + ([f"duration_s={QUICK_DURATION_S}"] if quick else [])
     results = run_specs([RunSpec(name, name, base) for name in names],
                         out_dir, quick=quick, progress=progress)
     summary = {"quick": quick, "runs": {}}

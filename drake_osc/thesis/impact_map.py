@@ -41,7 +41,7 @@ import numpy as np
 
 from drake_osc.thesis import contact_convergence as C
 from drake_osc.thesis.report import write_results
-from drake_osc.thesis.runs import RunSpec, run_specs
+from drake_osc.thesis.runs import FAST_PATH, RunSpec, run_specs
 from drake_osc.run import metrics as M
 from drake_osc.run.force_motion import desired_force_W
 from drake_osc.systems.impact import APPROACH
@@ -56,7 +56,6 @@ APPROACH_GAP_M = 0.006
 HOLD_AFTER_IMPACT_S = 1.5
 QUICK = {"velocities": ("observed",), "speeds": (30.0,),
          "stiffnesses": (1e6,)}
-SWITCH_MODE_LOG = "impact_switch.mode"
 
 
 def classify(status, contact, fraction_in_contact, bounces):
@@ -102,7 +101,7 @@ def _label(velocity, speed, stiffness, damping):
 def _spec(velocity, speed, stiffness, damping):
     return RunSpec(_label(velocity, speed, stiffness, damping),
                    VELOCITY_SCENARIOS[velocity], [
-                       f"duration_s={duration_s(speed)}",
+                       *FAST_PATH, f"duration_s={duration_s(speed)}",
                        "trajectory=!Hold {}",
                        "metrics.error_window_s=[0.0, -1.0]",
                        f"controller.approach_speed_m_per_s={speed * 1e-3:g}",
@@ -145,8 +144,9 @@ def run_class(result):
                          impact_peak_N=force["force_impact_peak_N"],
                          force_min_N=float(np.min(f_W[2])),
                          contact_losses=force.get("contact_losses"))
-    if SWITCH_MODE_LOG in result.logs:
-        t_s, modes = result.logs[SWITCH_MODE_LOG]
+    switch = M.switch_mode_log(result.logs)
+    if switch is not None:
+        t_s, modes = switch
         entry["false_impacts"] = false_impacts(t_s, modes[0], t_impact)
     entry.update(contact=bool(contact), bounces=int(bounces),
                  fraction_in_contact=fraction,

@@ -33,10 +33,15 @@ class RunSpec:
     overrides: list = dc.field(default_factory=list)
 
 
-# The fast path (systems.fused_controller) for the experiments whose subject
-# is not the composition of systems: the same metrics (tests/test_fused.py,
-# and drake-osc run of each free-motion scenario with and without it), in
-# about two thirds of the time (docs/RESULTS.md, the bench).
+# The fast path (systems.fused_controller, systems.fused_force_motion) for
+# the experiments whose subject is not the composition of systems (all but
+# velocity_quality and velocity_estimators, which study the velocity
+# sources): the same metrics (tests/test_fused.py; contact_tables' quick
+# runs equal the composed ones bit for bit, measured on one machine)
+# in less time: about 0.6 of the composed tick in free motion (the bench);
+# in contact, where the plant's contact solve is most of the tick, whole
+# runs gain little (ch8_oc_damping, 4 s, four runs of each: 9.95 s composed,
+# 9.62 s fused).
 FAST_PATH = ["controller.fused=true"]
 
 

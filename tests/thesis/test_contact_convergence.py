@@ -15,6 +15,7 @@ from drake_osc.thesis import contact_convergence as C
 from drake_osc.run import metrics as M
 from drake_osc.run.scenario import load_scenario
 from drake_osc.station.builder import SurfaceConfig, make_station
+from tests.conftest import assert_runs_on_the_fast_path
 
 
 # -- the rule: |coarse − fine| < max(10 % |fine|, floor) -----------------------
@@ -481,6 +482,7 @@ def test_replicated_rows_judge_the_ladder_run_with_its_replicates():
 def test_quick_run(tmp_path):
     summary = C.run(str(tmp_path), quick=True)
     assert os.path.isfile(tmp_path / "results.md")
+    assert_runs_on_the_fast_path(tmp_path)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert saved["quick"] is True
     a = C.DEFAULT_APPROXIMATION
@@ -620,6 +622,7 @@ def test_impact_map_quick_run(tmp_path):
     from drake_osc.thesis import impact_map
     summary = impact_map.run(str(tmp_path), quick=True)
     assert len(summary["cells"]) == 2
+    assert_runs_on_the_fast_path(tmp_path)  # false_impacts: controller.mode
     for label, cell in summary["cells"].items():
         assert cell["status"] == "ok"
         assert cell["contact"] is True
@@ -708,6 +711,7 @@ def test_compliance_steps_are_fixed_before_the_runs():
 def test_contact_compliance_quick_run_judges_the_plant_step(tmp_path):
     from drake_osc.thesis import contact_compliance as CC
     summary = CC.run(str(tmp_path), quick=True)
+    assert_runs_on_the_fast_path(tmp_path)
     saved = json.loads((tmp_path / "results.json").read_text())
     assert [r["variant"] for r in saved["rows"]] == list(CC.QUICK_VARIANTS)
     for r in summary["rows"]:
@@ -784,6 +788,7 @@ def test_contact_tables_quick_run(tmp_path):
     from drake_osc.thesis import contact_tables as T
     summary = T.run(str(tmp_path), quick=True)
     assert set(summary["runs"]) == set(T.CONTACT_RUNS)
+    assert_runs_on_the_fast_path(tmp_path)
     for name, figures in summary["runs"].items():
         assert figures["status"] == "ok", name
         assert figures["contact"] is True, name

@@ -15,6 +15,7 @@ from drake_osc.thesis.registry import EXPERIMENTS
 from drake_osc.run import metrics as M
 from drake_osc.run import runner
 from drake_osc.run.scenario import load_scenario
+from tests.conftest import assert_runs_on_the_fast_path
 
 NAN = float("nan")
 
@@ -384,6 +385,7 @@ def quick_run(tmp_path_factory):
 def test_quick_run_writes_its_report(quick_run):
     out, summary = quick_run
     assert summary["quick"]
+    assert_runs_on_the_fast_path(out)
     with open(os.path.join(out, "results.md")) as f:
         text = f.read()
     assert "quick runs" in text and "## A." in text and "## B." in text
@@ -392,6 +394,8 @@ def test_quick_run_writes_its_report(quick_run):
     assert saved["rules"]["glide_ratio_range"] == [0.5, 2.0]
     assert [r["approximation"] for r in saved["glide"]["runs"]] == [
         "similar", "lagged"]
+    # the switch's mode log found on the fast path (controller.mode)
+    assert all("modes" in r for r in saved["glide"]["runs"])
     assert [r["mu"] for r in saved["coupling"]["runs"]] == [0.0, 0.4]
     for r in saved["coupling"]["runs"]:
         assert r["status"] == "ok" and len(r["model"]["sectors"]) == 12
