@@ -17,10 +17,14 @@ $(VENV)/.installed: pyproject.toml
 run: $(VENV)/.installed
 	$(VENV)/bin/drake-osc experiment tracking_tables --out $(OUT)
 
-# pytest-xdist: one worker per core (-n auto); the suite of b31286e took
-# 8 min 10 s on 2 cores (pytest -n 2 --durations=40 in a clean clone).
+# pytest-xdist: one worker per core (-n auto), each taking the next test
+# when idle (--dist worksteal: the suite's tests last from milliseconds to a
+# minute, and xdist's default schedule can leave one core idle at the end).
+# Clean clones on 2 cores, one run each: 8 min 9 s for 401ab10 with the
+# default schedule (14 min 13 s of CPU), 7 min 33 s for 7b1c57a with
+# worksteal (13 min 43 s of CPU).
 test: $(VENV)/.installed
-	$(PY) -m pytest -q -n auto
+	$(PY) -m pytest -q -n auto --dist worksteal
 
 # The API reference, from the docstrings: $(DOCS_OUT)/index.html opens on the
 # package's overview (drake_osc/__init__.py). The pages of an earlier build are
