@@ -46,6 +46,9 @@ def _cases(state):
             np.array([1.0, -1.1430, 0.4128]))
     sign_options = [(0.0, 0.0), (0.02, 0.0), (0.02, 0.05)]
     sigma_F, sigma_M = np.array([1.0, 1.0, 0.1]), np.array([1.0, 0.5, 1.0])
+    # the switch's defaults (ImpactSwitchConfig.kernel_constants at 1 ms)
+    switch = (5.0, 2.0, 0.0488, 5.0, 0.03, 0.1, 1.0, 20.0)
+    axes = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])  # force control along z
     return {
         "operational_space_terms": [(J_spatial, A, state.g)],
         "inverse_task_inertia": [(J, A)],
@@ -140,6 +143,26 @@ def _cases(state):
              R_d, v[5][:3], v[6], mode, 0.6, v[7], sigma_F, sigma_M, gains,
              gains, 100.0, True, -1.0, True)
             for mode in (0, 2) for euler in (False, True)],
+        "approach_speed": [(mode, offset, t_a, 0.01, 2.0, 0.05)
+                           for mode in (0, 1) for offset in (0.0, 0.06)
+                           for t_a in (0.001, 0.1, np.inf)],
+        "force_integral_step": [(v[0], 30.0 * v[1], mode, axes, 2.0, 1e-3)
+                                for mode in (0, 2)],
+        "approach_offset_step": [(offset, mode, t_a, 0.01, 2.0, 0.05, 1e-3)
+                                 for mode in (0, 2) for offset in (0.01, 0.0499)
+                                 for t_a in (0.001, 0.1)],
+        "force_motion_latch": [(v[0], 30.0 * v[1], mode, 0.01, 0.002, axes, 2.0,
+                                0.01, 2.0, 0.05, 1e-3) for mode in (0, 1, 2)],
+        "sigmoid_weight": [(t, 1.3, 20.0) for t in (-1.0, 0.0, 0.055)],
+        "impact_switch_step": [
+            (mode, memory, force, 10.0, *switch, damping, 1e-3)
+            for mode in (0, 1, 2) for force in (0.5, 8.0, 60.0)
+            for memory in (np.zeros(5), np.array([0.2, 0.0295, 0.0995, 0.0,
+                                                  1.5]))
+            for damping in (False, True)],
+        "impact_switch_tick": [(mode, np.array([0.2, 0.0295, 0.0, 0.0, 9.0]),
+                                8.0 * v[0], force, *switch, True, 1e-3)
+                               for mode in (0, 1, 2) for force in (v[1], -v[1])],
         "matvec": [(J, v[0])],
         "matTvec": [(J, v[0])],
         "matmul": [(J, A)],

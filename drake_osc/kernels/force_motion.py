@@ -127,3 +127,55 @@ def force_motion_force(F_motion_star, p, Lambda, J, R_WT, xdot_hat, F_S, R_TS,
                                                       f_sensor_T)
     F_observer = F + f_sensor_W if total_observer_force else F_motion_star
     return F, matTvec(J, F), F_observer, e_force_T, f_sensor_T, f_sensor_W
+
+
+@kernel
+def approach_speed(mode, offset, approach_time, speed, acceleration,
+                   max_travel):
+    """(ḋ, d̈) of the approach offset d: ḋ = min(v, a t_a), d̈ = a while it
+    ramps (t_a: the time since the approach started; v = speed, a =
+    acceleration); (0, 0) out of the approach (mode ≠ 0), for v ≤ 0 and
+    beyond max_travel."""
+    if mode != 0 or speed <= 0.0 or offset >= max_travel:
+        return 0.0, 0.0
+    if acceleration * approach_time < speed:
+        return acceleration * approach_time, acceleration
+    return speed, 0.0
+
+
+@kernel
+def force_integral_step(integral_T, e_force_T, mode, force_axes, limit,
+                        time_step):
+    """∫e_force dt at t_k + T (8.4): in force/motion control (mode 2)
+    clamp(∫e + T a ∘ e_force, −limit, limit), a = force_axes (1 on the axes
+    with a force-control share); zero in the other modes."""
+    if mode != 2:
+        return np.zeros(6)
+    return np.minimum(np.maximum(
+        integral_T + time_step * force_axes * e_force_T, -limit), limit)
+
+
+@kernel
+def approach_offset_step(offset, mode, approach_time, speed, acceleration,
+                         max_travel, time_step):
+    """d at t_k + T: min(d + T ḋ(t_a), max_travel) in the approach (mode 0,
+    approach_speed), else d (held in contact)."""
+    if mode != 0:
+        return offset
+    rate, _ = approach_speed(mode, offset, approach_time, speed, acceleration,
+                             max_travel)
+    return min(offset + time_step * rate, max_travel)
+
+
+@kernel
+def force_motion_latch(integral_T, e_force_T, mode, offset, approach_time,
+                       force_axes, limit, speed, acceleration, max_travel,
+                       time_step):
+    """(∫e_force, d, t_a) at t_k + T of a tick in `mode`:
+    force_integral_step, approach_offset_step, and t_a + T in the approach
+    (0 in the other modes)."""
+    return (force_integral_step(integral_T, e_force_T, mode, force_axes,
+                                limit, time_step),
+            approach_offset_step(offset, mode, approach_time, speed,
+                                 acceleration, max_travel, time_step),
+            approach_time + time_step if mode == 0 else 0.0)

@@ -54,7 +54,7 @@ from pydrake.math import RigidTransform
 
 from drake_osc.common import validation
 from drake_osc.kernels import force_motion as kernels
-from drake_osc.systems.impact import APPROACH, FORCE_MOTION, MODE_NAMES
+from drake_osc.systems.impact import APPROACH, MODE_NAMES
 from drake_osc.systems.observer_controller import observer_based_control_law
 from drake_osc.systems.task_space_controller import TaskSpaceController
 from drake_osc.math.task_specification import check_sigmas
@@ -173,6 +173,21 @@ class ForceMotionParameters:
                 SENSOR_FEEDFORWARD_SIGNS[self.sensor_feedforward],
                 self.observer_force == "total")
 
+    @functools.cached_property
+    def approach_constants(self):
+        """(v, a, maximum travel) of the approach as kernels.force_motion's
+        approach kernels take them."""
+        return (float(self.approach_speed_m_per_s),
+                float(self.approach_acceleration_m_per_s2),
+                float(self.approach_max_travel_m))
+
+    @functools.cached_property
+    def latch_constants(self):
+        """(force_axes(), ∫e_force's limit, v, a, maximum travel) as
+        kernels.force_motion.force_motion_latch takes them."""
+        return (self.force_axes(), float(self.force_integral_limit_Ns),
+                *self.approach_constants)
+
     def force_axes(self):
         """1 on the axes of T with a force-control share (σ < 1), else 0."""
         return np.concatenate([self.sigma_F < 1.0, self.sigma_M < 1.0]).astype(
@@ -216,14 +231,10 @@ def approach_speed(params, mode, approach_offset, approach_time):
     """(ḋ, d̈) of the approach offset: ḋ = min(v, a t_a), d̈ = a while it
     ramps, t_a the time since the approach started (v, a:
     approach_speed_m_per_s, approach_acceleration_m_per_s2); (0, 0) out of
-    the approach or beyond approach_max_travel_m."""
-    v = params.approach_speed_m_per_s
-    if mode != APPROACH or v <= 0 or \
-            approach_offset >= params.approach_max_travel_m:
-        return 0.0, 0.0
-    a = params.approach_acceleration_m_per_s2
-    ramping = a * approach_time < v
-    return (a * approach_time, a) if ramping else (v, 0.0)
+    the approach or beyond approach_max_travel_m (kernels.force_motion)."""
+    return kernels.approach_speed(int(mode), float(approach_offset),
+                                  float(approach_time),
+                                  *params.approach_constants)
 
 
 def approach_reference(reference, params, mode, approach_offset, F_d_W,
@@ -321,13 +332,12 @@ def force_integral_step(integral_T, e_force_T, mode, params, time_step):
     from damping starts the PI from zero, as the sigmoid (8.49) does. Each
     component is clamped to ±force_integral_limit_Ns (the integral term's force
     is Λ̂ Ω̄ K_if ∫e, e.g. 14 kg · 0.9 · 2 /(kg s) · 2 N s = 50 N along the
-    PUMA's Z at the start pose).
+    PUMA's Z at the start pose). kernels.force_motion.force_integral_step.
     """
-    if mode != FORCE_MOTION:
-        return np.zeros(6)
-    limit = params.force_integral_limit_Ns
-    return np.clip(integral_T + time_step * params.force_axes() * e_force_T,
-                   -limit, limit)
+    force_axes, limit = params.latch_constants[:2]
+    return kernels.force_integral_step(
+        np.asarray(integral_T, dtype=float), np.asarray(e_force_T, dtype=float),
+        int(mode), force_axes, limit, float(time_step))
 
 
 def approach_offset_step(offset, mode, params, time_step,
@@ -335,11 +345,10 @@ def approach_offset_step(offset, mode, params, time_step,
     """d at t_k + T: d + T ḋ(t_a) while approaching (approach_speed), capped
     at approach_max_travel_m; held in contact (damping, force/motion
     control). (A return to the approach restarts d at
-    approach_restart_offset and t_a at 0.)"""
-    if mode != APPROACH:
-        return offset
-    speed, _ = approach_speed(params, mode, offset, approach_time)
-    return min(offset + time_step * speed, params.approach_max_travel_m)
+    approach_restart_offset and t_a at 0.) kernels.force_motion."""
+    return kernels.approach_offset_step(
+        float(offset), int(mode), float(approach_time),
+        *params.approach_constants, float(time_step))
 
 
 def approach_of_tick(params, mode, previous_mode, approach_offset,
@@ -358,12 +367,12 @@ def force_motion_latch_step(params, command, force_integral_T, mode,
                             time_step):
     """(∫e_force dt, d, t_a) at t_k + T from the tick's ForceMotionCommand
     in `mode`: force_integral_step, approach_offset_step, and t_a + T while
-    approaching (0 otherwise)."""
-    return (force_integral_step(force_integral_T, command.e_force_T, mode,
-                                params, time_step),
-            approach_offset_step(command.approach_offset, mode, params,
-                                 time_step, command.approach_time),
-            command.approach_time + time_step if mode == APPROACH else 0.0)
+    approaching (0 otherwise), in one kernel call
+    (kernels.force_motion.force_motion_latch)."""
+    return kernels.force_motion_latch(
+        np.asarray(force_integral_T, dtype=float), command.e_force_T, int(mode),
+        float(command.approach_offset), float(command.approach_time),
+        *params.latch_constants, float(time_step))
 
 
 def check_force_motion_arguments(owner, parameters, X_TS):

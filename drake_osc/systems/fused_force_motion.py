@@ -125,6 +125,7 @@ class FusedForceMotionController(FusedTaskSpaceController):
         check_approach_ramp(type(self).__name__, law.parameters,
                             self.time_step())
         self._params = law.parameters
+        self._switch_constants = law.impact.kernel_constants(self.time_step())
 
     def DeclareLawInputs(self):
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
@@ -242,7 +243,7 @@ class FusedForceMotionController(FusedTaskSpaceController):
             self._params, tick.command, stored.integral, stored.mode, T)
         mode, memory, blend = impact_switch_tick(
             stored.mode, stored.memory, self._F_S_port.Eval(context),
-            self._F_d_port.Eval(context), law.impact,
+            self._F_d_port.Eval(context), self._switch_constants,
             damping_enabled=law.damping_enabled, time_step=T)
         discrete_state.set_value(self._contact_index, ContactState(
             mode, blend, memory, integral, offset, stored.mode,
@@ -256,7 +257,7 @@ class ContactState(NamedTuple):
     t_a (ParallelForceMotionController's)."""
     mode: int = APPROACH
     blend: float = 0.0
-    memory: tuple = SwitchMemory()
+    memory: np.ndarray = np.zeros(len(SwitchMemory._fields))
     integral: np.ndarray = np.zeros(6)
     offset: float = 0.0
     previous_mode: int = APPROACH
@@ -271,6 +272,6 @@ class ContactState(NamedTuple):
     def unpack(cls, values):
         n = len(SwitchMemory._fields)
         v = values.tolist()  # Python floats: cheaper to read than numpy's
-        return cls(round(v[0]), v[1], tuple(v[2:2 + n]),
+        return cls(round(v[0]), v[1], np.array(v[2:2 + n]),
                    np.array(v[2 + n:8 + n]), v[8 + n], round(v[9 + n]),
                    v[10 + n])

@@ -2,10 +2,11 @@
 impact (8.46)–(8.47), and the sigmoid return to force/motion control
 (8.48)–(8.51).
 
-Math in functions (sigmoid_weight, impact_switch_step), wiring in the
-LeafSystem ImpactDampingSwitch. The laws of each mode are the controller's
-(drake_osc.systems.force_motion); this module only decides which mode is active and how
-far the return to force control has gone. SI units.
+Math in functions (sigmoid_weight, impact_switch_step: the kernels of
+drake_osc.kernels.impact), wiring in the LeafSystem ImpactDampingSwitch.
+The laws of each mode are the controller's (drake_osc.systems.force_motion);
+this module only decides which mode is active and how far the return to
+force control has gone. SI units.
 
 What the thesis fixes and what it leaves open (Sec. 8.4.1):
   * fixed: "the force/motion control will be switched to damping control when
@@ -49,6 +50,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_osc.common import validation
+from drake_osc.kernels import impact as kernels
 
 APPROACH = 0
 DAMPING = 1
@@ -127,28 +129,20 @@ class ImpactSwitchConfig:
                 f"{self.contact_threshold_N}, or an impact could be detected "
                 "on a force that does not count as contact")
 
-    def settled(self, level, desired_magnitude):
-        """One tick of the rest that ends damping: the low-passed |f_S| in
-        contact and no bounce."""
-        return (self.in_contact_force_N < level
-                <= desired_magnitude + self.settle_band_N)
-
-    def in_contact(self, force_magnitude):
-        return force_magnitude > self.in_contact_force_N
-
-    def filtered_level(self, level, force_magnitude, time_step):
-        """The low-passed |f_S| one tick later (contact_filter_time_s)."""
+    def kernel_constants(self, time_step):
+        """The switch's constants as kernels.impact takes them: (threshold,
+        in-contact force, the low-pass's gain α = 1 − e^{−T/τ} (1 for τ = 0:
+        no filter), settle band, settle time, lost-contact time, K, a)."""
         tau = self.contact_filter_time_s
-        alpha = 1.0 if tau == 0.0 else -math.expm1(-time_step / tau)
-        return level + alpha * (force_magnitude - level)
+        return (float(self.contact_threshold_N), float(self.in_contact_force_N),
+                1.0 if tau == 0.0 else -math.expm1(-time_step / tau),
+                float(self.settle_band_N), float(self.settle_time_s),
+                float(self.lost_contact_time_s), float(self.sigmoid_gain),
+                float(self.sigmoid_rate_per_s))
 
 
-def sigmoid_weight(t, gain, rate):
-    """f_sigmoid = K(1 − e^{−at})/(1 + e^{−at}) = K tanh(a t/2) (8.51), t ≥ 0
-    the time since the return to force/motion control (0 before it)."""
-    if t <= 0.0:
-        return 0.0
-    return gain * math.tanh(0.5 * rate * t)
+# f_sigmoid = K tanh(a t/2) (8.51), 0 for t ≤ 0: the kernel's.
+sigmoid_weight = kernels.sigmoid_weight
 
 
 class SwitchMemory(NamedTuple):
@@ -172,52 +166,40 @@ def impact_switch_step(mode, memory, force_magnitude, desired_magnitude, config,
         FORCE_MOTION: level ≤ in_contact for lost_contact_time → APPROACH
         settled: in_contact < level ≤ |f_d| + settle_band and flight <
                  settle_time (flight: consecutive ticks of |f| ≤ in_contact)
-        level: |f| low-passed (ImpactSwitchConfig.filtered_level)
+        level: |f| low-passed, τ = contact_filter_time_s
 
     Entering a mode zeroes the timers (not the level, a measurement); blend =
-    sigmoid_weight(time_in_mode) in FORCE_MOTION, else 0.
+    sigmoid_weight(time_in_mode) in FORCE_MOTION, else 0. The tick is
+    kernels.impact.impact_switch_step; this checks the mode and names the
+    memory.
     """
+    mode = _checked_mode(mode)
+    new_mode, memory, blend = kernels.impact_switch_step(
+        mode, np.asarray(memory, dtype=float), float(force_magnitude),
+        float(desired_magnitude), *config.kernel_constants(time_step),
+        bool(damping_enabled), float(time_step))
+    return new_mode, SwitchMemory(*memory.tolist()), blend
+
+
+def _checked_mode(mode):
+    """int(mode), or ValueError unless it is one of MODE_NAMES."""
     mode = int(mode)
     if mode not in MODE_NAMES:
         raise ValueError(f"impact switch: mode = {mode}: allowed "
                          f"{sorted(MODE_NAMES)}")
-    memory = SwitchMemory(*memory)
-    level = config.filtered_level(memory.contact_level_N, force_magnitude,
-                                  time_step)
-    tolerance = 1e-6 * time_step
-    flight = (memory.flight_time + time_step
-              if not config.in_contact(force_magnitude) else 0.0)
-    rest = (memory.rest_time + time_step
-            if mode == DAMPING and config.settled(level, desired_magnitude)
-            and flight < config.settle_time_s - tolerance else 0.0)
-    air = (memory.air_time + time_step
-           if mode != APPROACH and not config.in_contact(level) else 0.0)
-    new_mode = mode
-    if mode == APPROACH:
-        if force_magnitude > config.contact_threshold_N:
-            new_mode = DAMPING if damping_enabled else FORCE_MOTION
-    elif air >= config.lost_contact_time_s - tolerance:
-        new_mode = APPROACH
-    elif mode == DAMPING and rest >= config.settle_time_s - tolerance:
-        new_mode = FORCE_MOTION
-    memory = (SwitchMemory(contact_level_N=level) if new_mode != mode else
-              SwitchMemory(memory.time_in_mode + time_step, rest, air, flight,
-                           level))
-    blend = (sigmoid_weight(memory.time_in_mode, config.sigmoid_gain,
-                            config.sigmoid_rate_per_s)
-             if new_mode == FORCE_MOTION else 0.0)
-    return new_mode, memory, blend
+    return mode
 
 
-def impact_switch_tick(mode, memory, F_S, F_d_W, config, *, damping_enabled,
-                       time_step):
-    """impact_switch_step on the readings of one tick: |f_S| the norm of the
-    F/T reading F_S's force, |f_d| that of the desired wrench F_d_W's (in
-    any frame: the norm does not depend on it)."""
-    return impact_switch_step(
-        round(mode), memory, float(np.linalg.norm(F_S[:3])),
-        float(np.linalg.norm(F_d_W[:3])), config,
-        damping_enabled=damping_enabled, time_step=time_step)
+def impact_switch_tick(mode, memory, F_S, F_d_W, constants, *,
+                       damping_enabled, time_step):
+    """impact_switch_step on the readings of one tick, as arrays: (mode,
+    memory [SwitchMemory's fields], blend) from the memory array, the F/T
+    reading F_S and the desired wrench F_d_W (|f_S|, |f_d| the norms of
+    their forces, in any frame) and `constants`, an ImpactSwitchConfig's
+    kernel_constants(time_step): kernels.impact.impact_switch_tick."""
+    return kernels.impact_switch_tick(
+        _checked_mode(round(mode)), memory, F_S, F_d_W, *constants,
+        damping_enabled, time_step)
 
 
 class ImpactDampingSwitch(LeafSystem):
@@ -276,6 +258,7 @@ class ImpactDampingSwitch(LeafSystem):
                              f"{[m for m in MODE_NAMES if damping_enabled or m != DAMPING]}")
         self._time_step = float(time_step)
         self._config = config
+        self._constants = config.kernel_constants(self._time_step)
         self._damping_enabled = bool(damping_enabled)
         self._F_S_port = self.DeclareVectorInputPort("F_S", 6)
         self._F_d_port = self.DeclareVectorInputPort("f_d_W", 6)
@@ -327,8 +310,8 @@ class ImpactDampingSwitch(LeafSystem):
         memory = context.get_discrete_state(self._memory_index).get_value()
         mode, memory, blend = impact_switch_tick(
             mode, memory, self._F_S_port.Eval(context),
-            self._F_d_port.Eval(context), self._config,
+            self._F_d_port.Eval(context), self._constants,
             damping_enabled=self._damping_enabled, time_step=self._time_step)
         discrete_state.set_value(self._mode_index, [float(mode)])
         discrete_state.set_value(self._blend_index, [blend])
-        discrete_state.set_value(self._memory_index, list(memory))
+        discrete_state.set_value(self._memory_index, memory)
