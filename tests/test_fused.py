@@ -208,7 +208,7 @@ def test_a_law_takes_only_the_sources_and_the_adaptation_it_has(tmp_path):
 def test_the_fast_path_with_drakes_calls_agrees_with_the_compiled_terms(
         monkeypatch):
     """A model the compiled terms cannot take (here forced) keeps Drake's
-    calls, and the fast path then ticks by begin + _psi_terms: its 0.5 s
+    calls, and the fast path then ticks by begin + velocity_terms_at: its 0.5 s
     run of ch5_adaptive agrees with the compiled one to 1e-9 (free motion:
     the two orders of summation differ in the last bits only)."""
     from drake_osc.math import opspace, serial_chain

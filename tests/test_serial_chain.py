@@ -192,8 +192,9 @@ def test_the_terms_at_several_velocities_are_those_at_each_to_the_bit():
     model = OperationalSpaceModel(plant, handles.tool_tip_frame)
     model.plant_terms(Q0 + 0.2)
     qdots = np.random.default_rng(3).uniform(-2.0, 2.0, (3, 6))
-    for (C_many, bias_many), qdot in zip(model.velocity_terms_at(*qdots),
-                                         qdots):
+    rows = model.velocity_terms_at(*qdots)
+    assert rows.shape == (3, 12)
+    for row, qdot in zip(rows, qdots):
         C_one, bias_one = model.velocity_terms(qdot)
-        np.testing.assert_array_equal(C_many, C_one)
-        np.testing.assert_array_equal(bias_many, bias_one)
+        np.testing.assert_array_equal(row[:-6], C_one)
+        np.testing.assert_array_equal(row[-6:], bias_one)

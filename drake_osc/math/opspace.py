@@ -402,13 +402,15 @@ class OperationalSpaceModel:
                     self._frame_W, self._frame_W).get_coeffs())
 
     def velocity_terms_at(self, *qdots):
-        """[velocity_terms(q̇) for q̇ in qdots], in one compiled call (or
-        Drake's calls one after the other): what a tick that wants the
-        terms at several velocities calls."""
+        """velocity_terms(q̇) at each q̇ of qdots as the rows of one array,
+        row i = [C q̇; spatial bias] at qdots[i] (the bias its last 6):
+        one compiled call (SerialChain.velocity_terms_at), or Drake's calls
+        one after the other. What a tick that wants the terms at several
+        velocities calls."""
         if self._chain is None:
-            return [self.velocity_terms(qdot) for qdot in qdots]
-        rows = self._chain.velocity_terms_at(np.array(qdots))
-        return [(row[:6], row[6:]) for row in rows]
+            return np.array([np.concatenate(self.velocity_terms(qdot))
+                             for qdot in qdots])
+        return self._chain.velocity_terms_at(np.array(qdots))
 
     def evaluate(self, q):
         """x(q), J, J^-1, A, g, Lambda = J^-T A J^-1, p = J^-T g (2.3), at q [rad].

@@ -515,38 +515,37 @@ class FusedTaskSpaceController(LeafSystem):
             qdot_desired)
         return qdot_desired, tau, f_hat
 
-    def _psi_terms(self, a, b, qdot_plus, qdot_minus, qdot_a, *more):
-        """(C q̇, spatial bias) at J⁻¹(a + b) and J⁻¹(a − b) for
-        kernels.fused.psi_term, or, when a = b, at J⁻¹a (qdot_a) alone; and
-        that flag; then the terms at each velocity of `more` (or, when
-        a = b, those at qdot_a again): one velocity_terms_at call."""
-        if (a == b).all():
-            terms = self._model.velocity_terms_at(qdot_a)[0]
-            return (*terms, self._zero6, self._zero6, True), [terms] * len(more)
-        plus, minus, *rest = self._model.velocity_terms_at(qdot_plus,
-                                                           qdot_minus, *more)
-        return (*plus, *minus, False), rest
+    def _psi_rows(self, rows):
+        """(the Ψ terms of kernels.fused.psi_term, (C q̇̂, bias) at q̇̂) of
+        the velocity terms' rows [C q̇; spatial bias] at q̇₊, q̇₋ and q̇̂, or
+        of one row, at q̇̂, when x̂̇ = v (Ψ's polarization then needs the
+        terms at J⁻¹x̂̇ alone: the flag)."""
+        if len(rows) == 1:
+            hat = (rows[0, :-6], rows[0, -6:])
+            return (*hat, self._zero6, self._zero6, True), hat
+        return ((rows[0, :-6], rows[0, -6:], rows[1, :-6], rows[1, -6:], False),
+                (rows[2, :-6], rows[2, -6:]))
 
     def _begin_with_terms(self, begin, begin_with_terms, q, *args):
         """(begin's results, the Ψ terms of kernels.fused.psi_term, the terms
-        at q̇̂): by one compiled call when the model's terms are compiled
-        (begin_with_terms, its psi_velocity_terms rows), else begin's, then
-        _psi_terms (Drake's calls). `args` are begin's; x̂̇ and q̇̂ are its
-        results 5 and 7, v, q̇₊, q̇₋ those of _PSI_VELOCITIES."""
+        at q̇̂) from the velocity terms' rows (_psi_rows): those of one
+        compiled call when the model's terms are compiled (begin_with_terms,
+        its psi_velocity_terms rows), else begin's and the model's
+        velocity_terms_at (Drake's calls) at q̇₊, q̇₋, q̇̂, or at q̇̂ alone
+        when x̂̇ = v. `args` are begin's; x̂̇ and q̇̂ are its results 5 and
+        7, v, q̇₊, q̇₋ those of _PSI_VELOCITIES."""
         chain = self._model.serial_chain
         if chain is None:
             results = self._begin(begin, q, *args)
             v, plus, minus = (results[i] for i in _PSI_VELOCITIES[begin])
-            psi, (hat,) = self._psi_terms(results[5], v, plus, minus,
-                                          results[7], results[7])
-            return results, psi, hat
-        *results, rows = self._begin(begin_with_terms, q, *args,
-                                     *chain.kernel_arguments())
-        if len(rows) == 1:
-            hat = (rows[0, :6], rows[0, 6:])
-            return results, (*hat, self._zero6, self._zero6, True), hat
-        return results, (rows[0, :6], rows[0, 6:], rows[1, :6], rows[1, 6:],
-                         False), (rows[2, :6], rows[2, 6:])
+            qdot_hat = results[7]
+            rows = (self._model.velocity_terms_at(qdot_hat)
+                    if (results[5] == v).all() else
+                    self._model.velocity_terms_at(plus, minus, qdot_hat))
+        else:
+            *results, rows = self._begin(begin_with_terms, q, *args,
+                                         *chain.kernel_arguments())
+        return (results, *self._psi_rows(rows))
 
     def _backward_difference_tick(self, context):
         """The tick of a backward-difference stack (ch. 3 BD, ch. 6) in two
