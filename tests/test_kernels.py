@@ -146,14 +146,6 @@ def _cases(state):
         "approach_speed": [(mode, offset, t_a, 0.01, 2.0, 0.05)
                            for mode in (0, 1) for offset in (0.0, 0.06)
                            for t_a in (0.001, 0.1, np.inf)],
-        "approach_restart_offset": [(p_WE, p_d, force)
-                                    for force in (v[2], np.zeros(6))],
-        "approach_restart": [(mode, previous, 0.01, 0.2, p_WE, p_d, v[2], 0.05)
-                             for mode in (0, 2) for previous in (0, 1)],
-        "approach_tick": [(mode, previous, 0.01, t_a, p_WE, p_d, v[0], v[1],
-                           v[2], 0.01, 2.0, 0.05)
-                          for mode in (0, 2) for previous in (0, 1)
-                          for t_a in (0.001, 0.1)],
         "force_integral_step": [(v[0], 30.0 * v[1], mode, axes, 2.0, 1e-3)
                                 for mode in (0, 2)],
         "approach_offset_step": [(offset, mode, t_a, 0.01, 2.0, 0.05, 1e-3)

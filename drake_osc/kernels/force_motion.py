@@ -144,43 +144,6 @@ def approach_speed(mode, offset, approach_time, speed, acceleration,
 
 
 @kernel
-def approach_restart_offset(p_WE, p_WEd, F_d_W):
-    """d = n · (p_WE − p_d), n = approach_direction(F_d_W): the offset that
-    puts the approach reference where the tool is along n."""
-    n = approach_direction(F_d_W)
-    return (n[0] * (p_WE[0] - p_WEd[0]) + n[1] * (p_WE[1] - p_WEd[1])
-            + n[2] * (p_WE[2] - p_WEd[2]))
-
-
-@kernel
-def approach_restart(mode, previous_mode, offset, approach_time, p_WE, p_WEd,
-                     F_d_W, max_travel):
-    """(d, t_a) of one tick: the stored offset d and time t_a, restarted at
-    min(approach_restart_offset, max_travel) and 0 on a return to the
-    approach (mode 0 after another mode)."""
-    if mode == 0 and previous_mode != 0:
-        return (min(approach_restart_offset(p_WE, p_WEd, F_d_W), max_travel),
-                0.0)
-    return offset, approach_time
-
-
-@kernel
-def approach_tick(mode, previous_mode, offset, approach_time, p_WE, p_WEd,
-                  xdot_d, xddot_d, F_d_W, speed, acceleration, max_travel):
-    """(d, t_a, p_d + d n, ẋ_d + ḋ n, ẍ_d + d̈ n) of one tick:
-    approach_restart, and the reference moved by d at approach_speed
-    (approach_shift)."""
-    offset, approach_time = approach_restart(mode, previous_mode, offset,
-                                             approach_time, p_WE, p_WEd, F_d_W,
-                                             max_travel)
-    rate, rate_dot = approach_speed(mode, offset, approach_time, speed,
-                                    acceleration, max_travel)
-    p, xdot, xddot = approach_shift(p_WEd, xdot_d, xddot_d, F_d_W, offset,
-                                    rate, rate_dot)
-    return offset, approach_time, p, xdot, xddot
-
-
-@kernel
 def force_integral_step(integral_T, e_force_T, mode, force_axes, limit,
                         time_step):
     """∫e_force dt at t_k + T (8.4): in force/motion control (mode 2)

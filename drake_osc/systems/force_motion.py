@@ -259,10 +259,9 @@ def approach_restart_offset(p_WE, reference, F_d_W):
     lost contact restarts the guarded move from there (at the approach speed)
     instead of from the reference frozen at the last impact, which lies below
     the surface and would drive the tool back into it at full motion-control
-    stiffness (kernels.force_motion)."""
-    return kernels.approach_restart_offset(
-        np.asarray(p_WE, dtype=float), np.asarray(reference[0], dtype=float),
-        np.asarray(F_d_W, dtype=float))
+    stiffness."""
+    n = approach_direction_W(F_d_W)
+    return float(n @ (np.asarray(p_WE) - np.asarray(reference[0])))
 
 
 def parallel_force_motion_law(state, reference, xdot_hat, x_tilde, f_hat, F_S,
@@ -357,12 +356,11 @@ def approach_of_tick(params, mode, previous_mode, approach_offset,
     """(d, t_a) of the tick: the stored approach offset and time, except on
     a return to the approach (mode APPROACH after another mode), which
     restarts from the tool: d = approach_restart_offset (at most
-    approach_max_travel_m), t_a = 0 (kernels.force_motion.approach_restart)."""
-    return kernels.approach_restart(
-        int(mode), int(previous_mode), float(approach_offset),
-        float(approach_time), np.asarray(p_WE, dtype=float),
-        np.asarray(reference[0], dtype=float), np.asarray(F_d_W, dtype=float),
-        float(params.approach_max_travel_m))
+    approach_max_travel_m), t_a = 0."""
+    if mode == APPROACH and previous_mode != APPROACH:
+        return (min(approach_restart_offset(p_WE, reference, F_d_W),
+                    params.approach_max_travel_m), 0.0)
+    return approach_offset, approach_time
 
 
 def force_motion_latch_step(params, command, force_integral_T, mode,

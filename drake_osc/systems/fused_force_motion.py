@@ -9,7 +9,6 @@ FrictionAdapter compute, by the same functions in the same order:
     mode, blend   = the switch's state (decided at t_k − T)
     d, t_a        = approach_of_tick (a return to the approach restarts them)
     x_d, ẋ_d, ẍ_d = the task reference moved by the approach (approach_reference)
-                    (both: kernels.force_motion.approach_tick)
     x̂̇, x̃, q̇̂      = the velocity source at q_k (ObserverSource, or the
                     BackwardDifferenceSource: x̃ = 0)
     τ̂_f, f̂        = the ch. 5 friction estimate (ch. 9), or zeros
@@ -37,9 +36,10 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import ValueProducer
 
 from drake_osc.common import validation
-from drake_osc.kernels import force_motion as force_motion_kernels
 from drake_osc.kernels import fused as kernels
 from drake_osc.systems.force_motion import (ForceMotionCommand,
+                                            approach_of_tick,
+                                            approach_reference,
                                             check_approach_ramp,
                                             check_force_motion_arguments,
                                             force_motion_latch_step,
@@ -173,25 +173,19 @@ class FusedForceMotionController(FusedTaskSpaceController):
         return self._contact.Eval(context)
 
     def _tick_law_inputs(self, context, p_WE, reference):
-        """((mode, blend, d, t_a, F_S, f_d_W, ∫e_force), (p_d, ẋ_d, ẍ_d) of
-        the approach reference) of the tick, the tool at p_WE: d and t_a as
-        approach_of_tick, the reference as approach_reference, in one call
-        (kernels.force_motion.approach_tick)."""
+        """(mode, blend, d, t_a, F_S, f_d_W, ∫e_force) of the tick, the
+        tool at p_WE."""
         stored = self._contact_state(context)
         F_d_W = self._F_d_port.Eval(context)
-        offset, approach_time, *shifted = force_motion_kernels.approach_tick(
-            stored.mode, stored.previous_mode, stored.offset,
-            stored.approach_time, p_WE,
-            np.asarray(reference.p_WEd, dtype=float),
-            np.asarray(reference.xdot_d, dtype=float),
-            np.asarray(reference.xddot_d, dtype=float), F_d_W,
-            *self._params.approach_constants)
+        offset, approach_time = approach_of_tick(
+            self._params, stored.mode, stored.previous_mode, stored.offset,
+            stored.approach_time, p_WE, reference, F_d_W)
         return (stored.mode, stored.blend, offset, approach_time,
-                self._F_S_port.Eval(context), F_d_W, stored.integral), shifted
+                self._F_S_port.Eval(context), F_d_W, stored.integral)
 
     def CalcLawCommand(self, context, state, reference, xdot_hat, x_tilde,
                        f_hat):
-        (mode, blend, offset, approach_time, F_S, F_d_W, integral), _ = (
+        mode, blend, offset, approach_time, F_S, F_d_W, integral = (
             self._tick_law_inputs(context, state.p_WE, reference))
         law = self._law_of_tick
         return parallel_force_motion_law(
@@ -199,12 +193,14 @@ class FusedForceMotionController(FusedTaskSpaceController):
             integral, offset, self._params, law.X_TS, F_d_W, approach_time)
 
     def TrackedReference(self, context, plant, reference):
-        """The approach reference at the tick's d, t_a, and the law's
-        inputs: R_WE and _tick_law_inputs."""
-        law_inputs, (p_WEd, xdot_d, xddot_d) = self._tick_law_inputs(
-            context, plant[0], reference)
-        return (p_WEd, np.asarray(reference.R_WEd, dtype=float), xdot_d,
-                xddot_d), (plant[1], law_inputs)
+        """The approach reference (approach_reference at the tick's d, t_a),
+        and the law's inputs: R_WE and _tick_law_inputs."""
+        law_inputs = self._tick_law_inputs(context, plant[0], reference)
+        mode, _, offset, approach_time, _, F_d_W, _ = law_inputs
+        p_WEd, R_WEd, xdot_d, xddot_d = approach_reference(
+            reference, self._params, mode, offset, F_d_W, approach_time)
+        return (np.asarray(p_WEd, dtype=float), np.asarray(R_WEd, dtype=float),
+                xdot_d, xddot_d), (plant[1], law_inputs)
 
     def ObserverLawEnd(self, arguments, e, law_inputs):
         results = kernels.force_motion_observer_tick_end(
