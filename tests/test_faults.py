@@ -405,13 +405,15 @@ def test_an_interrupt_reaches_the_runs_on_the_workers(tmp_path, command):
 
 
 def _assert_stopped_with_nothing_lost(process, err, signal_name, out,
-                                      reproduce):
-    """Exit 130/143 with one last line naming the signal and no traceback;
+                                      reproduce, last_line=None):
+    """Exit 130/143 with one last line naming the signal (holding
+    `last_line`, by default "interrupted by <signal>") and no traceback;
     some run "interrupted", every run "ok" or "interrupted" and (reproduce)
     no experiment "error"."""
     assert process.returncode == {"SIGINT": 130, "SIGTERM": 143}[signal_name], err
     assert "Traceback" not in err
-    assert f"interrupted by {signal_name}" in err.strip().splitlines()[-1]
+    assert (last_line or f"interrupted by {signal_name}") in \
+        err.strip().splitlines()[-1]
     statuses = [read_outputs(str(path.parent))[0]["status"]
                 for path in out.rglob("metrics.json")]
     assert "interrupted" in statuses, statuses
@@ -440,7 +442,9 @@ def test_a_terminals_ctrl_c_stops_the_runs_on_the_workers(tmp_path):
         os.killpg(process.pid, signal.SIGKILL)
         raise AssertionError("the command did not stop within 60 s")
     assert time.monotonic() - started < 60.0
-    _assert_stopped_with_nothing_lost(process, err, "SIGINT", out, True)
+    _assert_stopped_with_nothing_lost(
+        process, err, "SIGINT", out, True,
+        last_line="reproduce interrupted by SIGINT")
 
 
 @pytest.mark.slow
